@@ -1,0 +1,415 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Validated configuration of the virtual rig: one table, one structure, one YAML format.
+
+Every setting of the model is one entry of :data:`PARAMETERS` (name, default, type,
+allowed range, unit, description).  :class:`RigConfig` holds a validated set of values;
+the CLI, the ROS nodes (which declare one ROS parameter per entry, with a descriptor
+built from the same entry) and the tests all go through it, so a bad value is refused
+with the same message everywhere::
+
+    crack_depth_ratio=1.2 is out of range: allowed 0 <= crack_depth_ratio <= 0.9
+
+YAML files use the ROS 2 params-file layout so that one file serves
+``--ros-args --params-file`` and ``bladerotor simulate --config``::
+
+    /**:
+      ros__parameters:
+        vane_count: 7
+        speed_rpm: 2900.0
+
+A plain mapping of parameter names is accepted as well.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+__all__ = [
+    'ConfigError', 'ParameterSpec', 'PARAMETERS', 'RigConfig', 'load_yaml', 'parse_scenario',
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value or file that is refused; the message names the parameter."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ParameterSpec:
+    """One model setting: name, default, type and allowed range, unit, meaning.
+
+    ``structural`` settings change the size of the model (it is rebuilt when they
+    change); the others take effect at the next step of a running simulation.
+    """
+
+    name: str
+    default: Any
+    kind: type
+    minimum: float | None = None
+    maximum: float | None = None
+    unit: str = ''
+    description: str = ''
+    structural: bool = False
+    group: str = 'model'
+
+    def describe_range(self) -> str:
+        """Return the allowed range as text, e.g. ``0 <= x <= 0.9``."""
+        if self.kind is bool:
+            return 'true or false'
+        if self.kind is str:
+            return 'a string'
+        low = '' if self.minimum is None else f'{_fmt(self.minimum)} <= '
+        high = '' if self.maximum is None else f' <= {_fmt(self.maximum)}'
+        what = 'integers' if self.kind is int or self.kind is list else 'values'
+        if not low and not high:
+            return f'any {what}'
+        return f'{low}{self.name}{high}'
+
+    def validate(self, value: Any) -> Any:
+        """Return ``value`` converted to this parameter's type, or raise ConfigError."""
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f'{self.name}={value!r} must be true or false')
+            return value
+        if self.kind is str:
+            if not isinstance(value, str):
+                raise ConfigError(f'{self.name}={value!r} must be a string')
+            return value
+        if self.kind is list:  # a list of integers (blade indices)
+            if isinstance(value, (int,)) and not isinstance(value, bool):
+                value = [value]
+            if not isinstance(value, (list, tuple)) or not all(
+                    isinstance(v, int) and not isinstance(v, bool) for v in value):
+                raise ConfigError(f'{self.name}={value!r} must be a list of integers')
+            for v in value:
+                self._check_range(v, shown=value)
+            return list(value)
+        if self.kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                if isinstance(value, float) and value.is_integer():
+                    value = int(value)
+                else:
+                    raise ConfigError(f'{self.name}={value!r} must be an integer')
+            self._check_range(value)
+            return int(value)
+        # float
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f'{self.name}={value!r} must be a number')
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f'{self.name}={value!r} must be finite')
+        self._check_range(value)
+        return value
+
+    def _check_range(self, value: float, shown: Any = None) -> None:
+        shown = value if shown is None else shown
+        if (self.minimum is not None and value < self.minimum) or (
+                self.maximum is not None and value > self.maximum):
+            raise ConfigError(
+                f'{self.name}={shown!r} is out of range: allowed {self.describe_range()}'
+                + (f' ({self.unit})' if self.unit else ''))
+
+
+def _fmt(x: float) -> str:
+    return f'{x:g}'
+
+
+_P = ParameterSpec
+#: Every setting of the virtual rig, in SI units (rpm only for ``speed_rpm``).
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    # --- shaft (Eqs. 1, 2, 6-8) ---
+    _P('shaft_length', 0.6, float, 0.05, 10.0, 'm', 'Shaft length between the pinned supports',
+       True, 'geometry'),
+    _P('shaft_radius', 0.01, float, 1e-3, 0.5, 'm', 'Shaft radius (solid circular section)',
+       True, 'geometry'),
+    _P('disk_position', 0.3, float, 0.0, 10.0, 'm',
+       'Axial position of the disk, measured from the drive end', True, 'geometry'),
+    _P('probe_position', 0.2, float, 0.0, 10.0, 'm',
+       'Axial position of the x/y displacement probes, measured from the drive end',
+       True, 'geometry'),
+    # --- disk (Eq. 3) ---
+    _P('disk_inner_radius', 0.01, float, 0.0, 5.0, 'm', 'Disk inner radius', True, 'geometry'),
+    _P('disk_outer_radius', 0.1, float, 1e-3, 5.0, 'm', 'Disk outer radius (blade root radius)',
+       True, 'geometry'),
+    _P('disk_thickness', 0.02, float, 1e-4, 1.0, 'm', 'Disk axial thickness', True, 'geometry'),
+    # --- blades (Eqs. 4, 5, 9) ---
+    _P('blade_count', 5, int, 2, 64, '', 'Number of moving blades N_d', True, 'geometry'),
+    _P('blade_length', 0.08, float, 1e-3, 5.0, 'm', 'Blade length (span) L', True, 'geometry'),
+    _P('blade_width', 0.02, float, 1e-4, 1.0, 'm', 'Blade chord width b', True, 'geometry'),
+    _P('blade_thickness', 0.003, float, 1e-5, 0.5, 'm', 'Blade thickness h (bending direction)',
+       True, 'geometry'),
+    _P('blade_setting_angle', math.radians(30.0), float, 0.0, math.pi / 2, 'rad',
+       'Blade setting angle beta: v*cos(beta) is in the disk plane, v*sin(beta) axial',
+       True, 'geometry'),
+    # --- material ---
+    _P('youngs_modulus', 210e9, float, 1e6, 1e13, 'Pa', "Young's modulus E (shaft, disk, blades)",
+       True, 'material'),
+    _P('density', 7850.0, float, 1.0, 1e5, 'kg/m^3', 'Mass density rho', True, 'material'),
+    _P('poisson_ratio', 0.3, float, 0.0, 0.49, '', "Poisson's ratio nu", True, 'material'),
+    _P('damping_ratio', 0.02, float, 0.0, 0.5, '', 'Modal damping ratio zeta of every mode',
+       True, 'material'),
+    # --- discretisation ---
+    _P('shaft_modes', 4, int, 1, 12, '', 'Assumed modes per bending direction (Eqs. 6, 7)',
+       True, 'discretisation'),
+    _P('torsion_modes', 2, int, 1, 8, '', 'Assumed torsion modes of the shaft (Eq. 8)',
+       True, 'discretisation'),
+    _P('blade_modes', 2, int, 2, 5, '', 'Cantilever assumed modes per blade (Eq. 9)',
+       True, 'discretisation'),
+    _P('sample_rate', 10000.0, float, 100.0, 1e6, 'Hz', 'Sensor sample rate f_s', True,
+       'discretisation'),
+    # --- operation ---
+    _P('speed_rpm', 2900.0, float, 0.0, 30000.0, 'rpm', 'Shaft speed', False, 'operation'),
+    # --- aerodynamic load (Eq. 13) ---
+    _P('aero_enabled', True, bool, None, None, '', 'Aerodynamic vane-passing load on/off',
+       False, 'aero'),
+    _P('vane_count', 7, int, 1, 500, '', 'Number of stationary vanes N_s', True, 'aero'),
+    _P('aero_mean_load', 100.0, float, 0.0, 1e6, 'N/m',
+       'Mean aerodynamic load per unit span on each blade, p_0 of Eq. 13', False, 'aero'),
+    _P('aero_pulse_width', 0.05, float, 0.005, 0.5, '',
+       'Standard deviation of the Gaussian vane-wake pulse, as a fraction of the vane pitch',
+       False, 'aero'),
+    _P('aero_harmonics', 8, int, 0, 64, '',
+       'Number of Fourier harmonics K of the pulse kept in Eq. 13', False, 'aero'),
+    # --- faults ---
+    _P('crack_depth_ratio', 0.0, float, 0.0, 0.9, '',
+       'Relative crack depth a/h of the breathing blade crack (0 = no crack), Eqs. 14-15',
+       False, 'crack'),
+    _P('crack_blades', [0], list, 0, 63, '', 'Indices of the cracked blades', False, 'crack'),
+    _P('crack_position', 0.1, float, 0.0, 0.95, '',
+       'Radial position of the crack as a fraction of the blade span from the root',
+       False, 'crack'),
+    _P('eccentricity', 0.0, float, 0.0, 1e-2, 'm', 'Disk mass eccentricity (unbalance)',
+       False, 'faults'),
+    _P('mistuning', 0.0, float, 0.0, 0.3, '',
+       'Standard deviation of the blade stiffness scatter, as a fraction (0.02 = 2 %)',
+       True, 'faults'),
+    # --- sensors ---
+    _P('noise_std', 0.0, float, 0.0, 1.0, 'channel unit',
+       'White sensor noise, standard deviation in each channel\'s own unit (m, rad, rad/s)',
+       False, 'sensors'),
+    _P('seed', 0, int, 0, 2**31 - 1, '', 'Random seed of the mistuning and of the sensor noise',
+       True, 'sensors'),
+    _P('scenario', '', str, None, None, '',
+       'Scheduled changes as "TIME: name=value, ...; TIME: ..." with linear interpolation '
+       'between key times (s), e.g. "10: crack_depth_ratio=0; 60: crack_depth_ratio=0.4"',
+       False, 'operation'),
+)
+
+_BY_NAME = {p.name: p for p in PARAMETERS}
+SCENARIO_PARAMETERS = ('speed_rpm', 'crack_depth_ratio', 'crack_position', 'eccentricity',
+                       'noise_std', 'aero_mean_load')
+
+
+@dataclasses.dataclass(frozen=True)
+class RigConfig:
+    """A validated, immutable set of rig settings (see :data:`PARAMETERS`).
+
+    Build with ``RigConfig()`` for the defaults, ``RigConfig.from_mapping(d)``,
+    :func:`load_yaml`, or ``cfg.replace(name=value)``.  Every construction validates
+    each value against its range and the cross-parameter rules below; a refused value
+    raises :class:`ConfigError` naming the parameter, the value and the allowed range.
+    """
+
+    values: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        merged = {}
+        for spec in PARAMETERS:
+            raw = self.values.get(spec.name, spec.default)
+            merged[spec.name] = spec.validate(raw)
+        unknown = sorted(set(self.values) - set(_BY_NAME))
+        if unknown:
+            raise ConfigError(
+                f'unknown parameter {unknown[0]!r}: allowed names are '
+                + ', '.join(sorted(_BY_NAME)))
+        _check_relations(merged)
+        object.__setattr__(self, 'values', merged)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any]) -> 'RigConfig':
+        """Return a config from a mapping of parameter names to values."""
+        return cls(dict(mapping))
+
+    def replace(self, **changes: Any) -> 'RigConfig':
+        """Return a copy with ``changes`` applied (validated)."""
+        new = dict(self.values)
+        new.update(changes)
+        return RigConfig(new)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.__dict__['values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the values as a plain dict (JSON-serialisable)."""
+        return {k: (list(v) if isinstance(v, list) else v) for k, v in self.values.items()}
+
+    def to_json(self) -> str:
+        """Return the values as a JSON string."""
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    def structural_change(self, other: 'RigConfig') -> bool:
+        """Return True when ``other`` differs from self in a structural setting."""
+        return any(self.values[p.name] != other.values[p.name]
+                   for p in PARAMETERS if p.structural)
+
+    @property
+    def omega(self) -> float:
+        """Shaft speed in rad/s."""
+        return self.speed_rpm * 2.0 * math.pi / 60.0
+
+    @property
+    def scenario_keyframes(self) -> list[tuple[float, dict[str, float]]]:
+        """Parsed :attr:`scenario` (see :func:`parse_scenario`)."""
+        return parse_scenario(self.scenario)
+
+
+def _check_relations(v: Mapping[str, Any]) -> None:
+    length = v['shaft_length']
+    for name in ('disk_position', 'probe_position'):
+        if not 0.0 < v[name] < length:
+            raise ConfigError(f'{name}={v[name]!r} is out of range: allowed 0 < {name} < '
+                              f'shaft_length={length:g} (m)')
+    if not v['disk_inner_radius'] < v['disk_outer_radius']:
+        raise ConfigError(
+            f"disk_inner_radius={v['disk_inner_radius']!r} is out of range: allowed "
+            f"disk_inner_radius < disk_outer_radius={v['disk_outer_radius']:g} (m)")
+    for blade in v['crack_blades']:
+        if blade >= v['blade_count']:
+            raise ConfigError(
+                f"crack_blades={v['crack_blades']!r} is out of range: allowed "
+                f"0 <= index < blade_count={v['blade_count']}")
+    if len(set(v['crack_blades'])) != len(v['crack_blades']):
+        raise ConfigError(f"crack_blades={v['crack_blades']!r} must not repeat a blade")
+    parse_scenario(v['scenario'])
+
+
+def parse_scenario(text: str) -> list[tuple[float, dict[str, float]]]:
+    """Parse a scenario string into sorted ``(time_s, {name: value})`` key frames.
+
+    Format: key frames separated by ``;``, each ``TIME: name=value, name=value``.
+    Between two key frames that both name a parameter its value is interpolated
+    linearly; before the first and after the last it holds.  Only the settings in
+    ``SCENARIO_PARAMETERS`` can be scheduled.
+
+    Examples
+    --------
+    >>> parse_scenario('10: crack_depth_ratio=0; 60: crack_depth_ratio=0.4')
+    [(10.0, {'crack_depth_ratio': 0.0}), (60.0, {'crack_depth_ratio': 0.4})]
+    """
+    frames: list[tuple[float, dict[str, float]]] = []
+    if not text or not text.strip():
+        return frames
+    for chunk in text.split(';'):
+        if not chunk.strip():
+            continue
+        if ':' not in chunk:
+            raise ConfigError(f'scenario={text!r}: key frame {chunk.strip()!r} must look like '
+                              '"TIME: name=value, ..."')
+        time_text, body = chunk.split(':', 1)
+        try:
+            time_s = float(time_text)
+        except ValueError:
+            raise ConfigError(f'scenario={text!r}: time {time_text.strip()!r} is not a number '
+                              '(seconds)') from None
+        if not (math.isfinite(time_s) and time_s >= 0):
+            raise ConfigError(f'scenario={text!r}: time {time_s!r} must be >= 0 (s)')
+        values: dict[str, float] = {}
+        for item in body.split(','):
+            if not item.strip():
+                continue
+            if '=' not in item:
+                raise ConfigError(f'scenario={text!r}: {item.strip()!r} must be name=value')
+            name, value_text = (s.strip() for s in item.split('=', 1))
+            if name not in SCENARIO_PARAMETERS:
+                raise ConfigError(f'scenario={text!r}: {name!r} cannot be scheduled; allowed: '
+                                  + ', '.join(SCENARIO_PARAMETERS))
+            try:
+                value = float(value_text)
+            except ValueError:
+                raise ConfigError(f'scenario={text!r}: value {value_text!r} of {name} is not '
+                                  'a number') from None
+            values[name] = _BY_NAME[name].validate(value)
+        frames.append((time_s, values))
+    frames.sort(key=lambda f: f[0])
+    return frames
+
+
+def scenario_values(frames: Iterable[tuple[float, Mapping[str, float]]],
+                    time_s: float) -> dict[str, float]:
+    """Return the scheduled values at ``time_s`` (linear between key frames)."""
+    out: dict[str, float] = {}
+    per_name: dict[str, list[tuple[float, float]]] = {}
+    for t, values in frames:
+        for name, value in values.items():
+            per_name.setdefault(name, []).append((t, value))
+    for name, points in per_name.items():
+        if time_s < points[0][0]:
+            continue  # not scheduled yet: the configured value holds
+        for (t0, v0), (t1, v1) in zip(points, points[1:]):
+            if t0 <= time_s <= t1:
+                out[name] = v0 if t1 == t0 else v0 + (v1 - v0) * (time_s - t0) / (t1 - t0)
+                break
+        else:
+            out[name] = points[-1][1]
+    return out
+
+
+def load_yaml(path: str | Path, **overrides: Any) -> RigConfig:
+    """Load a :class:`RigConfig` from a YAML file (ROS params-file layout or plain mapping).
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or parsed, or a value is refused.
+    """
+    import yaml  # local: PyYAML is only needed for files
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f'config={str(path)!r} cannot be read: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'config={str(path)!r} is not valid YAML: '
+                          f'{str(exc).splitlines()[0]}') from None
+    mapping = unwrap_ros_params(data, str(path))
+    mapping.update(overrides)
+    return RigConfig(mapping)
+
+
+def unwrap_ros_params(data: Any, source: str = 'config') -> dict[str, Any]:
+    """Return the parameter mapping of a ROS params-file document (or of a plain mapping)."""
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f'config={source!r} must hold a mapping of parameter names')
+    for value in data.values():
+        if isinstance(value, dict) and 'ros__parameters' in value:
+            params = value['ros__parameters'] or {}
+            return {k: v for k, v in params.items() if k not in NODE_ONLY_PARAMETERS}
+    return {k: v for k, v in data.items() if k not in NODE_ONLY_PARAMETERS}
+
+
+#: Names a params file may hold for the ROS nodes that are not model settings.
+NODE_ONLY_PARAMETERS = frozenset({
+    'use_sim_time', 'start_type_description_service', 'real_time_factor', 'block_rate',
+    'publish_clock', 'diagnostics_period',
+})

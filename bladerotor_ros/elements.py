@@ -1,0 +1,297 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Parts of the bladed-disk rotor and their assumed modes (paper Eqs. 1-9).
+
+Each part knows its own geometry and material and turns it into *mass points* (for the
+kinetic energy, Eqs. 1, 3, 4) or elastic stiffness integrals (Eqs. 2, 5); :mod:`.rotor`
+assembles them.  SI units throughout; angles in rad.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+__all__ = [
+    'pinned_modes', 'torsion_modes', 'cantilever_modes', 'CANTILEVER_ROOTS',
+    'ShaftElement', 'DiskElement', 'BladeElement',
+]
+
+#: beta_k * L of a clamped-free beam: roots of 1 + cos(x) cosh(x) = 0.
+CANTILEVER_ROOTS = (1.8751040687119611, 4.6940911329741746, 7.8547574382376126,
+                    10.995540734875467, 14.137168391046471)
+
+
+def pinned_modes(z: np.ndarray, count: int, length: float):
+    """Return the pinned-pinned shaft modes ``sin(n*pi*z/S)`` and derivatives (Eqs. 6-7).
+
+    Returns ``(U, dU, ddU)``, each of shape ``(count, len(z))``.
+    """
+    k = np.arange(1, count + 1)[:, None] * math.pi / length
+    arg = k * np.asarray(z, dtype=float)[None, :]
+    return np.sin(arg), k * np.cos(arg), -k * k * np.sin(arg)
+
+
+def torsion_modes(z: np.ndarray, count: int, length: float):
+    """Return fixed-free torsion modes ``sin((2m-1)*pi*z/(2S))`` and slopes (Eq. 8).
+
+    The drive end (z = 0) is held at the nominal speed by the motor; the far end is free.
+    Returns ``(Phi, dPhi)``, each of shape ``(count, len(z))``.
+    """
+    k = (2 * np.arange(1, count + 1)[:, None] - 1) * math.pi / (2.0 * length)
+    arg = k * np.asarray(z, dtype=float)[None, :]
+    return np.sin(arg), k * np.cos(arg)
+
+
+def cantilever_modes(x: np.ndarray, count: int, length: float):
+    """Return clamped-free beam modes, normalised to ``int phi^2 dx = L`` (Eq. 9).
+
+    Returns ``(V, dV, ddV)``, each of shape ``(count, len(x))``.
+    """
+    if count > len(CANTILEVER_ROOTS):
+        raise ValueError(f'blade_modes={count} must be <= {len(CANTILEVER_ROOTS)}')
+    x = np.asarray(x, dtype=float)[None, :]
+    beta = np.array(CANTILEVER_ROOTS[:count])[:, None] / length
+    bl = beta * length
+    sigma = (np.cosh(bl) + np.cos(bl)) / (np.sinh(bl) + np.sin(bl))
+    bx = beta * x
+    v = np.cosh(bx) - np.cos(bx) - sigma * (np.sinh(bx) - np.sin(bx))
+    dv = beta * (np.sinh(bx) + np.sin(bx) - sigma * (np.cosh(bx) - np.cos(bx)))
+    ddv = beta ** 2 * (np.cosh(bx) + np.cos(bx) - sigma * (np.sinh(bx) + np.sin(bx)))
+    return v, dv, ddv  # this normalisation has int_0^L v^2 dx = L exactly
+
+
+def _gauss(a: float, b: float, n: int):
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
+
+
+@dataclasses.dataclass(frozen=True)
+class ShaftElement:
+    """Solid circular Euler-Bernoulli shaft, pinned at both ends, torsion held at z = 0.
+
+    Parameters
+    ----------
+    length, radius : float
+        m.
+    youngs_modulus : float
+        Pa.
+    poisson_ratio : float
+    density : float
+        kg/m^3.
+    bending_modes, torsion_modes : int
+        Assumed modes per bending direction and in torsion.
+    """
+
+    length: float
+    radius: float
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+    bending_modes: int
+    torsion_modes: int
+    quadrature_points: int = 48
+
+    @property
+    def area(self) -> float:
+        """Cross-section area A_s (m^2)."""
+        return math.pi * self.radius ** 2
+
+    @property
+    def area_moment(self) -> float:
+        """Area moment I_sx = pi r^4 / 4 (m^4), Eq. 2."""
+        return math.pi * self.radius ** 4 / 4.0
+
+    @property
+    def polar_moment(self) -> float:
+        """Polar moment I_sp = pi r^4 / 2 (m^4), Eq. 1."""
+        return math.pi * self.radius ** 4 / 2.0
+
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / (2 (1 + nu)) (Pa)."""
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+    @property
+    def mass(self) -> float:
+        """Shaft mass (kg)."""
+        return self.density * self.area * self.length
+
+    def quadrature(self):
+        """Return Gauss points ``z`` (m) and weights (m) along the shaft."""
+        return _gauss(0.0, self.length, self.quadrature_points)
+
+    def bending_stiffness(self) -> np.ndarray:
+        """Return ``E I int U'' U''^T dz`` (N/m per generalised coordinate), Eq. 2."""
+        z, w = self.quadrature()
+        _, _, ddu = pinned_modes(z, self.bending_modes, self.length)
+        return self.youngs_modulus * self.area_moment * (ddu * w) @ ddu.T
+
+    def torsion_stiffness(self) -> np.ndarray:
+        """Return ``G I_p int Phi' Phi'^T dz`` (N m/rad), Eq. 2."""
+        z, w = self.quadrature()
+        _, dphi = torsion_modes(z, self.torsion_modes, self.length)
+        return self.shear_modulus * self.polar_moment * (dphi * w) @ dphi.T
+
+    def torsion_mass(self) -> np.ndarray:
+        """Return ``rho I_p int Phi Phi^T dz`` (kg m^2), the torsion part of Eq. 1."""
+        z, w = self.quadrature()
+        phi, _ = torsion_modes(z, self.torsion_modes, self.length)
+        return self.density * self.polar_moment * (phi * w) @ phi.T
+
+
+@dataclasses.dataclass(frozen=True)
+class DiskElement:
+    """Rigid annular disk at ``position`` on the shaft (Eq. 3).
+
+    Parameters
+    ----------
+    position : float
+        Axial position z_d (m) from the drive end.
+    inner_radius, outer_radius, thickness : float
+        r_1, r_2, h_d (m).
+    density : float
+        kg/m^3.
+    """
+
+    position: float
+    inner_radius: float
+    outer_radius: float
+    thickness: float
+    density: float
+
+    @property
+    def mass(self) -> float:
+        """Disk mass m_d (kg)."""
+        return (self.density * math.pi * (self.outer_radius ** 2 - self.inner_radius ** 2)
+                * self.thickness)
+
+    @property
+    def polar_inertia(self) -> float:
+        """I_p = m (r1^2 + r2^2) / 2 (kg m^2)."""
+        return 0.5 * self.mass * (self.inner_radius ** 2 + self.outer_radius ** 2)
+
+    @property
+    def diametral_inertia(self) -> float:
+        """I_d = m (3 (r1^2 + r2^2) + h^2) / 12 (kg m^2)."""
+        return self.mass * (3.0 * (self.inner_radius ** 2 + self.outer_radius ** 2)
+                            + self.thickness ** 2) / 12.0
+
+    def mass_points(self, radial: int = 8, angular: int = 32, axial: int = 2):
+        """Return points ``(n, 3)`` relative to the disk centre (m) and masses ``(n,)`` (kg).
+
+        Gauss-Legendre in r and z, uniform in angle: exact for the second moments.
+        """
+        r, wr = _gauss(self.inner_radius, self.outer_radius, radial)
+        zz, wz = _gauss(-0.5 * self.thickness, 0.5 * self.thickness, axial)
+        th = 2.0 * math.pi * np.arange(angular) / angular
+        R, TH, Z = np.meshgrid(r, th, zz, indexing='ij')
+        W = (wr * r)[:, None, None] * (2.0 * math.pi / angular) * wz[None, None, :]
+        pts = np.stack([R * np.cos(TH), R * np.sin(TH), Z], axis=-1).reshape(-1, 3)
+        return pts, (self.density * W * np.ones_like(R)).reshape(-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class BladeElement:
+    """Flexible blade ``n`` clamped to the disk rim at angle ``angle`` (Eqs. 4, 5, 9).
+
+    The blade bends in its weak direction ``d = cos(beta) e_t + sin(beta) e_z``: the
+    in-plane part ``v cos(beta)`` couples to torsion and lateral translation, the axial part
+    ``v sin(beta)`` to the disk swing.
+
+    Parameters
+    ----------
+    n : int
+        Blade index (0-based).
+    angle : float
+        Angular position on the disk (rad), ``2 pi n / N_d``.
+    root_radius, length, width, thickness : float
+        r_2, L, b, h (m).
+    setting_angle : float
+        beta (rad).
+    youngs_modulus, density : float
+        Pa, kg/m^3.
+    modes : int
+        Cantilever assumed modes.
+    stiffness_factor : float
+        Mistuning: the blade's E I is ``stiffness_factor * E I``.
+    """
+
+    n: int
+    angle: float
+    root_radius: float
+    length: float
+    width: float
+    thickness: float
+    setting_angle: float
+    youngs_modulus: float
+    density: float
+    modes: int
+    stiffness_factor: float = 1.0
+    quadrature_points: int = 24
+
+    @property
+    def area(self) -> float:
+        """A_b = b h (m^2)."""
+        return self.width * self.thickness
+
+    @property
+    def area_moment(self) -> float:
+        """I = b h^3 / 12 (m^4), weak-axis bending."""
+        return self.width * self.thickness ** 3 / 12.0
+
+    @property
+    def bending_rigidity(self) -> float:
+        """E I of this blade including mistuning (N m^2)."""
+        return self.stiffness_factor * self.youngs_modulus * self.area_moment
+
+    @property
+    def mass(self) -> float:
+        """Blade mass (kg)."""
+        return self.density * self.area * self.length
+
+    @property
+    def directions(self):
+        """Return unit vectors ``(e_r, e_t, d)`` in the rotating frame."""
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        e_r = np.array([c, s, 0.0])
+        e_t = np.array([-s, c, 0.0])
+        beta = self.setting_angle
+        return e_r, e_t, math.cos(beta) * e_t + math.sin(beta) * np.array([0.0, 0.0, 1.0])
+
+    def quadrature(self):
+        """Return span positions ``l`` (m) and weights (m)."""
+        return _gauss(0.0, self.length, self.quadrature_points)
+
+    def elastic_stiffness(self) -> np.ndarray:
+        """Return ``E I int V'' V''^T dl`` (Eq. 5, first term)."""
+        l, w = self.quadrature()
+        _, _, ddv = cantilever_modes(l, self.modes, self.length)
+        return self.bending_rigidity * (ddv * w) @ ddv.T
+
+    def foreshortening(self) -> np.ndarray:
+        """Return ``S(l) = int_0^l V' V'^T ds`` at each quadrature point, shape (m, k, k).
+
+        The radial shortening of the bent blade is ``-v^T S(l) v / 2``; in the centrifugal
+        field it yields the stiffening of Eq. 5.
+        """
+        l, _ = self.quadrature()
+        out = np.empty((len(l), self.modes, self.modes))
+        for i, li in enumerate(l):
+            s, ws = _gauss(0.0, li, self.quadrature_points)
+            _, dv, _ = cantilever_modes(s, self.modes, self.length)
+            out[i] = (dv * ws) @ dv.T
+        return out

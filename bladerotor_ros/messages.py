@@ -1,0 +1,344 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Topic contract of the rig and numpy <-> message helpers (standard message types only).
+
+The rig publishes its sensor channels in blocks of ``n`` samples as
+``std_msgs/Float64MultiArray`` with this layout (see ``doc/topics.md``)::
+
+    layout.dim[0] = MultiArrayDimension(label='sample', size=n, stride=n * c)
+    layout.dim[1] = MultiArrayDimension(label='x[m],y[m]', size=c, stride=c)
+    layout.data_offset = 3
+    data = [start_index, t0_s, sample_period_s,            # block header (padding)
+            s[0, 0], ..., s[0, c-1], s[1, 0], ...]         # samples, row-major (n, c)
+
+``start_index`` is the running index of the first sample (an integer carried exactly by
+float64 up to 2**53), ``t0_s = start_index / fs_hz`` the simulated time of the first sample (s)
+and ``sample_period_s = 1 / fs_hz``.
+
+This module imports message types only (no rclpy at import time), so that the monitor, the
+recorder and their tests share one definition of topic names, channels and layout.  The QoS
+profiles are built by :func:`sensor_qos` and :func:`ground_truth_qos`, which import
+``rclpy.qos`` when called.
+"""
+
+from __future__ import annotations
+
+from array import array
+import dataclasses
+import json
+import math
+from typing import Any, Mapping, Sequence
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+__all__ = [
+    'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CLOCK_TOPIC', 'DIAGNOSTICS_TOPIC',
+    'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'LATERAL', 'RESET_SERVICE',
+    'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream', 'TORSION', 'block_to_msg',
+    'channel_label', 'ground_truth_qos', 'msg_to_block', 'msg_to_truth', 'parse_channel_label',
+    'sensor_qos', 'truth_to_msg',
+]
+
+#: Values stored in front of the samples (``layout.data_offset`` of them).
+BLOCK_HEADER_FIELDS = ('start_index', 't0_s', 'sample_period_s')
+BLOCK_HEADER_LENGTH = len(BLOCK_HEADER_FIELDS)
+#: Largest sample index that float64 carries exactly.
+MAX_EXACT_INDEX = 2 ** 53
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorStream:
+    """One block topic: its (relative) name and the channels it carries, with units."""
+
+    name: str
+    topic: str
+    channels: tuple[str, ...]
+    units: tuple[str, ...]
+    description: str = ''
+
+    @property
+    def label(self) -> str:
+        """Return the channel label of ``layout.dim[1]``, e.g. ``'x[m],y[m]'``."""
+        return channel_label(self.channels, self.units)
+
+
+#: Shaft lateral displacement at the probe plane, fixed frame (m).
+LATERAL = SensorStream('lateral', 'sensors/lateral', ('x', 'y'), ('m', 'm'),
+                       'Shaft lateral displacement x, y at the probe plane, fixed frame')
+#: Torsional vibration of the disk relative to the nominal rotation (rad, rad/s).
+TORSION = SensorStream('torsion', 'sensors/torsion', ('torsion_angle', 'torsion_rate'),
+                       ('rad', 'rad/s'),
+                       'Torsional vibration angle and rate of the disk relative to the '
+                       'nominal rotation')
+#: Keyphasor: nominal shaft angle in [0, 2*pi) (the once-per-rev pulse is where it wraps)
+#: and nominal shaft speed.
+KEYPHASOR = SensorStream('keyphasor', 'sensors/keyphasor', ('shaft_angle', 'speed'),
+                         ('rad', 'rad/s'),
+                         'Keyphasor: shaft angle wrapped to [0, 2*pi) (once-per-rev pulse where '
+                         'it wraps) and shaft speed')
+#: Every block topic the rig publishes, in this order, every block.
+SENSOR_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION, KEYPHASOR)
+
+#: Rig's true state, for scoring diagnosis software (monitors must not need it).
+GROUND_TRUTH_TOPIC = 'ground_truth/state'
+GROUND_TRUTH_STATUS_NAME = 'rig ground truth'
+CLOCK_TOPIC = '/clock'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+#: std_srvs/Trigger of the rig node (private name: /<ns>/rig/reset).
+RESET_SERVICE = '~/reset'
+
+#: History depth of the sensor topics (best effort, volatile); subscribers may keep more.
+SENSOR_QOS_DEPTH = 10
+
+
+def sensor_qos(depth: int = SENSOR_QOS_DEPTH) -> Any:
+    """Return the QoS of the block topics: ``qos_profile_sensor_data`` with ``depth``.
+
+    Best effort, volatile, keep last ``depth``.  A subscriber must be best effort (a
+    reliable subscription does not match); it may keep a deeper history than the rig.
+    """
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+    qos = QoSProfile(**{'history': qos_profile_sensor_data.history,
+                        'reliability': qos_profile_sensor_data.reliability,
+                        'durability': qos_profile_sensor_data.durability,
+                        'depth': depth})
+    return qos
+
+
+def ground_truth_qos() -> Any:
+    """Return the QoS of the ground-truth topic: reliable, transient local (latched), depth 1."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def channel_label(channels: Sequence[str], units: Sequence[str]) -> str:
+    """Return ``'name[unit],name[unit]'`` for ``layout.dim[1].label``."""
+    if len(channels) != len(units):
+        raise ValueError(f'channels={tuple(channels)!r} and units={tuple(units)!r} must have '
+                         'the same length')
+    for name in channels:
+        if not name or any(ch in name for ch in ',[]'):
+            raise ValueError(f'channel name {name!r} must be non-empty and contain none of ,[]')
+    return ','.join(f'{name}[{unit}]' for name, unit in zip(channels, units))
+
+
+def parse_channel_label(label: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Return ``(names, units)`` parsed from a ``'name[unit],...'`` label.
+
+    Raises
+    ------
+    ValueError
+        If an entry is not of the form ``name[unit]``.
+    """
+    names, units = [], []
+    for entry in label.split(','):
+        entry = entry.strip()
+        if not entry.endswith(']') or '[' not in entry:
+            raise ValueError(f'channel label {label!r}: entry {entry!r} must look like '
+                             '"name[unit]"')
+        name, unit = entry[:-1].split('[', 1)
+        names.append(name)
+        units.append(unit)
+    return tuple(names), tuple(units)
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorBlockView:
+    """A decoded block message; ``samples`` is a read-only view into the message buffer."""
+
+    start_index: int
+    t0_s: float
+    sample_period_s: float
+    channels: tuple[str, ...]
+    units: tuple[str, ...]
+    samples: np.ndarray  # (n, c) float64
+
+    @property
+    def sample_count(self) -> int:
+        """Return the number of samples n in the block."""
+        return self.samples.shape[0]
+
+    @property
+    def next_index(self) -> int:
+        """Return the running index the next contiguous block starts at."""
+        return self.start_index + self.samples.shape[0]
+
+    @property
+    def fs_hz(self) -> float:
+        """Return the sample rate 1 / sample_period_s (Hz)."""
+        return 1.0 / self.sample_period_s
+
+    def times(self) -> np.ndarray:
+        """Return the sample times (s), ``(start_index + i) * sample_period_s``."""
+        index = self.start_index + np.arange(self.samples.shape[0], dtype=np.float64)
+        return index * self.sample_period_s
+
+    def channel(self, name: str) -> np.ndarray:
+        """Return one channel as a (strided, read-only) view, e.g. ``view.channel('x')``."""
+        try:
+            return self.samples[:, self.channels.index(name)]
+        except ValueError:
+            raise KeyError(f'channel {name!r} not in {self.channels!r}') from None
+
+
+def block_to_msg(samples: np.ndarray, start_index: int, sample_period_s: float,
+                 label: str, t0_s: float | None = None,
+                 msg: Float64MultiArray | None = None) -> Float64MultiArray:
+    """Return a block message holding ``samples`` (n, c) with the block header in front.
+
+    The data field is filled through one ``array('d')`` buffer (a memcpy, a few
+    microseconds for 4000 values) instead of a per-element conversion.
+
+    Parameters
+    ----------
+    samples : np.ndarray, shape (n, c)
+        Sample values, row ``i`` = sample ``start_index + i``; any float dtype and strides.
+    start_index : int
+        Running index of the first sample, 0 <= start_index < 2**53.
+    sample_period_s : float
+        Sample period (s), > 0.
+    label : str
+        Channel label ``'name[unit],...'`` with c entries (see :func:`channel_label`).
+    t0_s : float, optional
+        Time of the first sample (s); default ``start_index * sample_period_s``.  The rig
+        passes the simulator's ``start_index / fs_hz``.
+    msg : Float64MultiArray, optional
+        Message to fill (a new one by default).
+
+    Returns
+    -------
+    Float64MultiArray
+
+    Raises
+    ------
+    ValueError
+        If ``samples`` is not 2-D, the label does not have c entries, or the index or
+        period is out of range.
+    """
+    samples = np.asarray(samples)
+    if samples.ndim != 2:
+        raise ValueError(f'samples.shape={samples.shape!r} must be 2-D (sample, channel)')
+    n, c = samples.shape
+    names, _ = parse_channel_label(label)
+    if len(names) != c:
+        raise ValueError(f'label={label!r} names {len(names)} channels, samples has {c}')
+    start_index = int(start_index)
+    if not 0 <= start_index < MAX_EXACT_INDEX:
+        raise ValueError(f'start_index={start_index} is out of range: allowed 0 <= '
+                         'start_index < 2**53')
+    if not (math.isfinite(sample_period_s) and sample_period_s > 0):
+        raise ValueError(f'sample_period_s={sample_period_s!r} must be finite and > 0 (s)')
+    offset = BLOCK_HEADER_LENGTH
+    buffer = array('d', bytes(8 * (offset + n * c)))
+    view = np.frombuffer(buffer, dtype=np.float64)
+    view[0] = start_index
+    view[1] = start_index * sample_period_s if t0_s is None else t0_s
+    view[2] = sample_period_s
+    view[offset:].reshape(n, c)[...] = samples
+    if msg is None:
+        msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='sample', size=n, stride=n * c),
+                      MultiArrayDimension(label=label, size=c, stride=c)]
+    msg.layout.data_offset = offset
+    msg.data = buffer
+    return msg
+
+
+def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
+    """Return the decoded block of a message from :func:`block_to_msg` (no copy of the data).
+
+    Raises
+    ------
+    ValueError
+        If the layout is not ``[sample, channels]`` with a header of at least 3 values,
+        or the data length does not match it.
+    """
+    dims = msg.layout.dim
+    if len(dims) != 2:
+        raise ValueError(f'layout.dim has {len(dims)} entries, a sensor block has 2 '
+                         '(sample, channels)')
+    n, c = int(dims[0].size), int(dims[1].size)
+    offset = int(msg.layout.data_offset)
+    if offset < BLOCK_HEADER_LENGTH:
+        raise ValueError(f'layout.data_offset={offset} must be >= {BLOCK_HEADER_LENGTH} '
+                         f'(header {BLOCK_HEADER_FIELDS})')
+    data = msg.data
+    values = (np.frombuffer(data, dtype=np.float64) if isinstance(data, array)
+              else np.asarray(data, dtype=np.float64))
+    if values.size != offset + n * c:
+        raise ValueError(f'len(data)={values.size} does not match layout: data_offset + '
+                         f'n * c = {offset} + {n} * {c}')
+    names, units = parse_channel_label(dims[1].label)
+    if len(names) != c:
+        raise ValueError(f'layout.dim[1].label={dims[1].label!r} names {len(names)} '
+                         f'channels, size is {c}')
+    samples = values[offset:].reshape(n, c)
+    samples.flags.writeable = False
+    return SensorBlockView(start_index=int(values[0]), t0_s=float(values[1]),
+                           sample_period_s=float(values[2]), channels=names, units=units,
+                           samples=samples)
+
+
+def truth_to_msg(truth: Mapping[str, Any], stamp: Any = None,
+                 hardware_id: str = '') -> DiagnosticArray:
+    """Return the ground-truth message: one DiagnosticStatus whose values are JSON texts.
+
+    Parameters
+    ----------
+    truth : mapping
+        Ground-truth values (numbers, bools, strings, lists); each becomes a
+        ``KeyValue(key, json.dumps(value))``.
+    stamp : builtin_interfaces/Time, optional
+        Header stamp (the rig uses the simulated time).
+    hardware_id : str
+        Identifies the rig (its fully qualified node name).
+    """
+    msg = DiagnosticArray()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    status = DiagnosticStatus(level=DiagnosticStatus.OK, name=GROUND_TRUTH_STATUS_NAME,
+                              message='true state of the virtual rig', hardware_id=hardware_id)
+    status.values = [KeyValue(key=str(k), value=json.dumps(_plain(v))) for k, v in truth.items()]
+    msg.status = [status]
+    return msg
+
+
+def msg_to_truth(msg: DiagnosticArray) -> dict[str, Any]:
+    """Return the ground-truth values of a message from :func:`truth_to_msg`.
+
+    Raises
+    ------
+    ValueError
+        If the message holds no ground-truth status.
+    """
+    for status in msg.status:
+        if status.name == GROUND_TRUTH_STATUS_NAME:
+            return {kv.key: json.loads(kv.value) for kv in status.values}
+    raise ValueError(f'message holds no status named {GROUND_TRUTH_STATUS_NAME!r}')
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,236 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""ROS parameters from :class:`~bladerotor_ros.config.ParameterSpec` tables (generic node glue).
+
+* :func:`descriptor_for` builds a ``ParameterDescriptor`` (description ending with the unit,
+  allowed range as text and as ``floating_point_range``/``integer_range``).
+* :class:`SpecParameters` declares one ROS parameter per spec, reads the values once into a
+  validated object (a ``RigConfig`` for the rig), and routes every later set-request through
+  the same validator: a refused change returns ``SetParametersResult(successful=False,
+  reason=<the ConfigError text>)`` and the node keeps its old values.
+* :func:`run_node` is the ``main`` body shared by the nodes: ``rclpy.init`` as a context,
+  spin, clean exit on SIGINT/SIGTERM, exit status 2 with one line for a refused start-up
+  configuration.
+
+rclpy checks a descriptor's numeric range before any callback, so for a plain out-of-range
+number the reason is rclpy's (``Parameter crack_depth_ratio out of range Min: 0.0, Max: 0.9,
+value: 1.2``); wrong types, integer values for float settings, list entries, relations between
+settings and the scenario syntax are refused with the ConfigError text.
+"""
+
+from __future__ import annotations
+
+from array import array
+import sys
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import rclpy
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+
+from ..config import ConfigError, ParameterSpec, PARAMETERS, RigConfig
+
+__all__ = ['SpecParameters', 'config_from_values', 'descriptor_for', 'normalise_value',
+           'run_node', 'split_values']
+
+
+def descriptor_for(spec: ParameterSpec, enforce_range: bool = True) -> ParameterDescriptor:
+    """Return the ROS ParameterDescriptor of one spec.
+
+    Float settings use ``dynamic_typing`` so that ``ros2 param set /rig speed_rpm 3000`` (an
+    integer on the command line) and ``speed_rpm: 3000`` in YAML are accepted and converted
+    by the validator; a list setting accepts a single integer the same way.
+
+    Parameters
+    ----------
+    spec : ParameterSpec
+    enforce_range : bool
+        Put the range into ``floating_point_range``/``integer_range`` (enforced by rclpy and
+        shown by ``ros2 param describe``); it is always in ``additional_constraints``.
+    """
+    unit = spec.unit if spec.unit else '-'
+    description = f'{spec.description} ({unit})'
+    if spec.structural:
+        description += '; structural: a change rebuilds the model'
+    descriptor = ParameterDescriptor(name=spec.name, description=description,
+                                     additional_constraints=spec.describe_range())
+    if spec.kind is float:
+        descriptor.type = ParameterType.PARAMETER_DOUBLE
+        descriptor.dynamic_typing = True
+        if enforce_range and spec.minimum is not None and spec.maximum is not None:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+    elif spec.kind is int:
+        descriptor.type = ParameterType.PARAMETER_INTEGER
+        if enforce_range and spec.minimum is not None and spec.maximum is not None:
+            descriptor.integer_range = [IntegerRange(
+                from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)]
+    elif spec.kind is bool:
+        descriptor.type = ParameterType.PARAMETER_BOOL
+    elif spec.kind is str:
+        descriptor.type = ParameterType.PARAMETER_STRING
+    elif spec.kind is list:
+        descriptor.type = ParameterType.PARAMETER_INTEGER_ARRAY
+        descriptor.dynamic_typing = True
+    return descriptor
+
+
+def normalise_value(value: Any) -> Any:
+    """Return a parameter value as plain Python (``array('q')`` and tuples become lists)."""
+    if isinstance(value, (array, tuple)):
+        return list(value)
+    return value
+
+
+def split_values(values: Mapping[str, Any],
+                 model_names: Iterable[str] = tuple(p.name for p in PARAMETERS)
+                 ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return ``(model_values, other_values)`` split by name."""
+    model_names = set(model_names)
+    model = {k: v for k, v in values.items() if k in model_names}
+    other = {k: v for k, v in values.items() if k not in model_names}
+    return model, other
+
+
+def config_from_values(values: Mapping[str, Any]) -> RigConfig:
+    """Return the RigConfig of the model settings in ``values`` (others are ignored)."""
+    model, _ = split_values(values)
+    return RigConfig.from_mapping(model)
+
+
+class SpecParameters:
+    """Declare ROS parameters from specs and validate every change with one function.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    specs : sequence of ParameterSpec
+        One ROS parameter each; ``spec.validate`` converts each value.
+    validate : callable, optional
+        ``validate(values) -> state`` for the complete set of converted values (a dict
+        name -> value); raises ConfigError to refuse.  Default: return the dict.
+    apply : callable, optional
+        ``apply(old_state, new_state, changed_names)`` called from the set-request once
+        ``validate`` accepted it; may raise ConfigError to refuse (it must then leave the
+        old state in force).  Runs in the on-set callback so that a refusal reaches the
+        caller as ``SetParametersResult.reason``.
+    enforce_range : bool
+        See :func:`descriptor_for`.
+
+    Raises
+    ------
+    ConfigError
+        If the declared values (defaults and parameter overrides, e.g. a params file) are
+        refused; from rclpy: InvalidParameterValueException (range) and
+        InvalidParameterTypeException.
+    """
+
+    def __init__(self, node: Node, specs: Sequence[ParameterSpec],
+                 validate: Callable[[dict[str, Any]], Any] | None = None,
+                 apply: Callable[[Any, Any, frozenset[str]], None] | None = None,
+                 enforce_range: bool = True) -> None:
+        self._node = node
+        self._specs = {spec.name: spec for spec in specs}
+        self._validate = validate if validate is not None else dict
+        self._apply = apply
+        declared = node.declare_parameters('', [
+            (spec.name, _declared_default(spec), descriptor_for(spec, enforce_range))
+            for spec in specs])
+        self._values = self._convert({p.name: p.value for p in declared})
+        self._state = self._validate(dict(self._values))
+        node.add_on_set_parameters_callback(self._on_set_parameters_callback)
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """Return the current converted values (a copy)."""
+        return dict(self._values)
+
+    @property
+    def state(self) -> Any:
+        """Return what ``validate`` made of the current values (e.g. a RigConfig)."""
+        return self._state
+
+    def _convert(self, raw: Mapping[str, Any]) -> dict[str, Any]:
+        return {name: self._specs[name].validate(normalise_value(value))
+                for name, value in raw.items()}
+
+    def _on_set_parameters_callback(self, parameters: list[Parameter]) -> SetParametersResult:
+        raw = {p.name: p.value for p in parameters if p.name in self._specs}
+        if not raw:
+            return SetParametersResult(successful=True)
+        for p in parameters:
+            if p.name in raw and p.type_ == Parameter.Type.NOT_SET:
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} cannot be undeclared')
+        try:
+            changes = self._convert(raw)
+            candidate = dict(self._values)
+            candidate.update(changes)
+            state = self._validate(candidate)
+            changed = frozenset(k for k, v in changes.items() if self._values[k] != v)
+            if self._apply is not None and changed:
+                self._apply(self._state, state, changed)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._values, self._state = candidate, state
+        return SetParametersResult(successful=True)
+
+
+def _declared_default(spec: ParameterSpec) -> Any:
+    if spec.kind is list:
+        return list(spec.default)
+    return spec.default
+
+
+def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Create and spin a node; return the process exit status.
+
+    SIGINT and SIGTERM (rclpy's signal handlers shut the context down) end the node
+    cleanly with status 0.  A refused configuration at start-up is logged as one line and
+    returns 2.  The node's ``shutdown()`` method, if any, is called before it is destroyed.
+    """
+    context = rclpy.init(args=args)  # an InitContextManager on Jazzy and newer, None on Humble
+    node = None
+    status = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, InvalidParameterValueException, InvalidParameterTypeException,
+            ParameterException) as exc:
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f'[ERROR] refused configuration: {text}', file=sys.stderr, flush=True)
+        status = 2
+    finally:
+        try:
+            if node is not None:
+                stop = getattr(node, 'shutdown', None)
+                if callable(stop):
+                    stop()
+                node.destroy_node()
+        except KeyboardInterrupt:  # a second Ctrl-C while stopping: finish quietly
+            pass
+        finally:
+            if context is not None and hasattr(context, '__exit__'):
+                context.__exit__(None, None, None)
+            else:
+                rclpy.try_shutdown()
+    return status

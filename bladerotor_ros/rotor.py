@@ -1,0 +1,284 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Assembly of the bladed-disk rotor's equations of motion (paper Eqs. 1-12).
+
+The equations are written in the frame that rotates with the nominal shaft angle
+``theta = integral(Omega dt)``.  With isotropic (pinned) supports every coefficient is then
+constant at constant speed (doc/model.md derives this)::
+
+    M q'' + (C + Omega G) q' + (K_e + Omega^2 K_c + Omega C_s J) q = f(t)      (Eq. 12)
+
+* ``M``, ``G``, ``K_c`` come from the kinetic energy of mass points of the shaft, the rigid
+  disk and the blades, ``T = 1/2 sum m |p' + Omega z x p|^2`` (Eqs. 1, 3, 4), with each
+  point's position expanded to second order in the coordinates ``q``: first order for the
+  mass and Coriolis terms, second order (rigid rotation of the disk, foreshortening of the
+  bent blade) for the centrifugal terms.  Blade foreshortening gives Eq. 5's centrifugal
+  stiffening; the in-plane part of the blade motion gets spin softening; the disk swing gets
+  ``(I_p - I_d) Omega^2``.
+* ``K_e``: shaft bending and torsion (Eq. 2), blade bending (Eq. 5, first term).
+* ``C``: modal damping ``zeta`` at rest.  Its lateral part ``C_s`` is stationary (support and
+  air damping act in the fixed frame), so in the rotating frame it also yields the
+  circulatory term ``Omega C_s J``; the rest (blades, torsion) rotates with the rotor.
+
+Coordinates ``q``: shaft bending in the rotating x (``shaft_modes``), the same in y, torsion
+(``torsion_modes``), then ``blade_modes`` per blade.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import scipy.linalg
+
+from .config import RigConfig
+from .elements import (BladeElement, DiskElement, ShaftElement, cantilever_modes,
+                       pinned_modes, torsion_modes)
+
+__all__ = ['Rotor', 'Matrices']
+
+_JZ = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # z x (.)
+_PLANE = np.diag([1.0, 1.0, 0.0])                                         # Jz^T Jz
+
+
+def _skew(p: np.ndarray) -> np.ndarray:
+    """Return S with ``S @ v = p x v`` for each row of ``p`` (shape (n, 3, 3))."""
+    p = np.atleast_2d(p)
+    s = np.zeros((len(p), 3, 3))
+    s[:, 0, 1], s[:, 0, 2] = -p[:, 2], p[:, 1]
+    s[:, 1, 0], s[:, 1, 2] = p[:, 2], -p[:, 0]
+    s[:, 2, 0], s[:, 2, 1] = -p[:, 1], p[:, 0]
+    return s
+
+
+@dataclasses.dataclass(frozen=True)
+class Matrices:
+    """Mass, damping and stiffness of Eq. 12 at one speed (rotating frame)."""
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+
+
+class Rotor:
+    """Shaft, rigid disk and flexible blades assembled into Eq. 12.
+
+    Parameters
+    ----------
+    shaft : ShaftElement
+    disk : DiskElement
+    blades : sequence of BladeElement
+    damping_ratio : float
+        Modal damping ratio zeta of every mode at rest.
+    probe_position : float
+        Axial position of the x/y displacement probes (m).
+    """
+
+    def __init__(self, shaft: ShaftElement, disk: DiskElement, blades, damping_ratio: float,
+                 probe_position: float) -> None:
+        self.shaft, self.disk, self.blades = shaft, disk, tuple(blades)
+        self.damping_ratio = float(damping_ratio)
+        self.probe_position = float(probe_position)
+        ns, nt, nb = shaft.bending_modes, shaft.torsion_modes, self.blades[0].modes
+        self.lat_x = slice(0, ns)
+        self.lat_y = slice(ns, 2 * ns)
+        self.tors = slice(2 * ns, 2 * ns + nt)
+        self.blade_slices = tuple(slice(2 * ns + nt + i * nb, 2 * ns + nt + (i + 1) * nb)
+                                  for i in range(len(self.blades)))
+        self.n_dof = 2 * ns + nt + nb * len(self.blades)
+        self._assemble()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_config(cls, cfg: RigConfig) -> 'Rotor':
+        """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed)."""
+        shaft = ShaftElement(cfg.shaft_length, cfg.shaft_radius, cfg.youngs_modulus,
+                             cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes)
+        disk = DiskElement(cfg.disk_position, cfg.disk_inner_radius, cfg.disk_outer_radius,
+                           cfg.disk_thickness, cfg.density)
+        factors = mistuning_factors(cfg.blade_count, cfg.mistuning, cfg.seed)
+        blades = [BladeElement(i, 2.0 * math.pi * i / cfg.blade_count, cfg.disk_outer_radius,
+                               cfg.blade_length, cfg.blade_width, cfg.blade_thickness,
+                               cfg.blade_setting_angle, cfg.youngs_modulus, cfg.density,
+                               cfg.blade_modes, float(factors[i]))
+                  for i in range(cfg.blade_count)]
+        return cls(shaft, disk, blades, cfg.damping_ratio, cfg.probe_position)
+
+    def _disk_kinematics(self):
+        """Return ``T_c`` (centre translation) and ``T_r`` (rotation vector), each (3, n)."""
+        zd = np.array([self.disk.position])
+        u, du, _ = pinned_modes(zd, self.shaft.bending_modes, self.shaft.length)
+        phi, _ = torsion_modes(zd, self.shaft.torsion_modes, self.shaft.length)
+        t_c = np.zeros((3, self.n_dof))
+        t_c[0, self.lat_x] = u[:, 0]
+        t_c[1, self.lat_y] = u[:, 0]
+        t_r = np.zeros((3, self.n_dof))       # disk normal tilts to (x', y', 1):
+        t_r[0, self.lat_y] = -du[:, 0]        # rotation about x = -dy/dz
+        t_r[1, self.lat_x] = du[:, 0]         # rotation about y = +dx/dz
+        t_r[2, self.tors] = phi[:, 0]         # torsion angle at the disk
+        return t_c, t_r
+
+    def _assemble(self) -> None:
+        n = self.n_dof
+        t_c, t_r = self._disk_kinematics()
+        masses, p1s, q2s = [], [], []
+
+        # shaft: translating mass points on the axis (Eq. 1, bending part)
+        z, wz = self.shaft.quadrature()
+        u, _, _ = pinned_modes(z, self.shaft.bending_modes, self.shaft.length)
+        p1 = np.zeros((len(z), 3, n))
+        p1[:, 0, self.lat_x] = u.T
+        p1[:, 1, self.lat_y] = u.T
+        masses.append(self.shaft.density * self.shaft.area * wz)
+        p1s.append(p1)
+        q2s.append(np.zeros((len(z), n, n)))
+
+        # rigid disk (Eq. 3): p = c + p0 + Theta x p0 + Theta x (Theta x p0) / 2
+        pts, m_pts = self.disk.mass_points()
+        p1s.append(t_c[None] - _skew(pts) @ t_r[None])
+        masses.append(m_pts)
+        q2s.append(_rigid_second_order(pts, t_r))
+
+        # blades (Eqs. 4, 5, 9): p = c + R(Theta) (r e_r + v d - e_r v'^T S v / 2)
+        self.aero_shapes = []
+        for blade, sl in zip(self.blades, self.blade_slices):
+            e_r, _, d = blade.directions
+            l, wl = blade.quadrature()
+            v, _, _ = cantilever_modes(l, blade.modes, blade.length)
+            r = blade.root_radius + l
+            p0 = r[:, None] * e_r[None, :]
+            p1 = t_c[None] - _skew(p0) @ t_r[None]
+            p1[:, :, sl] += d[None, :, None] * v.T[:, None, :]
+            q2 = _rigid_second_order(p0, t_r)
+            # p0 . (Theta x v d) = v Theta . (d x p0)
+            dxp = np.cross(d[None, :], p0)                           # (m, 3)
+            a = np.einsum('mi,in->mn', dxp, t_r)                     # (m, n)
+            b = np.zeros((len(l), n))
+            b[:, sl] = v.T
+            cross = np.einsum('mi,mj->mij', a, b)
+            q2 += 0.5 * (cross + cross.transpose(0, 2, 1))
+            q2[:, sl, sl] -= 0.5 * r[:, None, None] * blade.foreshortening()
+            m_b = blade.density * blade.area * wl
+            masses.append(m_b)
+            p1s.append(p1)
+            q2s.append(q2)
+            # generalised force of a unit load per span along d (virtual work)
+            self.aero_shapes.append(np.einsum('m,mij,i->j', wl, p1, d))
+        self.aero_shapes = np.array(self.aero_shapes)                # (N_d, n)
+
+        m = np.concatenate(masses)
+        p1 = np.concatenate(p1s)
+        q2 = np.concatenate(q2s)
+        self.M = np.einsum('p,pin,pim->nm', m, p1, p1)
+        self.M[self.tors, self.tors] += self.shaft.torsion_mass()
+        jp = np.einsum('ij,pjm->pim', _JZ, p1)
+        g_half = np.einsum('p,pin,pim->nm', m, p1, jp)
+        self.G = g_half - g_half.T                                   # Coriolis, per rad/s
+        self.Kc = -(np.einsum('p,pin,ij,pjm->nm', m, p1, _PLANE, p1)
+                    + 2.0 * np.einsum('p,pnm->nm', m, q2))           # per (rad/s)^2
+        self.Kc = 0.5 * (self.Kc + self.Kc.T)
+        self.Ke = np.zeros((n, n))
+        kb = self.shaft.bending_stiffness()
+        self.Ke[self.lat_x, self.lat_x] = kb
+        self.Ke[self.lat_y, self.lat_y] = kb
+        self.Ke[self.tors, self.tors] = self.shaft.torsion_stiffness()
+        for blade, sl in zip(self.blades, self.blade_slices):
+            self.Ke[sl, sl] = blade.elastic_stiffness()
+        self.M = 0.5 * (self.M + self.M.T)
+        self.unbalance_shape = t_c[0] * self.disk.mass               # per m e Omega^2 / m_d
+        self._assemble_damping()
+        self._assemble_outputs()
+
+    def _assemble_damping(self) -> None:
+        """Modal damping at rest, split into stationary lateral and rotating parts."""
+        w2, modes = scipy.linalg.eigh(self.Ke, self.M)
+        omega = np.sqrt(np.maximum(w2, 0.0))
+        mphi = self.M @ modes
+        c = mphi @ np.diag(2.0 * self.damping_ratio * omega) @ mphi.T
+        lat = np.zeros(self.n_dof, dtype=bool)
+        lat[self.lat_x] = lat[self.lat_y] = True
+        self.C_stationary = np.where(np.outer(lat, lat), c, 0.0)
+        self.C_rotating = c - self.C_stationary
+        self.J = np.zeros((self.n_dof, self.n_dof))   # (x, y) -> (-y, x) per shaft mode
+        ix = np.arange(self.n_dof)[self.lat_x]
+        iy = np.arange(self.n_dof)[self.lat_y]
+        self.J[ix, iy] = -1.0
+        self.J[iy, ix] = 1.0
+
+    def _assemble_outputs(self) -> None:
+        """Rows mapping q to probe displacement, disk torsion, blade tips and curvatures."""
+        zp = np.array([self.probe_position])
+        u, _, _ = pinned_modes(zp, self.shaft.bending_modes, self.shaft.length)
+        phi, _ = torsion_modes(np.array([self.disk.position]), self.shaft.torsion_modes,
+                               self.shaft.length)
+        n = self.n_dof
+        self.probe_rows = np.zeros((2, n))
+        self.probe_rows[0, self.lat_x] = u[:, 0]
+        self.probe_rows[1, self.lat_y] = u[:, 0]
+        self.torsion_row = np.zeros(n)
+        self.torsion_row[self.tors] = phi[:, 0]
+        self.disk_rows = np.zeros((2, n))
+        pu, _, _ = pinned_modes(np.array([self.disk.position]), self.shaft.bending_modes,
+                                self.shaft.length)
+        self.disk_rows[0, self.lat_x] = pu[:, 0]
+        self.disk_rows[1, self.lat_y] = pu[:, 0]
+        self.tip_rows = np.zeros((len(self.blades), n))
+        for i, (blade, sl) in enumerate(zip(self.blades, self.blade_slices)):
+            v, _, _ = cantilever_modes(np.array([blade.length]), blade.modes, blade.length)
+            self.tip_rows[i, sl] = v[:, 0]
+
+    # ------------------------------------------------------------------ use
+    def curvature_row(self, blade_index: int, span_position: float) -> np.ndarray:
+        """Return the row ``V''(l_c)`` that maps q to the curvature (1/m) of one blade."""
+        blade, sl = self.blades[blade_index], self.blade_slices[blade_index]
+        _, _, ddv = cantilever_modes(np.array([span_position]), blade.modes, blade.length)
+        row = np.zeros(self.n_dof)
+        row[sl] = ddv[:, 0]
+        return row
+
+    def matrices(self, omega_rad_s: float) -> Matrices:
+        """Return M, C and K of Eq. 12 at speed ``omega_rad_s`` (rotating frame)."""
+        w = float(omega_rad_s)
+        c = self.C_stationary + self.C_rotating + w * self.G
+        k = self.Ke + w * w * self.Kc + w * self.C_stationary @ self.J
+        return Matrices(self.M, c, k)
+
+    def state_matrix(self, omega_rad_s: float, extra_stiffness: np.ndarray | None = None):
+        """Return the first-order system matrix ``A`` and ``M^-1`` at one speed."""
+        mat = self.matrices(omega_rad_s)
+        k = mat.K if extra_stiffness is None else mat.K + extra_stiffness
+        m_inv = np.linalg.inv(mat.M)
+        n = self.n_dof
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:, :n] = -m_inv @ k
+        a[n:, n:] = -m_inv @ mat.C
+        return a, m_inv
+
+
+def _rigid_second_order(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
+    """Quadratic form of ``p0_xy . (Theta x (Theta x p0)) / 2`` for each point, (m, n, n)."""
+    p_xy = pts * np.array([1.0, 1.0, 0.0])
+    outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
+    dot = np.einsum('mi,mi->m', pts, p_xy)
+    inner = outer - dot[:, None, None] * np.eye(3)[None]
+    return 0.5 * np.einsum('in,mij,jk->mnk', t_r, inner, t_r)
+
+
+def mistuning_factors(blade_count: int, mistuning: float, seed: int) -> np.ndarray:
+    """Return per-blade stiffness factors ``1 + delta_i``, ``delta_i ~ N(0, mistuning)``."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
+    delta = rng.standard_normal(blade_count) * mistuning
+    return np.clip(1.0 + delta, 0.2, None)

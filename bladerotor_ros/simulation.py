@@ -1,0 +1,539 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Time stepping of the rotor: the stateful stepper behind the rig node and the CLI.
+
+Method (doc/model.md): in the rotating frame Eq. 12 is linear and time-invariant at a given
+speed, and the loads (Eq. 13, unbalance) are Fourier series in the rotor angle.  So
+
+* the response of the healthy rotor is computed exactly, harmonic by harmonic
+  (``X_k = (i k N_s Omega - A)^-1 B F_k``), for any sample time;
+* what deviates from it (start-up and parameter-change transients, the crack) is carried in
+  the modal coordinates ``z`` of ``A``, each advanced exactly by ``exp(lambda h)`` per sample;
+* the breathing crack enters as the rank-one force ``(E I)^2 xi(kappa)^3 / k_c * kappa V''``
+  (Eqs. 14-15) on that linear system, integrated with second-order exponential
+  Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample.
+
+Speed, crack, eccentricity, load and noise changes take effect at the next sample: the
+physical state is kept and re-expressed on the new system.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from typing import Callable
+
+import numpy as np
+
+from .config import ConfigError, RigConfig, scenario_values
+from .excitation import AeroLoad
+from .faults import BreathingCrack
+from .rotor import Rotor
+
+try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
+    from numba import njit
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):
+        """Stand-in decorator: run the kernel as plain Python (same results, slower)."""
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+__all__ = ['CHANNELS', 'CHANNEL_UNITS', 'SensorBlock', 'RigSimulator', 'SimulationError',
+           'simulate']
+
+CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
+CHANNEL_UNITS = ('m', 'm', 'rad', 'rad/s', 'rad', 'rad/s')
+#: Scheduled settings (``scenario``) are evaluated on this grid.
+SCENARIO_TICK_S = 0.01
+TWO_PI = 2.0 * math.pi
+
+
+class SimulationError(RuntimeError):
+    """The state of the model became non-finite (diverging or invalid model)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorBlock:
+    """Consecutive sensor samples, one row per sample, columns :data:`CHANNELS`."""
+
+    start_index: int
+    sample_rate: float
+    data: np.ndarray
+
+    @property
+    def t0(self) -> float:
+        """Time of the first sample (s)."""
+        return self.start_index / self.sample_rate
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times (s)."""
+        return (self.start_index + np.arange(len(self.data))) / self.sample_rate
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    x = property(lambda self: self.data[:, 0], doc='Probe displacement x, fixed frame (m).')
+    y = property(lambda self: self.data[:, 1], doc='Probe displacement y, fixed frame (m).')
+    torsion_angle = property(lambda self: self.data[:, 2], doc='Disk torsion angle (rad).')
+    torsion_rate = property(lambda self: self.data[:, 3], doc='Disk torsion rate (rad/s).')
+    shaft_angle = property(lambda self: self.data[:, 4], doc='Shaft angle in [0, 2 pi) (rad).')
+    speed = property(lambda self: self.data[:, 5], doc='Shaft speed (rad/s).')
+
+
+def _phi_functions(lam: np.ndarray, h: float):
+    """Return ``exp(lam h)``, ``phi1 = (e^{lam h} - 1)/lam``, ``phi2 = (e - 1 - lam h)/(lam^2 h)``."""
+    x = lam * h
+    e = np.exp(x)
+    small = np.abs(x) < 1e-4
+    xs = np.where(small, 1.0, x)
+    phi1 = np.where(small, h * (1 + x / 2 + x * x / 6), np.expm1(xs) / xs * h)
+    phi2 = np.where(small, h * (0.5 + x / 6 + x * x / 24), (np.expm1(xs) - xs) / (xs * xs) * h)
+    return e, phi1, phi2
+
+
+class _Segment:
+    """Everything that is constant while the parameters are: one LTI system and its loads."""
+
+    def __init__(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
+        self.omega = cfg.omega
+        n = rotor.n_dof
+        cracks = [BreathingCrack(b, cfg.crack_depth_ratio, cfg.crack_position)
+                  for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
+        a, m_inv = rotor.state_matrix(self.omega)
+        lam, vec = np.linalg.eig(a)
+        self.lam, self.vec = lam, vec
+        self.vec_inv = np.linalg.inv(vec)
+        self.e, phi1, phi2 = _phi_functions(lam, h)
+        # output rows on the state [q, q']: probe x, y (rotating), disk torsion, its rate
+        c_out = np.zeros((4, 2 * n))
+        c_out[0:2, :n] = rotor.probe_rows
+        c_out[2, :n] = rotor.torsion_row
+        c_out[3, n:] = rotor.torsion_row
+        self.c_out_modal = c_out @ vec
+        # loads: phasors of the generalised force, harmonic k of k*N_s*theta
+        aero = AeroLoad(cfg.vane_count, cfg.aero_mean_load if cfg.aero_enabled else 0.0,
+                        cfg.aero_pulse_width, cfg.aero_harmonics)
+        blade_angles = np.array([b.angle for b in rotor.blades])
+        forces = aero.complex_amplitudes(blade_angles, rotor.aero_shapes)     # (K+1, n)
+        forces[0] += cfg.eccentricity * self.omega ** 2 * rotor.unbalance_shape
+        self.vane_count = cfg.vane_count
+        self.orders = np.arange(forces.shape[0]) * cfg.vane_count             # rotating frame
+        b_f = np.zeros((forces.shape[0], 2 * n), dtype=complex)
+        b_f[:, n:] = forces @ m_inv.T
+        modal_f = b_f @ self.vec_inv.T                                        # (K+1, 2n)
+        resolvent = 1.0 / (1j * self.orders[:, None] * self.omega - lam[None, :])
+        self.modal_particular = modal_f * resolvent                           # (K+1, 2n)
+        # the breathing crack(s): feedback on the linear system through the curvature
+        self.cracks = cracks
+        nc = len(cracks)
+        self.c_kappa_modal = np.zeros((nc, 2 * n), dtype=complex)
+        self.w1 = np.zeros((2 * n, nc), dtype=complex)
+        self.w2 = np.zeros((2 * n, nc), dtype=complex)
+        self.kc_inv = np.zeros(nc)
+        self.gain = np.zeros(nc)
+        self.sigma_d = np.zeros(nc)
+        self.e_mod = np.zeros(nc)
+        self.top = np.zeros(nc)
+        self.tip = np.zeros(nc)
+        for j, crack in enumerate(cracks):
+            blade = rotor.blades[crack.blade]
+            row = rotor.curvature_row(crack.blade, crack.position * blade.length)
+            ei = blade.bending_rigidity
+            kc = crack.open_stiffness(ei, blade.thickness, cfg.poisson_ratio)
+            _check_open_crack(rotor, crack, row, ei ** 2 / kc, cfg)
+            c_state = np.concatenate([row, np.zeros(n)])
+            self.c_kappa_modal[j] = c_state @ vec
+            b_u = np.concatenate([np.zeros(n), m_inv @ (ei ** 2 * row)])
+            w = self.vec_inv @ b_u
+            self.w1[:, j], self.w2[:, j] = w * phi1, w * phi2
+            self.kc_inv[j] = 1.0 / kc
+            self.sigma_d[j] = crack.centrifugal_stress(self.omega, blade.density,
+                                                       blade.root_radius, blade.length)
+            self.e_mod[j] = blade.stiffness_factor * blade.youngs_modulus
+            self.top[j] = 0.5 * blade.thickness
+            self.tip[j] = 0.5 * blade.thickness - crack.depth_ratio * blade.thickness
+        # phasors of the sampled rows (sensor outputs, then crack curvatures) per harmonic
+        self.row_phasors = np.vstack([self.c_out_modal, self.c_kappa_modal]) @ \
+            self.modal_particular.T                                           # (4+nc, K+1)
+
+    def particular_state(self, theta: float) -> np.ndarray:
+        """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
+        ph = np.exp(1j * self.orders * theta)
+        return np.real(self.vec @ (ph @ self.modal_particular))
+
+
+    def particular_rows(self, theta: np.ndarray) -> np.ndarray:
+        """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N)."""
+        return np.real(self.row_phasors @ _harmonic_phasors(self.vane_count, theta,
+                                                            len(self.orders)))
+
+
+def _harmonic_phasors(vane_count: int, theta: np.ndarray, count: int) -> np.ndarray:
+    """Return ``exp(1j k N_s theta)`` for ``k = 0 .. count-1``, shape (count, N).
+
+    Powers of one exponential: several times faster than ``count`` complex exponentials.
+    """
+    base = np.exp(1j * vane_count * np.asarray(theta))
+    ph = np.empty((count, base.size), dtype=complex)
+    ph[0] = 1.0
+    for k in range(1, count):
+        np.multiply(ph[k - 1], base, out=ph[k])
+    return ph
+
+
+def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop: float,
+                      cfg: RigConfig) -> None:
+    sl = rotor.blade_slices[crack.blade]
+    k_open = rotor.Ke[sl, sl] - drop * np.outer(row[sl], row[sl])
+    if np.linalg.eigvalsh(k_open).min() <= 0.05 * np.linalg.eigvalsh(rotor.Ke[sl, sl]).min():
+        raise ConfigError(
+            f'crack_depth_ratio={cfg.crack_depth_ratio!r} is out of range for '
+            f'crack_position={cfg.crack_position!r}: the open crack would take more than 95 % '
+            'of the blade stiffness (Eq. 14 is a small-compliance model); use a shallower or '
+            'more outboard crack')
+
+
+@njit(cache=True)
+def _crack_kernel(z, u_prev, e, w1, w2, c_kappa, kappa_p, c_out, y_p, kc_inv, sigma_d,
+                  e_mod, top, tip, out, open_sum):  # pragma: no cover - compiled
+    """Advance the modal state over ``len(out)`` samples with the breathing crack feedback."""
+    n_states = z.shape[0]
+    nc = kc_inv.shape[0]
+    n_out = c_out.shape[0]
+    u = np.zeros(nc)
+    for t in range(out.shape[0]):
+        for j in range(nc):
+            acc = 0.0
+            for s in range(n_states):
+                acc += (c_kappa[j, s] * z[s]).real
+            kappa = kappa_p[j, t] + acc
+            depth = top[j] - tip[j]
+            ek = e_mod[j] * kappa
+            if ek > 0.0:
+                open_len = min(max(sigma_d[j] / ek - tip[j], 0.0), depth)
+            elif ek < 0.0:
+                open_len = min(max(top[j] - max(sigma_d[j] / ek, tip[j]), 0.0), depth)
+            else:
+                open_len = depth if sigma_d[j] > 0.0 else 0.0
+            xi = open_len / depth
+            open_sum[j] += xi
+            u[j] = xi * xi * xi * kc_inv[j] * kappa
+        for r in range(n_out):
+            acc = 0.0
+            for s in range(n_states):
+                acc += (c_out[r, s] * z[s]).real
+            out[t, r] = y_p[r, t] + acc
+        for s in range(n_states):
+            zs = e[s] * z[s]
+            for j in range(nc):
+                zs += w1[s, j] * u[j] + w2[s, j] * (u[j] - u_prev[j])
+            z[s] = zs
+        for j in range(nc):
+            u_prev[j] = u[j]
+
+
+class RigSimulator:
+    """Stateful stepper: ``step(n)`` returns the next ``n`` sensor samples.
+
+    Starts at ``t = 0`` on the periodic steady state of the healthy rotor.  Deterministic for a
+    given config and seed, and the sample stream does not depend on how it is cut into
+    blocks.  See CONTRACT in doc/model.md for the channels.
+
+    Parameters
+    ----------
+    config : RigConfig
+
+    Examples
+    --------
+    >>> from bladerotor_ros.config import RigConfig
+    >>> sim = RigSimulator(RigConfig({'vane_count': 7, 'blade_count': 5}))
+    >>> block = sim.step(100)
+    >>> block.data.shape, block.start_index, sim.sample_index
+    ((100, 6), 0, 100)
+    """
+
+    def __init__(self, config: RigConfig) -> None:
+        self._base = config
+        self._build(config)
+        self.reset()
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def config(self) -> RigConfig:
+        """The configuration given (without the scenario's scheduled values)."""
+        return self._base
+
+    @property
+    def effective_config(self) -> RigConfig:
+        """The configuration in force now (scenario values applied)."""
+        return self._effective
+
+    @property
+    def sample_index(self) -> int:
+        """Index of the next sample to be produced."""
+        return self._index
+
+    @property
+    def time(self) -> float:
+        """Time of the next sample (s)."""
+        return self._index / self._fs
+
+    @property
+    def rotor(self) -> Rotor:
+        """The assembled rotor model."""
+        return self._rotor
+
+    def reset(self) -> None:
+        """Go back to ``t = 0`` (same seed, same stream)."""
+        self._index = 0
+        self._theta0, self._seg_index0 = 0.0, 0
+        self._noise_rng = np.random.default_rng(np.random.SeedSequence([self._base.seed, 2]))
+        self._effective = self._scheduled(self._base, 0.0)
+        self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
+        n_states = 2 * self._rotor.n_dof
+        self._z = np.zeros(n_states, dtype=complex)
+        self._u_prev = np.zeros(len(self._segment.cracks))
+        self._open_fraction = np.ones(len(self._segment.cracks))
+
+    def apply(self, config: RigConfig) -> None:
+        """Take a new configuration into use at the next sample.
+
+        Non-structural changes keep the physical state; a structural change rebuilds the
+        model and restarts it on its periodic steady state (time goes on).
+        """
+        structural = config.structural_change(self._base)
+        self._base = config
+        effective = self._scheduled(config, self.time)
+        if structural:
+            self._build(config)
+            self._effective = effective
+            self._start_segment_at(self._index, self._theta_at(self._index))
+            self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
+            self._z = np.zeros(2 * self._rotor.n_dof, dtype=complex)
+            self._u_prev = np.zeros(len(self._segment.cracks))
+            self._open_fraction = np.ones(len(self._segment.cracks))
+        else:
+            self._switch(effective)
+
+    def step(self, n: int) -> SensorBlock:
+        """Return the next ``n`` samples as a :class:`SensorBlock`.
+
+        Raises
+        ------
+        SimulationError
+            If the state becomes non-finite.
+        """
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f'n={n!r} must be an integer >= 0')
+        n = int(n)
+        start = self._index
+        out = np.empty((n, len(CHANNELS)))
+        noise = self._noise_rng.standard_normal((n, 4))
+        done = 0
+        open_sum = np.zeros(len(self._segment.cracks))
+        while done < n:
+            next_tick = (self._index // self._tick + 1) * self._tick
+            count = min(n - done, next_tick - self._index)
+            open_sum = self._run(out[done:done + count], open_sum)
+            std = self._effective.noise_std
+            if std > 0:
+                out[done:done + count, :4] += std * noise[done:done + count]
+            done += count
+            self._index += count
+            if self._index % self._tick == 0:
+                self._on_tick()
+        if n and len(open_sum) == len(self._segment.cracks) and len(open_sum):
+            self._open_fraction = open_sum / n
+        if not (np.all(np.isfinite(out)) and np.all(np.isfinite(self._z))):
+            raise SimulationError(
+                f'the model state became non-finite between t={start / self._fs:.6f} s and '
+                f't={self._index / self._fs:.6f} s; check the parameters '
+                f'(speed_rpm={self._effective.speed_rpm!r}, '
+                f'crack_depth_ratio={self._effective.crack_depth_ratio!r})')
+        return SensorBlock(start, self._fs, out)
+
+    def truth(self) -> dict:
+        """Return the rig's true state now (for scoring diagnosis software)."""
+        cfg = self._effective
+        cracked = cfg.crack_depth_ratio > 0
+        return {
+            'time': self.time, 'speed_rpm': cfg.speed_rpm, 'crack_present': cracked,
+            'crack_depth_ratio': cfg.crack_depth_ratio,
+            'crack_blades': list(cfg.crack_blades) if cracked else [],
+            'crack_position': cfg.crack_position, 'eccentricity': cfg.eccentricity,
+            'mistuning': cfg.mistuning, 'seed': cfg.seed, 'vane_count': cfg.vane_count,
+            'blade_count': cfg.blade_count, 'noise_std': cfg.noise_std,
+            'crack_open_fraction': float(np.mean(self._open_fraction)) if cracked else 0.0,
+        }
+
+    def snapshot(self) -> dict:
+        """Return the current physical state for a 3D view (fixed frame, SI)."""
+        theta = self._theta_at(self._index)
+        seg = self._segment
+        q = self._physical_state()[:self._rotor.n_dof]
+        cx, cy = self._rotor.disk_rows @ q
+        c, s = math.cos(theta), math.sin(theta)
+        return {
+            'blade_tip_deflection': self._rotor.tip_rows @ q,
+            'disk_center': np.array([c * cx - s * cy, s * cx + c * cy]),
+            'shaft_angle': theta % TWO_PI,
+            'torsion_angle': float(self._rotor.torsion_row @ q),
+            'cracked_blades': list(self._effective.crack_blades)
+            if self._effective.crack_depth_ratio > 0 else [],
+            'blade_angles': (theta + np.array([b.angle for b in self._rotor.blades])) % TWO_PI,
+        }
+
+    # ------------------------------------------------------------------ internals
+    def _build(self, config: RigConfig) -> None:
+        self._rotor = Rotor.from_config(config)
+        self._fs = config.sample_rate
+        self._frames = config.scenario_keyframes
+        # grid of sample indices where the scenario is evaluated (or, without one, where the
+        # angle origin is re-wrapped once a second)
+        tick_s = SCENARIO_TICK_S if self._frames else 1.0
+        self._tick = max(1, int(round(tick_s * self._fs)))
+
+    def _scheduled(self, config: RigConfig, time_s: float) -> RigConfig:
+        if not self._frames:
+            return config
+        return config.replace(**scenario_values(self._frames, time_s))
+
+    def _theta_at(self, index: int) -> float:
+        return self._theta0 + self._segment.omega * (index - self._seg_index0) / self._fs
+
+    def _start_segment_at(self, index: int, theta: float) -> None:
+        self._theta0, self._seg_index0 = theta % TWO_PI, index
+
+    def _physical_state(self) -> np.ndarray:
+        theta = self._theta_at(self._index)
+        seg = self._segment
+        return seg.particular_state(theta) + np.real(seg.vec @ self._z)
+
+    def _switch(self, effective: RigConfig) -> None:
+        """Re-express the current physical state on the system of ``effective``."""
+        x = self._physical_state()
+        theta = self._theta_at(self._index)
+        self._start_segment_at(self._index, theta)
+        seg = _Segment(self._rotor, effective, 1.0 / self._fs)
+        self._z = seg.vec_inv @ (x - seg.particular_state(theta))
+        if len(seg.cracks) != len(self._u_prev):
+            self._u_prev = np.zeros(len(seg.cracks))
+            self._open_fraction = np.ones(len(seg.cracks))
+        self._segment, self._effective = seg, effective
+
+    def _on_tick(self) -> None:
+        """Scenario grid point: apply scheduled values, else re-wrap the angle origin.
+
+        Both happen at fixed sample indices, so the stream stays independent of block cuts.
+        """
+        effective = self._scheduled(self._base, self.time)
+        if effective != self._effective:
+            self._switch(effective)
+        else:
+            self._start_segment_at(self._index, self._theta_at(self._index))
+
+    def _run(self, out: np.ndarray, open_sum: np.ndarray) -> np.ndarray:
+        """Fill ``out`` (count, 6) from the current segment, advancing the state."""
+        seg = self._segment
+        count = len(out)
+        idx = np.arange(self._index, self._index + count)
+        theta = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+        rows = seg.particular_rows(theta)
+        y_p = rows[:4]
+        rot = np.empty((count, 4))
+        if seg.cracks:
+            kappa_p = rows[4:]
+            if len(open_sum) != len(seg.cracks):
+                open_sum = np.zeros(len(seg.cracks))
+            if len(self._u_prev) != len(seg.cracks):
+                self._u_prev = np.zeros(len(seg.cracks))
+            _crack_kernel(self._z, self._u_prev, seg.e, seg.w1, seg.w2, seg.c_kappa_modal,
+                          np.ascontiguousarray(kappa_p), seg.c_out_modal,
+                          np.ascontiguousarray(y_p), seg.kc_inv, seg.sigma_d, seg.e_mod,
+                          seg.top, seg.tip, rot, open_sum)
+        elif np.any(self._z):
+            powers = seg.e[:, None] ** np.arange(count)[None, :]
+            rot[:] = (y_p + np.real(seg.c_out_modal @ (self._z[:, None] * powers))).T
+            self._z = self._z * seg.e ** count
+            self._z[np.abs(self._z) < 1e-300] = 0.0
+        else:
+            rot[:] = y_p.T
+        # rotating frame (xi, eta) -> fixed frame (x, y)
+        c, s = np.cos(theta), np.sin(theta)
+        out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
+        out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
+        out[:, 2:4] = rot[:, 2:4]
+        out[:, 4] = np.mod(theta, TWO_PI)
+        out[:, 5] = seg.omega
+        return open_sum
+
+
+def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
+             progress: Callable[[float], None] | None = None, block_s: float = 1.0) -> dict:
+    """Run the rig offline and return its channels as arrays.
+
+    Parameters
+    ----------
+    config : RigConfig
+    duration_s : float
+        Length of the returned record (s), > 0.
+    settle_s : float, optional
+        Simulated first and discarded (s), >= 0, so that transients have decayed.
+    progress : callable, optional
+        Called with the fraction done after each block.
+    block_s : float, optional
+        Internal block length (s); the result does not depend on it.
+
+    Returns
+    -------
+    dict
+        ``t`` (s, starting at ``settle_s``), ``x``, ``y`` (m), ``torsion`` (rad),
+        ``torsion_rate`` (rad/s), ``shaft_angle`` (rad), ``speed`` (rad/s), ``fs`` (Hz).
+    """
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise ValueError(f'duration_s={duration_s!r} must be > 0 (s)')
+    if not (settle_s >= 0 and math.isfinite(settle_s)):
+        raise ValueError(f'settle_s={settle_s!r} must be >= 0 (s)')
+    sim = RigSimulator(config)
+    fs = config.sample_rate
+    n_settle = int(round(settle_s * fs))
+    n_total = n_settle + int(round(duration_s * fs))
+    block = max(1, int(round(block_s * fs)))
+    chunks = []
+    while sim.sample_index < n_total:
+        b = sim.step(min(block, n_total - sim.sample_index))
+        keep = max(0, n_settle - b.start_index)
+        if keep < len(b):
+            chunks.append(b.data[keep:])
+        if progress is not None:
+            progress(sim.sample_index / n_total)
+    data = np.concatenate(chunks)
+    t = (n_settle + np.arange(len(data))) / fs
+    return {'t': t, 'x': data[:, 0], 'y': data[:, 1], 'torsion': data[:, 2],
+            'torsion_rate': data[:, 3], 'shaft_angle': data[:, 4], 'speed': data[:, 5],
+            'fs': fs}
+
+
+def stderr_progress(label: str = 'simulate') -> Callable[[float], None]:
+    """Return a progress callback that prints a percentage line on stderr."""
+    def report(fraction: float) -> None:
+        print(f'\r{label}: {100.0 * fraction:5.1f} %', end='' if fraction < 1 else '\n',
+              file=sys.stderr, flush=True)
+    return report

@@ -1,0 +1,47 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""ament_python package setup; also installs with plain pip (ROS wheels: requirements-ros.txt)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'bladerotor_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.py')),
+    ],
+    package_data={package_name: ['data/*.yaml']},
+    include_package_data=True,
+    # rclpy and the message packages come from the ROS install (colcon) or from
+    # requirements-ros.txt (PyPI wheels); they are deliberately not listed here so that a
+    # plain `pip install .` never pulls PyPI ROS wheels over a system ROS.
+    install_requires=['numpy>=1.24', 'scipy>=1.11', 'PyYAML>=6'],
+    extras_require={
+        'fast': ['numba>=0.59'],
+        'record': ['rerun-sdk==0.41.*'],
+        'plot': ['matplotlib>=3.7'],
+        'test': ['pytest>=7'],
+    },
+    zip_safe=True,
+    maintainer='bladerotor_ros developers',
+    maintainer_email='dev@bladerotor.invalid',
+    description='Virtual bladed-disk rotor test rig (ROS 2): rig, monitor, recordings.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'bladerotor = bladerotor_ros.cli:main',
+            'rig_node = bladerotor_ros.nodes.rig:main',
+            'monitor_node = bladerotor_ros.nodes.monitor:main',
+            'recorder_node = bladerotor_ros.nodes.recorder:main',
+        ],
+    },
+)
