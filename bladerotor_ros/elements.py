@@ -45,15 +45,25 @@ def pinned_modes(z: np.ndarray, count: int, length: float):
     return np.sin(arg), k * np.cos(arg), -k * k * np.sin(arg)
 
 
-def torsion_modes(z: np.ndarray, count: int, length: float):
-    """Return fixed-free torsion modes ``sin((2m-1)*pi*z/(2S))`` and slopes (Eq. 8).
+def torsion_modes(z: np.ndarray, count: int, length: float, disk_position: float):
+    """Return the assumed torsion modes of the shaft and their slopes (Eq. 8).
 
     The drive end (z = 0) is held at the nominal speed by the motor; the far end is free.
+    The first function is the static twist under a torque at the disk,
+    ``min(z, z_d) / z_d``, so that the first torsion mode is exact to within the disk's
+    rigidity; the others are the fixed-free shaft's own ``sin((2m-1) pi z / (2S))``.
     Returns ``(Phi, dPhi)``, each of shape ``(count, len(z))``.
     """
-    k = (2 * np.arange(1, count + 1)[:, None] - 1) * math.pi / (2.0 * length)
-    arg = k * np.asarray(z, dtype=float)[None, :]
-    return np.sin(arg), k * np.cos(arg)
+    z = np.asarray(z, dtype=float)
+    phi = np.empty((count, z.size))
+    dphi = np.empty((count, z.size))
+    phi[0] = np.minimum(z, disk_position) / disk_position
+    dphi[0] = np.where(z < disk_position, 1.0 / disk_position, 0.0)
+    if count > 1:
+        k = (2 * np.arange(1, count)[:, None] - 1) * math.pi / (2.0 * length)
+        phi[1:] = np.sin(k * z[None, :])
+        dphi[1:] = k * np.cos(k * z[None, :])
+    return phi, dphi
 
 
 def cantilever_modes(x: np.ndarray, count: int, length: float):
@@ -103,6 +113,7 @@ class ShaftElement:
     density: float
     bending_modes: int
     torsion_modes: int
+    disk_position: float
     quadrature_points: int = 48
 
     @property
@@ -131,8 +142,14 @@ class ShaftElement:
         return self.density * self.area * self.length
 
     def quadrature(self):
-        """Return Gauss points ``z`` (m) and weights (m) along the shaft."""
-        return _gauss(0.0, self.length, self.quadrature_points)
+        """Return Gauss points ``z`` (m) and weights (m) along the shaft.
+
+        The interval is split at the disk, where the torsion slope jumps.
+        """
+        n = self.quadrature_points // 2
+        z1, w1 = _gauss(0.0, self.disk_position, n)
+        z2, w2 = _gauss(self.disk_position, self.length, n)
+        return np.concatenate([z1, z2]), np.concatenate([w1, w2])
 
     def bending_stiffness(self) -> np.ndarray:
         """Return ``E I int U'' U''^T dz`` (N/m per generalised coordinate), Eq. 2."""
@@ -143,13 +160,13 @@ class ShaftElement:
     def torsion_stiffness(self) -> np.ndarray:
         """Return ``G I_p int Phi' Phi'^T dz`` (N m/rad), Eq. 2."""
         z, w = self.quadrature()
-        _, dphi = torsion_modes(z, self.torsion_modes, self.length)
+        _, dphi = torsion_modes(z, self.torsion_modes, self.length, self.disk_position)
         return self.shear_modulus * self.polar_moment * (dphi * w) @ dphi.T
 
     def torsion_mass(self) -> np.ndarray:
         """Return ``rho I_p int Phi Phi^T dz`` (kg m^2), the torsion part of Eq. 1."""
         z, w = self.quadrature()
-        phi, _ = torsion_modes(z, self.torsion_modes, self.length)
+        phi, _ = torsion_modes(z, self.torsion_modes, self.length, self.disk_position)
         return self.density * self.polar_moment * (phi * w) @ phi.T
 
 

@@ -105,7 +105,8 @@ class Rotor:
     def from_config(cls, cfg: RigConfig) -> 'Rotor':
         """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed)."""
         shaft = ShaftElement(cfg.shaft_length, cfg.shaft_radius, cfg.youngs_modulus,
-                             cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes)
+                             cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes,
+                             cfg.disk_position)
         disk = DiskElement(cfg.disk_position, cfg.disk_inner_radius, cfg.disk_outer_radius,
                            cfg.disk_thickness, cfg.density)
         factors = mistuning_factors(cfg.blade_count, cfg.mistuning, cfg.seed)
@@ -120,7 +121,8 @@ class Rotor:
         """Return ``T_c`` (centre translation) and ``T_r`` (rotation vector), each (3, n)."""
         zd = np.array([self.disk.position])
         u, du, _ = pinned_modes(zd, self.shaft.bending_modes, self.shaft.length)
-        phi, _ = torsion_modes(zd, self.shaft.torsion_modes, self.shaft.length)
+        phi, _ = torsion_modes(zd, self.shaft.torsion_modes, self.shaft.length,
+                              self.disk.position)
         t_c = np.zeros((3, self.n_dof))
         t_c[0, self.lat_x] = u[:, 0]
         t_c[1, self.lat_y] = u[:, 0]
@@ -222,7 +224,7 @@ class Rotor:
         zp = np.array([self.probe_position])
         u, _, _ = pinned_modes(zp, self.shaft.bending_modes, self.shaft.length)
         phi, _ = torsion_modes(np.array([self.disk.position]), self.shaft.torsion_modes,
-                               self.shaft.length)
+                               self.shaft.length, self.disk.position)
         n = self.n_dof
         self.probe_rows = np.zeros((2, n))
         self.probe_rows[0, self.lat_x] = u[:, 0]

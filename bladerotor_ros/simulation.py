@@ -61,6 +61,9 @@ CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
 CHANNEL_UNITS = ('m', 'm', 'rad', 'rad/s', 'rad', 'rad/s')
 #: Scheduled settings (``scenario``) are evaluated on this grid.
 SCENARIO_TICK_S = 0.01
+#: Sub-steps per sample of the crack integration (doc/model.md: halving the step then
+#: changes the crack lines by < 0.5 %, test_convergence).
+CRACK_SUBSTEPS = 1
 TWO_PI = 2.0 * math.pi
 
 
@@ -120,7 +123,8 @@ class _Segment:
         lam, vec = np.linalg.eig(a)
         self.lam, self.vec = lam, vec
         self.vec_inv = np.linalg.inv(vec)
-        self.e, phi1, phi2 = _phi_functions(lam, h)
+        self.e = np.exp(lam * h)                     # one sample, exact (no crack)
+        self.e_sub, phi1, phi2 = _phi_functions(lam, h / CRACK_SUBSTEPS)
         # output rows on the state [q, q']: probe x, y (rotating), disk torsion, its rate
         c_out = np.zeros((4, 2 * n))
         c_out[0:2, :n] = rotor.probe_rows
@@ -144,8 +148,8 @@ class _Segment:
         self.cracks = cracks
         nc = len(cracks)
         self.c_kappa_modal = np.zeros((nc, 2 * n), dtype=complex)
-        self.w1 = np.zeros((2 * n, nc), dtype=complex)
-        self.w2 = np.zeros((2 * n, nc), dtype=complex)
+        self.w_a = np.zeros((2 * n, nc), dtype=complex)
+        self.w_b = np.zeros((2 * n, nc), dtype=complex)
         self.kc_inv = np.zeros(nc)
         self.gain = np.zeros(nc)
         self.sigma_d = np.zeros(nc)
@@ -162,13 +166,15 @@ class _Segment:
             self.c_kappa_modal[j] = c_state @ vec
             b_u = np.concatenate([np.zeros(n), m_inv @ (ei ** 2 * row)])
             w = self.vec_inv @ b_u
-            self.w1[:, j], self.w2[:, j] = w * phi1, w * phi2
+            # linear interpolation of the crack force over a sub-step, u_n -> u_{n+1}
+            self.w_a[:, j], self.w_b[:, j] = w * (phi1 - phi2), w * phi2
             self.kc_inv[j] = 1.0 / kc
             self.sigma_d[j] = crack.centrifugal_stress(self.omega, blade.density,
                                                        blade.root_radius, blade.length)
             self.e_mod[j] = blade.stiffness_factor * blade.youngs_modulus
             self.top[j] = 0.5 * blade.thickness
             self.tip[j] = 0.5 * blade.thickness - crack.depth_ratio * blade.thickness
+        self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
         # phasors of the sampled rows (sensor outputs, then crack curvatures) per harmonic
         self.row_phasors = np.vstack([self.c_out_modal, self.c_kappa_modal]) @ \
             self.modal_particular.T                                           # (4+nc, K+1)
@@ -181,8 +187,9 @@ class _Segment:
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N)."""
-        return np.real(self.row_phasors @ _harmonic_phasors(self.vane_count, theta,
-                                                            len(self.orders)))
+        ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
+        # two real products: much faster than one complex one here
+        return self.row_phasors.real @ ph.real - self.row_phasors.imag @ ph.imag
 
 
 def _harmonic_phasors(vane_count: int, theta: np.ndarray, count: int) -> np.ndarray:
@@ -211,42 +218,85 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
 
 
 @njit(cache=True)
-def _crack_kernel(z, u_prev, e, w1, w2, c_kappa, kappa_p, c_out, y_p, kc_inv, sigma_d,
-                  e_mod, top, tip, out, open_sum):  # pragma: no cover - compiled
-    """Advance the modal state over ``len(out)`` samples with the breathing crack feedback."""
+def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
+    """Return the crack force factor ``xi^3 kappa / k_c`` and the open fraction ``xi``."""
+    depth = top - tip
+    ek = e_mod * kappa
+    if ek > 0.0:
+        open_len = min(max(sigma_d / ek - tip, 0.0), depth)
+    elif ek < 0.0:
+        open_len = min(max(top - max(sigma_d / ek, tip), 0.0), depth)
+    else:
+        open_len = depth if sigma_d > 0.0 else 0.0
+    xi = open_len / depth
+    return xi * xi * xi * kc_inv * kappa, xi
+
+
+@njit(cache=True)
+def _crack_kernel(z, u, u_valid, e, w_a, w_b, beta, c_kappa, kappa_p, c_out, y_p, kc_inv,
+                  sigma_d, e_mod, top, tip, substeps, out, open_sum):  # pragma: no cover
+    """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
+
+    Exponential integrator with the crack force interpolated linearly over each sub-step
+    (implicit in the end value, solved by fixed-point iteration on the curvature).
+    """
     n_states = z.shape[0]
     nc = kc_inv.shape[0]
     n_out = c_out.shape[0]
-    u = np.zeros(nc)
-    for t in range(out.shape[0]):
+    if not u_valid:
         for j in range(nc):
             acc = 0.0
             for s in range(n_states):
                 acc += (c_kappa[j, s] * z[s]).real
-            kappa = kappa_p[j, t] + acc
-            depth = top[j] - tip[j]
-            ek = e_mod[j] * kappa
-            if ek > 0.0:
-                open_len = min(max(sigma_d[j] / ek - tip[j], 0.0), depth)
-            elif ek < 0.0:
-                open_len = min(max(top[j] - max(sigma_d[j] / ek, tip[j]), 0.0), depth)
-            else:
-                open_len = depth if sigma_d[j] > 0.0 else 0.0
-            xi = open_len / depth
-            open_sum[j] += xi
-            u[j] = xi * xi * xi * kc_inv[j] * kappa
+            u[j], xi = _crack_force(kappa_p[j, 0] + acc, kc_inv[j], sigma_d[j], e_mod[j],
+                                    top[j], tip[j])
+    z_pred = np.empty_like(z)
+    alpha = np.zeros(nc)
+    u_new = np.zeros(nc)
+    u_try = np.zeros(nc)
+    xi_new = np.zeros(nc)
+    for t in range(out.shape[0]):
         for r in range(n_out):
             acc = 0.0
             for s in range(n_states):
                 acc += (c_out[r, s] * z[s]).real
             out[t, r] = y_p[r, t] + acc
-        for s in range(n_states):
-            zs = e[s] * z[s]
+        for sub in range(substeps):
+            i = t * substeps + sub
+            for s in range(n_states):
+                zs = e[s] * z[s]
+                for j in range(nc):
+                    zs += w_a[s, j] * u[j]
+                z_pred[s] = zs
             for j in range(nc):
-                zs += w1[s, j] * u[j] + w2[s, j] * (u[j] - u_prev[j])
-            z[s] = zs
-        for j in range(nc):
-            u_prev[j] = u[j]
+                acc = 0.0
+                for s in range(n_states):
+                    acc += (c_kappa[j, s] * z_pred[s]).real
+                alpha[j] = kappa_p[j, i + 1] + acc
+                u_new[j] = u[j]
+            for _ in range(50):
+                change = 0.0
+                scale = 1e-300
+                for j in range(nc):
+                    kappa = alpha[j]
+                    for k in range(nc):
+                        kappa += beta[j, k] * u_new[k]
+                    u_try[j], xi_new[j] = _crack_force(kappa, kc_inv[j], sigma_d[j],
+                                                       e_mod[j], top[j], tip[j])
+                    change = max(change, abs(u_try[j] - u_new[j]))
+                    scale = max(scale, abs(u_try[j]))
+                for j in range(nc):
+                    u_new[j] = u_try[j]
+                if change <= 1e-14 * scale:
+                    break
+            for s in range(n_states):
+                zs = z_pred[s]
+                for j in range(nc):
+                    zs += w_b[s, j] * u_new[j]
+                z[s] = zs
+            for j in range(nc):
+                u[j] = u_new[j]
+                open_sum[j] += xi_new[j] / substeps
 
 
 class RigSimulator:
@@ -309,8 +359,7 @@ class RigSimulator:
         self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
         n_states = 2 * self._rotor.n_dof
         self._z = np.zeros(n_states, dtype=complex)
-        self._u_prev = np.zeros(len(self._segment.cracks))
-        self._open_fraction = np.ones(len(self._segment.cracks))
+        self._reset_crack_state()
 
     def apply(self, config: RigConfig) -> None:
         """Take a new configuration into use at the next sample.
@@ -327,8 +376,7 @@ class RigSimulator:
             self._start_segment_at(self._index, self._theta_at(self._index))
             self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
             self._z = np.zeros(2 * self._rotor.n_dof, dtype=complex)
-            self._u_prev = np.zeros(len(self._segment.cracks))
-            self._open_fraction = np.ones(len(self._segment.cracks))
+            self._reset_crack_state()
         else:
             self._switch(effective)
 
@@ -433,10 +481,8 @@ class RigSimulator:
         self._start_segment_at(self._index, theta)
         seg = _Segment(self._rotor, effective, 1.0 / self._fs)
         self._z = seg.vec_inv @ (x - seg.particular_state(theta))
-        if len(seg.cracks) != len(self._u_prev):
-            self._u_prev = np.zeros(len(seg.cracks))
-            self._open_fraction = np.ones(len(seg.cracks))
         self._segment, self._effective = seg, effective
+        self._reset_crack_state()
 
     def _on_tick(self) -> None:
         """Scenario grid point: apply scheduled values, else re-wrap the angle origin.
@@ -449,28 +495,43 @@ class RigSimulator:
         else:
             self._start_segment_at(self._index, self._theta_at(self._index))
 
+    def _reset_crack_state(self) -> None:
+        """The crack force follows from the state: recompute it at the next sample."""
+        nc = len(self._segment.cracks)
+        self._u = np.zeros(nc)
+        self._u_valid = False
+        self._open_fraction = np.ones(nc)
+
     def _run(self, out: np.ndarray, open_sum: np.ndarray) -> np.ndarray:
         """Fill ``out`` (count, 6) from the current segment, advancing the state."""
         seg = self._segment
         count = len(out)
-        idx = np.arange(self._index, self._index + count)
-        theta = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
-        rows = seg.particular_rows(theta)
-        y_p = rows[:4]
+        if seg.cracks:
+            sub = CRACK_SUBSTEPS
+            idx = self._index + np.arange(count * sub + 1) / sub
+            theta_all = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            rows = seg.particular_rows(theta_all)
+            theta = theta_all[:count * sub:sub]
+            y_p = rows[:4, :count * sub:sub]
+        else:
+            idx = np.arange(self._index, self._index + count)
+            theta = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            rows = seg.particular_rows(theta)
+            y_p = rows[:4]
         rot = np.empty((count, 4))
         if seg.cracks:
-            kappa_p = rows[4:]
             if len(open_sum) != len(seg.cracks):
                 open_sum = np.zeros(len(seg.cracks))
-            if len(self._u_prev) != len(seg.cracks):
-                self._u_prev = np.zeros(len(seg.cracks))
-            _crack_kernel(self._z, self._u_prev, seg.e, seg.w1, seg.w2, seg.c_kappa_modal,
-                          np.ascontiguousarray(kappa_p), seg.c_out_modal,
-                          np.ascontiguousarray(y_p), seg.kc_inv, seg.sigma_d, seg.e_mod,
-                          seg.top, seg.tip, rot, open_sum)
+            _crack_kernel(self._z, self._u, self._u_valid, seg.e_sub, seg.w_a, seg.w_b,
+                          seg.beta, seg.c_kappa_modal, np.ascontiguousarray(rows[4:]),
+                          seg.c_out_modal, np.ascontiguousarray(y_p), seg.kc_inv, seg.sigma_d,
+                          seg.e_mod, seg.top, seg.tip, CRACK_SUBSTEPS, rot, open_sum)
+            self._u_valid = True
         elif np.any(self._z):
             powers = seg.e[:, None] ** np.arange(count)[None, :]
-            rot[:] = (y_p + np.real(seg.c_out_modal @ (self._z[:, None] * powers))).T
+            modal = self._z[:, None] * powers
+            rot[:] = (y_p + seg.c_out_modal.real @ modal.real
+                      - seg.c_out_modal.imag @ modal.imag).T
             self._z = self._z * seg.e ** count
             self._z[np.abs(self._z) < 1e-300] = 0.0
         else:
