@@ -63,7 +63,7 @@ CHANNEL_UNITS = ('m', 'm', 'rad', 'rad/s', 'rad', 'rad/s')
 SCENARIO_TICK_S = 0.01
 #: Sub-steps per sample of the crack integration (doc/model.md: halving the step then
 #: changes the crack lines by < 0.5 %, test_convergence).
-CRACK_SUBSTEPS = 1
+CRACK_SUBSTEPS = 2
 TWO_PI = 2.0 * math.pi
 
 
@@ -121,7 +121,7 @@ class _Segment:
                   for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
         a, m_inv = rotor.state_matrix(self.omega)
         lam, vec = np.linalg.eig(a)
-        self.lam, self.vec = lam, vec
+        self.lam, self.vec, self._vec_full = lam, vec, vec
         self.vec_inv = np.linalg.inv(vec)
         self.e = np.exp(lam * h)                     # one sample, exact (no crack)
         self.e_sub, phi1, phi2 = _phi_functions(lam, h / CRACK_SUBSTEPS)
@@ -174,15 +174,25 @@ class _Segment:
             self.e_mod[j] = blade.stiffness_factor * blade.youngs_modulus
             self.top[j] = 0.5 * blade.thickness
             self.tip[j] = 0.5 * blade.thickness - crack.depth_ratio * blade.thickness
-        self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
         # phasors of the sampled rows (sensor outputs, then crack curvatures) per harmonic
         self.row_phasors = np.vstack([self.c_out_modal, self.c_kappa_modal]) @ \
             self.modal_particular.T                                           # (4+nc, K+1)
+        # The deviation from the periodic solution is real, so its modal coordinates come in
+        # conjugate pairs: keep one of each pair (weight 2) and the real modes (weight 1).
+        keep = lam.imag >= 0.0
+        weight = np.where(lam.imag[keep] > 0.0, 2.0, 1.0)
+        self.vec_inv = self.vec_inv[keep]
+        self.vec = vec[:, keep] * weight
+        self.e, self.e_sub = self.e[keep], self.e_sub[keep]
+        self.c_out_modal = self.c_out_modal[:, keep] * weight
+        self.c_kappa_modal = self.c_kappa_modal[:, keep] * weight
+        self.w_a, self.w_b = self.w_a[keep], self.w_b[keep]
+        self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
 
     def particular_state(self, theta: float) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
         ph = np.exp(1j * self.orders * theta)
-        return np.real(self.vec @ (ph @ self.modal_particular))
+        return np.real(self._vec_full @ (ph @ self.modal_particular))
 
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
@@ -357,8 +367,7 @@ class RigSimulator:
         self._noise_rng = np.random.default_rng(np.random.SeedSequence([self._base.seed, 2]))
         self._effective = self._scheduled(self._base, 0.0)
         self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
-        n_states = 2 * self._rotor.n_dof
-        self._z = np.zeros(n_states, dtype=complex)
+        self._z = np.zeros(len(self._segment.e), dtype=complex)
         self._reset_crack_state()
 
     def apply(self, config: RigConfig) -> None:
@@ -375,7 +384,7 @@ class RigSimulator:
             self._effective = effective
             self._start_segment_at(self._index, self._theta_at(self._index))
             self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
-            self._z = np.zeros(2 * self._rotor.n_dof, dtype=complex)
+            self._z = np.zeros(len(self._segment.e), dtype=complex)
             self._reset_crack_state()
         else:
             self._switch(effective)

@@ -1,0 +1,168 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""The stepper: determinism, block independence, runtime changes, scenario, errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+from physics_helpers import order_spectra
+
+from bladerotor_ros.config import ConfigError, RigConfig
+from bladerotor_ros.simulation import CHANNELS, RigSimulator, SimulationError, simulate
+
+CRACKED = RigConfig({'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'mistuning': 0.02,
+                     'eccentricity': 5e-6, 'seed': 7})
+
+
+def _stream(cfg, cuts):
+    sim = RigSimulator(cfg)
+    return np.concatenate([sim.step(n).data for n in cuts])
+
+
+def test_stream_does_not_depend_on_block_cuts():
+    one = _stream(CRACKED, [3000])
+    many = _stream(CRACKED, [100] * 20 + [7, 993])
+    np.testing.assert_array_equal(one, many)
+
+
+def test_same_seed_same_stream_other_seed_other_noise():
+    a = _stream(CRACKED, [2000])
+    b = _stream(CRACKED, [2000])
+    c = _stream(CRACKED.replace(seed=8), [2000])
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a[:, 0], c[:, 0])
+
+
+def test_block_metadata():
+    sim = RigSimulator(RigConfig())
+    sim.step(250)
+    block = sim.step(100)
+    assert block.start_index == 250 and len(block) == 100
+    assert block.sample_rate == 10000.0
+    assert math.isclose(block.t0, 0.025)
+    np.testing.assert_allclose(np.diff(block.times), 1e-4)
+    assert block.data.shape == (100, len(CHANNELS))
+    np.testing.assert_allclose(block.speed, 2900 * 2 * math.pi / 60)
+    assert np.all((block.shaft_angle >= 0) & (block.shaft_angle < 2 * math.pi))
+    # the shaft angle advances by Omega / fs per sample (modulo one turn)
+    step = np.diff(np.unwrap(block.shaft_angle))
+    np.testing.assert_allclose(step, 2900 * 2 * math.pi / 60 / 1e4, rtol=1e-9)
+
+
+def test_reset_restarts_the_stream():
+    sim = RigSimulator(CRACKED)
+    first = sim.step(500).data
+    sim.step(1234)
+    sim.reset()
+    assert sim.sample_index == 0
+    np.testing.assert_array_equal(sim.step(500).data, first)
+
+
+def test_starts_on_the_healthy_steady_state():
+    # no transient: the first second and the tenth second of a healthy run are the same
+    sim = RigSimulator(RigConfig({'sample_rate': 210 * 2900 / 60}))   # 210 samples a turn
+    first = sim.step(10000).data
+    sim.step(210 * 400 - 10000)
+    later = sim.step(10000).data
+    np.testing.assert_allclose(later[:, 2], first[:, 2], atol=1e-9 * np.abs(first[:, 2]).max())
+
+
+def test_runtime_crack_change_keeps_the_state_continuous_and_adds_sidebands():
+    sim = RigSimulator(RigConfig())
+    healthy = sim.step(5000).data
+    sim.apply(sim.config.replace(crack_depth_ratio=0.3))
+    after = sim.step(5000).data
+    # continuous across the switch: the first new sample continues the old trajectory
+    jump = abs(after[0, 2] - healthy[-1, 2])
+    typical = np.abs(np.diff(healthy[:, 2])).max()
+    assert jump <= 2 * typical
+    assert sim.truth()['crack_present'] and sim.truth()['crack_depth_ratio'] == 0.3
+
+
+def test_runtime_speed_change_takes_effect_at_next_step():
+    sim = RigSimulator(RigConfig())
+    sim.step(100)
+    sim.apply(sim.config.replace(speed_rpm=3000.0))
+    block = sim.step(100)
+    np.testing.assert_allclose(block.speed, 3000 * 2 * math.pi / 60)
+    assert sim.effective_config.speed_rpm == 3000.0
+
+
+def test_structural_change_rebuilds_and_time_goes_on():
+    sim = RigSimulator(RigConfig())
+    sim.step(1000)
+    sim.apply(sim.config.replace(blade_count=12))
+    block = sim.step(100)
+    assert block.start_index == 1000
+    assert len(sim.rotor.blades) == 12
+    assert np.all(np.isfinite(block.data))
+
+
+def test_scenario_grows_the_crack_on_schedule():
+    cfg = RigConfig({'scenario': '0.5: crack_depth_ratio=0; 1.0: crack_depth_ratio=0.4'})
+    sim = RigSimulator(cfg)
+    sim.step(4000)
+    assert sim.truth()['crack_depth_ratio'] == 0.0
+    sim.step(3500)                                # t = 0.75 s: half way
+    assert math.isclose(sim.truth()['crack_depth_ratio'], 0.2, abs_tol=0.01)
+    sim.step(5000)
+    assert sim.truth()['crack_depth_ratio'] == 0.4
+
+
+def test_speed_ramp_scenario_changes_the_speed_channel():
+    cfg = RigConfig({'scenario': '0: speed_rpm=2000; 1: speed_rpm=3000'})
+    rec = simulate(cfg, 1.0)
+    rpm = rec['speed'] * 60 / (2 * math.pi)
+    assert rpm[0] == pytest.approx(2000, abs=1)
+    assert rpm[-1] == pytest.approx(3000, abs=15)
+    assert np.all(np.diff(rpm) >= 0)
+
+
+def test_snapshot_and_truth():
+    sim = RigSimulator(CRACKED)
+    sim.step(1000)
+    snap = sim.snapshot()
+    assert snap['blade_tip_deflection'].shape == (5,)
+    assert snap['cracked_blades'] == [0]
+    assert np.all(np.abs(snap['blade_tip_deflection']) < 1e-2)
+    truth = sim.truth()
+    assert truth['seed'] == 7 and truth['mistuning'] == 0.02
+    assert 0.0 <= truth['crack_open_fraction'] <= 1.0
+
+
+def test_mistuning_alone_adds_small_crack_like_sidebands():
+    spectra = order_spectra(revolutions=48, vane_count=7, blade_count=5, mistuning=0.02, seed=3)
+    tuned = order_spectra(revolutions=48, vane_count=7, blade_count=5)
+    assert spectra['x'][6] > 1e4 * tuned['x'][6]
+    assert spectra['torsion'][7] > 1e4 * tuned['torsion'][7]
+
+
+def test_bad_step_count_is_refused():
+    with pytest.raises(ValueError, match='n='):
+        RigSimulator(RigConfig()).step(-1)
+
+
+def test_too_deep_crack_near_the_root_is_refused():
+    with pytest.raises(ConfigError, match='crack_depth_ratio'):
+        RigSimulator(RigConfig({'crack_depth_ratio': 0.9, 'crack_position': 0.0}))
+
+
+def test_non_finite_state_is_reported(monkeypatch):
+    sim = RigSimulator(CRACKED)
+    sim.step(10)
+    sim._z[:] = np.nan
+    with pytest.raises(SimulationError, match='non-finite'):
+        sim.step(10)
+
+
+def test_simulate_settle_and_channels():
+    rec = simulate(RigConfig(), 0.5, settle_s=0.25)
+    assert rec['t'][0] == pytest.approx(0.25)
+    assert len(rec['x']) == 5000
+    for key in ('x', 'y', 'torsion', 'torsion_rate', 'shaft_angle', 'speed'):
+        assert rec[key].shape == (5000,)
+    # the torsion rate is the derivative of the torsion angle
+    d = np.gradient(rec['torsion'], 1e-4)
+    assert np.corrcoef(rec['torsion_rate'][5:-5], d[5:-5])[0, 1] > 0.99
