@@ -1,0 +1,77 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""Speed of the physics stepper: real-time factor at fs = 10 kHz on one core.
+
+Targets (issue 2): >= 100x real time with the breathing crack on (default config), >= 20x
+with 12 blades.  Prints medians over repeated 1 s blocks, as CPU time of this process pinned
+to one core (the machine is shared), plus the wall-clock median for reference, and the same
+kernel run as plain Python to show what numba earns.
+
+    python benchmarks/bench_physics.py [--repeats 15]
+"""
+
+import argparse
+import os
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+os.environ.setdefault('OMP_NUM_THREADS', '1')
+
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+from bladerotor_ros import simulation  # noqa: E402
+from bladerotor_ros.config import RigConfig  # noqa: E402
+
+CASES = [
+    ('healthy, 5 blades, 7 vanes', {}),
+    ('breathing crack 0.3, 5 blades (target >= 100x)', {'crack_depth_ratio': 0.3}),
+    ('breathing crack 0.3 + noise, ecc., mistuning', {
+        'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'eccentricity': 1e-5, 'mistuning': 0.02}),
+    ('breathing crack 0.3, 12 blades (target >= 20x)', {'crack_depth_ratio': 0.3,
+                                                        'blade_count': 12}),
+]
+
+
+def measure(settings, repeats, block_s=1.0):
+    cfg = RigConfig(settings)
+    sim = simulation.RigSimulator(cfg)
+    n = int(cfg.sample_rate * block_s)
+    sim.step(1000)  # compile / warm up
+    cpu, wall = [], []
+    for _ in range(repeats):
+        c0, w0 = time.process_time(), time.perf_counter()
+        sim.step(n)
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    return block_s / statistics.median(cpu), block_s / statistics.median(wall)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--repeats', type=int, default=15)
+    args = parser.parse_args()
+    try:
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        pinned = 'pinned to one core'
+    except (AttributeError, OSError):
+        pinned = 'not pinned'
+    print(f'bench_physics: fs = 10 kHz, 1 s blocks, {args.repeats} repeats, {pinned}, '
+          f'numba = {simulation.HAVE_NUMBA}')
+    print(f'{"case":52s} {"RTF (cpu) median":>17s} {"RTF (wall) median":>18s}')
+    for name, settings in CASES:
+        rtf_cpu, rtf_wall = measure(settings, args.repeats)
+        print(f'{name:52s} {rtf_cpu:16.0f}x {rtf_wall:17.0f}x')
+    if simulation.HAVE_NUMBA:
+        compiled = simulation._crack_kernel
+        simulation._crack_kernel = compiled.py_func
+        try:
+            rtf_py, _ = measure({'crack_depth_ratio': 0.3}, 3, block_s=0.05)
+        finally:
+            simulation._crack_kernel = compiled
+        rtf_nb, _ = measure({'crack_depth_ratio': 0.3}, args.repeats)
+        print(f'crack kernel as plain Python (no numba): {rtf_py:.2f}x real time; '
+              f'numba speed-up {rtf_nb / rtf_py:.0f}x')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,49 @@
+# Default rig: the design card's geometry (SI units; rpm only for speed_rpm).
+# ROS params-file layout, so the same file serves
+#   ros2 run bladerotor_ros rig_node --ros-args --params-file config/rig.yaml
+#   bladerotor simulate --config config/rig.yaml --out run.npz
+/**:
+  ros__parameters:
+    # --- geometry ---
+    shaft_length: 0.6  # Shaft length between the pinned supports [m]
+    shaft_radius: 0.01  # Shaft radius (solid circular section) [m]
+    disk_position: 0.3  # Axial position of the disk, measured from the drive end [m]
+    probe_position: 0.2  # Axial position of the x/y displacement probes, measured from the drive end [m]
+    disk_inner_radius: 0.01  # Disk inner radius [m]
+    disk_outer_radius: 0.1  # Disk outer radius (blade root radius) [m]
+    disk_thickness: 0.02  # Disk axial thickness [m]
+    blade_count: 5  # Number of moving blades N_d
+    blade_length: 0.08  # Blade length (span) L [m]
+    blade_width: 0.02  # Blade chord width b [m]
+    blade_thickness: 0.003  # Blade thickness h (bending direction) [m]
+    blade_setting_angle: 0.5235987755982988  # Blade setting angle beta: v*cos(beta) is in the disk plane, v*sin(beta) axial [rad] (30 deg)
+    # --- material ---
+    youngs_modulus: 210000000000.0  # Young's modulus E (shaft, disk, blades) [Pa]
+    density: 7850.0  # Mass density rho [kg/m^3]
+    poisson_ratio: 0.3  # Poisson's ratio nu
+    damping_ratio: 0.02  # Modal damping ratio zeta of every mode
+    # --- discretisation ---
+    shaft_modes: 4  # Assumed modes per bending direction (Eqs. 6, 7)
+    torsion_modes: 2  # Assumed torsion modes of the shaft (Eq. 8)
+    blade_modes: 2  # Cantilever assumed modes per blade (Eq. 9)
+    sample_rate: 10000.0  # Sensor sample rate f_s [Hz]
+    # --- operation ---
+    speed_rpm: 2900.0  # Shaft speed [rpm]
+    # --- aero ---
+    aero_enabled: true  # Aerodynamic vane-passing load on/off
+    vane_count: 7  # Number of stationary vanes N_s
+    aero_mean_load: 100.0  # Mean aerodynamic load per unit span on each blade, p_0 of Eq. 13 [N/m]
+    aero_pulse_width: 0.05  # Standard deviation of the Gaussian vane-wake pulse, as a fraction of the vane pitch
+    aero_harmonics: 8  # Number of Fourier harmonics K of the pulse kept in Eq. 13
+    # --- crack ---
+    crack_depth_ratio: 0.0  # Relative crack depth a/h of the breathing blade crack (0 = no crack), Eqs. 14-15
+    crack_blades: [0]  # Indices of the cracked blades
+    crack_position: 0.1  # Radial position of the crack as a fraction of the blade span from the root
+    # --- faults ---
+    eccentricity: 0.0  # Disk mass eccentricity (unbalance) [m]
+    mistuning: 0.0  # Standard deviation of the blade stiffness scatter, as a fraction (0.02 = 2 %)
+    # --- sensors ---
+    noise_std: 0.0  # White sensor noise, standard deviation in each channel's own unit (m, rad, rad/s) [channel unit]
+    seed: 0  # Random seed of the mistuning and of the sensor noise
+    # --- operation ---
+    scenario: ''  # Scheduled changes as "TIME: name=value, ...; TIME: ..." with linear interpolation between key times (s), e.g. "10: crack_depth_ratio=0; 60: crack_depth_ratio=0.4"

@@ -1,0 +1,92 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""The validated configuration: ranges, messages, YAML layouts, scenario."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from bladerotor_ros.config import (ConfigError, PARAMETERS, RigConfig, load_yaml,
+                                   parse_scenario, scenario_values)
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+
+@pytest.mark.parametrize('name, value, fragment', [
+    ('vane_count', 0, 'vane_count=0 is out of range: allowed 1 <= vane_count <= 500'),
+    ('speed_rpm', -1.0, 'speed_rpm=-1.0 is out of range: allowed 0 <= speed_rpm <= 30000'),
+    ('crack_depth_ratio', 1.0, 'crack_depth_ratio=1.0 is out of range'),
+    ('blade_count', 1, 'blade_count=1 is out of range'),
+    ('blade_count', 2.5, 'blade_count=2.5 must be an integer'),
+    ('aero_enabled', 'yes', 'aero_enabled=\'yes\' must be true or false'),
+    ('damping_ratio', math.nan, 'damping_ratio=nan must be finite'),
+    ('crack_blades', [5], 'crack_blades=[5] is out of range'),
+    ('disk_position', 0.7, 'disk_position=0.7 is out of range: allowed 0 < disk_position < '
+                           'shaft_length=0.6'),
+    ('scenario', '3: rpm=5', "'rpm' cannot be scheduled"),
+    ('unknown_thing', 1, "unknown parameter 'unknown_thing'"),
+])
+def test_bad_values_are_refused_with_name_value_and_range(name, value, fragment):
+    with pytest.raises(ConfigError) as info:
+        RigConfig({name: value})
+    assert fragment in str(info.value)
+
+
+def test_defaults_are_the_issue_defaults():
+    cfg = RigConfig()
+    assert (cfg.vane_count, cfg.blade_count, cfg.speed_rpm) == (7, 5, 2900.0)
+    assert cfg.crack_depth_ratio == 0 and cfg.eccentricity == 0 and cfg.noise_std == 0
+    assert math.isclose(cfg.blade_setting_angle, math.radians(30))
+    assert cfg.sample_rate == 10000.0 and cfg.damping_ratio == 0.02
+    assert math.isclose(cfg.omega, 2900 * 2 * math.pi / 60)
+
+
+def test_replace_validates_and_keeps_the_original():
+    cfg = RigConfig()
+    with pytest.raises(ConfigError, match='crack_depth_ratio'):
+        cfg.replace(crack_depth_ratio=2.0)
+    assert cfg.replace(crack_depth_ratio=0.3).crack_depth_ratio == 0.3
+    assert cfg.crack_depth_ratio == 0.0
+    assert not cfg.structural_change(cfg.replace(speed_rpm=1000.0))
+    assert cfg.structural_change(cfg.replace(blade_count=12))
+
+
+def test_every_parameter_has_a_description_and_a_default_in_range():
+    for spec in PARAMETERS:
+        assert spec.description
+        spec.validate(spec.default)
+
+
+@pytest.mark.parametrize('path', sorted(CONFIG_DIR.glob('*.yaml')), ids=lambda p: p.name)
+def test_shipped_yaml_files_load(path):
+    load_yaml(path)
+
+
+def test_ros_params_layout_and_plain_mapping(tmp_path):
+    ros = tmp_path / 'ros.yaml'
+    ros.write_text('/**:\n  ros__parameters:\n    vane_count: 5\n    use_sim_time: true\n')
+    plain = tmp_path / 'plain.yaml'
+    plain.write_text('vane_count: 5\nspeed_rpm: 3000\n')
+    assert load_yaml(ros).vane_count == 5
+    assert load_yaml(plain).speed_rpm == 3000.0
+    assert load_yaml(plain, speed_rpm=100.0).speed_rpm == 100.0
+
+
+def test_unreadable_and_invalid_yaml(tmp_path):
+    with pytest.raises(ConfigError, match='cannot be read'):
+        load_yaml(tmp_path / 'missing.yaml')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('a: [\n')
+    with pytest.raises(ConfigError, match='not valid YAML'):
+        load_yaml(bad)
+
+
+def test_scenario_interpolates_between_key_frames():
+    frames = parse_scenario('10: crack_depth_ratio=0; 60: crack_depth_ratio=0.4, speed_rpm=3000')
+    assert scenario_values(frames, 5.0) == {}
+    assert scenario_values(frames, 35.0)['crack_depth_ratio'] == pytest.approx(0.2)
+    assert 'speed_rpm' not in scenario_values(frames, 35.0)   # scheduled from t = 60 s only
+    assert scenario_values(frames, 99.0) == {'crack_depth_ratio': 0.4, 'speed_rpm': 3000.0}
+    with pytest.raises(ConfigError, match='not a number'):
+        parse_scenario('ten: crack_depth_ratio=0')
