@@ -28,7 +28,7 @@ setup(
         'fast': ['numba>=0.59'],
         'record': ['rerun-sdk==0.41.*'],
         'plot': ['matplotlib>=3.7'],
-        'test': ['pytest>=7'],
+        'test': ['pytest>=7', 'colcon-common-extensions'],
     },
     zip_safe=True,
     maintainer='bladerotor_ros developers',
@@ -42,6 +42,7 @@ setup(
             'rig_node = bladerotor_ros.nodes.rig:main',
             'monitor_node = bladerotor_ros.nodes.monitor:main',
             'recorder_node = bladerotor_ros.nodes.recorder:main',
+            'bladerotor_launch = bladerotor_ros.launcher:main',
         ],
     },
 )

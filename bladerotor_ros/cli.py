@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import analyze, demo
 from .config import ConfigError, RigConfig, load_yaml
 from .laws import order_law
 
@@ -90,8 +91,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except OSError as exc:
         fail(f'out={str(out)!r} cannot be written: {exc.strerror}')
     if args.rrd:
-        from .demo import log_simulation_file
-        log_simulation_file(args.rrd, result, cfg)
+        demo.log_simulation_file(args.rrd, result, cfg)
     if not args.quiet:
         n = len(result['t'])
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '
@@ -254,22 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--out', metavar='FILE.png', help='write the diagram (needs matplotlib)')
     p.set_defaults(func=_cmd_campbell)
 
-    for module in _PLUGINS:
+    for module in (analyze, demo):   # subcommands that live with their part
         module.add_subparser(sub)
     return parser
-
-
-def _plugins():
-    """Subcommands that live with their part: analyze (monitor), demo (recording)."""
-    from . import analyze, demo
-    return (analyze, demo)
-
-
-try:
-    _PLUGINS = _plugins()
-except ImportError as _exc:  # pragma: no cover - only while a part is missing
-    _PLUGINS = ()
-    _PLUGIN_ERROR = _exc
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -410,6 +410,13 @@ def unwrap_ros_params(data: Any, source: str = 'config') -> dict[str, Any]:
 
 #: Names a params file may hold for the ROS nodes that are not model settings.
 NODE_ONLY_PARAMETERS = frozenset({
-    'use_sim_time', 'start_type_description_service', 'real_time_factor', 'block_rate',
-    'publish_clock', 'diagnostics_period',
+    'use_sim_time', 'start_type_description_service',
+    # rig node (bladerotor_ros.nodes.rig.RIG_NODE_PARAMETERS)
+    'real_time_factor', 'block_rate', 'publish_clock', 'diagnostics_period',
+    # monitor node (bladerotor_ros.detection.MONITOR_PARAMETERS; vane/blade counts are shared)
+    'crack_harmonics', 'max_order', 'samples_per_revolution', 'window_revolutions',
+    'hop_revolutions', 'window', 'averages', 'min_speed', 'floor_span_orders',
+    'dynamic_range_db', 'snr_threshold_db', 'baseline_threshold_db', 'hysteresis_db', 'persistence',
+    'alarm_min_indicators', 'baseline_mode', 'baseline_duration', 'baseline_file',
+    'spectrum_max_order',
 })

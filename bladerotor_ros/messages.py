@@ -186,12 +186,12 @@ class SensorBlockView:
         return 1.0 / self.sample_period_s
 
     def times(self) -> np.ndarray:
-        """Return the sample times (s), ``(start_index + i) * sample_period_s``."""
+        """Return the time of each sample in s, ``(start_index + i) * sample_period_s``."""
         index = self.start_index + np.arange(self.samples.shape[0], dtype=np.float64)
         return index * self.sample_period_s
 
     def channel(self, name: str) -> np.ndarray:
-        """Return one channel as a (strided, read-only) view, e.g. ``view.channel('x')``."""
+        """Return one channel by name as a (strided, read-only) view."""
         try:
             return self.samples[:, self.channels.index(name)]
         except ValueError:

@@ -47,7 +47,7 @@ import math
 import os
 import sys
 import time
-from typing import Any, Callable, Iterable, Literal, Mapping, Sequence, get_args
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -79,8 +79,13 @@ RAW_CHANNELS: tuple[tuple[str, str], ...] = (
 #: Channels whose order spectra are lateral (the others are torsional).
 LATERAL_CHANNELS = ('x', 'y')
 #: Channels whose rolling order spectra the blueprint shows.
-SPECTRUM_CHANNELS = ('x', 'y', 'torsion_angle')
+SPECTRUM_CHANNELS = ('torsion_angle', 'x', 'y')
 
+#: Spectra are recorded from this order up (the DC bin, e.g. the mean torsion, would dwarf
+#: every line).
+_MIN_ORDER = 0.5
+#: Largest number of points of one waterfall line (bins are max-pooled down to it).
+_WATERFALL_POINTS = 320
 #: Display scale of spectrum amplitudes: SI value times factor, with the display unit.
 _SPECTRUM_DISPLAY = {
     'x': (1e6, 'um'), 'y': (1e6, 'um'), 'torsion_angle': (1e6, 'urad'),
@@ -92,7 +97,7 @@ ENTITY_PATHS = {
     'sensors': 'rig/sensors',                    # + /<channel>: Scalars at fs
     'orbit': 'rig/orbit',                        # LineStrips2D, um, drawn y up
     'truth': 'rig/truth',                        # + /speed_rpm, /crack_depth_ratio, ...
-    'truth_crack': 'rig/truth/crack',            # StateChange 'no crack' / 'crack ...'
+    'truth_crack': 'rig/truth/crack',            # StateChange 'no crack' / 'crack'
     'rig_events': 'rig/events',                  # TextLog: ground-truth changes
     'spectrum': 'monitor/spectrum',              # + /<channel>/{amplitude,aero,crack}
     'waterfall': 'monitor/waterfall',            # + /<channel>: LineStrips3D per frame
@@ -105,8 +110,6 @@ ENTITY_PATHS = {
     'vanes': 'stator/vanes',                     # static, fixed frame
     'config': 'session/config',                  # TextDocument, static
 }
-
-SinkKind = Literal['file', 'spawn', 'connect', 'serve_web']
 
 # colours (RGBA)
 _GREY = (170, 170, 170, 255)
@@ -125,6 +128,18 @@ _STATE_COLORS = {
 _LEVELS = {'ok': 'INFO', 'info': 'INFO', 'learning': 'INFO', 'healthy': 'INFO',
            'warn': 'WARN', 'warning': 'WARN', 'alarm': 'ERROR', 'error': 'ERROR',
            'stale': 'WARN', 'debug': 'DEBUG'}
+
+
+#: Streams whose sink failed; never released (see :meth:`Recorder.close`).
+_ABANDONED_STREAMS: list[Any] = []
+
+
+def _abandoned_stream_class() -> type:
+    """Return a RecordingStream subclass whose ``__del__`` does nothing (see close())."""
+    class AbandonedRecordingStream(rr.RecordingStream):
+        def __del__(self) -> None:
+            pass
+    return AbandonedRecordingStream
 
 
 class RecordingError(RuntimeError):
@@ -214,9 +229,14 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
             rrb.TimeSeriesView(name='Speed (rad/s)', origin=sensors,
                                contents=[f'{sensors}/speed']),
         ),
-        rrb.TimeSeriesView(name='Ground truth & crack indicators', origin='/',
-                           contents=[f"{ENTITY_PATHS['truth']}/crack_depth_ratio",
-                                     f"{ENTITY_PATHS['indicators']}/**"]),
+        rrb.Tabs(
+            rrb.TimeSeriesView(name='Crack indicators (dB over baseline)',
+                               origin=ENTITY_PATHS['indicators']),
+            rrb.TimeSeriesView(name='Ground truth: crack depth a/h', origin='/',
+                               contents=[f"{ENTITY_PATHS['truth']}/crack_depth_ratio"]),
+            rrb.TimeSeriesView(name='Ground truth: speed (rpm)', origin='/',
+                               contents=[f"{ENTITY_PATHS['truth']}/speed_rpm"]),
+        ),
         rrb.StateTimelineView(name='Crack (truth) vs detector', origin='/',
                               contents=[ENTITY_PATHS['truth_crack'],
                                         ENTITY_PATHS['detector_state']]),
@@ -229,8 +249,8 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
         rrb.Spatial3DView(
             name=f'Waterfall {ch} (order, time, dB)',
             origin=f"{ENTITY_PATHS['waterfall']}/{ch}", time_ranges=past,
-            eye_controls=rrb.EyeControls3D(position=(-10.0, -25.0, 30.0),
-                                           look_target=(20.0, 10.0, 0.0),
+            eye_controls=rrb.EyeControls3D(position=(20.0, -22.0, 18.0),
+                                           look_target=(20.0, 4.0, 2.0),
                                            eye_up=(0.0, 0.0, 1.0)))
         for ch in spectrum_channels]
     spectra = rrb.Vertical(rrb.Tabs(*spectrum_tabs), rrb.Tabs(*waterfall_tabs))
@@ -319,6 +339,11 @@ class Recorder:
         Largest rate of 3D rotor snapshots in simulation time (Hz); more are dropped.
     orbit_points : int
         Largest number of points of one orbit strip (a block is decimated to it).
+    spectrum_rate_hz : float
+        Largest rate of spectrum frames per channel in simulation time (Hz); frames closer
+        together are dropped (the monitor may compute more).
+    max_order : float
+        Spectra are recorded up to this order (bins above it are dropped).
 
     Raises
     ------
@@ -336,7 +361,8 @@ class Recorder:
                  spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                  warn: Callable[[str], None] | None = None,
                  flush_interval_s: float = 2.0, rotor_rate_hz: float = 30.0,
-                 orbit_points: int = 400) -> None:
+                 orbit_points: int = 400, spectrum_rate_hz: float = 2.0,
+                 max_order: float = 40.0) -> None:
         _require_rerun()
         self._warn = warn or _default_warn
         _check_version(self._warn)
@@ -345,6 +371,10 @@ class Recorder:
                                  'serve_web')
         if rotor_rate_hz <= 0:
             raise ValueError(f'rotor_rate_hz={rotor_rate_hz!r} must be > 0 (Hz)')
+        if spectrum_rate_hz <= 0:
+            raise ValueError(f'spectrum_rate_hz={spectrum_rate_hz!r} must be > 0 (Hz)')
+        if max_order <= 0:
+            raise ValueError(f'max_order={max_order!r} must be > 0')
         if orbit_points < 2:
             raise ValueError(f'orbit_points={orbit_points!r} must be an integer >= 2')
         self.rrd_path = None if rrd_path is None else os.fspath(rrd_path)
@@ -354,6 +384,7 @@ class Recorder:
         self._rotor_period_s = 1.0 / float(rotor_rate_hz)
         self._orbit_points = int(orbit_points)
         self._active = False
+        self._failed = False
         self._last_flush = time.monotonic()
         self._last_rotor_time = -math.inf
         self._last_states: dict[str, str] = {}
@@ -362,7 +393,13 @@ class Recorder:
         self._geometry: RotorGeometry | None = None
         self._deflection_gain: float | None = None
         self._orbit_gain: float | None = None
+        self._blades_signature: tuple | None = None
         self._declared_series: set[str] = set()
+        self._offsets_cache: dict[int, Any] = {}
+        self._spectrum_period_s = 1.0 / float(spectrum_rate_hz)
+        self._last_spectrum_time: dict[str, float] = {}
+        self._abscissa: dict[str, tuple[int, float, float]] = {}
+        self.max_order = float(max_order)
         self.samples_logged = 0
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id,
                                       send_properties=True)
@@ -412,6 +449,7 @@ class Recorder:
     def _fail(self, exc: BaseException, where: str) -> None:
         if self._active:
             self._active = False
+            self._failed = True
             target = f'rrd={self.rrd_path!r}' if self.rrd_path else 'viewer'
             self._warn(f'recording stopped ({target}) while {where}: {exc}; the session goes '
                        'on without a recording')
@@ -429,7 +467,7 @@ class Recorder:
             self._last_flush = now
             self.flush()
 
-    def flush(self, timeout_s: float = 10.0) -> bool:
+    def flush(self, timeout_s: float = 3.0) -> bool:
         """Push buffered data to the sinks; return False (and warn once) if a sink failed."""
         if not self._active:
             return False
@@ -447,9 +485,8 @@ class Recorder:
             free = os.statvfs(os.path.dirname(os.path.abspath(self.rrd_path))).f_bavail
         except OSError:
             return True
-        return free > 0 or self._fail_disk()
-
-    def _fail_disk(self) -> bool:
+        if free > 0:
+            return True
         self._fail(OSError(28, 'No space left on device'), 'writing')
         return False
 
@@ -463,10 +500,22 @@ class Recorder:
             except Exception as exc:  # noqa: BLE001
                 self._fail(exc, 'closing')
         self._active = False
-        try:
-            self.rec.disconnect()
-        except Exception as exc:  # noqa: BLE001
-            self._warn(f'closing the recording: {exc}')
+        if self._failed:
+            # after a sink failure rerun-sdk 0.41 blocks in disconnect() and in the stream's
+            # __del__ (which disconnects orphans): keep the broken stream referenced
+            _ABANDONED_STREAMS.append(self.rec)
+            try:
+                self.rec.__class__ = _abandoned_stream_class()
+            except TypeError:  # pragma: no cover - a future RecordingStream layout
+                pass
+            # and its at-exit flush would wait for the dead writer forever: our recorders
+            # are closed explicitly, so the hook is not needed
+            rr.unregister_shutdown()
+        else:
+            try:
+                self.rec.disconnect()
+            except Exception as exc:  # noqa: BLE001
+                self._warn(f'closing the recording: {exc}')
         self.rec = None
 
     def __enter__(self) -> 'Recorder':
@@ -557,13 +606,19 @@ class Recorder:
                 names=['crack depth a/h (truth)'], colors=[_CRACK], widths=[2.5]),
                 static=True)
             self.rec.log(ENTITY_PATHS['truth_crack'], rr.StateConfiguration(
-                values=['no crack'], colors=[_STATE_COLORS['no crack']]), static=True)
+                values=['no crack', 'crack'], labels=['no crack (truth)', 'crack (truth)'],
+                colors=[_STATE_COLORS['no crack'], _STATE_COLORS['crack']]), static=True)
+            states = ('learning', 'healthy', 'warning', 'alarm')
+            self.rec.log(ENTITY_PATHS['detector_state'], rr.StateConfiguration(
+                values=list(states), labels=[f'detector: {v}' for v in states],
+                colors=[_STATE_COLORS[v] for v in states]), static=True)
         self._guard('declaring the series', go)
 
     # ------------------------------------------------------------------ sample blocks
     def log_sensor_block(self, t0_s: float, sample_rate_hz: float,
-                         channels: Mapping[str, np.ndarray]) -> None:
-        """Log one block of sensor samples at the full rate (``send_columns``).
+                         channels: Mapping[str, np.ndarray], *,
+                         start_index: int | None = None) -> None:
+        """Log one block of sensor samples at the full rate (one column batch per channel).
 
         Parameters
         ----------
@@ -573,34 +628,50 @@ class Recorder:
             Sample rate f_s (Hz); sample k is at ``t0_s + k / f_s``.
         channels : mapping of str to ndarray
             Channel name to samples (n,), SI units; names from :data:`RAW_CHANNELS` are
-            recorded, ``x`` and ``y`` also feed the orbit, ``shaft_angle`` and
-            ``torsion_angle`` the rotor pose when no snapshot is logged.
+            recorded, ``x`` and ``y`` also feed the orbit.
+        start_index : int, optional
+            Running index of the first sample; when given the sample times are
+            ``(start_index + k) / f_s`` computed in integer nanoseconds (exact at 10 kHz).
         """
         if not self._active:
             return
-        if sample_rate_hz <= 0:
+        if not sample_rate_hz > 0:
             raise ValueError(f'sample_rate_hz={sample_rate_hz!r} must be > 0 (Hz)')
-        n = None
-        for name, _unit in RAW_CHANNELS:
-            if name in channels:
-                n = len(channels[name])
-                break
-        if not n:
+        names = [name for name, _unit in RAW_CHANNELS if name in channels]
+        if not names:
             return
-        times = t0_s + np.arange(n) / sample_rate_hz
+        n = len(channels[names[0]])
+        if n == 0:
+            return
+        period_ns = 1e9 / sample_rate_hz
+        if start_index is not None:
+            first = np.int64(start_index)
+            ns = np.rint((first + np.arange(n, dtype=np.int64)) * period_ns).astype(np.int64)
+        else:
+            ns = np.rint(t0_s * 1e9 + np.arange(n) * period_ns).astype(np.int64)
 
         def go() -> None:
-            index = [rr.TimeColumn(TIMELINE, duration=times)]
-            for name, _unit in RAW_CHANNELS:
-                if name in channels:
-                    self.rec.send_columns(
-                        f"{ENTITY_PATHS['sensors']}/{name}", indexes=index,
-                        columns=rr.Scalars.columns(
-                            scalars=np.asarray(channels[name], dtype=np.float64)))
+            index = [_TimeNs(ns)]
+            offsets = self._unit_offsets(n)
+            for name in names:
+                values = np.ascontiguousarray(channels[name], dtype=np.float64)
+                if values.shape != (n,):
+                    raise ValueError(f'channel {name!r} has shape {values.shape}, '
+                                     f'expected ({n},)')
+                self.rec.send_columns(f"{ENTITY_PATHS['sensors']}/{name}", indexes=index,
+                                      columns=[_ScalarColumn(values, offsets)])
             if 'x' in channels and 'y' in channels:
-                self._log_orbit(times[-1], channels['x'], channels['y'])
+                self._log_orbit(ns[-1] * 1e-9, channels['x'], channels['y'])
         self._guard('logging sensor samples', go)
         self.samples_logged += n
+
+    def _unit_offsets(self, n: int) -> 'Any':
+        cached = self._offsets_cache.get(n)
+        if cached is None:
+            import pyarrow as pa
+            cached = pa.array(np.arange(n + 1, dtype=np.int32))
+            self._offsets_cache = {n: cached}
+        return cached
 
     def log_sensor_array(self, t0_s: float, sample_rate_hz: float, data: np.ndarray,
                          channel_names: Sequence[str]) -> None:
@@ -642,7 +713,8 @@ class Recorder:
         eccentricity : float or None
             Disk mass eccentricity (m).
         """
-        state = _crack_state(crack_depth_ratio, crack_blades)
+        state = 'crack' if crack_depth_ratio > 0 else 'no crack'
+        detail = _crack_state(crack_depth_ratio, crack_blades)
 
         def go() -> None:
             rec = self.rec
@@ -656,7 +728,7 @@ class Recorder:
                 rec.log(f'{base}/eccentricity', rr.Scalars(float(eccentricity)))
             self._log_state_change(ENTITY_PATHS['truth_crack'], state, time_s,
                                    event_path=ENTITY_PATHS['rig_events'],
-                                   event_text=f'rig truth: {state} at {speed_rpm:.0f} rpm')
+                                   event_text=f'rig truth: {detail} at {speed_rpm:.0f} rpm')
         self._guard('logging ground truth', go)
 
     def log_truth_columns(self, times_s: np.ndarray, *, speed_rpm: np.ndarray,
@@ -677,10 +749,11 @@ class Recorder:
             self.rec.send_columns(f'{base}/crack_depth_ratio', indexes=index,
                                   columns=rr.Scalars.columns(scalars=depth))
             for t, rpm, d in zip(times_s, speed_rpm, depth):
-                state = _crack_state(d, crack_blades)
-                self._log_state_change(ENTITY_PATHS['truth_crack'], state, t,
+                self._log_state_change(ENTITY_PATHS['truth_crack'],
+                                       'crack' if d > 0 else 'no crack', t,
                                        event_path=ENTITY_PATHS['rig_events'],
-                                       event_text=f'rig truth: {state} at {rpm:.0f} rpm')
+                                       event_text=f'rig truth: {_crack_state(d, crack_blades)}'
+                                       f' at {rpm:.0f} rpm')
         self._guard('logging ground truth', go)
 
     def _log_state_change(self, path: str, state: str, time_s: float, *,
@@ -697,7 +770,7 @@ class Recorder:
 
     # ------------------------------------------------------------------ monitor output
     def log_spectrum(self, time_s: float, channel: str, orders: np.ndarray,
-                     amplitude: np.ndarray) -> None:
+                     amplitude: np.ndarray, *, force: bool = False) -> bool:
         """Log one rolling order spectrum of ``channel`` at ``time_s`` (s).
 
         Parameters
@@ -707,73 +780,112 @@ class Recorder:
         channel : str
             Channel name (``x``, ``y``, ``torsion_angle``, ...).
         orders : ndarray (m,)
-            Order of each bin (multiples of the rotation frequency).
+            Order of each bin (multiples of the rotation frequency), increasing.
         amplitude : ndarray (m,)
             Amplitude of each bin in the channel's SI unit; shown in um (lateral),
             urad (torsion angle) or mrad/s (torsion rate).
+        force : bool
+            Log even if the ``spectrum_rate_hz`` limit would drop this frame.
+
+        Returns
+        -------
+        bool
+            True if the frame was logged.
 
         Notes
         -----
-        Besides the full spectrum (grey) the frame holds two marker series, the amplitude
-        at the law's aero orders (blue) and at its crack-indicator orders (red), and a
-        waterfall line (order, time, dB re the first frame's median).
+        Bins below order 0.5 (DC) and above ``max_order`` are dropped.  Besides the full
+        spectrum (grey bars) the frame holds two marker series, the amplitude at the law's
+        aero orders (blue) and at its crack-indicator orders (red), and one waterfall line
+        (order, time, level in dB above the first frame's median).
         """
         orders = np.asarray(orders, float)
         amplitude = np.asarray(amplitude, float)
         if orders.shape != amplitude.shape or orders.ndim != 1:
             raise ValueError(f'orders.shape={orders.shape} and amplitude.shape='
                              f'{amplitude.shape} must be the same 1-D shape')
+        if not self._active:
+            return False
+        last = self._last_spectrum_time.get(channel, -math.inf)
+        if not force and time_s - last < self._spectrum_period_s * 0.999:
+            return False
+        self._last_spectrum_time[channel] = time_s
+        keep = (orders >= _MIN_ORDER) & (orders <= self.max_order)  # no DC bin
         self._guard('logging a spectrum',
-                    lambda: self._log_spectrum(time_s, channel, orders, amplitude))
+                    lambda: self._log_spectrum(time_s, channel, orders[keep], amplitude[keep]))
+        return True
 
     def log_spectra(self, times_s: Sequence[float], channel: str, orders: np.ndarray,
-                    amplitudes: np.ndarray) -> None:
-        """Log a sequence of spectrum frames, ``amplitudes`` (frames, bins)."""
+                    amplitudes: np.ndarray) -> int:
+        """Log a sequence of spectrum frames, ``amplitudes`` (frames, bins); return how many."""
         amplitudes = np.asarray(amplitudes, float)
-        for t, amp in zip(times_s, amplitudes):
-            self.log_spectrum(float(t), channel, orders, amp)
+        return sum(self.log_spectrum(float(t), channel, orders, amp)
+                   for t, amp in zip(times_s, amplitudes))
 
     def _log_spectrum(self, time_s: float, channel: str, orders: np.ndarray,
                       amplitude: np.ndarray) -> None:
+        if len(orders) == 0:
+            return
         rec = self.rec
         scale, _unit = _SPECTRUM_DISPLAY.get(channel, (1.0, ''))
         shown = amplitude * scale
         width = float(np.median(np.diff(orders))) if len(orders) > 1 else 0.1
         base = f"{ENTITY_PATHS['spectrum']}/{channel}"
-        rec.set_time(TIMELINE, duration=float(time_s))
-        rec.log(f'{base}/amplitude', rr.BarChart(shown, abscissa=orders, color=_GREY,
-                                                 widths=np.full(len(orders), width)))
         aero, crack = self._markers.get(channel, (np.empty(0), np.empty(0)))
+        aero = aero[(aero >= orders[0]) & (aero <= orders[-1])]
+        crack = crack[(crack >= orders[0]) & (crack <= orders[-1])]
+        signature = (len(orders), float(orders[0]), float(orders[-1]))
+        first = self._abscissa.get(channel) != signature
+        rec.set_time(TIMELINE, duration=float(time_s))
+        if first:
+            # the order axis, widths and colour go with the first frame only; later frames
+            # carry the values and the viewer joins the rest latest-at
+            self._abscissa[channel] = signature
+            rec.log(f'{base}/amplitude', rr.BarChart(
+                shown.astype(np.float32), abscissa=orders.astype(np.float32), color=_GREY,
+                widths=np.full(len(orders), width, dtype=np.float32)))
+        else:
+            rec.log(f'{base}/amplitude', rr.BarChart.from_fields(values=shown.astype(np.float32)))
         for name, marks, color in (('aero_orders', aero, _AERO), ('crack_orders', crack, _CRACK)):
-            marks = marks[(marks >= orders[0]) & (marks <= orders[-1])] if len(orders) else marks
-            if len(marks) == 0:
+            if not len(marks):
                 continue
-            rec.log(f'{base}/{name}', rr.BarChart(
-                _peak_near(orders, shown, marks, width), abscissa=marks, color=color,
-                widths=np.full(len(marks), max(width, 0.25))))
+            peaks = _peak_near(orders, shown, marks, width).astype(np.float32)
+            if first:
+                rec.log(f'{base}/{name}', rr.BarChart(
+                    peaks, abscissa=marks.astype(np.float32), color=color,
+                    widths=np.full(len(marks), max(3 * width, 0.2), dtype=np.float32)))
+            else:
+                rec.log(f'{base}/{name}', rr.BarChart.from_fields(values=peaks))
+        if first:
+            self._log_waterfall_axes(channel, aero, crack)
+        self._log_waterfall(time_s, channel, orders, amplitude)
+
+    def _log_waterfall(self, time_s: float, channel: str, orders: np.ndarray,
+                       amplitude: np.ndarray) -> None:
         # waterfall: order on x, time on y (0.5 unit a second), level on z (1 unit / 10 dB)
-        positive = amplitude[amplitude > 0]
+        pool = max(1, int(math.ceil(len(orders) / _WATERFALL_POINTS)))
+        m = (len(orders) // pool) * pool
+        if m == 0:
+            return
+        o = orders[:m].reshape(-1, pool).mean(axis=1)
+        a = amplitude[:m].reshape(-1, pool).max(axis=1)
+        positive = a[a > 0]
         if channel not in self._waterfall_ref:
             self._waterfall_ref[channel] = float(np.median(positive)) if positive.size else 1.0
         ref = self._waterfall_ref[channel] or 1.0
-        level_db = 20.0 * np.log10(np.maximum(amplitude, ref * 1e-3) / ref)
-        strip = np.column_stack([orders, np.full_like(orders, 0.5 * time_s),
-                                 np.clip(level_db, 0.0, None) / 10.0])
-        rec.log(f"{ENTITY_PATHS['waterfall']}/{channel}", rr.LineStrips3D(
+        level_db = 20.0 * np.log10(np.maximum(a, ref * 1e-3) / ref)
+        strip = np.column_stack([o, np.full_like(o, 0.5 * time_s),
+                                 np.clip(level_db, 0.0, None) / 10.0]).astype(np.float32)
+        self.rec.log(f"{ENTITY_PATHS['waterfall']}/{channel}", rr.LineStrips3D(
             [strip], colors=[_CHANNEL_COLORS.get(channel, _GREY)], radii=[-1.0]))
-        if channel not in self._declared_series:
-            self._declared_series.add(channel)
-            self._log_waterfall_axes(channel, aero, crack, orders)
 
-    def _log_waterfall_axes(self, channel: str, aero: np.ndarray, crack: np.ndarray,
-                            orders: np.ndarray) -> None:
+    def _log_waterfall_axes(self, channel: str, aero: np.ndarray, crack: np.ndarray) -> None:
         labels, points, colors = [], [], []
         for marks, color, kind in ((aero, _AERO, 'aero'), (crack, _CRACK, 'crack')):
             for m in marks:
-                if len(orders) and orders[0] <= m <= orders[-1]:
-                    points.append([m, 0.0, 0.0])
-                    colors.append(color)
-                    labels.append(f'{m:g}x {kind}')
+                points.append([m, 0.0, 0.0])
+                colors.append(color)
+                labels.append(f'{m:g}x {kind}')
         if points:
             self.rec.log(f"{ENTITY_PATHS['waterfall']}/{channel}/orders", rr.Points3D(
                 points, colors=colors, labels=labels, radii=[0.3]), static=True)
@@ -928,11 +1040,16 @@ class Recorder:
         rec.log(ENTITY_PATHS['rotor'], rr.Transform3D(
             translation=[center[0] * gain_c, center[1] * gain_c, 0.0],
             rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=angle)))
+        cracked_set = {int(b) for b in cracked} if depth > 0 else set()
+        signature = (tuple(sorted(cracked_set)), round(float(depth), 4),
+                     None if open_fraction is None else round(float(open_fraction), 2))
+        if not np.any(defl) and signature == self._blades_signature:
+            return  # undeflected blades in the rotor frame: the last strips still hold
+        self._blades_signature = signature if not np.any(defl) else None
         xi = np.linspace(0.0, 1.0, 7)
         shape = 0.5 * xi ** 2 * (3.0 - xi)  # static cantilever deflection shape, tip = 1
         cos_b, sin_b = math.cos(g.blade_setting_angle), math.sin(g.blade_setting_angle)
         strips, colors, radii, labels = [], [], [], []
-        cracked_set = {int(b) for b in cracked} if depth > 0 else set()
         for i in range(g.blade_count):
             phi = 2 * math.pi * i / g.blade_count
             r = g.disk_outer_radius + g.blade_length * xi
@@ -984,9 +1101,47 @@ class Recorder:
 
 
 # ---------------------------------------------------------------------- helpers
+class _TimeNs:
+    """``sim_time`` index column from integer nanoseconds (the ``TimeColumnLike`` protocol)."""
+
+    __slots__ = ('_array',)
+
+    def __init__(self, ns: np.ndarray) -> None:
+        import pyarrow as pa
+        ns = np.ascontiguousarray(ns, dtype=np.int64)
+        self._array = pa.Array.from_buffers(pa.duration('ns'), len(ns), [None, pa.py_buffer(ns)])
+
+    def timeline_name(self) -> str:
+        return TIMELINE
+
+    def as_arrow_array(self) -> Any:
+        return self._array
+
+
+class _ScalarColumn:
+    """One ``Scalars:scalars`` value per row, built without copies (``ComponentColumn`` protocol).
+
+    ``rr.Scalars.columns(scalars=v)`` gives the same column; this form skips its per-call
+    conversions (about half of the caller-side cost at 10 kHz, benchmarks/bench_recording.py).
+    """
+
+    __slots__ = ('_array',)
+
+    def __init__(self, values: np.ndarray, offsets: Any) -> None:
+        import pyarrow as pa
+        flat = pa.Array.from_buffers(pa.float64(), len(values), [None, pa.py_buffer(values)])
+        self._array = pa.ListArray.from_arrays(offsets, flat)
+
+    def component_descriptor(self) -> Any:
+        return rr.Scalars.descriptor_scalars()
+
+    def as_arrow_array(self) -> Any:
+        return self._array
+
+
 def _peak_near(orders: np.ndarray, values: np.ndarray, marks: np.ndarray,
                width: float) -> np.ndarray:
-    """Return the largest value within half an order... of each mark (bin-width tolerant)."""
+    """Return, for each marked order, the largest value within half a bin of it."""
     half = max(0.5 * width, 0.05)
     out = np.zeros(len(marks))
     for j, m in enumerate(marks):
@@ -1050,6 +1205,3 @@ def _config_markdown(values: Mapping[str, Any], law: Any) -> str:
         lines += [f'| {k} | {v} |' for k, v in sorted(values.items())]
     return '\n'.join(lines)
 
-
-def _sink_kinds() -> tuple[str, ...]:
-    return get_args(SinkKind)

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Literal, Sequence, get_args
+from typing import get_args, Literal, Sequence
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -47,6 +47,7 @@ from scipy.signal import get_window, ShortTimeFFT
 __all__ = [
     'WindowName', 'WINDOW_NAMES', 'OrderSpectrum', 'AngleResampler', 'RollingOrderSpectrum',
     'OrderTracker', 'order_spectra', 'unwrap_angle', 'noise_floor_bins', 'amplitude_db',
+    'main_lobe_bins',
 ]
 
 #: Window functions accepted by :class:`RollingOrderSpectrum` (names of scipy.signal.get_window).
@@ -61,6 +62,13 @@ _MAIN_LOBE_BINS = {'hann': 2, 'hamming': 2, 'flattop': 5, 'blackmanharris': 4, '
 #: block that are not resampled until the next block arrives (spline end effects).
 _SPLINE_HISTORY = 8
 _SPLINE_MARGIN = 4
+
+
+def main_lobe_bins(window: WindowName) -> int:
+    """Return the main-lobe half width of ``window`` in bins (left out of noise floors)."""
+    if window not in _MAIN_LOBE_BINS:
+        raise ValueError(f'window={window!r} not in {WINDOW_NAMES}')
+    return _MAIN_LOBE_BINS[window]
 
 
 def amplitude_db(ratio: np.ndarray | float) -> np.ndarray | float:
@@ -115,6 +123,11 @@ class OrderSpectrum:
         Time-domain sample rate (Hz).
     averages : int
         Number of windows power-averaged into this spectrum.
+    phasors : numpy.ndarray of complex, shape (n_channels, n_bins), optional
+        Calibrated complex spectrum (``abs`` gives the amplitude of one window), vector
+        averaged over the same windows.  The phase of an integer order is referred to the
+        keyphasor (windows start on a whole revolution), so it is stable from window to
+        window and a change of a line can be measured as a vector.
     """
 
     orders: np.ndarray
@@ -124,6 +137,7 @@ class OrderSpectrum:
     end_sample: float
     fs_hz: float
     averages: int = 1
+    phasors: np.ndarray | None = dataclasses.field(default=None, repr=False)
 
     @property
     def t_start_s(self) -> float:
@@ -344,6 +358,7 @@ class RollingOrderSpectrum:
         self._begin = 0
         self._end = 0
         self._powers: list[np.ndarray] = []
+        self._phasors: list[np.ndarray] = []
 
     @property
     def buffered(self) -> int:
@@ -402,16 +417,22 @@ class RollingOrderSpectrum:
         seg = self._buf[self._begin:self._begin + seg_len]
         spec = self._stft.stft(seg, p0=self._p_first, p1=self._p_first + count,
                                k_offset=self._k_offset, axis=0)
-        # spec: (n_bins, n_channels, count) -> power (count, n_channels, n_bins)
-        power = np.abs(np.moveaxis(spec, (0, 1, 2), (2, 1, 0))) ** 2
+        # spec: (n_bins, n_channels, count) -> (count, n_channels, n_bins), calibrated
+        phasors = np.moveaxis(spec, (0, 1, 2), (2, 1, 0)) * self._gain
+        power = phasors.real ** 2 + phasors.imag ** 2
         pos = self._pos[self._begin:self._begin + seg_len + 1]
         results = []
         for i in range(count):
             self._powers.append(power[i])
+            self._phasors.append(phasors[i])
             if len(self._powers) > self.averages:
                 self._powers.pop(0)
-            mean_power = (self._powers[0] if len(self._powers) == 1
-                          else np.mean(self._powers, axis=0))
+                self._phasors.pop(0)
+            if len(self._powers) == 1:
+                mean_power, mean_phasor = self._powers[0], self._phasors[0]
+            else:
+                mean_power = np.mean(self._powers, axis=0)
+                mean_phasor = np.mean(self._phasors, axis=0)
             start = i * self.hop_length
             stop = start + self.window_length
             start_sample = float(pos[start])
@@ -422,9 +443,10 @@ class RollingOrderSpectrum:
             else:
                 end_sample = float(2 * pos[stop - 1] - pos[stop - 2])
             results.append(OrderSpectrum(
-                orders=self.orders, amplitudes=np.sqrt(mean_power) * self._gain,
+                orders=self.orders, amplitudes=np.sqrt(mean_power),
                 revolutions=self.window_revolutions, start_sample=start_sample,
-                end_sample=end_sample, fs_hz=self.fs_hz, averages=len(self._powers)))
+                end_sample=end_sample, fs_hz=self.fs_hz, averages=len(self._powers),
+                phasors=mean_phasor))
         self._begin += count * self.hop_length
         return results
 
@@ -443,6 +465,10 @@ class OrderTracker:
     min_speed_rad_s : float
         Below this mean block speed (from the shaft angle) the tracker resets and waits
         (rad/s).  Default 5 rad/s.
+    chunk_samples : int
+        Collect contiguous blocks until at least this many samples are waiting before
+        resampling them in one go (cuts the per-block cost of small blocks; the spectra do
+        not change, they come at most ``chunk_samples`` samples later).  Default 0: at once.
 
     Notes
     -----
@@ -455,8 +481,12 @@ class OrderTracker:
     def __init__(self, n_channels: int, fs_hz: float, *, samples_per_revolution: int = 256,
                  window_revolutions: int = 32, hop_revolutions: int = 8,
                  window: WindowName = 'hann', averages: int = 1,
-                 min_speed_rad_s: float = 5.0) -> None:
+                 min_speed_rad_s: float = 5.0, chunk_samples: int = 0) -> None:
         self.fs_hz = float(fs_hz)
+        self.chunk_samples = int(chunk_samples)
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
+        self._pending_count = 0
+        self._pending_start = 0
         self.resampler = AngleResampler(samples_per_revolution, n_channels)
         self.rolling = RollingOrderSpectrum(
             n_channels, samples_per_revolution, window_revolutions, hop_revolutions,
@@ -478,6 +508,21 @@ class OrderTracker:
         self.resampler.reset()
         self.rolling.reset()
         self.expected_index = None
+        self._pending = []
+        self._pending_count = 0
+
+    def flush(self) -> list[OrderSpectrum]:
+        """Resample the blocks collected for ``chunk_samples``; return completed spectra."""
+        if not self._pending:
+            return []
+        if len(self._pending) == 1:
+            data, angle = self._pending[0]
+        else:
+            data = np.concatenate([d for d, _ in self._pending])
+            angle = np.concatenate([a for _, a in self._pending])
+        self._pending = []
+        self._pending_count = 0
+        return self._process(self._pending_start, data, angle)
 
     def push(self, start_index: int, data: np.ndarray,
              shaft_angle_rad: np.ndarray) -> list[OrderSpectrum]:
@@ -504,6 +549,20 @@ class OrderTracker:
             self.gaps += 1
             self.reset()
         self.expected_index = start_index + n
+        if self.chunk_samples > 1:
+            if not self._pending:
+                self._pending_start = start_index
+            self._pending.append((np.array(data, dtype=float),
+                                  np.array(shaft_angle_rad, dtype=float)))
+            self._pending_count += n
+            if self._pending_count < self.chunk_samples:
+                return []
+            return self.flush()
+        return self._process(start_index, data, shaft_angle_rad)
+
+    def _process(self, start_index: int, data: np.ndarray,
+                 shaft_angle_rad: np.ndarray) -> list[OrderSpectrum]:
+        n = len(data)
         if n >= 2:
             turned = float(np.sum(np.mod(np.diff(shaft_angle_rad) + math.pi,
                                          2 * math.pi) - math.pi))

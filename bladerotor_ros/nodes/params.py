@@ -35,17 +35,16 @@ from array import array
 import sys
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
-
-from ..config import ConfigError, ParameterSpec, PARAMETERS, RigConfig
+from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 
 __all__ = ['SpecParameters', 'config_from_values', 'descriptor_for', 'normalise_value',
            'run_node', 'split_values']
@@ -155,21 +154,44 @@ class SpecParameters:
             for spec in specs])
         self._values = self._convert({p.name: p.value for p in declared})
         self._state = self._validate(dict(self._values))
+        # store the converted values with their declared type (e.g. speed_rpm: 3000 in YAML
+        # becomes the double 3000.0), so that `ros2 param get` shows what is in force
+        retyped = [Parameter(p.name, value=self._values[p.name]) for p in declared
+                   if _retype_needed(p.value, self._values[p.name])]
+        if retyped:
+            node.set_parameters(retyped)
+        if hasattr(node, 'add_pre_set_parameters_callback'):  # not on Humble
+            node.add_pre_set_parameters_callback(self._pre_set_parameters_callback)
         node.add_on_set_parameters_callback(self._on_set_parameters_callback)
 
     @property
     def values(self) -> dict[str, Any]:
-        """Return the current converted values (a copy)."""
+        """Current converted values, as a copy."""
         return dict(self._values)
 
     @property
     def state(self) -> Any:
-        """Return what ``validate`` made of the current values (e.g. a RigConfig)."""
+        """What ``validate`` made of the current values (e.g. a RigConfig)."""
         return self._state
 
     def _convert(self, raw: Mapping[str, Any]) -> dict[str, Any]:
         return {name: self._specs[name].validate(normalise_value(value))
                 for name, value in raw.items()}
+
+    def _pre_set_parameters_callback(self, parameters: list[Parameter]) -> list[Parameter]:
+        """Convert an integer for a float setting (and an integer for a list) before checks."""
+        out = []
+        for p in parameters:
+            spec = self._specs.get(p.name)
+            if spec is not None and p.type_ != Parameter.Type.NOT_SET:
+                try:
+                    value = spec.validate(normalise_value(p.value))
+                except ConfigError:
+                    value = None  # refused later by the on-set callback, with the reason
+                if value is not None and _retype_needed(p.value, value):
+                    p = Parameter(p.name, value=value)
+            out.append(p)
+        return out
 
     def _on_set_parameters_callback(self, parameters: list[Parameter]) -> SetParametersResult:
         raw = {p.name: p.value for p in parameters if p.name in self._specs}
@@ -179,6 +201,11 @@ class SpecParameters:
             if p.name in raw and p.type_ == Parameter.Type.NOT_SET:
                 return SetParametersResult(successful=False,
                                            reason=f'{p.name} cannot be undeclared')
+            if p.name == 'use_sim_time' and p.type_ != Parameter.Type.BOOL:
+                # rclpy's time source refuses it after us: refuse before applying anything
+                return SetParametersResult(successful=False,
+                                           reason=f'use_sim_time={p.value!r} must be true or '
+                                                  'false')
         try:
             changes = self._convert(raw)
             candidate = dict(self._values)
@@ -193,6 +220,15 @@ class SpecParameters:
         return SetParametersResult(successful=True)
 
 
+def _retype_needed(raw: Any, converted: Any) -> bool:
+    """Return True when ``converted`` has another ROS type than ``raw`` (3000 -> 3000.0)."""
+    if isinstance(converted, float):
+        return not isinstance(raw, float)
+    if isinstance(converted, list):
+        return not isinstance(raw, (list, array, tuple))
+    return False
+
+
 def _declared_default(spec: ParameterSpec) -> Any:
     if spec.kind is list:
         return list(spec.default)
@@ -203,15 +239,18 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     """Create and spin a node; return the process exit status.
 
     SIGINT and SIGTERM (rclpy's signal handlers shut the context down) end the node
-    cleanly with status 0.  A refused configuration at start-up is logged as one line and
-    returns 2.  The node's ``shutdown()`` method, if any, is called before it is destroyed.
+    cleanly with status 0, also when they arrive while the node is being built.  A refused
+    configuration at start-up is logged as one line and returns 2.  The node's
+    ``shutdown()`` method, if any, is called before it is destroyed.
     """
     context = rclpy.init(args=args)  # an InitContextManager on Jazzy and newer, None on Humble
     node = None
     status = 0
     try:
+        executor = SingleThreadedExecutor()  # before the node: a signal may come at any time
         node = node_factory()
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, InvalidParameterValueException, InvalidParameterTypeException,
@@ -219,6 +258,9 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f'[ERROR] refused configuration: {text}', file=sys.stderr, flush=True)
         status = 2
+    except Exception:  # noqa: B902 - after a signal rclpy raises RCLError from any call
+        if rclpy.ok():
+            raise
     finally:
         try:
             if node is not None:

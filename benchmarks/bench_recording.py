@@ -1,0 +1,176 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Cost of the rerun recordings at fs = 10 kHz, and .rrd size per simulated minute.
+
+Prints figures, asserts nothing (timings are no test).  Run::
+
+    python benchmarks/bench_recording.py            # offline figures
+    python benchmarks/bench_recording.py --ros      # plus the recorder node at RTF 1
+
+1. Offline: the simulator alone against the simulator plus the recording (raw channels
+   only, then everything the demo records: raw, orbit, truth, rotor, spectra), wall and
+   process CPU time (the CPU time includes rerun's encoder and file-writer threads).
+2. Size of the .rrd per simulated minute, raw channels only and the full session.
+3. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
+   recorder process over the run as a share of one core (target: at most 15 %).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO_ROOT))
+
+from bladerotor_ros import demo  # noqa: E402
+from bladerotor_ros.config import RigConfig  # noqa: E402
+from bladerotor_ros.recording import Recorder  # noqa: E402
+from bladerotor_ros.simulation import CHANNELS, RigSimulator  # noqa: E402
+
+
+def _clock() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
+def bench_offline(duration_s: float, block_s: float, tmp: str) -> dict:
+    """Return wall/CPU seconds of the simulator with and without raw-channel logging."""
+    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    fs = cfg.sample_rate
+    block = int(round(block_s * fs))
+    n_blocks = int(round(duration_s / block_s))
+    out = {}
+    for label in ('sim', 'sim+raw'):
+        sim = RigSimulator(cfg)
+        sim.step(block)  # warm-up (numba compile, caches)
+        sim.reset()
+        rec = Recorder(rrd_path=os.path.join(tmp, f'{label}.rrd')) if label != 'sim' else None
+        w0, c0 = _clock()
+        for _ in range(n_blocks):
+            b = sim.step(block)
+            if rec is not None:
+                rec.log_sensor_block(b.t0, fs, {n: b.data[:, j] for j, n in enumerate(CHANNELS)},
+                                     start_index=b.start_index)
+        if rec is not None:
+            rec.close()  # the cost of writing everything out belongs to the recording
+        w1, c1 = _clock()
+        out[label] = (w1 - w0, c1 - c0)
+        if rec is not None:
+            out['raw_bytes'] = os.path.getsize(os.path.join(tmp, f'{label}.rrd'))
+    out['samples'] = n_blocks * block
+    return out
+
+
+def bench_session(duration_s: float, tmp: str) -> dict:
+    """Return wall/CPU and size of the full offline session (demo.run_offline)."""
+    cfg = demo.demo_config(crack_at_s=duration_s / 2)
+    runs = {}
+    for label, path in (('session, no recording', None),
+                        ('session + recording', os.path.join(tmp, 'session.rrd'))):
+        w0, c0 = _clock()
+        demo.run_offline(cfg, duration_s, rrd_path=path, echo=None)
+        w1, c1 = _clock()
+        runs[label] = (w1 - w0, c1 - c0)
+    runs['bytes'] = os.path.getsize(os.path.join(tmp, 'session.rrd'))
+    return runs
+
+
+def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) -> dict:
+    """Run rig (RTF 1) + recorder for ``seconds``; return the recorder's CPU share."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=str(REPO_ROOT),
+               PYTHONUNBUFFERED='1')
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    rrd = os.path.join(tmp, f'ros_{block_rate_hz:g}.rrd')
+
+    def start(module: str, *params: str) -> subprocess.Popen:
+        args = [sys.executable, '-m', module, '--ros-args']
+        for p in params:
+            args += ['-p', p]
+        return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True)
+
+    recorder = start('bladerotor_ros.nodes.recorder', f'rrd_path:={rrd}')
+    time.sleep(3.0)  # start-up (imports) is not part of the steady-state figure
+    rig = start('bladerotor_ros.nodes.rig', 'real_time_factor:=1.0',
+                f'block_rate:={block_rate_hz}', 'noise_std:=1e-6')
+    time.sleep(2.0)
+    before = _proc_cpu(recorder.pid)
+    w0 = time.perf_counter()
+    time.sleep(seconds)
+    after = _proc_cpu(recorder.pid)
+    wall = time.perf_counter() - w0
+    for p in (rig, recorder):
+        p.send_signal(signal.SIGINT)
+    log = recorder.communicate(timeout=30)[0]
+    rig.communicate(timeout=30)
+    line = next((x for x in log.splitlines() if 'recording closed' in x), log[-300:])
+    return {'cpu_share': (after - before) / wall, 'wall': wall, 'log': line.strip(),
+            'bytes': os.path.getsize(rrd) if os.path.exists(rrd) else 0}
+
+
+def _proc_cpu(pid: int) -> float:
+    """Return user+system CPU seconds of a process (all threads) from /proc."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    ticks = os.sysconf('SC_CLK_TCK')
+    return (int(fields[11]) + int(fields[12])) / ticks
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration', type=float, default=30.0, help='sim seconds (30)')
+    parser.add_argument('--ros', action='store_true', help='also measure the recorder node')
+    parser.add_argument('--ros-seconds', type=float, default=20.0)
+    parser.add_argument('--domain-id', type=int, default=61)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f'== offline, fs = 10 kHz, {args.duration:g} s of sim time ==')
+        for block_s in (1.0, 0.05):
+            r = bench_offline(args.duration, block_s, tmp)
+            (ws, cs), (wl, cl) = r['sim'], r['sim+raw']
+            n = r['samples']
+            print(f'blocks of {block_s:g} s: simulator {ws:.3f} s wall / {cs:.3f} s CPU '
+                  f'({ws / n * 1e6:.2f} us/sample); + raw channels {wl:.3f} s / {cl:.3f} s CPU: '
+                  f'overhead {100 * (wl - ws) / ws:.0f} % wall, {100 * (cl - cs) / cs:.0f} % CPU '
+                  f'({(wl - ws) / n * 1e6:.2f} us/sample wall, {(cl - cs) / n * 1e6:.2f} us '
+                  'CPU, 5 channels)')
+            if block_s == 1.0:
+                minute = r['raw_bytes'] / (n / 10000.0) * 60.0
+                print(f'raw channels only: {r["raw_bytes"] / 1e6:.1f} MB, '
+                      f'{minute / 1e6:.0f} MB per simulated minute')
+        s = bench_session(args.duration, tmp)
+        (w0, c0), (w1, c1) = s['session, no recording'], s['session + recording']
+        print(f'full demo session (sim + order tracking + detector): {w0:.2f} s wall / {c0:.2f} s '
+              f'CPU; with the recording {w1:.2f} s / {c1:.2f} s CPU: '
+              f'+{100 * (w1 - w0) / w0:.0f} % '
+              f'wall, +{100 * (c1 - c0) / c0:.0f} % CPU')
+        print(f'full session .rrd: {s["bytes"] / 1e6:.1f} MB, '
+              f'{s["bytes"] / args.duration * 60 / 1e6:.0f} MB per simulated minute')
+        if args.ros:
+            for rate in (100.0, 20.0):
+                r = bench_ros(args.ros_seconds, rate, args.domain_id, tmp)
+                print(f'== ROS: rig RTF 1 (block_rate {rate:g} Hz) + recorder node, '
+                      f'{r["wall"]:.0f} s ==')
+                print(f'recorder CPU {100 * r["cpu_share"]:.1f} % of one core; '
+                      f'{r["bytes"] / 1e6:.1f} MB; {r["log"]}')
+
+
+if __name__ == '__main__':
+    main()

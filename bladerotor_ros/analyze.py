@@ -1,0 +1,337 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Offline crack analysis of a ``bladerotor simulate`` file: ``bladerotor analyze FILE.npz``.
+
+Runs exactly the monitor node's analysis (:mod:`.spectral` order tracking and rolling order
+spectra, :mod:`.detection` law-aware crack detector) over the recorded channels, block by
+block as a stream would arrive.  Only the measured channels (x, y, torsion, torsion_rate,
+shaft_angle) and the sample rate are read from the file, plus the vane and blade counts when
+``--vanes``/``--blades`` are not given; the stored rig configuration (which holds the true
+crack depth) is never looked at.
+
+The first ``baseline_duration`` seconds of the file are the healthy baseline unless
+``--baseline`` names another simulate file (learned over all of it) or a baseline JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .config import ConfigError
+from .detection import (Baseline, CHANNEL_UNITS, CrackAssessment, CrackDetector,
+                        make_tracker, MONITOR_PARAMETERS, MonitorConfig)
+from .spectral import OrderSpectrum, OrderTracker
+
+__all__ = ['ANALYSIS_CHANNELS', 'AnalysisResult', 'add_subparser', 'analyze_arrays',
+           'learn_baseline', 'load_recording']
+
+#: Channels analysed, and the key each one has in a ``bladerotor simulate`` file.
+ANALYSIS_CHANNELS: tuple[str, ...] = ('x', 'y', 'torsion_angle', 'torsion_rate')
+_NPZ_KEYS = {'x': 'x', 'y': 'y', 'torsion_angle': 'torsion', 'torsion_rate': 'torsion_rate'}
+#: Samples fed per call (the result does not depend on it; it bounds the memory).
+_BLOCK = 65536
+
+
+@dataclasses.dataclass
+class AnalysisResult:
+    """What the detector made of a recording."""
+
+    assessment: CrackAssessment | None       # after the last spectrum
+    spectrum: OrderSpectrum | None           # last spectrum
+    crack_detected: bool                     # alarm raised at any time after learning
+    first_alarm_s: float | None              # sim time of the first alarm (s)
+    first_warn_s: float | None
+    alarm_spectra: int                       # spectra with the alarm on
+    spectra: int
+    baseline: Baseline | None
+    gaps: int
+    channels: tuple[str, ...]
+
+    def to_dict(self, max_order: float) -> dict[str, Any]:
+        """Return the ``--json`` object."""
+        out: dict[str, Any] = {
+            'crack_detected': self.crack_detected,
+            'level': self.assessment.level if self.assessment else 'OK',
+            'message': self.assessment.message if self.assessment else 'no full window',
+            'first_alarm_time_s': self.first_alarm_s,
+            'first_warn_time_s': self.first_warn_s,
+            'alarm_spectra': self.alarm_spectra,
+            'spectra': self.spectra,
+            'gaps': self.gaps,
+            'indicators': [r.to_dict() for r in (self.assessment.readings
+                                                 if self.assessment else ())],
+            'one_x': dict(self.assessment.one_x) if self.assessment else {},
+            'baseline': self.baseline.to_dict() if self.baseline else None,
+        }
+        if self.spectrum is not None:
+            keep = self.spectrum.orders <= max_order
+            orders = [round(float(o), 6) for o in self.spectrum.orders[keep]]
+            out['spectrum_orders'] = {ch: orders for ch in self.channels}
+            out['spectrum_amplitudes'] = {
+                ch: [float(a) for a in self.spectrum.amplitudes[i, keep]]
+                for i, ch in enumerate(self.channels)}
+            out['spectrum_units'] = {ch: CHANNEL_UNITS[ch] for ch in self.channels}
+            out['spectrum_time_s'] = [self.spectrum.t_start_s, self.spectrum.t_end_s]
+            out['mean_speed_rpm'] = self.spectrum.mean_speed_rad_s * 60.0 / (2.0 * math.pi)
+        else:
+            out['spectrum_orders'] = {ch: [] for ch in self.channels}
+            out['spectrum_amplitudes'] = {ch: [] for ch in self.channels}
+        return out
+
+
+def load_recording(path: str | Path) -> dict[str, Any]:
+    """Return the measured channels of a ``bladerotor simulate`` file.
+
+    Returns
+    -------
+    dict
+        ``data`` (n, 4) in :data:`ANALYSIS_CHANNELS` order, ``shaft_angle`` (rad), ``fs``
+        (Hz), ``start_index`` (running index of the first sample), ``vanes``/``blades``
+        (int or None).
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or lacks a channel.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            missing = [k for k in (*_NPZ_KEYS.values(), 'shaft_angle', 'fs') if k not in f]
+            if missing:
+                raise ConfigError(f'file={str(path)!r} is not a bladerotor simulate file: '
+                                  f'missing {", ".join(missing)}')
+            data = np.stack([np.asarray(f[_NPZ_KEYS[c]], dtype=float)
+                             for c in ANALYSIS_CHANNELS], axis=1)
+            fs = float(f['fs'])
+            t = np.asarray(f['t'], dtype=float) if 't' in f else None
+            out = {'data': data, 'shaft_angle': np.asarray(f['shaft_angle'], dtype=float),
+                   'fs': fs,
+                   'start_index': int(round(t[0] * fs)) if t is not None and t.size else 0,
+                   'vanes': int(f['vanes']) if 'vanes' in f else None,
+                   'blades': int(f['blades']) if 'blades' in f else None}
+    except OSError as exc:
+        raise ConfigError(f'file={str(path)!r} cannot be read: '
+                          f'{exc.strerror or exc}') from None
+    except (ValueError, KeyError) as exc:
+        raise ConfigError(f'file={str(path)!r} is not a bladerotor simulate file: {exc}') \
+            from None
+    if not (math.isfinite(fs) and fs > 0):
+        raise ConfigError(f'file={str(path)!r}: fs={fs!r} must be > 0 (Hz)')
+    return out
+
+
+def _feed(tracker: OrderTracker, data: np.ndarray, angle: np.ndarray,
+          start_index: int) -> Iterator[OrderSpectrum]:
+    """Yield the spectra of the finite runs of ``data`` (a bad sample is a gap)."""
+    ok = np.isfinite(data).all(axis=1) & np.isfinite(angle)
+    for i in range(0, data.shape[0], _BLOCK):
+        idx = np.flatnonzero(ok[i:i + _BLOCK])
+        if idx.size == 0:
+            continue
+        breaks = np.flatnonzero(np.diff(idx) != 1) + 1
+        for run in np.split(idx, breaks):
+            lo, hi = i + run[0], i + run[-1] + 1
+            yield from tracker.push(start_index + lo, data[lo:hi], angle[lo:hi])
+
+
+def analyze_arrays(data: np.ndarray, shaft_angle_rad: np.ndarray, fs_hz: float,
+                   config: MonitorConfig, *, baseline: Baseline | None = None,
+                   start_index: int = 0,
+                   channels: Sequence[str] = ANALYSIS_CHANNELS) -> AnalysisResult:
+    """Run the monitor's order tracking and crack detector over whole arrays.
+
+    Parameters
+    ----------
+    data : numpy.ndarray, shape (n, len(channels))
+        Channel samples (m, rad, rad/s).  Non-finite samples are dropped and split the
+        record (the window restarts after them, as in the node).
+    shaft_angle_rad : numpy.ndarray, shape (n,)
+        Measured shaft angle, wrapped or not (rad).
+    fs_hz : float
+        Sample rate (Hz).
+    config : MonitorConfig
+    baseline : Baseline, optional
+        Use this instead of learning one from the start of the data.
+    start_index : int
+        Running index of the first sample.
+    channels : sequence of str
+        Names of the columns of ``data``.
+
+    Returns
+    -------
+    AnalysisResult
+    """
+    data = np.asarray(data, dtype=float)
+    angle = np.mod(np.asarray(shaft_angle_rad, dtype=float), 2.0 * math.pi)
+    channels = tuple(channels)
+    detector = CrackDetector(config, channels, baseline=baseline)
+    tracker = make_tracker(config, len(channels), fs_hz)
+    last_assessment = None
+    last_spectrum = None
+    first_alarm = first_warn = None
+    alarm_spectra = spectra = 0
+    for spectrum in _feed(tracker, data, angle, start_index):
+        spectra += 1
+        last_spectrum = spectrum
+        last_assessment = detector.update(spectrum, channels)
+        if last_assessment.crack_detected:
+            alarm_spectra += 1
+            if first_alarm is None:
+                first_alarm = last_assessment.time_s
+        if last_assessment.level != 'OK' and first_warn is None:
+            first_warn = last_assessment.time_s
+    detector.finish_learning()  # a record shorter than the learning time: keep what it had
+    return AnalysisResult(last_assessment, last_spectrum, first_alarm is not None, first_alarm,
+                          first_warn, alarm_spectra, spectra, detector.baseline, tracker.gaps,
+                          channels)
+
+
+def learn_baseline(data: np.ndarray, shaft_angle_rad: np.ndarray, fs_hz: float,
+                   config: MonitorConfig, *, start_index: int = 0,
+                   channels: Sequence[str] = ANALYSIS_CHANNELS) -> Baseline:
+    """Return the healthy baseline learned over all of a (healthy) recording.
+
+    Raises
+    ------
+    ConfigError
+        If the recording is shorter than one analysis window.
+    """
+    data = np.asarray(data, dtype=float)
+    duration = data.shape[0] / fs_hz
+    learn_cfg = config.replace(baseline_duration=min(36000.0, duration + 1.0), baseline_file='')
+    detector = CrackDetector(learn_cfg, channels)
+    tracker = make_tracker(learn_cfg, len(channels), fs_hz)
+    angle = np.mod(np.asarray(shaft_angle_rad, dtype=float), 2.0 * math.pi)
+    for spectrum in _feed(tracker, data, angle, start_index):
+        detector.update(spectrum, channels)
+    detector.finish_learning()
+    if detector.baseline is None or detector.baseline.spectra == 0:
+        raise ConfigError(f'baseline: the recording ({duration:.3g} s) holds no full analysis '
+                          f'window ({config.window_revolutions} revolutions)')
+    return detector.baseline
+
+
+def _parse_param(text: str) -> tuple[str, Any]:
+    if '=' not in text:
+        raise ConfigError(f'--param {text!r} must be NAME=VALUE')
+    name, value = (s.strip() for s in text.split('=', 1))
+    specs = {p.name: p for p in MONITOR_PARAMETERS}
+    if name not in specs:
+        raise ConfigError(f'--param {name!r} is not a monitor parameter: allowed '
+                          + ', '.join(sorted(specs)))
+    kind = specs[name].kind
+    try:
+        if kind is bool:
+            return name, value.lower() in ('1', 'true', 'yes', 'on')
+        if kind is int:
+            return name, int(value)
+        if kind is float:
+            return name, float(value)
+    except ValueError:
+        raise ConfigError(f'{name}={value!r} must be a number') from None
+    return name, value
+
+
+def monitor_config_from_args(args: argparse.Namespace, recording: Mapping[str, Any]
+                             ) -> MonitorConfig:
+    """Return the MonitorConfig of the command line (counts from the file by default)."""
+    values: dict[str, Any] = dict(_parse_param(p) for p in (args.param or ()))
+    vanes = args.vanes if args.vanes is not None else recording.get('vanes')
+    blades = args.blades if args.blades is not None else recording.get('blades')
+    if vanes is None or blades is None:
+        raise ConfigError('vane_count/blade_count: the file does not say; give --vanes and '
+                          '--blades')
+    values['vane_count'], values['blade_count'] = vanes, blades
+    if args.baseline_seconds is not None:
+        values['baseline_duration'] = args.baseline_seconds
+    return MonitorConfig(values)
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    recording = load_recording(args.file)
+    config = monitor_config_from_args(args, recording)
+    baseline = None
+    if args.baseline:
+        if str(args.baseline).endswith('.json'):
+            baseline = Baseline.load(args.baseline)
+        else:
+            base_rec = load_recording(args.baseline)
+            baseline = learn_baseline(base_rec['data'], base_rec['shaft_angle'],
+                                      base_rec['fs'], config,
+                                      start_index=base_rec['start_index'])
+    result = analyze_arrays(recording['data'], recording['shaft_angle'], recording['fs'],
+                            config, baseline=baseline, start_index=recording['start_index'])
+    if args.rrd:
+        from .demo import log_analysis_file
+        log_analysis_file(args.rrd, recording, config, baseline=baseline)
+    if args.save_baseline:
+        if result.baseline is None or not result.baseline.amplitude:
+            raise ConfigError('save-baseline: no baseline was learned (file too short?)')
+        result.baseline.save(args.save_baseline)
+    if args.json:
+        print(json.dumps(result.to_dict(config.spectrum_max_order)))
+        return 0
+    a = result.assessment
+    source = (f'from {args.baseline}' if args.baseline
+              else f'first {config.baseline_duration:g} s')
+    print(f'{args.file}: N_s={config.vane_count} N_d={config.blade_count}, '
+          f'{result.spectra} spectra of {config.window_revolutions} rev, baseline {source}')
+    if a is None:
+        print('no full analysis window in the file')
+        return 0
+    verdict = 'CRACK DETECTED' if result.crack_detected else 'no crack alarm'
+    when = f' (first alarm at {result.first_alarm_s:.2f} s)' if result.first_alarm_s else ''
+    print(f'{verdict}{when}; final status {a.level}: {a.message}')
+    print(f'  {"channel":14s} {"order":>5s} {"label":>7s} {"amplitude":>11s} {"floor dB":>9s} '
+          f'{"change dB":>9s} {"base dB":>8s} active')
+    for r in a.readings:
+        d = r.to_dict()
+        over = '' if d['over_baseline_db'] is None else f'{d["over_baseline_db"]:.1f}'
+        change = '' if d['change_snr_db'] is None else f'{d["change_snr_db"]:.1f}'
+        print(f'  {d["channel"]:14s} {d["order"]:5d} {d["label"]:>7s} {d["amplitude"]:11.3e} '
+              f'{d["snr_db"]:9.1f} {change:>9s} {over:>8s} {"yes" if d["active"] else ""}')
+    return 0
+
+
+def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``analyze`` on the ``bladerotor`` subcommand parsers."""
+    p = subparsers.add_parser(
+        'analyze', help='run the crack monitor offline on a simulate file',
+        description='Order-track a bladerotor simulate file and run the law-aware crack '
+                    'detector of the monitor node on it. The first baseline seconds of the '
+                    'file are the healthy baseline unless --baseline is given.')
+    p.add_argument('file', metavar='FILE.npz', help='file written by bladerotor simulate')
+    p.add_argument('--vanes', type=int, help='stationary vane count N_s (default: from file)')
+    p.add_argument('--blades', type=int, help='moving blade count N_d (default: from file)')
+    p.add_argument('--baseline', metavar='FILE',
+                   help='healthy reference: a simulate .npz (learned over all of it) or a '
+                        'baseline .json')
+    p.add_argument('--baseline-seconds', type=float, metavar='S',
+                   help='seconds at the start of FILE learned as baseline (default 5)')
+    p.add_argument('--save-baseline', metavar='FILE.json', help='write the baseline used')
+    p.add_argument('--param', action='append', metavar='NAME=VALUE',
+                   help='any monitor parameter (repeatable), e.g. snr_threshold_db=15')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.add_argument('--rrd', metavar='FILE.rrd',
+                   help='also write a rerun recording (spectra, detector state, alarm events)')
+    p.set_defaults(func=_cmd_analyze)
+    return p

@@ -1,0 +1,742 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Law-aware breathing-crack detection on order spectra (the condition-monitoring part).
+
+Which orders count is decided by the paper's number-theory law (:mod:`.laws`), never by
+looking at the data or at the rig's ground truth:
+
+* lateral (x, y): the sidebands ``k*N_s +- 1`` of the vane-passing harmonics that the tuned
+  rotor does not excite (Eq. 17: a cracked blade's ``k*N_s`` load is modulated by the
+  rotation).  ``1x`` is left out on purpose: eccentricity dominates it (Fig. 6d), so ``1x``
+  alone can never raise a crack alarm; it is only reported.
+* torsion (angle, rate): the harmonics ``k*N_s`` that are not multiples of
+  ``lcm(N_s, N_d)`` (they cancel between the blades of a tuned rotor, Eq. 26).
+
+Each indicator is compared with (a) the local noise floor (median of the neighbouring
+bins that are not on an integer order) and (b) a healthy baseline learned over the first
+``baseline_duration`` seconds of data (or loaded from a file).  With
+``baseline_mode='amplitude'`` the test quantities are the amplitude ``|X|`` over the floor
+and ``|X|`` over the baseline median amplitude.  With ``baseline_mode='vector'`` (the
+default) they are the size of the *change* ``d = |X - X_b|`` of the keyphasor-referred
+phasor (``X_b``: median baseline phasor) over the floor, and the in-phase rise that change
+would give, ``20*log10((ref + d)/ref)`` with ``ref`` the larger of the baseline median
+amplitude and the baseline floor: a crack line adds to a mistuned disk's own line
+as a vector, and with any other phase than the healthy line's the amplitude alone may
+hardly move (or even drop).
+
+An indicator turns *active* when both excesses pass their thresholds (dB) in
+``persistence`` successive spectra, and clears when either falls below its threshold
+minus ``hysteresis_db`` for as many spectra.  The crack status is ``ERROR`` (crack
+suspected, the alarm) when at least ``alarm_min_indicators`` distinct crack orders are
+active, ``WARN`` for fewer, ``OK`` otherwise.  A mistuned healthy disk has small
+``k*N_s +- 1`` lines of its own; the baseline comparison is what keeps them from alarming.
+
+:data:`MONITOR_PARAMETERS` describes every setting (node parameters and CLI), validated by
+:class:`MonitorConfig` with the same messages as the rig's :class:`~.config.RigConfig`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, get_args, Literal, Mapping, Sequence
+
+import numpy as np
+
+from .config import ConfigError, ParameterSpec
+from .laws import order_law, OrderLaw
+from .spectral import (amplitude_db, main_lobe_bins, noise_floor_bins, OrderSpectrum,
+                       OrderTracker, WINDOW_NAMES)
+
+__all__ = [
+    'MONITOR_PARAMETERS', 'MonitorConfig', 'CHANNEL_KINDS', 'Indicator', 'crack_indicators',
+    'IndicatorReading', 'CrackAssessment', 'Baseline', 'CrackDetector', 'Level',
+    'make_tracker', 'indicator_label',
+]
+
+Level = Literal['OK', 'WARN', 'ERROR']
+BaselineMode = Literal['amplitude', 'vector']
+
+#: Channels the monitor analyses and the kind of crack orders each one carries.
+CHANNEL_KINDS: dict[str, str] = {
+    'x': 'lateral', 'y': 'lateral', 'torsion_angle': 'torsion', 'torsion_rate': 'torsion',
+}
+CHANNEL_UNITS: dict[str, str] = {'x': 'm', 'y': 'm', 'torsion_angle': 'rad',
+                                 'torsion_rate': 'rad/s'}
+
+_P = ParameterSpec
+#: Every setting of the monitor (one ROS parameter each; also the CLI's options).
+MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _P('vane_count', 7, int, 1, 500, '', 'Number of stationary vanes N_s the law is evaluated '
+       'for (must match the machine)', True, 'law'),
+    _P('blade_count', 5, int, 2, 64, '', 'Number of moving blades N_d the law is evaluated for',
+       True, 'law'),
+    _P('crack_harmonics', 2, int, 1, 20, '', 'Vane-passing harmonics k used as indicators: '
+       'lateral k*N_s +- 1, torsion k*N_s for k = 1..crack_harmonics', True, 'law'),
+    _P('max_order', 60, int, 2, 2048, '', 'Largest order used as a crack indicator', True, 'law'),
+    _P('samples_per_revolution', 256, int, 16, 4096, '', 'Angle samples per revolution of '
+       'the order tracking (even; orders up to half of it)', True, 'spectrum'),
+    _P('window_revolutions', 32, int, 8, 4096, 'rev', 'FFT window length R in revolutions '
+       '(order resolution 1/R)', True, 'spectrum'),
+    _P('hop_revolutions', 8, int, 1, 4096, 'rev', 'Revolutions between two spectra', True,
+       'spectrum'),
+    _P('window', 'hann', str, None, None, '', 'Window function: ' + ', '.join(WINDOW_NAMES),
+       True, 'spectrum'),
+    _P('averages', 1, int, 1, 64, '', 'Number of successive spectra power-averaged', True,
+       'spectrum'),
+    _P('min_speed', 5.0, float, 0.1, 1e4, 'rad/s', 'Below this measured shaft speed no '
+       'spectrum is computed', True, 'spectrum'),
+    _P('floor_span_orders', 2.0, float, 0.5, 50.0, '', 'Half width of the neighbourhood of an '
+       'order whose non-integer bins give the local noise floor (orders)', False, 'detection'),
+    _P('dynamic_range_db', 100.0, float, 20.0, 300.0, 'dB', 'Usable dynamic range below the '
+       "channel's largest line: the noise floor is never taken lower than that (acquisition "
+       'and order-tracking resampling resolve no more; keeps a noise-free record from '
+       'alarming on round-off)', False, 'detection'),
+    _P('snr_threshold_db', 12.0, float, 0.0, 120.0, 'dB', 'Indicator amplitude over the local '
+       'noise floor needed to count', False, 'detection'),
+    _P('baseline_threshold_db', 4.0, float, 0.0, 120.0, 'dB', 'Indicator amplitude over its '
+       'healthy baseline needed to count', False, 'detection'),
+    _P('hysteresis_db', 3.0, float, 0.0, 60.0, 'dB', 'An active indicator clears only below '
+       'the thresholds minus this', False, 'detection'),
+    _P('persistence', 2, int, 1, 1000, '', 'Successive spectra a condition must hold to raise '
+       'or to clear an indicator', False, 'detection'),
+    _P('alarm_min_indicators', 2, int, 1, 50, '', 'Distinct active crack orders needed for '
+       'the crack alarm (ERROR); fewer give WARN', False, 'detection'),
+    _P('baseline_mode', 'vector', str, None, None, '', 'How an indicator is compared with '
+       'its baseline: amplitude (rise of |X|) or vector (size of the change X - X_baseline of '
+       'the keyphasor-referred phasor, expressed as the in-phase rise it would give)', False,
+       'detection'),
+    _P('baseline_duration', 5.0, float, 0.0, 36000.0, 's', 'Sim time at the start of the data '
+       'over which the healthy baseline is learned (0 with no baseline_file: noise floor '
+       'only)', True, 'detection'),
+    _P('baseline_file', '', str, None, None, '', 'JSON baseline to load instead of learning '
+       'one (written by CrackDetector.baseline.save or bladerotor analyze --save-baseline)',
+       True, 'detection'),
+    _P('diagnostics_period', 1.0, float, 0.05, 3600.0, 's', 'Period of the /diagnostics '
+       'messages (wall time)', False, 'node'),
+    _P('spectrum_max_order', 60.0, float, 1.0, 2048.0, '', 'Largest order published on the '
+       'spectrum topics', False, 'node'),
+)
+_BY_NAME = {p.name: p for p in MONITOR_PARAMETERS}
+
+
+@dataclasses.dataclass(frozen=True)
+class MonitorConfig:
+    """A validated, immutable set of monitor settings (see :data:`MONITOR_PARAMETERS`).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name or a refused value; the message names the parameter, the value
+        and the allowed range, e.g. ``hop_revolutions=40 is out of range: allowed
+        hop_revolutions <= window_revolutions=32 (rev)``.
+    """
+
+    values: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.values) - set(_BY_NAME))
+        if unknown:
+            raise ConfigError(f'unknown parameter {unknown[0]!r}: allowed names are '
+                              + ', '.join(sorted(_BY_NAME)))
+        merged = {spec.name: spec.validate(self.values.get(spec.name, spec.default))
+                  for spec in MONITOR_PARAMETERS}
+        _check_monitor_relations(merged)
+        object.__setattr__(self, 'values', merged)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.__dict__['values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def replace(self, **changes: Any) -> 'MonitorConfig':
+        """Return a copy with ``changes`` applied (validated)."""
+        new = dict(self.values)
+        new.update(changes)
+        return MonitorConfig(new)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the values as a plain dict."""
+        return dict(self.values)
+
+    def structural_change(self, other: 'MonitorConfig') -> bool:
+        """Return True when ``other`` needs new trackers/indicators (structural settings)."""
+        return any(self.values[p.name] != other.values[p.name]
+                   for p in MONITOR_PARAMETERS if p.structural)
+
+    @property
+    def law(self) -> OrderLaw:
+        """The order law for the configured counts and harmonics."""
+        return order_law(self.vane_count, self.blade_count, max_order=self.max_order,
+                         harmonics=self.crack_harmonics)
+
+
+def _check_monitor_relations(v: Mapping[str, Any]) -> None:
+    if v['samples_per_revolution'] % 2:
+        raise ConfigError(f"samples_per_revolution={v['samples_per_revolution']!r} must be even")
+    if v['hop_revolutions'] > v['window_revolutions']:
+        raise ConfigError(f"hop_revolutions={v['hop_revolutions']!r} is out of range: allowed "
+                          f"hop_revolutions <= window_revolutions={v['window_revolutions']} (rev)")
+    if v['baseline_mode'] not in get_args(BaselineMode):
+        raise ConfigError(f"baseline_mode={v['baseline_mode']!r} not in "
+                          f'{get_args(BaselineMode)}')
+    if v['window'] not in WINDOW_NAMES:
+        raise ConfigError(f"window={v['window']!r} not in {WINDOW_NAMES}")
+    guard = _guard_bins(v['window'])
+    if v['window_revolutions'] <= 2 * guard + 2:
+        raise ConfigError(f"window_revolutions={v['window_revolutions']!r} is out of range: "
+                          f"allowed window_revolutions > {2 * guard + 2} for window="
+                          f"{v['window']!r} (noise bins between integer orders)")
+    if v['window_revolutions'] * v['samples_per_revolution'] > 2 ** 22:
+        raise ConfigError(f"window_revolutions={v['window_revolutions']!r} is out of range: "
+                          'allowed window_revolutions * samples_per_revolution <= 4194304')
+    nyquist = v['samples_per_revolution'] // 2
+    if v['max_order'] + v['floor_span_orders'] >= nyquist:
+        raise ConfigError(f"max_order={v['max_order']!r} is out of range: allowed max_order + "
+                          f"floor_span_orders < samples_per_revolution/2={nyquist}")
+
+
+def _guard_bins(window: str) -> int:
+    return main_lobe_bins(window)
+
+
+def make_tracker(config: MonitorConfig, n_channels: int, fs_hz: float,
+                 chunk_samples: int = 0) -> OrderTracker:
+    """Return an :class:`~.spectral.OrderTracker` set up from ``config``."""
+    return OrderTracker(n_channels, fs_hz, samples_per_revolution=config.samples_per_revolution,
+                        window_revolutions=config.window_revolutions,
+                        hop_revolutions=config.hop_revolutions, window=config.window,
+                        averages=config.averages, min_speed_rad_s=config.min_speed,
+                        chunk_samples=chunk_samples)
+
+
+@dataclasses.dataclass(frozen=True)
+class Indicator:
+    """One crack indicator: an order on one channel that the law says only a crack adds."""
+
+    channel: str
+    kind: str        # 'lateral' or 'torsion'
+    order: int
+    harmonic: int    # k of k*N_s
+    sideband: int    # -1, +1 (lateral k*N_s -+ 1) or 0 (torsion k*N_s)
+
+    @property
+    def key(self) -> tuple[str, int]:
+        """``(kind, order)``: indicators of one key on several channels count once."""
+        return (self.kind, self.order)
+
+
+def indicator_label(harmonic: int, sideband: int) -> str:
+    """Return the paper's name of an order, e.g. ``'N_s-1'``, ``'2N_s+1'``, ``'N_s'``."""
+    base = 'N_s' if harmonic == 1 else f'{harmonic}N_s'
+    return base + {-1: '-1', 0: '', 1: '+1'}[sideband]
+
+
+def crack_indicators(law: OrderLaw, channels: Sequence[str]) -> list[Indicator]:
+    """Return the crack indicators of ``channels`` for ``law`` (1x never among them).
+
+    Parameters
+    ----------
+    law : OrderLaw
+        From :func:`~.laws.order_law` (its ``harmonics`` limit sets the k range).
+    channels : sequence of str
+        Channel names, each a key of :data:`CHANNEL_KINDS`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown channel name.
+    """
+    out = []
+    n_s = law.vanes
+    lateral = [o for o in law.lateral_crack if o != 1 and o not in law.lateral_aero]
+    torsion = [o for o in law.torsion_crack if o not in law.torsion_aero]
+    for channel in channels:
+        if channel not in CHANNEL_KINDS:
+            raise ValueError(f'channel={channel!r} not in {tuple(CHANNEL_KINDS)}')
+        kind = CHANNEL_KINDS[channel]
+        if kind == 'lateral':
+            for order in lateral:
+                k, s = _lateral_harmonic(order, n_s)
+                out.append(Indicator(channel, kind, order, k, s))
+        else:
+            for order in torsion:
+                out.append(Indicator(channel, kind, order, order // n_s, 0))
+    return out
+
+
+def _lateral_harmonic(order: int, n_s: int) -> tuple[int, int]:
+    for k in range(1, order // max(n_s, 1) + 2):
+        for s in (-1, 1):
+            if abs(k * n_s + s) == order:
+                return k, s
+    return max(1, round(order / n_s)), 0
+
+
+@dataclasses.dataclass(frozen=True)
+class IndicatorReading:
+    """One indicator evaluated on one spectrum."""
+
+    indicator: Indicator
+    amplitude: float             # channel unit
+    floor: float                 # channel unit (median of the neighbouring noise bins)
+    snr_db: float                # amplitude over floor (dB)
+    baseline: float | None       # channel unit; None while learning / without baseline
+    over_baseline_db: float | None
+    change: float | None         # |X - X_baseline| (vector mode), channel unit
+    change_snr_db: float | None  # change over floor (dB), vector mode
+    candidate: bool              # thresholds met in this spectrum
+    active: bool                 # after persistence / hysteresis
+    time_s: float                # end of the window (sim time, s)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict (``channel, order, amplitude, snr_db, ...``)."""
+        ind = self.indicator
+        return {'channel': ind.channel, 'kind': ind.kind, 'order': ind.order,
+                'label': indicator_label(ind.harmonic, ind.sideband),
+                'amplitude': self.amplitude, 'floor': self.floor,
+                'snr_db': _round(self.snr_db), 'baseline': self.baseline,
+                'over_baseline_db': _round(self.over_baseline_db),
+                'change': self.change, 'change_snr_db': _round(self.change_snr_db),
+                'candidate': self.candidate, 'active': self.active, 'time_s': self.time_s}
+
+
+def _round(x: float | None, nd: int = 2) -> float | None:
+    return None if x is None or not math.isfinite(x) else round(float(x), nd)
+
+
+@dataclasses.dataclass(frozen=True)
+class CrackAssessment:
+    """The crack status after the latest spectrum."""
+
+    level: Level
+    crack_detected: bool
+    learning: bool
+    time_s: float
+    readings: tuple[IndicatorReading, ...]
+    active_keys: tuple[tuple[str, int], ...]
+    one_x: Mapping[str, float]
+    message: str
+
+    def key_values(self) -> list[tuple[str, str]]:
+        """Return ``(key, value)`` pairs for a DiagnosticStatus."""
+        kv = [('crack_detected', str(self.crack_detected).lower()),
+              ('learning_baseline', str(self.learning).lower()),
+              ('time_s', f'{self.time_s:.3f}'),
+              ('active_orders', ','.join(f'{k}:{o}' for k, o in self.active_keys))]
+        for ch, amp in self.one_x.items():
+            kv.append((f'{ch}.1x.amplitude', f'{amp:.4g}'))
+        for r in self.readings:
+            p = f'{r.indicator.channel}.{r.indicator.order}x'
+            kv.append((f'{p}.amplitude', f'{r.amplitude:.4g}'))
+            kv.append((f'{p}.snr_db', f'{r.snr_db:.1f}'))
+            if r.change_snr_db is not None:
+                kv.append((f'{p}.change_snr_db', f'{r.change_snr_db:.1f}'))
+            kv.append((f'{p}.over_baseline_db',
+                       '' if r.over_baseline_db is None else f'{r.over_baseline_db:.1f}'))
+            kv.append((f'{p}.active', str(r.active).lower()))
+        return kv
+
+
+@dataclasses.dataclass
+class Baseline:
+    """Healthy reference amplitude and noise floor of each indicator.
+
+    ``amplitude[(channel, order)]`` and ``floor[(channel, order)]`` in the channel's unit.
+    """
+
+    vane_count: int
+    blade_count: int
+    amplitude: dict[tuple[str, int], float]
+    floor: dict[tuple[str, int], float]
+    spectra: int = 0
+    speed_rad_s: float = float('nan')
+    phasor: dict[tuple[str, int], complex] = dataclasses.field(default_factory=dict)
+
+    def reference(self, channel: str, order: int) -> float | None:
+        """Return the level an indicator is compared with: max(median amplitude, floor)."""
+        key = (channel, order)
+        if key not in self.amplitude:
+            return None
+        return max(self.amplitude[key], self.floor.get(key, 0.0), 1e-300)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON layout of a baseline file."""
+        return {'vane_count': self.vane_count, 'blade_count': self.blade_count,
+                'spectra': self.spectra, 'speed_rad_s': self.speed_rad_s,
+                'indicators': [{'channel': c, 'order': o, 'amplitude': a,
+                                'floor': self.floor.get((c, o), 0.0),
+                                'phasor': [self.phasor.get((c, o), 0j).real,
+                                           self.phasor.get((c, o), 0j).imag]}
+                               for (c, o), a in sorted(self.amplitude.items())]}
+
+    def save(self, path: str | Path) -> None:
+        """Write the baseline as JSON."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + '\n')
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = 'baseline') -> 'Baseline':
+        """Return a baseline from :meth:`to_dict` output.
+
+        Raises
+        ------
+        ConfigError
+            If the layout is wrong.
+        """
+        try:
+            amp, floor, phasor = {}, {}, {}
+            for entry in data['indicators']:
+                key = (str(entry['channel']), int(entry['order']))
+                amp[key] = float(entry['amplitude'])
+                floor[key] = float(entry.get('floor', 0.0))
+                re_im = entry.get('phasor', [float('nan'), float('nan')])
+                phasor[key] = complex(float(re_im[0]), float(re_im[1]))
+            return cls(int(data['vane_count']), int(data['blade_count']), amp, floor,
+                       int(data.get('spectra', 0)),
+                       float(data.get('speed_rad_s', float('nan'))), phasor)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f'baseline_file={source!r} is not a baseline file: {exc}') from None
+
+    @classmethod
+    def load(cls, path: str | Path) -> 'Baseline':
+        """Read a baseline written by :meth:`save` (ConfigError if unreadable)."""
+        try:
+            data = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise ConfigError(f'baseline_file={str(path)!r} cannot be read: '
+                              f'{exc.strerror}') from None
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f'baseline_file={str(path)!r} is not JSON: {exc.msg}') from None
+        return cls.from_dict(data, str(path))
+
+
+#: Fewest spectra a channel's baseline is learned from (learning is extended until then).
+MIN_BASELINE_SPECTRA = 3
+
+
+class _IndicatorState:
+    __slots__ = ('active', 'up', 'down')
+
+    def __init__(self) -> None:
+        self.active = False
+        self.up = 0
+        self.down = 0
+
+
+class CrackDetector:
+    """Stateful law-aware crack detector fed with order spectra of channel groups.
+
+    Parameters
+    ----------
+    config : MonitorConfig
+        Counts, thresholds, persistence, baseline settings.
+    channels : sequence of str
+        All channels that will be fed (keys of :data:`CHANNEL_KINDS`).
+    baseline : Baseline, optional
+        A healthy baseline to use instead of learning one (``baseline_file`` is loaded when
+        this is None and the setting is non-empty).
+
+    Notes
+    -----
+    Feed each spectrum with :meth:`update` and the names of the channels that are its rows
+    (the node has one tracker for x, y and one for the torsion channels; the offline
+    analysis one for all four).  Learning, per channel: the spectra whose window ends within
+    ``baseline_duration`` of the channel's first analysed sample (and at least
+    :data:`MIN_BASELINE_SPECTRA`) are collected; the baseline of an indicator is the median
+    of its amplitudes, floors and phasors over them (robust to a few outliers), fixed by
+    the first spectrum after that.  While any channel learns, the status says so and no
+    indicator of a learning channel can be active.
+    """
+
+    def __init__(self, config: MonitorConfig, channels: Sequence[str],
+                 baseline: Baseline | None = None) -> None:
+        self.config = config
+        self.channels = tuple(channels)
+        self.law = config.law
+        self.indicators = crack_indicators(self.law, self.channels)
+        if baseline is None and config.baseline_file:
+            baseline = Baseline.load(config.baseline_file)
+        if baseline is not None:
+            self._check_baseline(baseline)
+        self._learning_enabled = baseline is None and config.baseline_duration > 0
+        if baseline is None and self._learning_enabled:
+            baseline = Baseline(config.vane_count, config.blade_count, {}, {}, 0)
+        # None: no baseline at all (baseline_duration = 0 and no file): floor test only
+        self.baseline: Baseline | None = baseline
+        self._learned: set[str] = set() if self._learning_enabled else set(self.channels)
+        self._origin: dict[str, float] = {}
+        self._learn_count: dict[str, int] = {}
+        self._learn: dict[tuple[str, int], list[float]] = {}
+        self._learn_floor: dict[tuple[str, int], list[float]] = {}
+        self._learn_phasor: dict[tuple[str, int], list[complex]] = {}
+        self._learn_speed: list[float] = []
+        self._state = {(i.channel, i.order): _IndicatorState() for i in self.indicators}
+        self._readings: dict[tuple[str, int], IndicatorReading] = {}
+        self._one_x: dict[str, float] = {}
+        self._floor_cache: dict[tuple[int, int], np.ndarray] = {}
+        self.spectra_seen = 0
+        self.last: CrackAssessment | None = None
+
+    def _check_baseline(self, baseline: Baseline) -> None:
+        if (baseline.vane_count, baseline.blade_count) != (self.config.vane_count,
+                                                           self.config.blade_count):
+            raise ConfigError(
+                f'baseline_file: baseline is for vane_count={baseline.vane_count}, '
+                f'blade_count={baseline.blade_count}, the monitor is set to '
+                f'vane_count={self.config.vane_count}, blade_count={self.config.blade_count}')
+        missing = [(i.channel, i.order) for i in self.indicators
+                   if (i.channel, i.order) not in baseline.amplitude]
+        if missing:
+            raise ConfigError(f'baseline_file: baseline has no entry for indicator(s) '
+                              f'{missing[:4]} (channel, order)')
+
+    @property
+    def learning(self) -> bool:
+        """True while the baseline of some channel is still being learned."""
+        return self._learning_enabled and len(self._learned) < len(self.channels)
+
+    def channel_learning(self, channel: str) -> bool:
+        """Return True while the baseline of ``channel`` is being learned."""
+        return self._learning_enabled and channel not in self._learned
+
+    def baseline_end_s(self) -> float | None:
+        """Return the sim time at which learning ends (s), once data has been seen."""
+        if not self._origin:
+            return None
+        return min(self._origin.values()) + self.config.baseline_duration
+
+    def update_config(self, config: MonitorConfig) -> None:
+        """Take new non-structural settings (thresholds, persistence) into use."""
+        if config.structural_change(self.config):
+            raise ValueError('a structural monitor setting changed: build a new CrackDetector')
+        self.config = config
+
+    def _floor_bins(self, spectrum: OrderSpectrum) -> np.ndarray:
+        key = (spectrum.revolutions, spectrum.amplitudes.shape[1])
+        if key not in self._floor_cache:
+            orders = [i.order for i in self.indicators] + [1]
+            self._floor_cache[key] = noise_floor_bins(
+                spectrum.revolutions, spectrum.amplitudes.shape[1], orders,
+                span_orders=self.config.floor_span_orders,
+                guard_bins=_guard_bins(self.config.window))
+        return self._floor_cache[key]
+
+    def update(self, spectrum: OrderSpectrum, channels: Sequence[str]) -> CrackAssessment:
+        """Evaluate the indicators of ``channels`` (the rows of ``spectrum``).
+
+        Each channel learns its baseline from its own first spectrum on (a stream that
+        starts late learns late); learning lasts ``baseline_duration`` of sim time and at
+        least :data:`MIN_BASELINE_SPECTRA` spectra.
+
+        Returns
+        -------
+        CrackAssessment
+            Status over all channels (the readings of channels not in this spectrum are
+            the latest ones).
+        """
+        cfg = self.config
+        rows = {name: i for i, name in enumerate(channels)}
+        nb_all = self._floor_bins(spectrum)
+        amps = spectrum.amplitudes
+        # the floor never lies deeper than the dynamic range below the largest line (DC out)
+        range_floor = amps[:, spectrum.orders >= 0.5].max(axis=1) * 10.0 ** (
+            -cfg.dynamic_range_db / 20.0)
+        time_s = spectrum.t_end_s
+        self.spectra_seen += 1
+        nyquist_order = 0.8 * spectrum.fs_hz * math.pi / max(spectrum.mean_speed_rad_s, 1e-9)
+        learning_rows = set()
+        for name, row in rows.items():
+            if CHANNEL_KINDS.get(name) == 'lateral':
+                self._one_x[name] = float(amps[row, spectrum.bin_of(1)])
+            if not self.channel_learning(name):
+                continue
+            origin = self._origin.setdefault(name, spectrum.t_start_s)
+            if (time_s > origin + cfg.baseline_duration
+                    and self._learn_count.get(name, 0) >= MIN_BASELINE_SPECTRA):
+                self._finish_channel(name)
+            else:
+                learning_rows.add(name)
+                self._learn_count[name] = self._learn_count.get(name, 0) + 1
+        for k, ind in enumerate(self.indicators):
+            row = rows.get(ind.channel)
+            if row is None:
+                continue
+            key = (ind.channel, ind.order)
+            learning_now = ind.channel in learning_rows
+            b = spectrum.bin_of(ind.order)
+            amplitude = float(amps[row, b])
+            phasor = complex(spectrum.phasors[row, b]) if spectrum.phasors is not None else None
+            floor = max(float(np.median(amps[row, nb_all[k]])), float(range_floor[row]))
+            snr_db = amplitude_db(amplitude / floor) if floor > 0 else float('inf')
+            usable = ind.order < nyquist_order
+            if learning_now:
+                self._learn.setdefault(key, []).append(amplitude)
+                self._learn_floor.setdefault(key, []).append(floor)
+                if phasor is not None:
+                    self._learn_phasor.setdefault(key, []).append(phasor)
+            ref = (self.baseline.reference(*key)
+                   if self.baseline is not None and not learning_now else None)
+            change = change_snr = None
+            test_snr = snr_db
+            if ref is not None and cfg.baseline_mode == 'vector':
+                base_phasor = self.baseline.phasor.get(key)
+                if phasor is None or base_phasor is None or not np.isfinite(base_phasor):
+                    raise ValueError('baseline_mode=vector needs spectra with phasors and a '
+                                     'baseline with phasors')
+                change = abs(phasor - base_phasor)
+                change_snr = amplitude_db(change / floor) if floor > 0 else float('inf')
+                test_snr = change_snr
+                over = amplitude_db((ref + change) / ref)
+            else:
+                over = None if ref is None else amplitude_db(amplitude / ref)
+            state = self._state[key]
+            if learning_now or not usable:
+                candidate = False
+                state.up = state.down = 0
+                state.active = state.active and usable and not learning_now
+            else:
+                raise_ok = test_snr >= cfg.snr_threshold_db and (
+                    over is None or over >= cfg.baseline_threshold_db)
+                clear_ok = test_snr < cfg.snr_threshold_db - cfg.hysteresis_db or (
+                    over is not None and over < cfg.baseline_threshold_db - cfg.hysteresis_db)
+                candidate = raise_ok
+                if not state.active:
+                    state.up = state.up + 1 if raise_ok else 0
+                    if state.up >= cfg.persistence:
+                        state.active, state.down = True, 0
+                else:
+                    state.down = state.down + 1 if clear_ok else 0
+                    if state.down >= cfg.persistence:
+                        state.active, state.up = False, 0
+            self._readings[key] = IndicatorReading(
+                ind, amplitude, floor, float(snr_db), ref, None if over is None else float(over),
+                change, None if change_snr is None else float(change_snr),
+                candidate, state.active, time_s)
+        if learning_rows:
+            self._learn_speed.append(spectrum.mean_speed_rad_s)
+        self.last = self._assess(time_s, self.learning)
+        return self.last
+
+    def _finish_channel(self, channel: str) -> None:
+        """Fix the baseline of ``channel``: medians over the spectra learned."""
+        base = self.baseline
+        for ind in self.indicators:
+            key = (ind.channel, ind.order)
+            if ind.channel != channel or key not in self._learn:
+                continue
+            base.amplitude[key] = float(np.median(self._learn.pop(key)))
+            base.floor[key] = float(np.median(self._learn_floor.pop(key)))
+            phasors = self._learn_phasor.pop(key, None)
+            if phasors:
+                base.phasor[key] = complex(np.median(np.real(phasors)),
+                                           np.median(np.imag(phasors)))
+        base.spectra = max(base.spectra, self._learn_count.get(channel, 0))
+        if self._learn_speed:
+            base.speed_rad_s = float(np.median(self._learn_speed))
+        self._learned.add(channel)
+
+    def finish_learning(self) -> None:
+        """End learning now for every channel that has data (e.g. end of a baseline file)."""
+        for channel in self.channels:
+            if self.channel_learning(channel) and self._learn_count.get(channel, 0) > 0:
+                self._finish_channel(channel)
+
+    def _assess(self, time_s: float, learning_now: bool) -> CrackAssessment:
+        readings = tuple(self._readings[(i.channel, i.order)] for i in self.indicators
+                         if (i.channel, i.order) in self._readings)
+        active_keys = tuple(sorted({r.indicator.key for r in readings if r.active},
+                                   key=lambda k: (k[0] != 'lateral', k[1])))
+        n_active = len(active_keys)
+        if n_active >= self.config.alarm_min_indicators:
+            level: Level = 'ERROR'
+        elif n_active:
+            level = 'WARN'
+        else:
+            level = 'OK'
+        message = explain(self.law, readings, active_keys, level, learning_now, self._one_x,
+                          self.learning_progress(time_s))
+        return CrackAssessment(level, level == 'ERROR', learning_now, time_s, readings,
+                               active_keys, dict(self._one_x), message)
+
+    def learning_progress(self, time_s: float) -> tuple[float, float]:
+        """Return (seconds learned, seconds to learn) of the channel that started first."""
+        if not self._origin:
+            return 0.0, self.config.baseline_duration
+        return max(0.0, time_s - min(self._origin.values())), self.config.baseline_duration
+
+
+def _orders_text(orders: Sequence[int]) -> str:
+    names = [f'{o}x' for o in orders]
+    if len(names) <= 1:
+        return ''.join(names)
+    return ', '.join(names[:-1]) + ' and ' + names[-1]
+
+
+def explain(law: OrderLaw, readings: Sequence[IndicatorReading],
+            active_keys: Sequence[tuple[str, int]], level: Level, learning: bool,
+            one_x: Mapping[str, float], progress: tuple[float, float]) -> str:
+    """Return the one-line explanation of a crack status in the paper's terms."""
+    n_s = law.vanes
+    lcm = law.vanes * law.blades // law.gcd
+    if learning:
+        done, total = progress
+        return (f'learning the healthy baseline ({min(done, total):.1f} of {total:.1f} s of '
+                'sim time); no crack decision yet')
+    by_key: dict[tuple[str, int], list[IndicatorReading]] = {}
+    for r in readings:
+        by_key.setdefault(r.indicator.key, []).append(r)
+    parts = []
+    for kind in ('lateral', 'torsion'):
+        keys = [k for k in active_keys if k[0] == kind]
+        if not keys:
+            continue
+        orders = [o for _, o in keys]
+        labels = []
+        rise = []
+        for key in keys:
+            ind = by_key[key][0].indicator
+            labels.append(indicator_label(ind.harmonic, ind.sideband))
+            rise.extend(r.over_baseline_db if r.over_baseline_db is not None else r.snr_db
+                        for r in by_key[key] if r.active)
+        what = 'baseline' if any(r.over_baseline_db is not None for k in keys
+                                 for r in by_key[k]) else 'noise floor'
+        head = f'{kind} {_orders_text(orders)} ({", ".join(labels)}) risen {max(rise):.0f} dB ' \
+               f'over {what}'
+        if kind == 'lateral':
+            harmonics = sorted({by_key[k][0].indicator.harmonic for k in keys})
+            carriers = _orders_text([h * n_s for h in harmonics])
+            parts.append(f'{head}: a mistuned blade modulates the {carriers} blade load by '
+                         'the rotation')
+        else:
+            parts.append(f'{head}: the cracked blade\'s vane-passing torque no longer cancels '
+                         f'between the blades (not a multiple of lcm(N_s, N_d)={lcm})')
+    if parts:
+        tail = 'crack suspected' if level == 'ERROR' else 'watching (below the alarm count)'
+        return '; '.join(parts) + '; ' + tail
+    watched = sorted({r.indicator.key for r in readings}, key=lambda k: (k[0] != 'lateral', k[1]))
+    lat = [o for k, o in watched if k == 'lateral']
+    tor = [o for k, o in watched if k == 'torsion']
+    seen = []
+    if lat:
+        seen.append('lateral ' + ', '.join(f'{o}x' for o in lat))
+    if tor:
+        seen.append('torsion ' + ', '.join(f'{o}x' for o in tor))
+    one = max(one_x.values()) if one_x else None
+    one_text = (f'; 1x = {one:.3g} m is eccentricity (Fig. 6d), never a crack indicator'
+                if one is not None else '')
+    return (f'no crack indicator above thresholds ({"; ".join(seen) or "none for this law"})'
+            + one_text)

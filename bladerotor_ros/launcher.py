@@ -1,0 +1,235 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``bladerotor_launch``: start the rig (and the monitor, recorder) from one YAML, no ros2 launch.
+
+PyPI has no ``ros2 launch``, so this starts each node as a child process of the same python,
+every one with ``--ros-args --params-file CONFIG.yaml`` (one file for all; ROS applies the
+``/**`` section to every node and a ``rig:`` / ``monitor:`` section to that node only)::
+
+    bladerotor_launch config/paper_asynchronous.yaml
+    bladerotor_launch config/paper_synchronous.yaml --namespace /rig2 -p publish_clock:=false
+    bladerotor_launch session.yaml --nodes rig,monitor,recorder --dry-run
+
+Which nodes: ``--nodes``; by default the rig, the monitor (once it is installed), and any
+other known node that has its own section in the file.  The model settings are checked
+before anything starts (a refused value exits 2 with one line, as ``bladerotor`` does).
+Ctrl-C or SIGTERM stops every child with SIGINT (SIGTERM, then SIGKILL if one hangs); when
+one child ends, the others are stopped too.  The exit status is the first non-zero child
+status, else 0.  This module does not import rclpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Sequence
+
+__all__ = ['NODES', 'build_commands', 'main']
+
+#: Known nodes: name -> python module with a ``main`` (console scripts rig_node, ...).
+NODES = {
+    'rig': 'bladerotor_ros.nodes.rig',
+    'monitor': 'bladerotor_ros.nodes.monitor',
+    'recorder': 'bladerotor_ros.nodes.recorder',
+}
+#: Started by default when their module is installed.
+DEFAULT_NODES = ('rig', 'monitor')
+STOP_TIMEOUT_S = 10.0
+
+
+def _fail(message: str) -> None:
+    print(f'bladerotor_launch: error: {message}', file=sys.stderr, flush=True)
+    raise SystemExit(2)
+
+
+def _installed(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(NODES[name]) is not None
+    except ImportError:
+        return False
+
+
+def _sections(data: object) -> set[str]:
+    """Return the node names that have their own section in a params file."""
+    if not isinstance(data, dict):
+        return set()
+    return {str(key).rsplit('/', 1)[-1] for key, value in data.items()
+            if isinstance(value, dict) and 'ros__parameters' in value}
+
+
+def select_nodes(requested: str | None, config_data: object) -> list[str]:
+    """Return the node names to start, in start order (the rig first)."""
+    if requested:
+        names = [n.strip() for n in requested.split(',') if n.strip()]
+        unknown = [n for n in names if n not in NODES]
+        if unknown:
+            _fail(f'nodes={requested!r}: {unknown[0]!r} is not one of {", ".join(NODES)}')
+        missing = [n for n in names if not _installed(n)]
+        if missing:
+            _fail(f'nodes={requested!r}: {missing[0]!r} is not installed (module '
+                  f'{NODES[missing[0]]} not found)')
+    else:
+        wanted = set(DEFAULT_NODES) | (_sections(config_data) & set(NODES))
+        names = [n for n in NODES if n in wanted and _installed(n)]
+    if not names:
+        _fail('no node to start')
+    return [n for n in NODES if n in names]
+
+
+def build_commands(nodes: Sequence[str], config: Path, namespace: str = '',
+                   parameters: Sequence[str] = (), log_level: str | None = None,
+                   python: str = sys.executable) -> list[tuple[str, list[str]]]:
+    """Return ``(node name, argv)`` for each node."""
+    commands = []
+    for name in nodes:
+        argv = [python, '-m', NODES[name], '--ros-args', '--params-file', str(config)]
+        if namespace:
+            argv += ['-r', f'__ns:={namespace}']
+        for assignment in parameters:
+            argv += ['-p', assignment]
+        if log_level:
+            argv += ['--log-level', log_level]
+        commands.append((name, argv))
+    return commands
+
+
+def _check_config(path: Path, parameters: Sequence[str]) -> object:
+    """Validate the model settings of ``path`` plus ``-p`` overrides; return the YAML data."""
+    import yaml
+
+    from .config import ConfigError, PARAMETERS, load_yaml
+
+    model_names = {p.name for p in PARAMETERS}
+    overrides = {}
+    for assignment in parameters:
+        if ':=' not in assignment:
+            _fail(f'-p {assignment!r} must look like name:=value')
+        name, text = assignment.split(':=', 1)
+        if name in model_names:
+            overrides[name] = yaml.safe_load(text) if text else ''
+    try:
+        load_yaml(path, **overrides)
+    except ConfigError as exc:
+        _fail(str(exc))
+    return yaml.safe_load(path.read_text())
+
+
+def _stop(children: list[tuple[str, subprocess.Popen]]) -> None:
+    """Stop the running children: SIGINT, then SIGTERM, then SIGKILL."""
+    for sig, timeout in ((signal.SIGINT, STOP_TIMEOUT_S), (signal.SIGTERM, 5.0),
+                         (signal.SIGKILL, 5.0)):
+        running = [(n, p) for n, p in children if p.poll() is None]
+        if not running:
+            return
+        for _, process in running:
+            try:
+                process.send_signal(sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout
+        for _, process in running:
+            try:
+                process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the ``bladerotor_launch`` argument parser."""
+    parser = argparse.ArgumentParser(
+        prog='bladerotor_launch',
+        description='Start the bladerotor rig (and monitor, recorder) from one params file.')
+    parser.add_argument('config', metavar='CONFIG.yaml',
+                        help='ROS params file (e.g. config/paper_asynchronous.yaml)')
+    parser.add_argument('--nodes', metavar='LIST',
+                        help=f'comma-separated nodes to start, from {",".join(NODES)} '
+                             '(default: rig, monitor if installed, and nodes with a section '
+                             'in the file)')
+    parser.add_argument('--namespace', '-n', default='', metavar='NS',
+                        help='ROS namespace of all nodes, e.g. /rig2')
+    parser.add_argument('-p', '--param', dest='parameters', action='append', default=[],
+                        metavar='NAME:=VALUE', help='parameter override for every node '
+                                                    '(repeatable)')
+    parser.add_argument('--log-level', metavar='LEVEL',
+                        help='ROS log level (debug, info, warn, error)')
+    parser.add_argument('--dry-run', action='store_true',
+                        help='print the commands and exit')
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``bladerotor_launch``; return the exit status."""
+    args = build_parser().parse_args(argv)
+    config = Path(args.config)
+    if not config.is_file():
+        _fail(f'config={args.config!r} is not a file')
+    if args.namespace and not args.namespace.startswith('/'):
+        _fail(f'namespace={args.namespace!r} must start with /')
+    data = _check_config(config, args.parameters)
+    nodes = select_nodes(args.nodes, data)
+    commands = build_commands(nodes, config.resolve(), args.namespace, args.parameters,
+                              args.log_level)
+    if args.dry_run:
+        for _, command in commands:
+            print(' '.join(command))
+        return 0
+
+    stop_requested = False
+
+    def request_stop(signum: int, frame: object) -> None:
+        nonlocal stop_requested
+        stop_requested = True
+
+    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    children: list[tuple[str, subprocess.Popen]] = []
+    first_ended: subprocess.Popen | None = None
+    try:
+        for name, command in commands:
+            # own session: a Ctrl-C in the terminal reaches the launcher only, which
+            # forwards exactly one SIGINT to each child
+            children.append((name, subprocess.Popen(command, stdin=subprocess.DEVNULL,
+                                                    start_new_session=True,
+                                                    env=dict(os.environ))))
+        print(f'bladerotor_launch: started {", ".join(n for n, _ in children)} '
+              f'(pids {", ".join(str(p.pid) for _, p in children)}); Ctrl-C stops',
+              file=sys.stderr, flush=True)
+        while not stop_requested:
+            ended = [(n, p) for n, p in children if p.poll() is not None]
+            if ended:
+                name, first_ended = ended[0]
+                print(f'bladerotor_launch: {name} exited with status {first_ended.returncode}'
+                      '; stopping the others', file=sys.stderr, flush=True)
+                break
+            time.sleep(0.1)
+    finally:
+        _stop(children)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    processes = [first_ended] if first_ended is not None else []
+    processes += [p for _, p in children if p is not first_ended]
+    for process in processes:
+        code = process.returncode
+        if code:
+            return code if code > 0 else 128 - code  # killed by signal N: 128 + N
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,454 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Condition-monitoring node ``monitor``: order spectra and law-aware crack detection.
+
+Subscribes (sensor-data QoS, best effort) to the rig's block topics ``sensors/lateral``
+(x, y), ``sensors/torsion`` (torsion_angle, torsion_rate) and ``sensors/keyphasor``
+(shaft_angle, speed), joins each data block with the keyphasor block of the same sample
+index, order-tracks it (:mod:`..spectral`) and runs the crack detector (:mod:`..detection`).
+It never subscribes to the rig's ground truth.
+
+Publishes
+
+* ``monitor/spectrum/lateral`` and ``monitor/spectrum/torsion`` (std_msgs/Float64MultiArray):
+  the latest order spectrum, rows ``(order, amplitude of each channel)``, see
+  :func:`spectrum_to_msg`;
+* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): one status per channel and one crack
+  status (OK/WARN/ERROR, indicator orders, amplitudes, dB over floor and baseline, and a
+  one-line explanation in the paper's terms), every ``diagnostics_period`` and at once when
+  the crack level changes;
+* ``monitor/crack_alarm`` (std_msgs/Bool, reliable, transient local, depth 1): true while
+  the crack alarm is on; late subscribers get the current state.
+
+Parameters: :data:`~..detection.MONITOR_PARAMETERS` (validated by ``MonitorConfig``; a
+refused set-request keeps the old values).  Changing a structural one (counts, window...),
+``baseline_file`` or ``baseline_duration`` restarts the analysis and learns (or loads) the
+baseline anew, from the data that comes next.
+"""
+
+from __future__ import annotations
+
+from array import array
+import math
+import time
+from typing import Any
+
+import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension
+
+from ..detection import (CHANNEL_UNITS, CrackAssessment, CrackDetector, make_tracker,
+                         MONITOR_PARAMETERS, MonitorConfig)
+from ..messages import (DIAGNOSTICS_TOPIC, KEYPHASOR, LATERAL, msg_to_block, sensor_qos,
+                        SensorStream, TORSION)
+from ..spectral import OrderSpectrum, OrderTracker
+from .params import run_node, SpecParameters
+
+__all__ = ['MonitorNode', 'main', 'SPECTRUM_TOPICS', 'CRACK_ALARM_TOPIC', 'spectrum_to_msg',
+           'msg_to_spectrum', 'SPECTRUM_HEADER_FIELDS']
+
+#: Data streams analysed (each joined with the keyphasor stream).
+ANALYSED_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION)
+SPECTRUM_TOPICS = {s.name: f'monitor/spectrum/{s.name}' for s in ANALYSED_STREAMS}
+CRACK_ALARM_TOPIC = 'monitor/crack_alarm'
+#: Values in front of the spectrum rows (``layout.data_offset`` of them).
+SPECTRUM_HEADER_FIELDS = ('t_start_s', 't_end_s', 'mean_speed_rad_s', 'revolutions')
+#: Blocks waiting for their keyphasor partner (or keyphasor blocks for theirs), per stream.
+_JOIN_DEPTH = 64
+#: Samples collected before one resampling call (s of data); bounds the per-block cost.
+_CHUNK_S = 0.05
+_WARN_THROTTLE_S = 5.0
+_LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
+           'ERROR': DiagnosticStatus.ERROR}
+
+
+def alarm_qos() -> QoSProfile:
+    """Return the QoS of the crack-alarm topic: reliable, transient local, depth 1."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def spectrum_to_msg(spectrum: OrderSpectrum, channels: tuple[str, ...],
+                    max_order: float) -> Float64MultiArray:
+    """Return the spectrum message: rows ``(order, amplitude per channel)`` up to max_order.
+
+    Layout::
+
+        layout.dim[0] = MultiArrayDimension(label='order', size=n, stride=n * (1 + c))
+        layout.dim[1] = MultiArrayDimension(label='order[-],x[m],y[m]', size=1 + c,
+                                            stride=1 + c)
+        layout.data_offset = 4
+        data = [t_start_s, t_end_s, mean_speed_rad_s, revolutions, row 0 ..., row n-1]
+    """
+    keep = int(np.searchsorted(spectrum.orders, max_order, side='right'))
+    c = len(channels)
+    table = np.empty((keep, 1 + c))
+    table[:, 0] = spectrum.orders[:keep]
+    table[:, 1:] = spectrum.amplitudes[:, :keep].T
+    header = len(SPECTRUM_HEADER_FIELDS)
+    buffer = array('d', bytes(8 * (header + table.size)))
+    view = np.frombuffer(buffer, dtype=np.float64)
+    view[:header] = (spectrum.t_start_s, spectrum.t_end_s, spectrum.mean_speed_rad_s,
+                     spectrum.revolutions)
+    view[header:] = table.ravel()
+    label = ','.join(['order[-]'] + [f'{ch}[{CHANNEL_UNITS[ch]}]' for ch in channels])
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='order', size=keep, stride=keep * (1 + c)),
+                      MultiArrayDimension(label=label, size=1 + c, stride=1 + c)]
+    msg.layout.data_offset = header
+    msg.data = buffer
+    return msg
+
+
+def msg_to_spectrum(msg: Float64MultiArray) -> dict[str, Any]:
+    """Return ``{'orders', 'amplitudes' (c, n), 'channels', header fields}`` of a message."""
+    n, width = int(msg.layout.dim[0].size), int(msg.layout.dim[1].size)
+    offset = int(msg.layout.data_offset)
+    values = np.asarray(msg.data, dtype=float)
+    if values.size != offset + n * width:
+        raise ValueError(f'len(data)={values.size} does not match the layout')
+    table = values[offset:].reshape(n, width)
+    names = [entry.split('[', 1)[0] for entry in msg.layout.dim[1].label.split(',')]
+    out = {'orders': table[:, 0], 'amplitudes': table[:, 1:].T, 'channels': tuple(names[1:])}
+    out.update({k: float(v) for k, v in zip(SPECTRUM_HEADER_FIELDS, values[:offset])})
+    return out
+
+
+class _StreamState:
+    """Join buffer, tracker and counters of one analysed stream."""
+
+    def __init__(self, stream: SensorStream) -> None:
+        self.stream = stream
+        self.tracker: OrderTracker | None = None
+        self.fs_hz: float | None = None
+        self.pending: dict[int, Any] = {}
+        self.blocks = 0
+        self.samples = 0
+        self.dropped = {'non_finite': 0, 'malformed': 0, 'wrong_layout': 0,
+                        'wrong_length': 0, 'unmatched': 0}
+        self.dropped_reported = 0
+        self.last_block_wall: float | None = None
+        self.last_index: int | None = None
+        self.restarts = 0
+        self.last_spectrum: OrderSpectrum | None = None
+        self.spectra = 0
+
+    @property
+    def dropped_total(self) -> int:
+        return sum(self.dropped.values())
+
+
+class MonitorNode(Node):
+    """Crack monitor: order spectra of the rig's sensors, crack status on /diagnostics.
+
+    Topics: subscribes ``sensors/lateral``, ``sensors/torsion``, ``sensors/keyphasor``;
+    publishes ``monitor/spectrum/{lateral,torsion}``, ``/diagnostics``,
+    ``monitor/crack_alarm``.  Parameters: ``MONITOR_PARAMETERS`` (see doc/monitor.md).
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('monitor', **kwargs)
+        self._params = SpecParameters(self, MONITOR_PARAMETERS,
+                                      validate=lambda values: MonitorConfig(values),
+                                      apply=self._apply_config)
+        self._config: MonitorConfig = self._params.state
+        self._streams = {s.name: _StreamState(s) for s in ANALYSED_STREAMS}
+        self._keyphasor: dict[int, Any] = {}
+        self._keyphasor_dropped = {'non_finite': 0, 'malformed': 0, 'wrong_layout': 0}
+        self._last_key_index: int | None = None
+        self._detector = self._make_detector(self._config)
+        self._assessment: CrackAssessment | None = None
+        self._alarm_state: bool | None = None
+        self._last_level = 'OK'
+        self._fqn = self.get_fully_qualified_name()
+        qos = sensor_qos(depth=50)
+        # Each QoS event handler is one more entity in every executor wait (300 sensor
+        # messages/s): keep only the incompatible-QoS warning of the subscriptions.
+        sub_events = SubscriptionEventCallbacks(incompatible_qos=self._incompatible_qos_callback,
+                                                use_default_callbacks=False)
+        pub_events = PublisherEventCallbacks(use_default_callbacks=False)
+        self._subscriptions = [
+            self.create_subscription(Float64MultiArray, stream.topic, callback, qos,
+                                     event_callbacks=sub_events)
+            for stream, callback in ((LATERAL, self.lateral_callback),
+                                     (TORSION, self.torsion_callback),
+                                     (KEYPHASOR, self.keyphasor_callback))]
+        self._spectrum_publishers = {
+            name: self.create_publisher(Float64MultiArray, topic, 10, event_callbacks=pub_events)
+            for name, topic in SPECTRUM_TOPICS.items()}
+        self._diagnostics_publisher = self.create_publisher(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, 10, event_callbacks=pub_events)
+        self._alarm_publisher = self.create_publisher(Bool, CRACK_ALARM_TOPIC, alarm_qos(),
+                                                      event_callbacks=pub_events)
+        self._publish_alarm(False)
+        self._diagnostics_timer = self.create_timer(self._config.diagnostics_period,
+                                                    self.diagnostics_callback)
+        cfg = self._config
+        self.get_logger().info(
+            f'monitor started: N_s={cfg.vane_count}, N_d={cfg.blade_count}, window '
+            f'{cfg.window_revolutions} rev ({cfg.window}), hop {cfg.hop_revolutions} rev, '
+            f'baseline {cfg.baseline_mode} over '
+            + (f'file {cfg.baseline_file}' if cfg.baseline_file
+               else f'the first {cfg.baseline_duration:g} s') + '; indicators: '
+            + ', '.join(sorted({f'{i.kind} {i.order}x' for i in self._detector.indicators},
+                               key=lambda t: (t.split()[0], int(t.split()[1][:-1])))))
+
+    # ------------------------------------------------------------------ configuration
+    def _channels(self) -> tuple[str, ...]:
+        return tuple(c for s in ANALYSED_STREAMS for c in s.channels)
+
+    def _make_detector(self, config: MonitorConfig) -> CrackDetector:
+        return CrackDetector(config, self._channels())
+
+    def _apply_config(self, old: MonitorConfig, new: MonitorConfig,
+                      changed: frozenset[str]) -> None:
+        # structural includes baseline_file and baseline_duration: learn (or load) anew
+        structural = new.structural_change(old)
+        if structural:
+            detector = self._make_detector(new)  # may raise ConfigError: refused, old kept
+            self._detector = detector
+            for state in self._streams.values():
+                state.tracker = None
+                state.last_spectrum = None
+            self._assessment = None
+            self.get_logger().info(f'structural change of {sorted(changed)}: analysis and '
+                                   'baseline restarted')
+        else:
+            self._detector.update_config(new)
+        if 'diagnostics_period' in changed:
+            self.destroy_timer(self._diagnostics_timer)
+            self._diagnostics_timer = self.create_timer(new.diagnostics_period,
+                                                        self.diagnostics_callback)
+        self._config = new
+
+    # ------------------------------------------------------------------ callbacks
+    def lateral_callback(self, msg: Float64MultiArray) -> None:
+        """Decode a lateral block and analyse it once its keyphasor block is there."""
+        self._data_block(self._streams[LATERAL.name], msg)
+
+    def torsion_callback(self, msg: Float64MultiArray) -> None:
+        """Decode a torsion block and analyse it once its keyphasor block is there."""
+        self._data_block(self._streams[TORSION.name], msg)
+
+    def keyphasor_callback(self, msg: Float64MultiArray) -> None:
+        """Keep the keyphasor block and analyse the data blocks waiting for it."""
+        block = self._decode(msg, KEYPHASOR, self._keyphasor_dropped)
+        if block is None:
+            return
+        if self._last_key_index is not None and block.start_index < self._last_key_index:
+            # the stream went back (rig reset): what is cached belongs to the old run; data
+            # blocks of the new run up to this index may already be waiting
+            self._keyphasor.clear()
+            for state in self._streams.values():
+                for index in [i for i in state.pending if i > block.start_index]:
+                    del state.pending[index]
+        self._last_key_index = block.start_index
+        self._keyphasor[block.start_index] = block
+        _trim(self._keyphasor)
+        for state in self._streams.values():
+            waiting = state.pending.pop(block.start_index, None)
+            if waiting is not None:
+                self._analyse(state, waiting, block)
+
+    def diagnostics_callback(self) -> None:
+        """Publish one status per channel and the crack status on /diagnostics."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = self._channel_statuses() + [self._crack_status()]
+        self._diagnostics_publisher.publish(msg)
+
+    def _incompatible_qos_callback(self, event: Any) -> None:
+        self.get_logger().warning(
+            f'a sensor publisher has an incompatible QoS (policy {event.last_policy_kind}); '
+            'the monitor subscribes best effort (sensor-data QoS)',
+            throttle_duration_sec=_WARN_THROTTLE_S)
+
+    # ------------------------------------------------------------------ internals
+    def _decode(self, msg: Float64MultiArray, stream: SensorStream,
+                dropped: dict[str, int]) -> Any:
+        try:
+            block = msg_to_block(msg)
+        except (ValueError, IndexError, TypeError) as exc:
+            dropped['malformed'] += 1
+            self.get_logger().warning(f'{stream.topic}: malformed block dropped ({exc})',
+                                      throttle_duration_sec=_WARN_THROTTLE_S)
+            return None
+        if block.channels != stream.channels:
+            dropped['wrong_layout'] += 1
+            self.get_logger().warning(
+                f'{stream.topic}: block with channels {block.channels} dropped, expected '
+                f'{stream.channels}', throttle_duration_sec=_WARN_THROTTLE_S)
+            return None
+        if not (math.isfinite(block.sample_period_s) and block.sample_period_s > 0):
+            dropped['malformed'] += 1
+            self.get_logger().warning(f'{stream.topic}: sample_period_s='
+                                      f'{block.sample_period_s!r} dropped',
+                                      throttle_duration_sec=_WARN_THROTTLE_S)
+            return None
+        if block.sample_count == 0:
+            return None
+        if not np.isfinite(block.samples).all():
+            dropped['non_finite'] += 1
+            self.get_logger().warning(
+                f'{stream.topic}: block at index {block.start_index} with NaN/inf dropped '
+                f'({dropped["non_finite"]} so far); the analysis window restarts',
+                throttle_duration_sec=_WARN_THROTTLE_S)
+            return None
+        return block
+
+    def _data_block(self, state: _StreamState, msg: Float64MultiArray) -> None:
+        block = self._decode(msg, state.stream, state.dropped)
+        if block is None:
+            return
+        state.last_block_wall = time.monotonic()
+        if state.last_index is not None and block.start_index < state.last_index:
+            # the stream went back (rig reset): drop what waits from the old run
+            state.restarts += 1
+            state.pending.clear()
+            for index in [i for i in self._keyphasor if i > block.start_index]:
+                del self._keyphasor[index]
+        state.last_index = block.start_index
+        key = self._keyphasor.get(block.start_index)
+        if key is None:
+            state.pending[block.start_index] = block
+            evicted = _trim(state.pending)
+            if evicted:
+                state.dropped['unmatched'] += evicted
+            return
+        self._analyse(state, block, key)
+
+    def _analyse(self, state: _StreamState, block: Any, key: Any) -> None:
+        if key.sample_count != block.sample_count:
+            state.dropped['wrong_length'] += 1
+            self.get_logger().warning(
+                f'{state.stream.topic}: block at index {block.start_index} has '
+                f'{block.sample_count} samples, its keyphasor block {key.sample_count}: dropped',
+                throttle_duration_sec=_WARN_THROTTLE_S)
+            return
+        fs = block.fs_hz
+        if state.tracker is None or state.fs_hz is None or abs(fs - state.fs_hz) > 1e-9 * fs:
+            state.tracker = make_tracker(self._config, len(state.stream.channels), fs,
+                                         chunk_samples=max(1, int(round(_CHUNK_S * fs))))
+            state.fs_hz = fs
+        state.blocks += 1
+        state.samples += block.sample_count
+        angle = key.samples[:, 0]
+        spectra = state.tracker.push(block.start_index, block.samples, angle)
+        for spectrum in spectra:
+            state.last_spectrum = spectrum
+            state.spectra += 1
+            self._assessment = self._detector.update(spectrum, state.stream.channels)
+        if spectra:
+            self._spectrum_publishers[state.stream.name].publish(spectrum_to_msg(
+                spectra[-1], state.stream.channels, self._config.spectrum_max_order))
+            self._on_assessment()
+
+    def _on_assessment(self) -> None:
+        a = self._assessment
+        if a is None:
+            return
+        if a.crack_detected != self._alarm_state:
+            self._publish_alarm(a.crack_detected)
+            log = self.get_logger().error if a.crack_detected else self.get_logger().info
+            log(f'crack alarm {"ON" if a.crack_detected else "off"} at t={a.time_s:.2f} s: '
+                f'{a.message}')
+        if a.level != self._last_level:
+            self._last_level = a.level
+            self.diagnostics_callback()
+
+    def _publish_alarm(self, on: bool) -> None:
+        self._alarm_state = on
+        self._alarm_publisher.publish(Bool(data=bool(on)))
+
+    def _channel_statuses(self) -> list[DiagnosticStatus]:
+        out = []
+        now = time.monotonic()
+        for state in self._streams.values():
+            spectrum = state.last_spectrum
+            for row, channel in enumerate(state.stream.channels):
+                values = [('blocks', str(state.blocks)), ('samples', str(state.samples)),
+                          ('spectra', str(state.spectra))]
+                values += [(f'dropped_{k}', str(v)) for k, v in state.dropped.items()]
+                tracker = state.tracker
+                if tracker is not None:
+                    values += [('gaps', str(tracker.gaps)), ('reorders', str(tracker.reorders)),
+                               ('slow_blocks', str(tracker.slow_blocks)),
+                               ('restarts', str(state.restarts))]
+                if spectrum is not None:
+                    values += [
+                        ('spectrum_time_s', f'{spectrum.t_end_s:.3f}'),
+                        ('speed_rpm', f'{spectrum.mean_speed_rad_s * 60 / (2 * math.pi):.1f}'),
+                        ('unit', CHANNEL_UNITS[channel]),
+                        ('1x.amplitude', f'{spectrum.amplitude(row, 1):.4g}')]
+                    peak = int(np.argmax(spectrum.amplitudes[row, 1:])) + 1
+                    values.append(('peak.order', f'{spectrum.orders[peak]:.3f}'))
+                    values.append(('peak.amplitude', f'{spectrum.amplitudes[row, peak]:.4g}'))
+                level, message = DiagnosticStatus.OK, 'order spectra up to date'
+                new_drops = state.dropped_total - state.dropped_reported
+                if state.last_block_wall is None:
+                    level, message = DiagnosticStatus.WARN, f'no data on {state.stream.topic}'
+                elif now - state.last_block_wall > max(2.0, 2 * self._config.diagnostics_period):
+                    level, message = DiagnosticStatus.WARN, (
+                        f'no data on {state.stream.topic} for {now - state.last_block_wall:.1f} s')
+                elif spectrum is None:
+                    level, message = DiagnosticStatus.WARN, (
+                        f'waiting for a full window of {self._config.window_revolutions} '
+                        'revolutions (shaft turning above min_speed, no gap)')
+                elif new_drops:
+                    level, message = DiagnosticStatus.WARN, (
+                        f'{new_drops} block(s) dropped since the last report '
+                        '(NaN/inf, layout, length); see dropped_* values')
+                out.append(DiagnosticStatus(
+                    level=level, name=f'{self._fqn}: channel {channel}', message=message,
+                    hardware_id=self._fqn,
+                    values=[KeyValue(key=k, value=v) for k, v in values]))
+            state.dropped_reported = state.dropped_total
+        return out
+
+    def _crack_status(self) -> DiagnosticStatus:
+        a = self._assessment
+        if a is None:
+            status = DiagnosticStatus(level=DiagnosticStatus.OK, message='no spectrum yet',
+                                      values=[KeyValue(key='crack_detected', value='false')])
+        else:
+            status = DiagnosticStatus(level=_LEVELS[a.level], message=a.message,
+                                      values=[KeyValue(key=k, value=v)
+                                              for k, v in a.key_values()])
+        status.name = f'{self._fqn}: crack'
+        status.hardware_id = self._fqn
+        return status
+
+
+def _trim(buffer: dict[int, Any]) -> int:
+    """Drop the oldest entries beyond the join depth; return how many were dropped."""
+    extra = len(buffer) - _JOIN_DEPTH
+    if extra <= 0:
+        return 0
+    for index in sorted(buffer)[:extra]:
+        del buffer[index]
+    return extra
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the monitor node (console script ``monitor_node``)."""
+    raise SystemExit(run_node(MonitorNode, args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,332 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The recorder node: one rerun recording (.rrd) of a rig session, from its topics.
+
+Node ``recorder`` (console script ``recorder_node``).  Subscribes (relative names, so that
+it records the rig of its namespace):
+
+* ``sensors/lateral``, ``sensors/torsion``, ``sensors/keyphasor`` (std_msgs/Float64MultiArray,
+  sensor-data QoS): the rig's sample blocks, recorded at the full rate; x, y also make the
+  orbit, the keyphasor angle and the torsion the pose of the 3D rotor.
+* ``ground_truth/state`` (diagnostic_msgs/DiagnosticArray, transient local): speed, crack
+  on/off and depth, vane and blade counts (these set the law's orders and the 3D rotor).
+* ``monitor/spectrum/lateral``, ``monitor/spectrum/torsion`` (std_msgs/Float64MultiArray):
+  the monitor's rolling order spectra;
+* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): the monitor's crack status (detector
+  state, indicators in dB over the baseline, explanation), recorded as a state and, on each
+  change, as a text event;
+* ``monitor/crack_alarm`` (std_msgs/Bool, transient local): each change as an event.
+
+Parameters (read once; see :data:`RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_viewer``,
+``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``.
+
+The timeline is the simulated time carried in the messages (block header ``t0_s``, truth
+``time``, spectrum window end), so ``use_sim_time`` does not matter.  The recording is
+closed (flushed, footer written) when the node shuts down, on SIGINT or SIGTERM.  If rerun
+is missing or the file cannot be written the node logs one error and keeps running without
+a recording, so the rig and the monitor are never held up.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Callable
+
+from rclpy.node import Node
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterDescriptor
+from std_msgs.msg import Float64MultiArray
+
+from ..config import ConfigError, ParameterSpec, RigConfig
+from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block,
+                        msg_to_truth, SENSOR_STREAMS, sensor_qos)
+from .params import run_node
+
+__all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
+
+#: Settings of the recorder node (node-level, not model settings).
+RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec('rrd_path', 'session.rrd', str, None, None, '',
+                  'Rerun recording file to write (empty: no file)', False, 'node'),
+    ParameterSpec('spawn_viewer', False, bool, None, None, '',
+                  'Start a native rerun viewer and stream to it', False, 'node'),
+    ParameterSpec('connect_url', '', str, None, None, '',
+                  'Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy',
+                  False, 'node'),
+    ParameterSpec('serve_web', False, bool, None, None, '',
+                  'Serve the web viewer on localhost (web_port)', False, 'node'),
+    ParameterSpec('web_port', 9090, int, 1, 65535, '', 'Port of the web viewer', False, 'node'),
+    ParameterSpec('grpc_port', 9876, int, 1, 65535, '',
+                  'gRPC port of a spawned or served viewer', False, 'node'),
+    ParameterSpec('recording_name', '', str, None, None, '',
+                  'Name of the recording shown in the viewer', False, 'node'),
+)
+
+
+class RecorderNode(Node):
+    """Record the rig's and the monitor's topics into one rerun recording."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('recorder', **kwargs)
+        self._settings = self._declare_settings()
+        self._recorder = self._open_recording()
+        self._setup_key: tuple[int, int] | None = None
+        self._latest: dict[str, Any] = {}
+        self._expected: dict[str, int] = {}
+        self.samples = {s.name: 0 for s in SENSOR_STREAMS}
+        self.gaps = 0
+        self.blocks = 0
+        self.truths = 0
+        self.monitor_messages = 0
+        self._crack = (0.0, [])
+        self.last_time_s = 0.0
+        self._monitor = _MonitorAdapter(self)
+        self._truth_subscription = self.create_subscription(
+            DiagnosticArray, GROUND_TRUTH_TOPIC, self.truth_callback, ground_truth_qos())
+        # last: a matched sensor subscription means the node is ready to spin (the demo
+        # starts the rig when it sees it)
+        self._sensor_subscriptions = [
+            self.create_subscription(Float64MultiArray, stream.topic,
+                                     self._sensor_callback_for(stream.name), sensor_qos(100))
+            for stream in SENSOR_STREAMS]
+
+    # ------------------------------------------------------------------ set-up
+    def _declare_settings(self) -> dict[str, Any]:
+        values = {}
+        for spec in RECORDER_PARAMETERS:
+            descriptor = ParameterDescriptor(
+                description=spec.description + (f' ({spec.unit})' if spec.unit else ''),
+                read_only=True)
+            value = self.declare_parameter(spec.name, spec.default, descriptor).value
+            try:
+                values[spec.name] = spec.validate(value)
+            except ConfigError as exc:
+                raise ConfigError(str(exc)) from None
+        return values
+
+    def _open_recording(self) -> Any:
+        s = self._settings
+        try:
+            from ..recording import Recorder, RecordingError
+        except ImportError as exc:  # pragma: no cover - recording.py imports without rerun
+            self.get_logger().error(f'no recording: {exc}')
+            return None
+        try:
+            rec = Recorder(rrd_path=s['rrd_path'] or None, spawn=s['spawn_viewer'],
+                           connect_url=s['connect_url'] or None, serve_web=s['serve_web'],
+                           web_port=s['web_port'], grpc_port=s['grpc_port'],
+                           recording_name=s['recording_name'] or None,
+                           warn=self.get_logger().warning)
+        except RecordingError as exc:
+            self.get_logger().error(f'no recording, the session goes on without one: {exc}')
+            return None
+        where = s['rrd_path'] or 'viewer'
+        if rec.web_url:
+            where += f', web viewer {rec.web_url}'
+        self.get_logger().info(f'recording to {where}')
+        return rec
+
+    @property
+    def recorder(self) -> Any:
+        """The :class:`~bladerotor_ros.recording.Recorder` (None without a recording)."""
+        return self._recorder
+
+    def shutdown(self) -> None:
+        """Flush and close the recording (called by ``run_node`` on SIGINT/SIGTERM)."""
+        rec, self._recorder = self._recorder, None
+        if rec is None:
+            return
+        rec.close()
+        counts = ' '.join(f'{k}={v}' for k, v in self.samples.items())
+        text = (f'recording closed: {self.samples.get("lateral", 0)} samples ({counts}) in '
+                f'{self.blocks} blocks, {self.gaps} gaps, {self.truths} ground-truth and '
+                f'{self.monitor_messages} monitor messages')
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:  # after SIGINT/SIGTERM the context is down and /rosout cannot be published
+            print(f'[INFO] [recorder]: {text}', flush=True)
+
+    def _ensure_setup(self, vane_count: int, blade_count: int) -> None:
+        key = (int(vane_count), int(blade_count))
+        if self._setup_key == key or self._recorder is None:
+            return
+        self._setup_key = key
+        try:
+            config = RigConfig({'vane_count': key[0], 'blade_count': key[1],
+                                'crack_blades': [0]})
+        except ConfigError as exc:
+            self.get_logger().warning(f'ground truth refused for the 3D view: {exc}')
+            return
+        self._recorder.log_setup(config)
+
+    # ------------------------------------------------------------------ callbacks
+    def _sensor_callback_for(self, name: str) -> Callable[[Float64MultiArray], None]:
+        def callback(msg: Float64MultiArray) -> None:
+            self.sensor_callback(name, msg)
+        return callback
+
+    def sensor_callback(self, stream: str, msg: Float64MultiArray) -> None:
+        """Record one sample block of ``stream`` (lateral, torsion or keyphasor)."""
+        try:
+            view = msg_to_block(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'{stream}: block refused: {exc}',
+                                      throttle_duration_sec=5.0)
+            return
+        expected = self._expected.get(stream)
+        if expected is not None and view.start_index != expected:
+            self.gaps += 1
+        self._expected[stream] = view.next_index
+        self.samples[stream] += view.sample_count
+        self.blocks += stream == 'keyphasor'
+        self._latest[stream] = view
+        self.last_time_s = view.t0_s + view.sample_count / view.fs_hz
+        rec = self._recorder
+        if rec is None:
+            return
+        channels = {name: view.channel(name) for name in view.channels}
+        rec.log_sensor_block(view.t0_s, view.fs_hz, channels, start_index=view.start_index)
+        if stream == 'keyphasor':
+            pose = dict(channels)
+            for other in ('lateral', 'torsion'):
+                v = self._latest.get(other)
+                if v is not None and v.start_index == view.start_index:
+                    pose.update({name: v.channel(name) for name in v.channels})
+            depth, blades = self._crack
+            rec.log_rotor_from_samples(view.t0_s, view.fs_hz, pose, blades, depth)
+
+    def truth_callback(self, msg: DiagnosticArray) -> None:
+        """Record the rig's ground truth (speed, crack) and set up the law and the 3D view."""
+        try:
+            truth = msg_to_truth(msg)
+        except (ValueError, json.JSONDecodeError) as exc:
+            self.get_logger().warning(f'ground truth refused: {exc}', throttle_duration_sec=5.0)
+            return
+        self.truths += 1
+        if 'vane_count' in truth and 'blade_count' in truth:
+            self._ensure_setup(truth['vane_count'], truth['blade_count'])
+        depth = float(truth.get('crack_depth_ratio', 0.0))
+        blades = list(truth.get('crack_blades', []))
+        self._crack = (depth, blades)
+        if self._recorder is not None:
+            self._recorder.log_truth(
+                float(truth.get('time', 0.0)), speed_rpm=float(truth.get('speed_rpm', math.nan)),
+                crack_depth_ratio=depth, crack_blades=blades,
+                crack_open_fraction=truth.get('crack_open_fraction'),
+                eccentricity=truth.get('eccentricity'))
+
+
+class _MonitorAdapter:
+    """Subscriptions to the monitor's topics: spectra, crack status on /diagnostics, alarm."""
+
+    def __init__(self, node: RecorderNode) -> None:
+        from std_msgs.msg import Bool
+
+        from ..demo import SessionLog
+        from .monitor import alarm_qos, CRACK_ALARM_TOPIC, msg_to_spectrum, SPECTRUM_TOPICS
+        self.node = node
+        self._msg_to_spectrum = msg_to_spectrum
+        self.log = SessionLog(node.recorder)
+        self.alarm: bool | None = None
+        self.subscriptions = [
+            node.create_subscription(Float64MultiArray, topic, self.spectrum_callback, 10)
+            for topic in SPECTRUM_TOPICS.values()]
+        self.subscriptions.append(node.create_subscription(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, 50))
+        self.subscriptions.append(node.create_subscription(
+            Bool, CRACK_ALARM_TOPIC, self.alarm_callback, alarm_qos()))
+
+    def spectrum_callback(self, msg: Float64MultiArray) -> None:
+        """Record a rolling order spectrum (every channel of the message)."""
+        try:
+            spectrum = self._msg_to_spectrum(msg)
+        except (ValueError, IndexError) as exc:
+            self.node.get_logger().warning(f'spectrum refused: {exc}', throttle_duration_sec=5.0)
+            return
+        self.node.monitor_messages += 1
+        rec = self.node.recorder
+        if rec is None:
+            return
+        for row, channel in enumerate(spectrum['channels']):
+            rec.log_spectrum(spectrum['t_end_s'], channel, spectrum['orders'],
+                             spectrum['amplitudes'][row])
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        """Record the monitor's crack status: detector state, indicators, transitions."""
+        for status in msg.status:
+            if not status.name.endswith(': crack'):
+                continue
+            crack = parse_crack_status(status)
+            if crack is None:
+                continue
+            self.node.monitor_messages += 1
+            self.log.recorder = self.node.recorder
+            self.log.assessment(crack['time_s'], crack['level'], crack['learning'],
+                                crack['message'], crack['indicators'])
+
+    def alarm_callback(self, msg: Any) -> None:
+        """Record each change of the latched crack-alarm topic as an event."""
+        on = bool(msg.data)
+        if on == self.alarm:
+            return
+        self.alarm = on
+        rec = self.node.recorder
+        if rec is not None:
+            rec.log_event(self.node.last_time_s, f'monitor/crack_alarm -> {str(on).lower()}',
+                          level='ERROR' if on else 'INFO')
+
+
+def parse_crack_status(status: Any) -> dict[str, Any] | None:
+    """Return the crack status of a monitor DiagnosticStatus as plain values, or None.
+
+    Returns
+    -------
+    dict or None
+        ``time_s`` (s), ``level`` ('OK', 'WARN', 'ERROR'), ``learning`` (bool), ``message``,
+        ``crack_detected`` (bool), ``indicators`` (``'<channel>_<order>x'`` to dB over the
+        baseline); None before the monitor's first spectrum.
+    """
+    values = {kv.key: kv.value for kv in status.values}
+    if 'time_s' not in values:
+        return None
+    level_byte = status.level if isinstance(status.level, (bytes, bytearray)) \
+        else bytes([int(status.level)])
+    level = {b'\x00': 'OK', b'\x01': 'WARN', b'\x02': 'ERROR'}.get(bytes(level_byte), 'STALE')
+    indicators = {}
+    for key, value in values.items():
+        if key.endswith('.over_baseline_db') and value:
+            name = key[:-len('.over_baseline_db')].replace('.', '_')
+            try:
+                indicators[name] = float(value)
+            except ValueError:
+                continue
+    try:
+        time_s = float(values['time_s'])
+    except ValueError:
+        return None
+    return {'time_s': time_s, 'level': level,
+            'learning': values.get('learning_baseline', 'false') == 'true',
+            'crack_detected': values.get('crack_detected', 'false') == 'true',
+            'message': status.message, 'indicators': indicators}
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the recorder node (console script ``recorder_node``)."""
+    return run_node(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

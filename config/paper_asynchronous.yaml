@@ -1,0 +1,65 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+#
+# Paper structure 2, asynchronous excitation: N_s = 7, N_d = 5 (Figs. 8, 9): aero load excites
+# lateral 15x, 20x and torsion 35x; a blade crack adds lateral 6x, 8x and torsion 7x, 14x.
+#
+#   ros2 run bladerotor_ros rig_node --ros-args --params-file config/paper_asynchronous.yaml
+#   bladerotor_launch config/paper_asynchronous.yaml   # without ros2 launch
+#   bladerotor simulate --config config/paper_asynchronous.yaml --out run.npz
+#
+# Every model setting is listed so that a session is reproducible from this file alone;
+# units in the comments (SI, rpm only for speed_rpm).  `ros2 param describe /rig NAME` shows
+# each setting's meaning and allowed range.
+/**:
+  ros__parameters:
+    # --- rig node (not model settings) ---
+    real_time_factor: 1.0       # 1 = wall-clock real time, 5 = five times faster, 0 = flat out
+    block_rate: 100.0           # Hz, sensor blocks per simulated second
+    publish_clock: true         # /clock for use_sim_time nodes (false for a second rig)
+    diagnostics_period: 1.0     # s, wall clock
+    # --- structure ---
+    vane_count: 7               # N_s stationary vanes
+    blade_count: 5              # N_d moving blades
+    # --- operation ---
+    speed_rpm: 2900.0           # rpm (48.3 Hz = 1x)
+    # Scheduled changes "TIME: name=value, ...; ..." (s; linear between key frames), e.g. a
+    # crack that appears at t = 10 s and grows to depth 0.4 by t = 60 s:
+    #   scenario: '10: crack_depth_ratio=0.0; 60: crack_depth_ratio=0.4'
+    scenario: ''
+    # --- geometry (m, rad) ---
+    shaft_length: 0.6
+    shaft_radius: 0.01
+    disk_position: 0.3
+    probe_position: 0.2
+    disk_inner_radius: 0.01
+    disk_outer_radius: 0.1
+    disk_thickness: 0.02
+    blade_length: 0.08
+    blade_width: 0.02
+    blade_thickness: 0.003
+    blade_setting_angle: 0.5235987755982988   # rad (30 deg)
+    # --- material ---
+    youngs_modulus: 2.1e+11     # Pa
+    density: 7850.0             # kg/m^3
+    poisson_ratio: 0.3
+    damping_ratio: 0.02
+    # --- discretisation ---
+    shaft_modes: 4
+    torsion_modes: 2
+    blade_modes: 2
+    sample_rate: 10000.0        # Hz
+    # --- aerodynamic load (Eq. 13) ---
+    aero_enabled: true
+    aero_mean_load: 100.0       # N/m
+    aero_pulse_width: 0.05      # fraction of the vane pitch
+    aero_harmonics: 8
+    # --- faults: healthy at start; set crack_depth_ratio > 0 to crack crack_blades ---
+    crack_depth_ratio: 0.0      # a/h
+    crack_blades: [0]
+    crack_position: 0.1         # fraction of the span from the root
+    eccentricity: 0.0           # m
+    mistuning: 0.0              # std of the blade stiffness scatter (fraction)
+    # --- sensors ---
+    noise_std: 0.0              # in each channel's unit (m, rad, rad/s)
+    seed: 0

@@ -1,0 +1,141 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``bladerotor analyze``: the monitor's detector offline on ``bladerotor simulate`` files."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from bladerotor_ros import cli
+
+COMMON = ['--vanes', '7', '--blades', '5', '--eccentricity', '1e-5', '--noise', '1e-7',
+          '--mistuning', '0.02', '--duration', '8', '--settle', '1', '--quiet']
+
+
+@pytest.fixture(scope='module')
+def files(tmp_path_factory):
+    root = tmp_path_factory.mktemp('analyze')
+    healthy, cracked, onset = root / 'healthy.npz', root / 'cracked.npz', root / 'onset.npz'
+    assert cli.main(['simulate', '--out', str(healthy), *COMMON]) == 0
+    assert cli.main(['simulate', '--out', str(cracked), '--crack-depth', '0.3', *COMMON]) == 0
+    config = root / 'onset.yaml'
+    config.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}}}))
+    assert cli.main(['simulate', '--out', str(onset), '--config', str(config), *COMMON]) == 0
+    return {'healthy': healthy, 'cracked': cracked, 'onset': onset, 'root': root}
+
+
+def analyze_json(capsys, *argv):
+    assert cli.main(['analyze', *map(str, argv), '--json']) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_healthy_file_has_no_alarm_and_the_json_layout(files, capsys):
+    out = analyze_json(capsys, files['healthy'])
+    assert out['crack_detected'] is False
+    assert out['level'] == 'OK'
+    for entry in out['indicators']:
+        assert {'channel', 'order', 'amplitude', 'snr_db'} <= set(entry)
+    assert {(e['channel'], e['order']) for e in out['indicators']} == {
+        (c, o) for c in ('x', 'y') for o in (6, 8, 13)} | {
+        (c, o) for c in ('torsion_angle', 'torsion_rate') for o in (7, 14)}
+    for ch in ('x', 'y', 'torsion_angle', 'torsion_rate'):
+        orders, amps = out['spectrum_orders'][ch], out['spectrum_amplitudes'][ch]
+        assert len(orders) == len(amps) == 60 * 32 + 1
+        assert orders[32] == pytest.approx(1.0)
+    # 1x is the largest lateral line (eccentricity) and reported, not an indicator
+    x = np.array(out['spectrum_amplitudes']['x'])
+    assert int(np.argmax(x[1:])) + 1 == 32
+    assert out['one_x']['x'] == pytest.approx(x[32])
+    assert out['mean_speed_rpm'] == pytest.approx(2900, rel=1e-4)
+
+
+def test_crack_from_the_start_is_flagged_against_a_healthy_baseline_file(files, capsys):
+    out = analyze_json(capsys, files['cracked'], '--baseline', files['healthy'])
+    assert out['crack_detected'] is True
+    assert out['level'] == 'ERROR'
+    active = {(e['channel'], e['order']) for e in out['indicators'] if e['active']}
+    assert active and {o for _, o in active} <= {6, 8, 13, 7, 14}
+    # the same file with its own first seconds as baseline cannot know it was cracked
+    own = analyze_json(capsys, files['cracked'])
+    assert own['crack_detected'] is False
+
+
+def test_crack_switched_on_mid_file_is_flagged_within_2s(files, capsys):
+    out = analyze_json(capsys, files['onset'])
+    assert out['crack_detected'] is True
+    assert 6.0 < out['first_alarm_time_s'] <= 8.0
+    assert 'crack suspected' in out['message']
+
+
+def test_saved_baseline_is_reused(files, capsys, tmp_path):
+    base = tmp_path / 'base.json'
+    assert cli.main(['analyze', str(files['healthy']), '--save-baseline', str(base)]) == 0
+    text = capsys.readouterr().out
+    assert 'no crack alarm' in text and 'N_s=7 N_d=5' in text
+    saved = json.loads(base.read_text())
+    assert saved['vane_count'] == 7 and len(saved['indicators']) == 10
+    out = analyze_json(capsys, files['cracked'], '--baseline', base)
+    assert out['crack_detected'] is True
+
+
+def test_counts_and_parameters_from_the_command_line(files, capsys):
+    out = analyze_json(capsys, files['healthy'], '--vanes', '5', '--blades', '5',
+                       '--param', 'window_revolutions=64', '--param', 'hop_revolutions=16')
+    orders = {e['order'] for e in out['indicators']}
+    assert orders == {4, 6, 9, 11}
+    assert out['spectrum_orders']['x'][64] == pytest.approx(1.0)
+
+
+def test_the_stored_rig_configuration_is_not_needed(files, capsys, tmp_path):
+    """Only the measured channels are read: a file without 'config' analyses the same."""
+    with np.load(files['onset']) as f:
+        kept = {k: f[k] for k in f.files if k not in ('config', 'rpm')}
+    stripped = tmp_path / 'stripped.npz'
+    np.savez(stripped, **kept)
+    a = analyze_json(capsys, files['onset'])
+    b = analyze_json(capsys, stripped)
+    assert a['first_alarm_time_s'] == b['first_alarm_time_s']
+    assert a['indicators'] == b['indicators']
+
+
+def test_nan_samples_split_the_record_without_crashing(files, capsys, tmp_path):
+    with np.load(files['healthy']) as f:
+        kept = {k: f[k] for k in f.files}
+    kept['x'] = kept['x'].copy()
+    kept['x'][30000:30100] = np.nan
+    holed = tmp_path / 'holed.npz'
+    np.savez(holed, **kept)
+    out = analyze_json(capsys, holed)
+    assert out['gaps'] == 1
+    assert out['crack_detected'] is False
+
+
+@pytest.mark.parametrize('argv, match', [
+    (['missing.npz'], "file='missing.npz'"),
+    (['{healthy}', '--param', 'window=triangle'], "window='triangle'"),
+    (['{healthy}', '--param', 'nonsense=1'], "'nonsense' is not a monitor parameter"),
+    (['{healthy}', '--vanes', '0'], 'vane_count=0'),
+    (['{healthy}', '--baseline-seconds', '-1'], 'baseline_duration=-1'),
+])
+def test_bad_input_exits_2_naming_the_parameter(files, capsys, argv, match):
+    argv = [a.format(healthy=files['healthy']) for a in argv]
+    with pytest.raises(SystemExit) as exc:
+        cli.main(['analyze', *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert match in err
+    assert len(err.strip().splitlines()) == 1

@@ -1,0 +1,152 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The demo (ROS graph and offline) and the recorder node, read back from the .rrd.
+
+ROS tests run the nodes as child processes, each test in its own ROS_DOMAIN_ID (56-59),
+localhost discovery; discovery is awaited on matched publishers/subscriptions.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+import pytest
+import rclpy  # noqa: F401 - ROS tests must run where ROS is installed (CI): never skip
+from rclpy.executors import SingleThreadedExecutor
+
+from std_msgs.msg import Float64MultiArray
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ros_helpers import NodeProcess, REPO_ROOT, ros_context, ros_env, running, spin_until  # noqa
+from test_recording import blueprint_views, column_values, temporal_rows  # noqa: E402
+
+from bladerotor_ros.messages import LATERAL, sensor_qos  # noqa: E402
+
+
+def _texts(path, entity):
+    return [t[0] if isinstance(t, list) else t for t in column_values(path, entity,
+                                                                       'TextLog:text')]
+
+
+def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
+    rrd = tmp_path / 'demo.rrd'
+    done = subprocess.run(
+        [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id', '56',
+         '--duration', '14', '--crack-at', '9', '--rrd', str(rrd)],
+        cwd=tmp_path, env=ros_env(56), capture_output=True, text=True, timeout=120)
+    out = done.stdout
+    assert done.returncode == 0, out + done.stderr
+    assert 'ALARM at t=' in out and 'crack suspected' in out, out
+    assert 'detection latency:' in out and 'injecting a crack' in out, out
+    injected = float(out.split('injected at t=')[1].split()[0])
+    assert injected >= 9.0
+    assert f'open it with: rerun {rrd}' in out
+    rows = temporal_rows(rrd)
+    # every block the recorder received is in the file; it receives from the moment DDS
+    # matched it with the rig (1-2 s of wall time after the rig starts)
+    received = int(out.split('wrote ')[1].split('(')[1].split()[2])
+    for ch in ('x', 'y'):
+        assert rows[f'/rig/sensors/{ch}'] == received, (ch, rows[f'/rig/sensors/{ch}'])
+    assert received >= 0.3 * 14 * 10000
+    alarms = [t for t in _texts(rrd, '/monitor/events') if '[ALARM]' in t]
+    assert len(alarms) == 1 and 'crack suspected' in alarms[0]
+    assert any('crack_alarm -> true' in t for t in _texts(rrd, '/monitor/events'))
+    assert rows['/monitor/spectrum/torsion_angle/amplitude'] > 0
+    truth = [s[0] for s in column_values(rrd, '/rig/truth/crack', 'StateChange:state')]
+    assert truth[-1] == 'crack'
+    assert len(blueprint_views(rrd)) >= 12
+
+
+def test_offline_demo_cli(tmp_path):
+    rrd = tmp_path / 'off.rrd'
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    done = subprocess.run(
+        [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--mode', 'offline',
+         '--duration', '8', '--crack-at', '6', '--rrd', str(rrd)],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'ALARM at t=' in done.stdout and 'detection latency:' in done.stdout
+    assert temporal_rows(rrd)['/rig/sensors/x'] == 80000
+
+
+@pytest.mark.parametrize('argv, match', [
+    (['--crack-at', '20', '--duration', '10'], 'crack-at=20.0 is out of range'),
+    (['--crack-depth', '1.5'], 'crack-depth=1.5 is out of range'),
+    (['--rtf', '0'], 'rtf=0.0 is out of range'),
+])
+def test_demo_refuses_bad_options(argv, match):
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    done = subprocess.run([sys.executable, '-m', 'bladerotor_ros.demo', 'demo', *argv],
+                          env=env, capture_output=True, text=True, timeout=30)
+    assert done.returncode == 2
+    assert match in done.stderr
+
+
+def _wait_for_recording(domain_id: int, rig: NodeProcess, recorder: NodeProcess,
+                        ctx) -> None:
+    """Wait until the recorder subscribes to the rig's lateral topic and data flows."""
+    node = rclpy.create_node('probe', context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    got = []
+    node.create_subscription(Float64MultiArray, '/' + LATERAL.topic, got.append, sensor_qos())
+    topic = '/' + LATERAL.topic
+    spin_until(executor, lambda: node.count_subscribers(topic) >= 2, 30.0,
+               'the recorder to subscribe', recorder)
+    spin_until(executor, lambda: len(got) >= 50, 30.0, 'sensor blocks from the rig', rig)
+    node.destroy_node()
+
+
+@pytest.mark.parametrize('sig, domain_id', [(signal.SIGTERM, 57), (signal.SIGINT, 58)])
+def test_recorder_closes_a_readable_recording_on_signal(tmp_path, sig, domain_id):
+    rrd = tmp_path / 'session.rrd'
+    with ros_context(domain_id) as ctx:
+        rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain_id,
+                                params={'real_time_factor': 2.0, 'block_rate': 20.0})
+        recorder = NodeProcess.start('bladerotor_ros.nodes.recorder', domain_id,
+                                     params={'rrd_path': str(rrd)})
+        with running(rig), running(recorder):
+            _wait_for_recording(domain_id, rig, recorder, ctx)
+            code, log = recorder.stop(sig)
+            rig.stop()
+    assert code == 0, log
+    assert 'Traceback' not in log and 'recording closed:' in log, log
+    recorded = int(log.split('recording closed:')[1].split()[0])
+    rows = temporal_rows(rrd)  # store() needs the footer: the file was closed properly
+    assert rows['/rig/sensors/x'] == recorded > 0
+    assert rows['/rig/sensors/torsion_angle'] > 0 and rows['/rig/sensors/speed'] > 0
+    assert rows['/rig/truth/speed_rpm'] > 0 and rows['/rotor'] > 0
+
+
+def test_unwritable_recording_path_keeps_the_recorder_running(tmp_path):
+    domain_id = 59
+    bad = tmp_path / 'missing' / 'dir' / 'x.rrd'
+    with ros_context(domain_id) as ctx:
+        rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain_id,
+                                params={'real_time_factor': 2.0, 'block_rate': 20.0})
+        recorder = NodeProcess.start('bladerotor_ros.nodes.recorder', domain_id,
+                                     params={'rrd_path': str(bad)})
+        with running(rig), running(recorder):
+            _wait_for_recording(domain_id, rig, recorder, ctx)
+            assert recorder.alive() and rig.alive()
+            code, log = recorder.stop(signal.SIGINT)
+            rig_code, _ = rig.stop()
+    assert code == 0 and rig_code == 0, log
+    assert 'no recording, the session goes on without one' in log
+    assert 'does not exist' in log and 'Traceback' not in log
+    assert not bad.exists()

@@ -1,0 +1,299 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Law-aware crack detection: synthetic spectra for the logic, the simulator for the physics."""
+
+import numpy as np
+import pytest
+
+from bladerotor_ros.analyze import analyze_arrays
+from bladerotor_ros.config import ConfigError, RigConfig
+from bladerotor_ros.detection import (Baseline, crack_indicators, CrackDetector,
+                                      indicator_label, MonitorConfig)
+from bladerotor_ros.laws import order_law
+from bladerotor_ros.simulation import simulate
+from bladerotor_ros.spectral import order_spectra, OrderSpectrum
+
+R = 32          # window revolutions
+N_BINS = 128 * R + 1
+FS = 10000.0
+SHAFT = 2 * np.pi * 2900 / 60
+CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate')
+
+
+def spectrum(index, lines=None, noise=1e-9, seed=None):
+    """Return a synthetic order spectrum (window number index) with noise and lines."""
+    rng = np.random.default_rng(index if seed is None else seed)
+    phasors = noise * (rng.standard_normal((4, N_BINS)) + 1j * rng.standard_normal((4, N_BINS)))
+    phasors /= np.sqrt(2)
+    for (row, order), value in (lines or {}).items():
+        phasors[row, order * R] += value
+    hop_samples = 8 * FS * 2 * np.pi / SHAFT
+    end = 32 * FS * 2 * np.pi / SHAFT + index * hop_samples
+    return OrderSpectrum(np.arange(N_BINS) / R, np.abs(phasors), R, end - 32 * FS * 2 * np.pi
+                         / SHAFT, end, FS, 1, phasors)
+
+
+def feed(detector, count, lines=None, start=0, noise=1e-9):
+    out = []
+    for i in range(start, start + count):
+        out.append(detector.update(spectrum(i, lines, noise), CHANNELS))
+    return out
+
+
+def config(**kw):
+    base = {'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0}
+    base.update(kw)
+    return MonitorConfig(base)
+
+
+def test_indicators_follow_the_law_and_never_include_1x():
+    law = order_law(7, 5, max_order=60, harmonics=2)
+    ind = crack_indicators(law, CHANNELS)
+    lateral = sorted({i.order for i in ind if i.kind == 'lateral'})
+    torsion = sorted({i.order for i in ind if i.kind == 'torsion'})
+    assert lateral == [6, 8, 13]          # 15 = 2*7+1 is an aero order for 7/5
+    assert torsion == [7, 14]             # 35 = lcm(7, 5) would be aero
+    assert 1 not in lateral
+    assert {i.channel for i in ind if i.kind == 'torsion'} == {'torsion_angle', 'torsion_rate'}
+    law55 = order_law(5, 5, max_order=60, harmonics=2)
+    ind55 = crack_indicators(law55, CHANNELS)
+    assert sorted({i.order for i in ind55 if i.kind == 'lateral'}) == [4, 6, 9, 11]
+    assert [i for i in ind55 if i.kind == 'torsion'] == []   # every k*5 is a multiple of 5
+    labels = {i.order: indicator_label(i.harmonic, i.sideband) for i in ind}
+    assert labels[6] == 'N_s-1' and labels[8] == 'N_s+1' and labels[13] == '2N_s-1'
+    assert labels[14] == '2N_s'
+    with pytest.raises(ValueError, match='channel'):
+        crack_indicators(law, ['z'])
+
+
+@pytest.mark.parametrize('mode', ['amplitude', 'vector'])
+def test_new_sidebands_raise_the_alarm_after_persistence(mode):
+    det = CrackDetector(config(baseline_mode=mode, persistence=3), CHANNELS)
+    healthy = feed(det, 25)
+    assert healthy[0].learning and 'learning' in healthy[0].message
+    assert all(a.level == 'OK' for a in healthy)
+    assert not healthy[-1].learning
+    crack = {(0, 6): 5e-8, (0, 8): 4e-8j, (1, 6): 5e-8, (1, 8): 4e-8}
+    after = feed(det, 5, crack, start=25)
+    assert [a.level for a in after[:2]] == ['OK', 'OK']      # persistence 3
+    assert after[2].level == 'ERROR' and after[2].crack_detected
+    assert after[2].active_keys == (('lateral', 6), ('lateral', 8))
+    msg = after[2].message
+    assert msg.startswith('lateral 6x and 8x (N_s-1, N_s+1) risen ')
+    assert 'dB over baseline: a mistuned blade modulates the 7x blade load by the rotation' \
+        in msg and msg.endswith('crack suspected')
+    readings = {(r.indicator.channel, r.indicator.order): r for r in after[2].readings}
+    assert readings[('x', 6)].snr_db > 30 and readings[('x', 6)].over_baseline_db > 20
+    assert readings[('x', 13)].active is False
+
+
+def test_hysteresis_keeps_the_alarm_until_the_line_falls_well_below():
+    det = CrackDetector(config(baseline_mode='amplitude', persistence=2, snr_threshold_db=12,
+                               hysteresis_db=6), CHANNELS)
+    feed(det, 25)
+    floor = 1e-9 * 1.18  # median of the Rayleigh noise amplitude (sigma 1e-9)
+    on = {(0, 6): 20 * floor, (0, 8): 20 * floor}
+    assert feed(det, 3, on, start=25)[-1].level == 'ERROR'
+    # 9 dB over the floor: below the 12 dB threshold but above threshold - hysteresis
+    half = {(0, 6): 2.8 * floor, (0, 8): 2.8 * floor}
+    still = feed(det, 4, half, start=28, noise=1e-12)
+    assert all(a.level == 'ERROR' for a in still)
+    gone = feed(det, 3, None, start=32)
+    assert gone[-1].level == 'OK' and not gone[-1].crack_detected
+
+
+def test_eccentricity_1x_and_aero_orders_never_alarm():
+    det = CrackDetector(config(), CHANNELS)
+    feed(det, 25)
+    huge = {(0, 1): 1e-4, (1, 1): 1e-4j, (0, 15): 1e-6, (1, 20): 1e-6, (2, 35): 1e-5,
+            (3, 35): 1e-3}
+    out = feed(det, 10, huge, start=25)
+    assert all(a.level == 'OK' for a in out)
+    assert out[-1].one_x['x'] == pytest.approx(1e-4, rel=0.01)
+    assert '1x = 0.0001 m is eccentricity (Fig. 6d), never a crack indicator' in out[-1].message
+
+
+def test_one_order_gives_warn_two_orders_give_the_alarm():
+    det = CrackDetector(config(), CHANNELS)
+    feed(det, 25)
+    one = feed(det, 4, {(2, 14): 1e-7, (3, 14): 1e-5}, start=25)
+    assert one[-1].level == 'WARN' and not one[-1].crack_detected
+    assert 'torsion 14x (2N_s)' in one[-1].message and 'lcm(N_s, N_d)=35' in one[-1].message
+    two = feed(det, 4, {(2, 14): 1e-7, (3, 14): 1e-5, (2, 7): 1e-7}, start=29)
+    assert two[-1].level == 'ERROR'
+
+
+@pytest.mark.parametrize('mode', ['amplitude', 'vector'])
+def test_mistuned_healthy_lines_are_learned_not_alarmed(mode):
+    mistuned = {(0, 6): 3e-8, (0, 8): 2e-8j, (1, 6): 3e-8j, (1, 8): 2e-8, (2, 7): 1e-6}
+    det = CrackDetector(config(baseline_mode=mode), CHANNELS)
+    feed(det, 25, mistuned)
+    stay = feed(det, 40, mistuned, start=25)
+    assert all(a.level == 'OK' for a in stay)
+    r = {(x.indicator.channel, x.indicator.order): x for x in stay[-1].readings}
+    assert r[('x', 6)].snr_db > 20                        # a real line, far above noise
+    assert abs(r[('x', 6)].over_baseline_db) < 1          # but as it was when healthy
+    # the same lines grown by a crack (in phase): alarm
+    grown = {k: 3 * v for k, v in mistuned.items()}
+    assert feed(det, 3, grown, start=65)[-1].level == 'ERROR'
+
+
+def test_vector_mode_sees_a_change_of_phase_that_amplitude_misses():
+    before = {(0, 6): 3e-8, (1, 6): 3e-8, (0, 8): 3e-8, (1, 8): 3e-8}
+    after = {k: v * np.exp(2.5j) for k, v in before.items()}    # same size, new phase
+    results = {}
+    for mode in ('amplitude', 'vector'):
+        det = CrackDetector(config(baseline_mode=mode), CHANNELS)
+        feed(det, 25, before)
+        results[mode] = feed(det, 4, after, start=25)[-1].level
+    assert results == {'amplitude': 'OK', 'vector': 'ERROR'}
+
+
+def test_a_stream_that_starts_late_learns_its_own_baseline():
+    """Torsion data arriving after the lateral baseline is done must not alarm on its lines."""
+    det = CrackDetector(config(), CHANNELS)
+    lateral = ('x', 'y')
+    torsion = ('torsion_angle', 'torsion_rate')
+    for i in range(25):
+        a = det.update(spectrum(i), lateral)
+    assert not det.channel_learning('x') and det.channel_learning('torsion_angle')
+    assert a.learning
+    mistuned = {(0, 7): 1e-6, (1, 7): 2e-3, (0, 14): 5e-8, (1, 14): 2e-4}
+    out = [det.update(spectrum(i, mistuned), torsion) for i in range(25, 60)]
+    assert all(a.level == 'OK' for a in out), [a.message for a in out if a.level != 'OK']
+    assert not out[-1].learning
+    grown = {k: 4 * v for k, v in mistuned.items()}
+    assert [det.update(spectrum(i, grown), torsion) for i in range(60, 63)][-1].level == 'ERROR'
+
+
+def test_baseline_round_trips_through_a_file(tmp_path):
+    det = CrackDetector(config(), CHANNELS)
+    feed(det, 25, {(0, 6): 3e-8})
+    path = tmp_path / 'base.json'
+    det.baseline.save(path)
+    loaded = Baseline.load(path)
+    assert loaded.amplitude == pytest.approx(det.baseline.amplitude)
+    assert loaded.phasor[('x', 6)] == pytest.approx(det.baseline.phasor[('x', 6)])
+    det2 = CrackDetector(config(baseline_file=str(path)), CHANNELS)
+    assert not det2.learning
+    assert feed(det2, 3, {(0, 6): 3e-8})[-1].learning is False
+    with pytest.raises(ConfigError, match='vane_count=7'):
+        CrackDetector(config(vane_count=5, blade_count=5), CHANNELS, baseline=loaded)
+    with pytest.raises(ConfigError, match='baseline_file'):
+        Baseline.load(tmp_path / 'missing.json')
+    (tmp_path / 'bad.json').write_text('{"indicators": 3}')
+    with pytest.raises(ConfigError, match='not a baseline file'):
+        Baseline.load(tmp_path / 'bad.json')
+
+
+@pytest.mark.parametrize('values, match', [
+    ({'hop_revolutions': 40}, 'hop_revolutions=40'),
+    ({'window': 'triangle'}, "window='triangle'"),
+    ({'baseline_mode': 'phase'}, "baseline_mode='phase'"),
+    ({'samples_per_revolution': 255}, 'samples_per_revolution=255'),
+    ({'max_order': 127}, 'max_order=127'),
+    ({'snr_threshold_db': -1.0}, 'snr_threshold_db=-1.0'),
+    ({'vane_count': 0}, 'vane_count=0'),
+    ({'persistence': 1.5}, 'persistence=1.5'),
+    ({'window_revolutions': 8, 'hop_revolutions': 4, 'window': 'flattop'},
+     'window_revolutions=8'),
+    ({'no_such': 1}, "unknown parameter 'no_such'"),
+])
+def test_bad_monitor_settings_are_refused_with_the_parameter_named(values, match):
+    with pytest.raises(ConfigError, match=match):
+        MonitorConfig(values)
+
+
+def test_structural_change_is_detected():
+    a = config()
+    assert a.structural_change(a.replace(window_revolutions=64))
+    assert not a.structural_change(a.replace(snr_threshold_db=20.0))
+    det = CrackDetector(a, CHANNELS)
+    det.update_config(a.replace(persistence=5))
+    assert det.config.persistence == 5
+    with pytest.raises(ValueError, match='structural'):
+        det.update_config(a.replace(vane_count=5))
+
+
+# --------------------------------------------------------------- on the rig's own physics
+HEALTHY = {'eccentricity': 1e-5, 'noise_std': 1e-7, 'mistuning': 0.02}
+
+
+def _run(rig, duration_s, monitor=None, baseline_s=5.0):
+    cfg = RigConfig(rig)
+    r = simulate(cfg, duration_s)
+    data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
+    mon = {'vane_count': cfg.vane_count, 'blade_count': cfg.blade_count,
+           'baseline_duration': baseline_s}
+    mon.update(monitor or {})
+    return analyze_arrays(data, r['shaft_angle'], r['fs'], MonitorConfig(mon))
+
+
+@pytest.mark.parametrize('vanes, blades, seed', [(7, 5, 0), (5, 5, 1), (7, 5, 2), (5, 5, 3)])
+def test_healthy_eccentric_noisy_mistuned_rig_raises_no_alarm(vanes, blades, seed):
+    result = _run({'vane_count': vanes, 'blade_count': blades, 'seed': seed, **HEALTHY}, 20.0)
+    assert result.spectra > 100
+    assert not result.crack_detected, result.assessment.message
+    assert result.first_warn_s is None, result.assessment.message
+    # eccentricity dominates 1x (Fig. 6d) and is still not an alarm
+    assert result.assessment.one_x['x'] > 30 * max(
+        r.amplitude for r in result.assessment.readings if r.indicator.channel == 'x')
+
+
+@pytest.mark.parametrize('vanes, blades, expected', [
+    (7, 5, {('lateral', 6), ('lateral', 8), ('lateral', 13), ('torsion', 7), ('torsion', 14)}),
+    (5, 5, {('lateral', 4), ('lateral', 6), ('lateral', 9), ('lateral', 11)}),
+])
+@pytest.mark.parametrize('mistuning', [0.0, 0.02])
+def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders(
+        vanes, blades, expected, mistuning):
+    onset = 6.0
+    rig = {'vane_count': vanes, 'blade_count': blades, **HEALTHY, 'mistuning': mistuning,
+           'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio=0.3'}
+    result = _run(rig, 10.0)
+    assert result.crack_detected, result.assessment.message
+    assert onset < result.first_alarm_s <= onset + 2.0
+    active = set(result.assessment.active_keys)
+    assert len(active) >= 2 and active <= expected, active
+    assert result.assessment.level == 'ERROR'
+    assert 'crack suspected' in result.assessment.message
+    if vanes == 5:
+        assert 'lateral 4x' in result.assessment.message      # N_s - 1 for the 5/5 disk
+
+
+def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
+    rig = {'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-7,
+           'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}
+    result = _run(rig, 10.0, {'baseline_mode': 'amplitude'})
+    assert result.crack_detected and result.first_alarm_s <= 8.0
+    assert set(result.assessment.active_keys) <= {('lateral', o) for o in (4, 6, 9, 11)}
+
+
+def test_speed_ramp_on_the_rig_gives_integer_orders():
+    """Rig ramps 2600 -> 3200 rpm; the monitor is not told; 1x, 15x, 20x stay on their bins."""
+    rig = {'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-8,
+           'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200'}
+    cfg = RigConfig(rig).replace(speed_rpm=2600.0)
+    r = simulate(cfg, 6.0)
+    data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
+    spectra = order_spectra(data, r['shaft_angle'], r['fs'])
+    ramp = [s for s in spectra if 0.5 < s.t_start_s and s.t_end_s < 5.5]
+    assert len(ramp) > 10
+    speeds = [s.mean_speed_rad_s * 60 / (2 * np.pi) for s in ramp]
+    assert speeds[-1] - speeds[0] > 300
+    for s in ramp:
+        for order in (1, 15, 20):
+            lo, hi = s.bin_of(order - 0.5), s.bin_of(order + 0.5)
+            peak = s.orders[lo + int(np.argmax(s.amplitudes[0, lo:hi]))]
+            assert abs(peak - order) <= 0.05, (order, peak, s.t_start_s)

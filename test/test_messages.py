@@ -1,0 +1,146 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Sensor-block and ground-truth messages: layout, round trips, refusals (no ROS graph)."""
+
+from array import array
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import numpy.testing as npt
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Float64MultiArray
+
+from bladerotor_ros import messages
+from bladerotor_ros.messages import (block_to_msg, channel_label, KEYPHASOR, LATERAL,
+                                     msg_to_block, msg_to_truth, parse_channel_label,
+                                     SENSOR_STREAMS, TORSION, truth_to_msg)
+
+
+def example_samples(n: int = 100, c: int = 2) -> np.ndarray:
+    rng = np.random.default_rng(3)
+    return rng.standard_normal((n, c)) * 1e-5
+
+
+def test_layout_is_the_documented_one():
+    samples = example_samples(100, 2)
+    msg = block_to_msg(samples, start_index=12_300, sample_period_s=1e-4, label=LATERAL.label,
+                       t0_s=1.23)
+    dims = msg.layout.dim
+    assert [(d.label, d.size, d.stride) for d in dims] == [
+        ('sample', 100, 200), ('x[m],y[m]', 2, 2)]
+    assert msg.layout.data_offset == 3
+    assert isinstance(msg.data, array) and msg.data.typecode == 'd'
+    assert len(msg.data) == 3 + 200
+    assert list(msg.data[:3]) == [12_300.0, 1.23, 1e-4]
+    # row-major: data[3 + i * c + j] = sample i, channel j
+    assert msg.data[3 + 7 * 2 + 1] == samples[7, 1]
+
+
+def test_round_trip_through_serialisation_without_copies():
+    samples = example_samples(400, 2)
+    msg = block_to_msg(samples, 2 ** 40, 1e-4, TORSION.label)
+    received = deserialize_message(serialize_message(msg), Float64MultiArray)
+    view = msg_to_block(received)
+    assert view.start_index == 2 ** 40
+    assert view.t0_s == 2 ** 40 * 1e-4
+    assert view.sample_period_s == 1e-4 and view.fs_hz == pytest.approx(1e4)
+    assert view.channels == ('torsion_angle', 'torsion_rate')
+    assert view.units == ('rad', 'rad/s')
+    npt.assert_array_equal(view.samples, samples)
+    assert view.next_index == 2 ** 40 + 400
+    npt.assert_array_equal(view.channel('torsion_rate'), samples[:, 1])
+    assert np.shares_memory(view.samples, np.frombuffer(received.data, dtype=np.float64))
+    assert not view.samples.flags.writeable
+    npt.assert_allclose(view.times()[[0, -1]], [2 ** 40 * 1e-4, (2 ** 40 + 399) * 1e-4])
+
+
+def test_strided_input_columns_are_packed():
+    data = example_samples(50, 6)
+    msg = block_to_msg(data[:, [4, 5]], 0, 1e-4, KEYPHASOR.label)
+    npt.assert_array_equal(msg_to_block(msg).samples, data[:, 4:6])
+
+
+def test_label_helpers():
+    assert channel_label(('x', 'y'), ('m', 'm')) == 'x[m],y[m]'
+    assert parse_channel_label('torsion_angle[rad],torsion_rate[rad/s]') == (
+        ('torsion_angle', 'torsion_rate'), ('rad', 'rad/s'))
+    assert [s.topic for s in SENSOR_STREAMS] == [
+        'sensors/lateral', 'sensors/torsion', 'sensors/keyphasor']
+    assert all(not s.topic.startswith('/') for s in SENSOR_STREAMS)
+    with pytest.raises(ValueError, match='name\\[unit\\]'):
+        parse_channel_label('x,y')
+    with pytest.raises(ValueError, match='same length'):
+        channel_label(('x',), ('m', 'm'))
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'samples': np.zeros(5)}, 'samples.shape'),
+    ({'samples': np.zeros((5, 3))}, 'names 2 channels'),
+    ({'start_index': -1}, 'start_index'),
+    ({'start_index': 2 ** 53}, 'start_index'),
+    ({'sample_period_s': 0.0}, 'sample_period_s'),
+    ({'sample_period_s': float('nan')}, 'sample_period_s'),
+])
+def test_block_to_msg_refuses(kwargs, match):
+    args = {'samples': np.zeros((5, 2)), 'start_index': 0, 'sample_period_s': 1e-4,
+            'label': LATERAL.label}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        block_to_msg(**args)
+
+
+def test_msg_to_block_refuses_bad_layouts():
+    good = block_to_msg(example_samples(10, 2), 0, 1e-4, LATERAL.label)
+    short = Float64MultiArray(layout=good.layout, data=array('d', good.data[:-1]))
+    with pytest.raises(ValueError, match='len\\(data\\)'):
+        msg_to_block(short)
+    no_header = block_to_msg(example_samples(10, 2), 0, 1e-4, LATERAL.label)
+    no_header.layout.data_offset = 0
+    with pytest.raises(ValueError, match='data_offset'):
+        msg_to_block(no_header)
+    one_dim = Float64MultiArray()
+    one_dim.layout.dim = good.layout.dim[:1]
+    with pytest.raises(ValueError, match='2'):
+        msg_to_block(one_dim)
+
+
+def test_longer_header_is_skipped():
+    """A future producer may add header values: data_offset says where the samples start."""
+    samples = example_samples(10, 2)
+    msg = block_to_msg(samples, 5, 1e-3, LATERAL.label)
+    msg.data = array('d', list(msg.data[:3]) + [99.0] + list(msg.data[3:]))
+    msg.layout.data_offset = 4
+    view = msg_to_block(msg)
+    assert view.start_index == 5
+    npt.assert_array_equal(view.samples, samples)
+
+
+def test_list_data_is_accepted():
+    msg = block_to_msg(example_samples(4, 2), 8, 1e-4, LATERAL.label)
+    msg.data = list(msg.data)
+    assert msg_to_block(msg).start_index == 8
+
+
+def test_truth_round_trip():
+    truth = {'time': 1.5, 'speed_rpm': 2900.0, 'crack_present': True,
+             'crack_blades': np.array([0, 3]), 'seed': np.int64(7), 'scenario': ''}
+    msg = truth_to_msg(truth, hardware_id='/rig')
+    received = deserialize_message(serialize_message(msg), DiagnosticArray)
+    assert received.status[0].name == messages.GROUND_TRUTH_STATUS_NAME
+    assert received.status[0].hardware_id == '/rig'
+    assert msg_to_truth(received) == {'time': 1.5, 'speed_rpm': 2900.0, 'crack_present': True,
+                                      'crack_blades': [0, 3], 'seed': 7, 'scenario': ''}
+    with pytest.raises(ValueError, match='ground truth'):
+        msg_to_truth(DiagnosticArray())

@@ -1,0 +1,321 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""ROS tests of the monitor node: rig + monitor end to end, bad input, parameters.
+
+Every test runs its nodes in child processes, in its own ROS_DOMAIN_ID (31-50), and waits
+on matched publishers/subscriptions, never on plain sleeps for discovery.
+"""
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension
+
+from bladerotor_ros.messages import (block_to_msg, GROUND_TRUTH_TOPIC, KEYPHASOR, LATERAL,
+                                     sensor_qos, TORSION)
+from bladerotor_ros.nodes.monitor import (alarm_qos, CRACK_ALARM_TOPIC, msg_to_spectrum,
+                                          SPECTRUM_TOPICS)
+
+from ros_helpers import (NodeProcess, ros_context, running, set_parameters, spin_until,
+                         wait_for_subscriptions_matched)
+
+MONITOR = 'bladerotor_ros.nodes.monitor'
+RIG = 'bladerotor_ros.nodes.rig'
+
+
+def _crack_status(msg):
+    for status in msg.status:
+        if status.name.endswith(': crack') and status.hardware_id.endswith('monitor'):
+            return status
+    return None
+
+
+def _channel_status(msg, channel):
+    for status in msg.status:
+        if status.name.endswith(f': channel {channel}'):
+            return status
+    return None
+
+
+def _values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+class _Probe:
+    """Test-side node that records /diagnostics, alarms and spectra."""
+
+    def __init__(self, ctx, name='probe'):
+        self.node = rclpy.create_node(name, context=ctx)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self.crack = []          # monitor crack statuses
+        self.diagnostics = []    # whole DiagnosticArrays from the monitor
+        self.alarms = []
+        self.spectra = {name: [] for name in SPECTRUM_TOPICS}
+        self.subs = [
+            self.node.create_subscription(DiagnosticArray, '/diagnostics', self._diag, 50),
+            self.node.create_subscription(Bool, CRACK_ALARM_TOPIC,
+                                          lambda m: self.alarms.append(m.data), alarm_qos()),
+        ]
+        self.spectrum_subs = [
+            self.node.create_subscription(
+                Float64MultiArray, topic,
+                lambda m, n=name: self.spectra[n].append(msg_to_spectrum(m)), 50)
+            for name, topic in SPECTRUM_TOPICS.items()]
+
+    def _diag(self, msg):
+        status = _crack_status(msg)
+        if status is not None:
+            self.crack.append(status)
+            self.diagnostics.append(msg)
+
+    def spin_until(self, predicate, timeout, what, process=None):
+        spin_until(self.executor, predicate, timeout, what, process)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
+    """End to end: rig and monitor in two processes, crack switched on at runtime."""
+    domain = 31
+    with ros_context(domain) as ctx:
+        rig = NodeProcess.start(RIG, domain, params={
+            'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-7,
+            'mistuning': 0.02, 'real_time_factor': 2.0, 'diagnostics_period': 0.5})
+        monitor = NodeProcess.start(MONITOR, domain, params={
+            'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0,
+            'diagnostics_period': 0.5})
+        with running(rig), running(monitor):
+            probe = _Probe(ctx)
+            try:
+                wait_for_subscriptions_matched(probe.executor, probe.subs, 30.0, monitor)
+                # transient local: the current (off) state arrives without waiting for a change
+                probe.spin_until(lambda: probe.alarms, 20.0, 'latched crack alarm', monitor)
+                assert probe.alarms[-1] is False
+                # baseline learned on the healthy (eccentric, noisy, mistuned) rig: no alarm
+                probe.spin_until(
+                    lambda: probe.crack and 'learning' not in probe.crack[-1].message
+                    and _values(probe.crack[-1]).get('learning_baseline') == 'false',
+                    40.0, 'end of baseline learning', monitor)
+                t_end = time.monotonic() + 2.0
+                probe.spin_until(lambda: time.monotonic() > t_end, 5.0, 'healthy period')
+                assert all(s.level != DiagnosticStatus.ERROR for s in probe.crack), \
+                    [s.message for s in probe.crack if s.level == DiagnosticStatus.ERROR]
+                assert True not in probe.alarms
+                # the monitor plays the condition-monitoring system: no ground truth for it
+                assert probe.node.count_subscribers(GROUND_TRUTH_TOPIC) == 0
+                results = set_parameters(probe.executor, probe.node, '/rig',
+                                         {'crack_depth_ratio': 0.3}, process=rig)
+                assert results[0].successful, results[0].reason
+                probe.spin_until(lambda: True in probe.alarms, 30.0, 'crack alarm on the topic',
+                                 monitor)
+                probe.spin_until(
+                    lambda: probe.crack[-1].level == DiagnosticStatus.ERROR, 15.0,
+                    'crack ERROR on /diagnostics', monitor)
+                status = probe.crack[-1]
+                assert 'crack suspected' in status.message
+                assert 'lcm(N_s, N_d)=35' in status.message or 'N_s' in status.message
+                values = _values(status)
+                assert values['crack_detected'] == 'true'
+                active = values['active_orders'].split(',')
+                assert active and all(
+                    a in ('lateral:6', 'lateral:8', 'lateral:13', 'torsion:7', 'torsion:14')
+                    for a in active), active
+                # one status per channel plus the crack status
+                names = {s.name.split(': ', 1)[1] for s in probe.diagnostics[-1].status}
+                assert {'channel x', 'channel y', 'channel torsion_angle',
+                        'channel torsion_rate', 'crack'} <= names
+                # spectra are published with orders from the measured speed
+                spec = probe.spectra['lateral'][-1]
+                assert spec['channels'] == ('x', 'y')
+                assert math.isclose(spec['mean_speed_rad_s'], 2900 * 2 * math.pi / 60,
+                                    rel_tol=1e-3)
+                # a late subscriber sees the current (on) state at once
+                late = []
+                sub = probe.node.create_subscription(Bool, CRACK_ALARM_TOPIC,
+                                                     lambda m: late.append(m.data), alarm_qos())
+                probe.spin_until(lambda: late, 20.0, 'latched alarm for a late subscriber')
+                assert late[-1] is True
+                probe.node.destroy_subscription(sub)
+            finally:
+                probe.close()
+            code, log = monitor.stop(signal.SIGINT)
+            assert code == 0, log
+            assert 'Traceback' not in log, log
+            assert 'crack alarm ON' in log, log
+
+
+# ---------------------------------------------------------------------------- bad input
+FS = 10000.0
+SHAFT_HZ = 50.0
+BLOCK = 500
+
+
+def _synthetic(start, n):
+    """Return sines at 6x (x), 8x (y), 7x (torsion) at constant speed, and the keyphasor."""
+    t = (start + np.arange(n)) / FS
+    theta = 2 * np.pi * SHAFT_HZ * t
+    rng = np.random.default_rng(start)
+    lateral = np.stack([1e-6 * np.sin(6 * theta) + 1e-8 * rng.standard_normal(n),
+                        1e-6 * np.cos(8 * theta) + 1e-8 * rng.standard_normal(n)], 1)
+    torsion = np.stack([1e-5 * np.sin(7 * theta), 7e-5 * np.cos(7 * theta)], 1)
+    key = np.stack([np.mod(theta, 2 * np.pi), np.full(n, 2 * np.pi * SHAFT_HZ)], 1)
+    return lateral, torsion, key
+
+
+def _publish_block(pubs, start, n=BLOCK, lateral=None):
+    lat, tor, key = _synthetic(start, n)
+    if lateral is not None:
+        lat = lateral
+    pubs['lateral'].publish(block_to_msg(lat, start, 1 / FS, LATERAL.label))
+    pubs['torsion'].publish(block_to_msg(tor, start, 1 / FS, TORSION.label))
+    pubs['keyphasor'].publish(block_to_msg(key, start, 1 / FS, KEYPHASOR.label))
+
+
+def test_gaps_nan_and_malformed_messages_neither_crash_nor_span_a_gap():
+    domain = 32
+    with ros_context(domain) as ctx:
+        monitor = NodeProcess.start(MONITOR, domain, params={
+            'baseline_duration': 0.5, 'diagnostics_period': 0.2})
+        with running(monitor):
+            probe = _Probe(ctx)
+            try:
+                pubs = {s.name: probe.node.create_publisher(Float64MultiArray, s.topic,
+                                                            sensor_qos())
+                        for s in (LATERAL, TORSION, KEYPHASOR)}
+                wait_for_subscriptions_matched(probe.executor, probe.spectrum_subs + probe.subs,
+                                               30.0, monitor)
+                probe.spin_until(lambda: all(p.get_subscription_count() > 0
+                                             for p in pubs.values()), 30.0,
+                                 'monitor subscribed to the sensor topics', monitor)
+
+                def pace():
+                    probe.executor.spin_once(timeout_sec=0.005)
+
+                index = 0
+                for _ in range(30):           # 1.5 s of data: several windows of 0.64 s
+                    _publish_block(pubs, index)
+                    index += BLOCK
+                    pace()
+                # a gap of 1234 samples
+                gap_from = index
+                index += 1234
+                gap_to = index
+                # NaN block, then malformed ones: wrong dims, wrong length, wrong label
+                bad = np.full((BLOCK, 2), np.nan)
+                _publish_block(pubs, index, lateral=bad)
+                index += BLOCK
+                nan_at = index - BLOCK
+                wrong = Float64MultiArray()
+                wrong.layout.dim = [MultiArrayDimension(label='sample', size=10, stride=20)]
+                wrong.data = [0.0] * 5
+                pubs['lateral'].publish(wrong)
+                short = block_to_msg(np.zeros((10, 2)), index, 1 / FS, LATERAL.label)
+                short.data = short.data[:-3]
+                pubs['lateral'].publish(short)
+                pubs['torsion'].publish(block_to_msg(np.zeros((10, 3)), index, 1 / FS,
+                                                     'a[m],b[m],c[m]'))
+                pace()
+                for _ in range(30):
+                    _publish_block(pubs, index)
+                    index += BLOCK
+                    pace()
+                probe.spin_until(
+                    lambda: any(s['t_start_s'] * FS >= nan_at for s in probe.spectra['lateral']),
+                    20.0, 'a lateral spectrum after the gap', monitor)
+
+                def counters():
+                    if not probe.diagnostics:
+                        return None
+                    return _values(_channel_status(probe.diagnostics[-1], 'x'))
+                probe.spin_until(lambda: counters() and int(counters()['dropped_non_finite']) >= 1
+                                 and int(counters()['dropped_malformed']) >= 2, 10.0,
+                                 'drop counters on /diagnostics', monitor)
+                torsion_values = _values(_channel_status(probe.diagnostics[-1],
+                                                         'torsion_angle'))
+                assert int(torsion_values['dropped_wrong_layout']) >= 1
+                assert int(counters()['gaps']) >= 1
+                # the stream starts again at index 0 (a rig reset): the monitor follows
+                restart_from = index
+                before = len(probe.spectra['lateral'])
+                for i in range(0, 30 * BLOCK, BLOCK):
+                    _publish_block(pubs, i)
+                    pace()
+                probe.spin_until(
+                    lambda: any(s['t_end_s'] * FS < restart_from
+                                for s in probe.spectra['lateral'][before:]),
+                    20.0, 'a spectrum after the restart', monitor)
+                probe.spin_until(lambda: int(counters().get('restarts', 0)) >= 1, 10.0,
+                                 'restart counted', monitor)
+            finally:
+                probe.close()
+            assert monitor.alive(), monitor.log()
+            for name, spectra in probe.spectra.items():
+                for spectrum in spectra:
+                    start, end = spectrum['t_start_s'] * FS, spectrum['t_end_s'] * FS
+                    # no window spans the gap
+                    assert not (start < gap_to and end > gap_from), (name, start, end)
+                    if name == 'lateral':  # nor the lateral NaN block (dropped: a gap too)
+                        assert not (start < nan_at + BLOCK and end > nan_at), (start, end)
+            assert probe.spectra['torsion'], 'no torsion spectrum'
+            # orders from the measured speed: the 6x line reads its amplitude
+            lat = probe.spectra['lateral'][-1]
+            bin6 = int(round(6 * lat['revolutions']))
+            assert lat['orders'][bin6] == pytest.approx(6.0)
+            assert lat['amplitudes'][0, bin6] == pytest.approx(1e-6, rel=0.01)
+            code, log = monitor.stop(signal.SIGINT)
+            assert code == 0, log
+            assert 'Traceback' not in log, log
+            assert 'NaN/inf dropped' in log and 'malformed block dropped' in log, log
+
+
+def test_parameters_are_validated_at_start_and_at_runtime():
+    domain = 33
+    with ros_context(domain) as ctx:
+        bad = NodeProcess.start(MONITOR, domain, params={'window': 'triangle'})
+        code, log = bad.wait(30.0)
+        assert code == 2, log
+        assert "window='triangle'" in log, log
+        monitor = NodeProcess.start(MONITOR, domain)
+        with running(monitor):
+            probe = _Probe(ctx)
+            try:
+                wait_for_subscriptions_matched(probe.executor, probe.subs[1:], 30.0, monitor)
+                results = set_parameters(probe.executor, probe.node, '/monitor',
+                                         {'hop_revolutions': 64}, process=monitor)
+                assert not results[0].successful
+                assert 'hop_revolutions=64' in results[0].reason
+                results = set_parameters(probe.executor, probe.node, '/monitor',
+                                         {'baseline_file': '/nonexistent/base.json'},
+                                         process=monitor)
+                assert not results[0].successful
+                assert 'baseline_file' in results[0].reason
+                results = set_parameters(probe.executor, probe.node, '/monitor',
+                                         {'snr_threshold_db': 15.0, 'vane_count': 5},
+                                         process=monitor)
+                assert all(r.successful for r in results), [r.reason for r in results]
+            finally:
+                probe.close()
+            code, log = monitor.stop(signal.SIGTERM)
+            assert code == 0, log
+            assert 'structural change' in log, log

@@ -1,0 +1,435 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The rig node end to end: the rig runs in a child process, the test subscribes over DDS.
+
+Each test has its own ROS_DOMAIN_ID (11-30) with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and
+waits for matched publishers, subscriptions and services (see ros_helpers.py).  No timing
+assertions: the speed of the rig is measured by benchmarks/bench_rig_node.py.
+"""
+
+import contextlib
+import math
+import os
+from pathlib import Path
+import signal
+from typing import Any, Iterator
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import numpy.testing as npt
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+import yaml
+
+from bladerotor_ros import cli
+from bladerotor_ros.config import ConfigError, load_yaml
+from bladerotor_ros.laws import order_law
+from bladerotor_ros.messages import (ground_truth_qos, LATERAL, msg_to_block, msg_to_truth,
+                                     SENSOR_STREAMS)
+from ros_helpers import (call_service, CONFIG_DIR, get_parameters, NodeProcess, ros_context,
+                         running, set_parameters, spin_until, wait_for_subscriptions_matched)
+
+RIG_MODULE = 'bladerotor_ros.nodes.rig'
+ASYNCHRONOUS = CONFIG_DIR / 'paper_asynchronous.yaml'
+START_TIMEOUT = 60.0   # s: child start-up (python, numpy, model build) plus discovery
+
+
+def write_params(path: Path, base: Path = ASYNCHRONOUS, **values: Any) -> Path:
+    """Write a params file: ``base`` with ``values`` replaced (all nodes: ``/**``)."""
+    data = yaml.safe_load(base.read_text())
+    data['/**']['ros__parameters'].update(values)
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def assert_clean_exit(code: int, log: str) -> None:
+    assert code == 0, f'exit code {code}; log:\n{log}'
+    assert 'Traceback' not in log, log
+    assert '[ERROR]' not in log, log
+
+
+@contextlib.contextmanager
+def rig_session(domain_id: int, **start: Any) -> Iterator[tuple]:
+    """Yield (rig process, probe node, executor) in ``domain_id``; stop everything after."""
+    with ros_context(domain_id) as context:
+        rig = NodeProcess.start(RIG_MODULE, domain_id, **start)
+        with running(rig):
+            node = rclpy.create_node('probe', context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            try:
+                yield rig, node, executor
+            finally:
+                executor.shutdown()
+                node.destroy_node()
+
+
+# ---------------------------------------------------------------------- README's table only
+def decode_per_table(msg: Float64MultiArray) -> dict:
+    """Decode a block using nothing but the topic table of doc/topics.md (no helpers)."""
+    offset = msg.layout.data_offset                       # 3
+    n = msg.layout.dim[0].size                            # samples
+    c = msg.layout.dim[1].size                            # channels
+    data = np.asarray(msg.data, dtype=np.float64)
+    entries = msg.layout.dim[1].label.split(',')          # 'x[m],y[m]'
+    return {'start_index': int(data[0]), 't0_s': data[1], 'sample_period_s': data[2],
+            'names': [e.split('[')[0] for e in entries],
+            'units': [e.split('[')[1].rstrip(']') for e in entries],
+            'samples': data[offset:offset + n * c].reshape(n, c)}
+
+
+TABLE = {  # topic -> (channel names, units), as in doc/topics.md
+    '/sensors/lateral': (['x', 'y'], ['m', 'm']),
+    '/sensors/torsion': (['torsion_angle', 'torsion_rate'], ['rad', 'rad/s']),
+    '/sensors/keyphasor': (['shaft_angle', 'speed'], ['rad', 'rad/s']),
+}
+OFFLINE_KEYS = {'x': 'x', 'y': 'y', 'torsion_angle': 'torsion', 'torsion_rate': 'torsion_rate',
+                'shaft_angle': 'shaft_angle', 'speed': 'speed'}
+
+
+def test_table_subscriber_gets_gapless_blocks_equal_to_offline(tmp_path):
+    """10 s of blocks, no gap, period 1/fs, data equal to `bladerotor simulate`."""
+    duration_s = 10.0
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=5.0, noise_std=1e-7,
+                          seed=11, mistuning=0.01)
+    fs = load_yaml(params).sample_rate
+    total = int(round(duration_s * fs))
+    received: dict[str, list] = {topic: [] for topic in TABLE}
+    with rig_session(11, params_file=params) as (rig, node, executor):
+        qos = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
+        subs = [node.create_subscription(Float64MultiArray, topic,
+                                         lambda m, t=topic: received[t].append(
+                                             decode_per_table(m)), qos)
+                for topic in TABLE]
+        wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig)
+        reset = node.create_client(Trigger, '/rig/reset')
+        assert call_service(executor, reset, Trigger.Request(), 20.0, rig).success
+
+        def after_reset(blocks: list) -> list:
+            starts = [i for i, b in enumerate(blocks) if b['start_index'] == 0]
+            return blocks[starts[-1]:] if starts else []
+
+        def complete() -> bool:
+            return all(sum(len(b['samples']) for b in after_reset(blocks)) >= total
+                       for blocks in received.values())
+        spin_until(executor, complete, 120.0, '10 s of blocks on every topic', rig)
+        code, log = rig.stop(signal.SIGINT)
+    assert_clean_exit(code, log)
+
+    offline_npz = tmp_path / 'offline.npz'
+    assert cli.main(['simulate', '--config', str(params), '--duration', str(duration_s),
+                     '--settle', '0', '--out', str(offline_npz), '--quiet']) == 0
+    offline = np.load(offline_npz)
+    for topic, (names, units) in TABLE.items():
+        blocks = after_reset(received[topic])
+        index = [b['start_index'] for b in blocks]
+        lengths = [len(b['samples']) for b in blocks]
+        gaps = [(a, n, b) for a, n, b in zip(index, lengths, index[1:]) if a + n != b]
+        assert not gaps, f'{topic}: gaps or reordering (start, length, next start) {gaps[:5]}'
+        for b in blocks:
+            assert b['names'] == names and b['units'] == units, topic
+            assert b['sample_period_s'] == 1.0 / fs, topic
+            assert b['t0_s'] == b['start_index'] / fs, topic
+        samples = np.concatenate([b['samples'] for b in blocks])[:total]
+        for j, name in enumerate(names):
+            expected = offline[OFFLINE_KEYS[name]][:total]
+            scale = np.max(np.abs(expected))
+            npt.assert_allclose(samples[:, j], expected, rtol=1e-9, atol=1e-12 * scale,
+                                err_msg=f'{topic} channel {name} differs from offline')
+
+
+def test_refused_parameters_keep_old_values_and_reset_restarts(tmp_path):
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=2.0)
+    config = load_yaml(params)
+    truths: list = []
+    blocks: list = []
+    with rig_session(12, params_file=params) as (rig, node, executor):
+        node.create_subscription(DiagnosticArray, '/ground_truth/state',
+                                 lambda m: truths.append(msg_to_truth(m)), ground_truth_qos())
+        sub = node.create_subscription(Float64MultiArray, '/' + LATERAL.topic,
+                                       lambda m: blocks.append(msg_to_block(m).start_index),
+                                       QoSProfile(depth=100,
+                                                  reliability=ReliabilityPolicy.BEST_EFFORT))
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+
+        def refuse(name: str, value: Any) -> str:
+            (result,) = set_parameters(executor, node, '/rig', {name: value}, process=rig)
+            assert not result.successful, f'{name}={value!r} was accepted'
+            return result.reason
+
+        # plain out-of-range numbers: rclpy's descriptor check names the range
+        reason = refuse('crack_depth_ratio', 1.5)
+        assert 'crack_depth_ratio' in reason and '0.9' in reason, reason
+        reason = refuse('blade_count', 100)
+        assert 'blade_count' in reason and '64' in reason, reason
+        # everything else: the ConfigError text, same as the CLI prints
+        for name, value in (('crack_blades', [7]), ('speed_rpm', 'fast'),
+                            ('crack_depth_ratio', 2), ('scenario', '10: speed=3')):
+            with pytest.raises(ConfigError) as refused:
+                config.replace(**{name: value})
+            assert refuse(name, value) == str(refused.value)
+        # accepted by RigConfig, refused by the simulator (crack too deep for the model)
+        reason = refuse('crack_depth_ratio', 0.89)
+        assert reason.startswith('crack_depth_ratio=0.89'), reason
+        values = get_parameters(executor, node, '/rig',
+                                ['crack_depth_ratio', 'crack_blades', 'speed_rpm', 'scenario'],
+                                process=rig)
+        assert values == {'crack_depth_ratio': 0.0, 'crack_blades': [0], 'speed_rpm': 2900.0,
+                          'scenario': ''}
+        # an integer for a float setting is accepted and stored as a double
+        (result,) = set_parameters(executor, node, '/rig', {'speed_rpm': 3100}, process=rig)
+        assert result.successful, result.reason
+        assert get_parameters(executor, node, '/rig', ['speed_rpm'],
+                              process=rig) == {'speed_rpm': 3100.0}
+        spin_until(executor, lambda: truths and truths[-1]['speed_rpm'] == 3100.0, 20.0,
+                   'ground truth with the new speed', rig)
+        seen = len(blocks)
+        spin_until(executor, lambda: len(blocks) > seen + 3, 20.0, 'blocks after refusals', rig)
+        # a structural change rebuilds the model; time and sample index go on
+        (result,) = set_parameters(executor, node, '/rig', {'blade_count': 6}, process=rig)
+        assert result.successful, result.reason
+        spin_until(executor, lambda: truths[-1]['blade_count'] == 6, 20.0,
+                   'ground truth with 6 blades', rig)
+        rebuilt_at = truths[-1]['sample_index']
+        spin_until(executor, lambda: blocks[-1] > rebuilt_at, 20.0, 'blocks after rebuild', rig)
+        assert rebuilt_at > 0 and blocks == sorted(blocks)
+        # reset: the next blocks start again at sample index 0
+        assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
+                            Trigger.Request(), 20.0, rig).success
+        seen = len(blocks)
+        spin_until(executor, lambda: 0 in blocks[seen:], 20.0, 'a block at index 0', rig)
+        code, log = rig.stop(signal.SIGTERM)
+    assert_clean_exit(code, log)
+    assert 'parameters applied: speed_rpm=3100.0' in log
+
+
+def order_amplitudes(x: np.ndarray, y: np.ndarray, fs_hz: float, rotation_hz: float,
+                     orders: list[int]) -> dict[int, float]:
+    """Return the whirl amplitude (m) at each order of the rotation frequency."""
+    z = x + 1j * y
+    window = np.hanning(len(z))
+    spectrum = np.fft.fft(z * window) / window.sum()
+    freqs = np.fft.fftfreq(len(z), 1.0 / fs_hz)
+    return {o: max(abs(spectrum[np.argmin(abs(freqs - s * o * rotation_hz))]) for s in (1, -1))
+            for o in orders}
+
+
+def contiguous_run(blocks: list, first_index: int, count: int) -> np.ndarray | None:
+    """Return ``count`` contiguous samples starting at a block >= first_index, if received."""
+    blocks = sorted((b for b in blocks if b.start_index >= first_index),
+                    key=lambda b: b.start_index)
+    run: list = []
+    for b in blocks:
+        if run and b.start_index != run[-1].next_index:
+            run = []
+        run.append(b)
+        if sum(r.sample_count for r in run) >= count:
+            return np.concatenate([r.samples for r in run])[:count]
+    return None
+
+
+def test_crack_switched_on_at_runtime_shows_lateral_crack_orders(tmp_path):
+    """N_s=7, N_d=5: a crack switched on by `ros2 param set` adds lateral 6x and 8x."""
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=10.0, block_rate=10.0)
+    config = load_yaml(params)
+    law = order_law(config.vane_count, config.blade_count, max_order=20)
+    assert {6, 8} <= set(law.lateral_crack) and 15 in law.lateral_aero
+    fs, rotation_hz = config.sample_rate, config.omega / (2 * math.pi)
+    count = int(fs)                                           # 1 s of samples
+    blocks: list = []
+    truths: list = []
+    with rig_session(13, params_file=params) as (rig, node, executor):
+        node.create_subscription(DiagnosticArray, '/ground_truth/state',
+                                 lambda m: truths.append(msg_to_truth(m)), ground_truth_qos())
+        sub = node.create_subscription(Float64MultiArray, '/sensors/lateral',
+                                       lambda m: blocks.append(msg_to_block(m)),
+                                       QoSProfile(depth=500,
+                                                  reliability=ReliabilityPolicy.BEST_EFFORT))
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+        spin_until(executor, lambda: contiguous_run(blocks, 0, count) is not None, 60.0,
+                   '1 s of healthy data', rig)
+        healthy = contiguous_run(blocks, 0, count)
+        (result,) = set_parameters(executor, node, '/rig', {'crack_depth_ratio': 0.4},
+                                   process=rig)
+        assert result.successful, result.reason
+        spin_until(executor, lambda: truths and truths[-1]['crack_present'], 20.0,
+                   'ground truth with the crack', rig)
+        onset = truths[-1]['sample_index']
+        after = onset + int(0.2 * fs)
+        spin_until(executor, lambda: contiguous_run(blocks, after, count) is not None, 60.0,
+                   '1 s of cracked data', rig)
+        cracked = contiguous_run(blocks, after, count)
+        code, log = rig.stop()
+    assert_clean_exit(code, log)
+    before = order_amplitudes(healthy[:, 0], healthy[:, 1], fs, rotation_hz, [6, 8, 15])
+    now = order_amplitudes(cracked[:, 0], cracked[:, 1], fs, rotation_hz, [6, 8, 15])
+    reference = before[15]                                    # aero order, present throughout
+    assert reference > 0
+    for order in (6, 8):
+        assert before[order] < 1e-3 * reference, (order, before)
+        assert now[order] > 0.1 * reference, (order, now)
+
+
+def test_use_sim_time_node_follows_clock_at_rtf_0(tmp_path):
+    """A use_sim_time node's clock is the rig's /clock; a YAML scenario runs on that time."""
+    scenario = '0.5: crack_depth_ratio=0; 1.0: crack_depth_ratio=0.3'
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=0.0, scenario=scenario)
+    clocks: list = []
+    truths: list = []
+    keep_all = QoSProfile(depth=10000)
+    with rig_session(14, params_file=params) as (rig, node, executor):
+        follower = rclpy.create_node('follower', context=node.context, parameter_overrides=[
+            Parameter('use_sim_time', value=True)])
+        executor.add_node(follower)
+        subs = [node.create_subscription(Clock, '/clock', lambda m: clocks.append(
+            m.clock.sec * 10 ** 9 + m.clock.nanosec), keep_all)]
+        truth_qos = ground_truth_qos()
+        truth_qos.depth = 10000
+        subs.append(node.create_subscription(DiagnosticArray, '/ground_truth/state',
+                                             lambda m: truths.append(msg_to_truth(m)),
+                                             truth_qos))
+        wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig)
+        # restart at t = 0 so that the scenario runs while we listen
+        assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
+                            Trigger.Request(), 20.0, rig).success
+        reset_at = len(truths)
+        spin_until(executor, lambda: len(truths) > reset_at and truths[-1]['time'] > 2.5, 60.0,
+                   'ground truth at 2.5 s simulated time after the reset', rig)
+
+        def follower_ns() -> int:
+            return follower.get_clock().now().nanoseconds
+        spin_until(executor, lambda: 2 * 10 ** 9 < follower_ns() < 50 * 10 ** 9, 20.0,
+                   'the follower clock between 2 s and 50 s', rig)
+        followed = follower_ns()
+        assert follower.get_clock().ros_time_is_active
+        spin_until(executor, lambda: clocks[-1] >= followed, 20.0, 'the same /clock', rig)
+        code, log = rig.stop()
+        follower.destroy_node()
+    assert_clean_exit(code, log)
+    restart = max(i for i in range(len(clocks)) if i == 0 or clocks[i] < clocks[i - 1])
+    after_reset = clocks[restart:]
+    assert followed in set(after_reset)     # the follower's time is a published /clock value
+    assert np.all(np.diff(after_reset) > 0)
+    truths = truths[reset_at:]
+    assert truths[-1]['crack_depth_ratio'] == pytest.approx(0.3)
+    assert truths[-1]['scenario'] == scenario
+    assert all(t['crack_depth_ratio'] == 0 for t in truths if t['time'] <= 0.5)
+    ramp = [t['crack_depth_ratio'] for t in truths if 0.55 < t['time'] < 0.95]
+    assert ramp and all(0 < d < 0.3 for d in ramp), ramp
+
+
+def test_two_rigs_in_namespaces_side_by_side(tmp_path):
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=1.0)
+    speeds: dict[str, list] = {'/rig1': [], '/rig2': []}
+    with ros_context(15) as context:
+        rig1 = NodeProcess.start(RIG_MODULE, 15, params_file=params,
+                                 ros_args=['-r', '__ns:=/rig1'], params={'speed_rpm': 2900.0})
+        rig2 = NodeProcess.start(RIG_MODULE, 15, params_file=params,
+                                 ros_args=['-r', '__ns:=/rig2'],
+                                 params={'speed_rpm': 3600.0, 'publish_clock': False})
+        with running(rig1), running(rig2):
+            node = rclpy.create_node('probe', context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+            subs = [node.create_subscription(
+                Float64MultiArray, f'{ns}/sensors/keyphasor',
+                lambda m, ns=ns: speeds[ns].append(msg_to_block(m).channel('speed')[0]), qos)
+                for ns in speeds]
+            wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig2)
+            spin_until(executor, lambda: all(len(v) > 3 for v in speeds.values()), 30.0,
+                       'blocks of both rigs', rig1)
+            for ns in speeds:
+                reset = node.create_client(Trigger, f'{ns}/rig/reset')
+                assert call_service(executor, reset, Trigger.Request(), 20.0, rig1).success
+            topics = dict(node.get_topic_names_and_types())
+            assert node.count_publishers('/clock') == 1
+            executor.shutdown()
+            node.destroy_node()
+            results = [rig1.stop(), rig2.stop()]
+    for code, log in results:
+        assert_clean_exit(code, log)
+    for stream in SENSOR_STREAMS:
+        assert f'/rig1/{stream.topic}' in topics and f'/rig2/{stream.topic}' in topics
+    assert '/sensors/lateral' not in topics
+    npt.assert_allclose(speeds['/rig1'], 2900.0 * 2 * math.pi / 60)
+    npt.assert_allclose(speeds['/rig2'], 3600.0 * 2 * math.pi / 60)
+
+
+@pytest.mark.parametrize('values, expected', [
+    ({'crack_blades': [9]}, 'crack_blades=[9] is out of range'),
+    ({'crack_depth_ratio': 1.5}, 'crack_depth_ratio'),
+])
+def test_refused_params_file_exits_2_with_one_line(tmp_path, values, expected):
+    params = write_params(tmp_path / 'bad.yaml', **values)
+    rig = NodeProcess.start(RIG_MODULE, 16, params_file=params)
+    code, log = rig.wait(START_TIMEOUT)
+    assert code == 2, log
+    assert expected in log, log
+    assert 'Traceback' not in log, log
+    errors = [line for line in log.splitlines() if 'ERROR' in line]
+    assert len(errors) == 1, log
+
+
+def test_launcher_starts_the_rig_from_one_yaml_and_stops_it_cleanly(tmp_path):
+    params = write_params(tmp_path / 'session.yaml', real_time_factor=1.0, speed_rpm=3300.0)
+    speeds: list = []
+    with ros_context(17) as context:
+        launcher = NodeProcess.start('bladerotor_ros.launcher', 17, use_ros_args=False,
+                                     args=[str(params), '--nodes', 'rig', '-n', '/bench',
+                                           '-p', 'block_rate:=50.0'])
+        with running(launcher):
+            node = rclpy.create_node('probe', context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            sub = node.create_subscription(
+                Float64MultiArray, '/bench/sensors/keyphasor',
+                lambda m: speeds.append(msg_to_block(m)),
+                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT))
+            wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, launcher)
+            spin_until(executor, lambda: len(speeds) >= 2, 20.0, 'keyphasor blocks', launcher)
+            executor.shutdown()
+            node.destroy_node()
+            code, log = launcher.stop(signal.SIGINT, timeout=30.0)
+    assert_clean_exit(code, log)
+    assert 'started rig' in log and '[bench.rig]: rig started' in log, log
+    rig_pid = int(log.split('(pids ')[1].split(')')[0])
+    with pytest.raises(ProcessLookupError):                   # stopped and reaped
+        os.kill(rig_pid, 0)
+    assert speeds[-1].sample_count == 200                     # 10 kHz / block_rate 50 Hz
+    npt.assert_allclose(speeds[-1].channel('speed'), 3300.0 * 2 * math.pi / 60)
+
+
+def test_launcher_refuses_a_bad_file_before_starting_anything(tmp_path, capsys):
+    from bladerotor_ros import launcher
+    params = write_params(tmp_path / 'bad.yaml', crack_blades=[5])
+    with pytest.raises(SystemExit) as exited:
+        launcher.main([str(params)])
+    assert exited.value.code == 2
+    assert 'crack_blades=[5] is out of range' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        launcher.main([str(params.with_name('missing.yaml'))])
+    assert 'is not a file' in capsys.readouterr().err
+    good = write_params(tmp_path / 'good.yaml')
+    assert launcher.main([str(good), '--nodes', 'rig', '--dry-run', '-n', '/rig2',
+                          '-p', 'publish_clock:=false']) == 0
+    (command,) = capsys.readouterr().out.splitlines()
+    assert command.endswith(f'-m bladerotor_ros.nodes.rig --ros-args --params-file {good} '
+                            '-r __ns:=/rig2 -p publish_clock:=false'), command
