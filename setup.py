@@ -28,7 +28,7 @@ setup(
         'fast': ['numba>=0.59'],
         'record': ['rerun-sdk==0.41.*'],
         'plot': ['matplotlib>=3.7'],
-        'test': ['pytest>=7', 'colcon-common-extensions'],
+        'test': ['pytest>=7', 'colcon-common-extensions', 'ruff'],
     },
     zip_safe=True,
     maintainer='bladerotor_ros developers',

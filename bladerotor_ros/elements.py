@@ -295,8 +295,8 @@ class BladeElement:
 
     def elastic_stiffness(self) -> np.ndarray:
         """Return ``E I int V'' V''^T dl`` (Eq. 5, first term)."""
-        l, w = self.quadrature()
-        _, _, ddv = cantilever_modes(l, self.modes, self.length)
+        span, w = self.quadrature()
+        _, _, ddv = cantilever_modes(span, self.modes, self.length)
         return self.bending_rigidity * (ddv * w) @ ddv.T
 
     def foreshortening(self) -> np.ndarray:
@@ -305,9 +305,9 @@ class BladeElement:
         The radial shortening of the bent blade is ``-v^T S(l) v / 2``; in the centrifugal
         field it yields the stiffening of Eq. 5.
         """
-        l, _ = self.quadrature()
-        out = np.empty((len(l), self.modes, self.modes))
-        for i, li in enumerate(l):
+        span, _ = self.quadrature()
+        out = np.empty((len(span), self.modes, self.modes))
+        for i, li in enumerate(span):
             s, ws = _gauss(0.0, li, self.quadrature_points)
             _, dv, _ = cantilever_modes(s, self.modes, self.length)
             out[i] = (dv * ws) @ dv.T

@@ -157,9 +157,9 @@ class Rotor:
         self.aero_shapes = []
         for blade, sl in zip(self.blades, self.blade_slices):
             e_r, _, d = blade.directions
-            l, wl = blade.quadrature()
-            v, _, _ = cantilever_modes(l, blade.modes, blade.length)
-            r = blade.root_radius + l
+            span, wl = blade.quadrature()
+            v, _, _ = cantilever_modes(span, blade.modes, blade.length)
+            r = blade.root_radius + span
             p0 = r[:, None] * e_r[None, :]
             p1 = t_c[None] - _skew(p0) @ t_r[None]
             p1[:, :, sl] += d[None, :, None] * v.T[:, None, :]
@@ -167,7 +167,7 @@ class Rotor:
             # p0 . (Theta x v d) = v Theta . (d x p0)
             dxp = np.cross(d[None, :], p0)                           # (m, 3)
             a = np.einsum('mi,in->mn', dxp, t_r)                     # (m, n)
-            b = np.zeros((len(l), n))
+            b = np.zeros((len(span), n))
             b[:, sl] = v.T
             cross = np.einsum('mi,mj->mij', a, b)
             q2 += 0.5 * (cross + cross.transpose(0, 2, 1))

@@ -101,7 +101,7 @@ class SensorBlock:
 
 
 def _phi_functions(lam: np.ndarray, h: float):
-    """Return ``exp(lam h)``, ``phi1 = (e^{lam h} - 1)/lam``, ``phi2 = (e - 1 - lam h)/(lam^2 h)``."""
+    """Return ``e = exp(lam h)``, ``(e - 1) / lam`` and ``(e - 1 - lam h) / (lam^2 h)``."""
     x = lam * h
     e = np.exp(x)
     small = np.abs(x) < 1e-4
@@ -443,7 +443,6 @@ class RigSimulator:
     def snapshot(self) -> dict:
         """Return the current physical state for a 3D view (fixed frame, SI)."""
         theta = self._theta_at(self._index)
-        seg = self._segment
         q = self._physical_state()[:self._rotor.n_dof]
         cx, cy = self._rotor.disk_rows @ q
         c, s = math.cos(theta), math.sin(theta)

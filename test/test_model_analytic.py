@@ -103,8 +103,9 @@ def test_disk_gyroscopic_split_of_the_tilt_mode():
     rotor = Rotor.from_config(CFG.replace(disk_position=0.2, probe_position=0.3))
     rest = _by_label(rotor, 0.0)
     fast = _by_label(rotor, 3 * RPM_2900)
-    assert fast['shaft bending 2 forward'].frequency_hz > rest['shaft bending 2 forward'].frequency_hz
-    assert fast['shaft bending 2 backward'].frequency_hz < rest['shaft bending 2 backward'].frequency_hz
+    forward, backward = 'shaft bending 2 forward', 'shaft bending 2 backward'
+    assert fast[forward].frequency_hz > rest[forward].frequency_hz
+    assert fast[backward].frequency_hz < rest[backward].frequency_hz
 
 
 def test_mode_shapes_are_normalised():
