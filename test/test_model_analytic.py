@@ -127,3 +127,34 @@ def test_matrices_have_the_right_structure(rotor):
     a, _ = rotor.state_matrix(RPM_2900)
     assert np.linalg.eigvals(a).real.max() < 0                          # damped, stable
     assert mat.K.shape == (rotor.n_dof, rotor.n_dof)
+
+
+@pytest.mark.parametrize('rpm', [1500.0, 2900.0, 4000.0])
+def test_unbalance_response_vs_jeffcott(rpm):
+    # 1x response to the disk eccentricity, below and above the first critical speed, against
+    # a damped Jeffcott rotor (same mass, first frequency, zeta) with the pinned shaft's
+    # static deflection shape carrying it from the disk to the probe plane
+    from physics_helpers import order_spectra
+    e = 1e-5
+    spectra = order_spectra(revolutions=48, aero_enabled=False, eccentricity=e, speed_rpm=rpm)
+    rotor = Rotor.from_config(CFG)
+    w_n = _by_label(rotor, 0.0)['shaft bending 1 forward'].frequency_hz * 2 * math.pi
+    mass = rotor.disk.mass + sum(b.mass for b in rotor.blades) + 17 / 35 * rotor.shaft.mass
+    k = mass * w_n ** 2
+    c = 2 * CFG.damping_ratio * math.sqrt(k * mass)
+    w = rpm * 2 * math.pi / 60
+    at_disk = rotor.disk.mass * e * w ** 2 / math.hypot(k - mass * w ** 2, c * w)
+    s, z = CFG.shaft_length, CFG.probe_position
+    expected = at_disk * (3 * s ** 2 * z - 4 * z ** 3) / s ** 3
+    np.testing.assert_allclose(spectra['x'][1], expected, rtol=0.02)
+    np.testing.assert_allclose(spectra['y'][1], expected, rtol=0.02)
+
+
+def test_unbalance_whirls_forward():
+    from bladerotor_ros.simulation import simulate
+    rec = simulate(CFG.replace(aero_enabled=False, eccentricity=1e-5,
+                               sample_rate=210 * 2900 / 60), 48 / (2900 / 60), settle_s=3.0)
+    w = rec['x'] + 1j * rec['y']
+    spectrum = np.fft.fft(w - w.mean())
+    forward, backward = abs(spectrum[48]), abs(spectrum[-48])    # +1x and -1x
+    assert forward > 1e6 * backward
