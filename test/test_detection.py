@@ -297,3 +297,15 @@ def test_speed_ramp_on_the_rig_gives_integer_orders():
             lo, hi = s.bin_of(order - 0.5), s.bin_of(order + 0.5)
             peak = s.orders[lo + int(np.argmax(s.amplitudes[0, lo:hi]))]
             assert abs(peak - order) <= 0.05, (order, peak, s.t_start_s)
+
+
+@pytest.mark.parametrize('vanes', [7, 5])
+def test_noise_free_healthy_rig_raises_no_alarm(vanes):
+    # without noise the indicator lines and their neighbourhood sit at round-off; the floor
+    # is then the dynamic range below the largest line, or round-off would "rise" and alarm
+    result = _run({'vane_count': vanes, 'blade_count': 5}, 20.0)
+    assert not result.crack_detected, result.assessment.message
+    assert result.first_warn_s is None, result.assessment.message
+    cracked = _run({'vane_count': vanes, 'blade_count': 5,
+                    'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0)
+    assert cracked.crack_detected and cracked.first_alarm_s <= 10.0
