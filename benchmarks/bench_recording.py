@@ -18,12 +18,22 @@ Prints figures, asserts nothing (timings are no test).  Run::
     python benchmarks/bench_recording.py            # offline figures
     python benchmarks/bench_recording.py --ros      # plus the recorder node at RTF 1
 
-1. Offline: the simulator alone against the simulator plus the recording (raw channels
-   only, then everything the demo records: raw, orbit, truth, rotor, spectra), wall and
-   process CPU time (the CPU time includes rerun's encoder and file-writer threads).
-2. Size of the .rrd per simulated minute, raw channels only and the full session.
+1. Offline: the simulator alone against the simulator plus the recording of the raw channels
+   (``Recorder.log_sensor_array`` with ``SensorBlock.data``: rig/sensors and the orbit), in
+   blocks of 1 s and of 0.05 s (the demo's).  Wall and process CPU time (the CPU time
+   includes rerun's encoder and file-writer threads), and the time the caller's thread
+   spends in the logging calls.  Every figure is the median of ``--repeats`` runs, the runs
+   with and without the recording interleaved, after one warm-up run of each (imports,
+   numba, rerun's threads): the machine is shared, single runs are noisy.
+2. The full demo session offline (sim + order tracking + detector + everything recorded)
+   against the same session without a recording, and the size of the .rrd per simulated
+   minute.
 3. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
-   recorder process over the run as a share of one core (target: at most 15 %).
+   recorder process over the run as a share of one core (target: at most 15 %), at the
+   rig's default block_rate of 100 Hz and at the demo's 20 Hz.
+
+The script runs against the tree it sits in (``REPO_ROOT``); copied into an older tree it
+measures that tree (the calls it makes exist there too).
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ import argparse
 import os
 from pathlib import Path
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -50,46 +61,69 @@ def _clock() -> tuple[float, float]:
     return time.perf_counter(), time.process_time()
 
 
-def bench_offline(duration_s: float, block_s: float, tmp: str) -> dict:
-    """Return wall/CPU seconds of the simulator with and without raw-channel logging."""
-    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+def _median(values: list[float]) -> float:
+    return statistics.median(values)
+
+
+def _offline_run(cfg: RigConfig, duration_s: float, block_s: float,
+                 path: str | None) -> tuple[float, float, float, int]:
+    """Return wall s, process CPU s, caller-thread s in logging calls, samples."""
     fs = cfg.sample_rate
     block = int(round(block_s * fs))
     n_blocks = int(round(duration_s / block_s))
-    out = {}
-    for label in ('sim', 'sim+raw'):
-        sim = RigSimulator(cfg)
-        sim.step(block)  # warm-up (numba compile, caches)
-        sim.reset()
-        rec = Recorder(rrd_path=os.path.join(tmp, f'{label}.rrd')) if label != 'sim' else None
-        w0, c0 = _clock()
-        for _ in range(n_blocks):
-            b = sim.step(block)
-            if rec is not None:
-                rec.log_sensor_block(b.t0, fs, {n: b.data[:, j] for j, n in enumerate(CHANNELS)},
-                                     start_index=b.start_index)
+    sim = RigSimulator(cfg)
+    sim.step(block)  # warm caches (numba is compiled by the warm-up run)
+    sim.reset()
+    rec = Recorder(rrd_path=path) if path else None
+    caller = 0.0
+    w0, c0 = _clock()
+    for _ in range(n_blocks):
+        b = sim.step(block)
         if rec is not None:
-            rec.close()  # the cost of writing everything out belongs to the recording
-        w1, c1 = _clock()
-        out[label] = (w1 - w0, c1 - c0)
-        if rec is not None:
-            out['raw_bytes'] = os.path.getsize(os.path.join(tmp, f'{label}.rrd'))
-    out['samples'] = n_blocks * block
+            t = time.thread_time()
+            rec.log_sensor_array(b.t0, fs, b.data, CHANNELS)
+            caller += time.thread_time() - t
+    if rec is not None:
+        t = time.thread_time()
+        rec.close()  # the cost of writing everything out belongs to the recording
+        caller += time.thread_time() - t
+    w1, c1 = _clock()
+    return w1 - w0, c1 - c0, caller, n_blocks * block
+
+
+def bench_offline(duration_s: float, block_s: float, tmp: str, repeats: int) -> dict:
+    """Return median wall/CPU seconds of the simulator with and without raw-channel logging."""
+    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    path = os.path.join(tmp, 'raw.rrd')
+    _offline_run(cfg, 1.0, block_s, None)  # warm-up of both
+    _offline_run(cfg, 1.0, block_s, path)
+    runs: dict[str, list] = {'sim': [], 'sim+raw': []}
+    for _ in range(repeats):
+        runs['sim'].append(_offline_run(cfg, duration_s, block_s, None))
+        runs['sim+raw'].append(_offline_run(cfg, duration_s, block_s, path))
+    out = {label: tuple(_median([r[i] for r in rs]) for i in range(3))
+           for label, rs in runs.items()}
+    out['raw_bytes'] = os.path.getsize(path)
+    out['samples'] = runs['sim'][0][3]
     return out
 
 
-def bench_session(duration_s: float, tmp: str) -> dict:
-    """Return wall/CPU and size of the full offline session (demo.run_offline)."""
+def bench_session(duration_s: float, tmp: str, repeats: int) -> dict:
+    """Return median wall/CPU and the size of the full offline session (demo.run_offline)."""
     cfg = demo.demo_config(crack_at_s=duration_s / 2)
-    runs = {}
-    for label, path in (('session, no recording', None),
-                        ('session + recording', os.path.join(tmp, 'session.rrd'))):
-        w0, c0 = _clock()
-        demo.run_offline(cfg, duration_s, rrd_path=path, echo=None)
-        w1, c1 = _clock()
-        runs[label] = (w1 - w0, c1 - c0)
-    runs['bytes'] = os.path.getsize(os.path.join(tmp, 'session.rrd'))
-    return runs
+    path = os.path.join(tmp, 'session.rrd')
+    demo.run_offline(cfg, 1.0, rrd_path=path, echo=None)  # warm-up
+    runs: dict[str, list] = {'session, no recording': [], 'session + recording': []}
+    for _ in range(repeats):
+        for label, rrd in (('session, no recording', None), ('session + recording', path)):
+            w0, c0 = _clock()
+            demo.run_offline(cfg, duration_s, rrd_path=rrd, echo=None)
+            w1, c1 = _clock()
+            runs[label].append((w1 - w0, c1 - c0))
+    out = {label: (_median([r[0] for r in rs]), _median([r[1] for r in rs]))
+           for label, rs in runs.items()}
+    out['bytes'] = os.path.getsize(path)
+    return out
 
 
 def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) -> dict:
@@ -111,7 +145,11 @@ def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) ->
     time.sleep(3.0)  # start-up (imports) is not part of the steady-state figure
     rig = start('bladerotor_ros.nodes.rig', 'real_time_factor:=1.0',
                 f'block_rate:={block_rate_hz}', 'noise_std:=1e-6')
-    time.sleep(2.0)
+    deadline = time.monotonic() + 30.0  # measure once the samples flow into the file
+    while time.monotonic() < deadline and (
+            not os.path.exists(rrd) or os.path.getsize(rrd) < 100_000):
+        time.sleep(0.1)
+    time.sleep(1.0)
     before = _proc_cpu(recorder.pid)
     w0 = time.perf_counter()
     time.sleep(seconds)
@@ -135,32 +173,34 @@ def _proc_cpu(pid: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--duration', type=float, default=30.0, help='sim seconds (30)')
+    parser.add_argument('--duration', type=float, default=20.0, help='sim seconds (20)')
+    parser.add_argument('--repeats', type=int, default=5,
+                        help='runs per offline figure, the median is printed (5)')
     parser.add_argument('--ros', action='store_true', help='also measure the recorder node')
     parser.add_argument('--ros-seconds', type=float, default=20.0)
     parser.add_argument('--domain-id', type=int, default=61)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        print(f'== offline, fs = 10 kHz, {args.duration:g} s of sim time ==')
+        print(f'== offline, fs = 10 kHz, {args.duration:g} s of sim time, median of '
+              f'{args.repeats} ==')
         for block_s in (1.0, 0.05):
-            r = bench_offline(args.duration, block_s, tmp)
-            (ws, cs), (wl, cl) = r['sim'], r['sim+raw']
+            r = bench_offline(args.duration, block_s, tmp, args.repeats)
+            (ws, cs, _), (wl, cl, caller) = r['sim'], r['sim+raw']
             n = r['samples']
             print(f'blocks of {block_s:g} s: simulator {ws:.3f} s wall / {cs:.3f} s CPU '
                   f'({ws / n * 1e6:.2f} us/sample); + raw channels {wl:.3f} s / {cl:.3f} s CPU: '
                   f'overhead {100 * (wl - ws) / ws:.0f} % wall, {100 * (cl - cs) / cs:.0f} % CPU '
                   f'({(wl - ws) / n * 1e6:.2f} us/sample wall, {(cl - cs) / n * 1e6:.2f} us '
-                  'CPU, 5 channels)')
+                  f'CPU, 5 channels; caller thread {caller / n * 1e6:.2f} us/sample)')
             if block_s == 1.0:
                 minute = r['raw_bytes'] / (n / 10000.0) * 60.0
                 print(f'raw channels only: {r["raw_bytes"] / 1e6:.1f} MB, '
                       f'{minute / 1e6:.0f} MB per simulated minute')
-        s = bench_session(args.duration, tmp)
+        s = bench_session(args.duration, tmp, max(1, args.repeats // 2))
         (w0, c0), (w1, c1) = s['session, no recording'], s['session + recording']
         print(f'full demo session (sim + order tracking + detector): {w0:.2f} s wall / {c0:.2f} s '
               f'CPU; with the recording {w1:.2f} s / {c1:.2f} s CPU: '
-              f'+{100 * (w1 - w0) / w0:.0f} % '
-              f'wall, +{100 * (c1 - c0) / c0:.0f} % CPU')
+              f'{100 * (w1 - w0) / w0:+.0f} % wall, {100 * (c1 - c0) / c0:+.0f} % CPU')
         print(f'full session .rrd: {s["bytes"] / 1e6:.1f} MB, '
               f'{s["bytes"] / args.duration * 60 / 1e6:.0f} MB per simulated minute')
         if args.ros:

@@ -413,6 +413,7 @@ NODE_ONLY_PARAMETERS = frozenset({
     'use_sim_time', 'start_type_description_service',
     # rig node (bladerotor_ros.nodes.rig.RIG_NODE_PARAMETERS)
     'real_time_factor', 'block_rate', 'publish_clock', 'diagnostics_period',
+    'snapshot_rate', 'wait_for_subscribers', 'wait_for_subscribers_timeout', 'realtime_priority',
     # monitor node (bladerotor_ros.detection.MONITOR_PARAMETERS; vane/blade counts are shared)
     'crack_harmonics', 'max_order', 'samples_per_revolution', 'window_revolutions',
     'hop_revolutions', 'window', 'averages', 'min_speed', 'floor_span_orders',

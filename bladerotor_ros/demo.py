@@ -31,8 +31,9 @@ Two ways to run it:
   monitor reports its baseline learned and ``--crack-at`` is reached.
 * ``bladerotor demo --mode offline``: the same simulator, order tracking, detector and
   recording in one process without ROS (no DDS, deterministic, a few seconds; the crack is
-  a step in the rig's ``scenario`` at ``--crack-at``).  Its recording starts at t = 0 and
-  also holds the blade tip deflections of the 3D view, which the ROS rig does not publish.
+  a step in the rig's ``scenario`` at ``--crack-at``).  Its recording starts at t = 0.  Both
+  hold the blade tip deflections of the 3D view (in ROS mode from the rig's
+  ``ground_truth/rotor`` snapshots).
 
 Everything rerun goes through :mod:`.recording`; this module turns simulator blocks,
 order spectra and crack assessments into the plain arrays and values it takes.
@@ -184,16 +185,27 @@ class SessionLog:
         self.transitions: list[Transition] = []
         self.first_alarm_s: float | None = None
 
-    def sensor_block(self, start_index: int, fs_hz: float, channels: Mapping[str, np.ndarray],
+    def sensor_block(self, start_index: int, fs_hz: float,
+                     channels: Mapping[str, np.ndarray] | np.ndarray,
                      snapshot: Mapping[str, Any] | None = None,
                      truth: Mapping[str, Any] | None = None) -> None:
-        """Log a block of samples, optionally with the rig's snapshot and ground truth."""
+        """Log a block of samples, optionally with the rig's snapshot and ground truth.
+
+        ``channels`` maps channel names to samples, or is a ``SensorBlock.data`` array
+        (columns :data:`.simulation.CHANNELS`).  Without a snapshot the rotor pose comes
+        from the samples.
+        """
         rec = self.recorder
         if rec is None:
             return
         t0 = start_index / fs_hz
-        rec.log_sensor_block(t0, fs_hz, channels, start_index=start_index)
-        n = len(next(iter(channels.values())))
+        if isinstance(channels, np.ndarray):  # (n, len(CHANNELS)), e.g. SensorBlock.data
+            from .simulation import CHANNELS
+            rec.log_sensor_array(t0, fs_hz, channels, CHANNELS, start_index=start_index)
+            n = channels.shape[0]
+        else:
+            rec.log_sensor_block(t0, fs_hz, channels, start_index=start_index)
+            n = len(next(iter(channels.values())))
         t_end = (start_index + n - 1) / fs_hz
         depth = float(truth.get('crack_depth_ratio', 0.0)) if truth else 0.0
         blades = list(truth.get('crack_blades', [])) if truth else []
@@ -206,8 +218,8 @@ class SessionLog:
             rec.log_rotor_snapshot(t_end, snapshot, crack_depth_ratio=depth,
                                    crack_open_fraction=truth.get('crack_open_fraction')
                                    if truth else None)
-        else:
-            rec.log_rotor_from_samples(t0, fs_hz, channels, blades, depth)
+        else:  # the pose from the buffered shaft angle, torsion and x, y
+            rec.rotor_from_samples = True
 
     def spectrum(self, time_s: float, channels: Sequence[str], orders: np.ndarray,
                  amplitudes: np.ndarray) -> None:
@@ -317,8 +329,7 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
         angle_col = CHANNELS.index('shaft_angle')
         while sim.sample_index < n_total:
             b = sim.step(min(block, n_total - sim.sample_index))
-            channels = {name: b.data[:, j] for j, name in enumerate(CHANNELS)}
-            log.sensor_block(b.start_index, fs, channels, snapshot=sim.snapshot(),
+            log.sensor_block(b.start_index, fs, b.data, snapshot=sim.snapshot(),
                              truth=sim.truth())
             for spectrum, assessment in feed.push(b.start_index, b.data[:, cols],
                                                   b.data[:, angle_col]):
@@ -370,16 +381,13 @@ def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig,
         channels = {'x': result['x'], 'y': result['y'], 'torsion_angle': result['torsion'],
                     'torsion_rate': result['torsion_rate'], 'speed': result['speed'],
                     'shaft_angle': result['shaft_angle']}
+        rec.rotor_from_samples = True  # no snapshots: the pose comes from the samples
         rec.log_setup(config)
         block = max(1, int(round(fs)))  # one second a batch
         frames = config.scenario_keyframes
         blades = list(config.crack_blades)
-        for i in range(0, len(t), block):
-            part = {k: np.asarray(v[i:i + block]) for k, v in channels.items()}
-            rec.log_sensor_block(t[i], fs, part, start_index=start + i)
-            depth = config.crack_depth_ratio
-            rec.log_rotor_from_samples(t[i], fs, part, blades, depth)
-        # ground truth on the scenario tick (10 ms), as the rig holds it
+        # ground truth on the scenario tick (10 ms), as the rig holds it; first, so that the
+        # 3D view knows the crack at each time
         tick = np.arange(t[0], t[-1] + 1e-9, 0.01) if t.size else np.empty(0)
         speed = np.full(tick.shape, config.speed_rpm)
         depth = np.full(tick.shape, config.crack_depth_ratio)
@@ -390,6 +398,9 @@ def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig,
                 depth[k] = values.get('crack_depth_ratio', depth[k])
         rec.log_truth_columns(tick, speed_rpm=speed, crack_depth_ratio=depth,
                               crack_blades=blades)
+        for i in range(0, len(t), block):
+            part = {k: np.asarray(v[i:i + block]) for k, v in channels.items()}
+            rec.log_sensor_block(t[i], fs, part, start_index=start + i)
         if spectra and t.size:
             from .spectral import order_spectra
             data = np.column_stack([channels[c] for c in _ANALYSIS_CHANNELS[:3]])
@@ -437,12 +448,12 @@ def log_analysis_file(path: str, recording: Mapping[str, Any], monitor_config: A
                       law=monitor_config.law)
         feed = MonitorFeed(monitor_config.to_dict(), fs, baseline=baseline)
         log = SessionLog(rec)
+        rec.rotor_from_samples = True  # the pose from the shaft angle, torsion and x, y
         block = max(1, int(round(fs)))
         for i in range(0, data.shape[0], block):
             part = {name: data[i:i + block, j] for j, name in enumerate(_ANALYSIS_CHANNELS)}
             part['shaft_angle'] = angle[i:i + block]
             rec.log_sensor_block((start + i) / fs, fs, part, start_index=start + i)
-            rec.log_rotor_from_samples((start + i) / fs, fs, part)
             ok = np.isfinite(data[i:i + block]).all(axis=1) & np.isfinite(angle[i:i + block])
             if not ok.all():
                 continue  # the analysis splits at bad samples; keep the recording simple
@@ -636,7 +647,9 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     rig_values = {k: v for k, v in config.to_dict().items()}
     rig_values.update({'scenario': '', 'crack_depth_ratio': 0.0})  # the crack comes by param
     rig_values.update({'real_time_factor': float(real_time_factor),
-                       'block_rate': float(block_rate_hz), 'use_sim_time': False})
+                       'block_rate': float(block_rate_hz), 'use_sim_time': False,
+                       # the monitor and the recorder get the blocks from t = 0
+                       'wait_for_subscribers': 2})
     mon = dict(DEMO_MONITOR_SETTINGS)
     mon.update({'vane_count': config.vane_count, 'blade_count': config.blade_count,
                 'diagnostics_period': 0.5})

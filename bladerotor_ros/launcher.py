@@ -27,6 +27,10 @@ before anything starts (a refused value exits 2 with one line, as ``bladerotor``
 Ctrl-C or SIGTERM stops every child with SIGINT (SIGTERM, then SIGKILL if one hangs); when
 one child ends, the others are stopped too.  The exit status is the first non-zero child
 status, else 0.  This module does not import rclpy.
+
+The rig is started with ``-p wait_for_subscribers:=K``, K = the number of started nodes that
+subscribe to its sensor topics (monitor, recorder), so that they get the data from t = 0
+whatever order they come up in; a ``wait_for_subscribers`` in the file or in ``-p`` wins.
 """
 
 from __future__ import annotations
@@ -51,6 +55,8 @@ NODES = {
 }
 #: Started by default when their module is installed.
 DEFAULT_NODES = ('rig', 'monitor')
+#: Nodes that subscribe to the rig's sensor topics (the rig waits for them before stepping).
+SENSOR_SUBSCRIBERS = ('monitor', 'recorder')
 STOP_TIMEOUT_S = 10.0
 
 
@@ -95,19 +101,40 @@ def select_nodes(requested: str | None, config_data: object) -> list[str]:
 
 def build_commands(nodes: Sequence[str], config: Path, namespace: str = '',
                    parameters: Sequence[str] = (), log_level: str | None = None,
-                   python: str = sys.executable) -> list[tuple[str, list[str]]]:
-    """Return ``(node name, argv)`` for each node."""
+                   python: str = sys.executable, rig_parameters: Sequence[str] = ()
+                   ) -> list[tuple[str, list[str]]]:
+    """Return ``(node name, argv)`` for each node (``rig_parameters``: rig only)."""
     commands = []
     for name in nodes:
         argv = [python, '-m', NODES[name], '--ros-args', '--params-file', str(config)]
         if namespace:
             argv += ['-r', f'__ns:={namespace}']
-        for assignment in parameters:
+        for assignment in list(parameters) + (list(rig_parameters) if name == 'rig' else []):
             argv += ['-p', assignment]
         if log_level:
             argv += ['--log-level', log_level]
         commands.append((name, argv))
     return commands
+
+
+def rig_wait_parameters(nodes: Sequence[str], parameters: Sequence[str],
+                        config_data: object) -> list[str]:
+    """Return ``['wait_for_subscribers:=K']`` for the rig, or [] (see the module docstring).
+
+    K counts the started nodes of :data:`SENSOR_SUBSCRIBERS`; nothing is added without a rig,
+    for K = 0, or when the file or a ``-p`` sets ``wait_for_subscribers`` itself.
+    """
+    count = sum(name in SENSOR_SUBSCRIBERS for name in nodes)
+    if 'rig' not in nodes or count == 0:
+        return []
+    if any(a.split(':=', 1)[0] == 'wait_for_subscribers' for a in parameters):
+        return []
+    if isinstance(config_data, dict):
+        for value in config_data.values():
+            section = value.get('ros__parameters') if isinstance(value, dict) else None
+            if isinstance(section, dict) and 'wait_for_subscribers' in section:
+                return []
+    return [f'wait_for_subscribers:={count}']
 
 
 def _check_config(path: Path, parameters: Sequence[str]) -> object:
@@ -185,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     data = _check_config(config, args.parameters)
     nodes = select_nodes(args.nodes, data)
     commands = build_commands(nodes, config.resolve(), args.namespace, args.parameters,
-                              args.log_level)
+                              args.log_level, rig_parameters=rig_wait_parameters(
+                                  nodes, args.parameters, data))
     if args.dry_run:
         for _, command in commands:
             print(' '.join(command))

@@ -47,9 +47,10 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 __all__ = [
     'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CLOCK_TOPIC', 'DIAGNOSTICS_TOPIC',
     'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'LATERAL', 'RESET_SERVICE',
-    'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream', 'TORSION', 'block_to_msg',
-    'channel_label', 'ground_truth_qos', 'msg_to_block', 'msg_to_truth', 'parse_channel_label',
-    'sensor_qos', 'truth_to_msg',
+    'ROTOR_SNAPSHOT_TOPIC', 'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream', 'TORSION',
+    'block_to_msg', 'channel_label', 'ground_truth_qos', 'msg_to_block', 'msg_to_snapshot',
+    'msg_to_truth', 'parse_channel_label', 'sensor_qos', 'snapshot_label', 'snapshot_to_msg',
+    'truth_to_msg',
 ]
 
 #: Values stored in front of the samples (``layout.data_offset`` of them).
@@ -95,6 +96,13 @@ SENSOR_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION, KEYPHASOR)
 #: Rig's true state, for scoring diagnosis software (monitors must not need it).
 GROUND_TRUTH_TOPIC = 'ground_truth/state'
 GROUND_TRUTH_STATUS_NAME = 'rig ground truth'
+#: True rotor state for a 3D view (ground truth: the true blade deflections, which no sensor
+#: measures; monitors must not need it).  Same block layout as the sensor topics, one row per
+#: snapshot, see :func:`snapshot_to_msg`.
+ROTOR_SNAPSHOT_TOPIC = 'ground_truth/rotor'
+#: Leading channels of a snapshot row; the blade tips ``tip_0[m], ..., tip_{N-1}[m]`` follow.
+SNAPSHOT_CHANNELS = ('shaft_angle', 'torsion_angle', 'disk_x', 'disk_y')
+SNAPSHOT_UNITS = ('rad', 'rad', 'm', 'm')
 CLOCK_TOPIC = '/clock'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 #: std_srvs/Trigger of the rig node (private name: /<ns>/rig/reset).
@@ -294,6 +302,102 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
     return SensorBlockView(start_index=int(values[0]), t0_s=float(values[1]),
                            sample_period_s=float(values[2]), channels=names, units=units,
                            samples=samples)
+
+
+def snapshot_label(blade_count: int) -> str:
+    """Return the channel label of a snapshot row for ``blade_count`` blades.
+
+    ``'shaft_angle[rad],torsion_angle[rad],disk_x[m],disk_y[m],tip_0[m],...,tip_{N-1}[m]'``.
+    """
+    blade_count = int(blade_count)
+    if blade_count < 1:
+        raise ValueError(f'blade_count={blade_count} is out of range: allowed >= 1')
+    tips = tuple(f'tip_{b}' for b in range(blade_count))
+    return channel_label(SNAPSHOT_CHANNELS + tips, SNAPSHOT_UNITS + ('m',) * blade_count)
+
+
+def snapshot_to_msg(snapshot: Mapping[str, Any], sample_index: int, sample_period_s: float,
+                    msg: Float64MultiArray | None = None) -> Float64MultiArray:
+    """Return a ``ground_truth/rotor`` message holding one rotor snapshot (ground truth).
+
+    The message uses the sensor-block layout (:func:`block_to_msg`) with one row
+    (``layout.dim[0].size == 1``) and ``4 + N_d`` channels::
+
+        shaft_angle[rad], torsion_angle[rad], disk_x[m], disk_y[m], tip_0[m], ..., tip_{N-1}[m]
+
+    The header holds ``sample_index``, ``t0_s = sample_index * sample_period_s`` (the
+    simulated time of the snapshot, s) and ``sample_period_s``.
+
+    Parameters
+    ----------
+    snapshot : mapping
+        :meth:`bladerotor_ros.simulation.RigSimulator.snapshot` output: ``'shaft_angle'``
+        (rad, wrapped to [0, 2*pi)), ``'torsion_angle'`` (rad), ``'disk_center'`` (2,) m in
+        the fixed frame and ``'blade_tip_deflection'`` (N_d,) m, the true tip deflections.
+        Other keys are ignored.
+    sample_index : int
+        Running index of the sample the snapshot holds for (the index of the next sample
+        the simulator will produce), 0 <= sample_index < 2**53.
+    sample_period_s : float
+        Sample period 1 / fs (s), > 0.
+    msg : Float64MultiArray, optional
+        Message to fill (a new one by default).
+
+    Returns
+    -------
+    Float64MultiArray
+
+    Raises
+    ------
+    ValueError
+        If ``disk_center`` does not have 2 values, ``blade_tip_deflection`` is empty or not
+        1-D, or the index or period is out of range.
+    """
+    disk_center = np.asarray(snapshot['disk_center'], dtype=np.float64)
+    tips = np.asarray(snapshot['blade_tip_deflection'], dtype=np.float64)
+    if disk_center.shape != (2,):
+        raise ValueError(f'disk_center.shape={disk_center.shape!r} must be (2,) (x, y in m)')
+    if tips.ndim != 1 or tips.size < 1:
+        raise ValueError(f'blade_tip_deflection.shape={tips.shape!r} must be (blade_count,) '
+                         'with blade_count >= 1')
+    row = np.empty((1, len(SNAPSHOT_CHANNELS) + tips.size))
+    row[0, 0] = float(snapshot['shaft_angle'])
+    row[0, 1] = float(snapshot['torsion_angle'])
+    row[0, 2:4] = disk_center
+    row[0, 4:] = tips
+    return block_to_msg(row, sample_index, sample_period_s, snapshot_label(tips.size), msg=msg)
+
+
+def msg_to_snapshot(msg: Float64MultiArray) -> dict[str, Any]:
+    """Return the rotor snapshot of a message from :func:`snapshot_to_msg`.
+
+    Returns
+    -------
+    dict
+        ``'time'`` (s, ``sample_index * sample_period_s`` as sent in ``t0_s``),
+        ``'sample_index'`` (int), ``'shaft_angle'`` (rad), ``'torsion_angle'`` (rad),
+        ``'disk_center'`` (2,) m and ``'blade_tip_deflection'`` (N_d,) m; the arrays are
+        copies.
+
+    Raises
+    ------
+    ValueError
+        If the layout is not a valid block (see :func:`msg_to_block`), it holds more or
+        fewer than one row, or the channels are not the snapshot channels.
+    """
+    view = msg_to_block(msg)
+    if view.sample_count != 1:
+        raise ValueError(f'layout.dim[0].size={view.sample_count}: a rotor snapshot message '
+                         'holds exactly 1 row')
+    head = len(SNAPSHOT_CHANNELS)
+    blade_count = len(view.channels) - head
+    if blade_count < 1 or msg.layout.dim[1].label != snapshot_label(blade_count):
+        raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} is not a rotor '
+                         f'snapshot label ({snapshot_label(max(blade_count, 1))!r})')
+    row = view.samples[0]
+    return {'time': view.t0_s, 'sample_index': view.start_index,
+            'shaft_angle': float(row[0]), 'torsion_angle': float(row[1]),
+            'disk_center': row[2:4].copy(), 'blade_tip_deflection': row[head:].copy()}
 
 
 def truth_to_msg(truth: Mapping[str, Any], stamp: Any = None,

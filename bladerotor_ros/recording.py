@@ -26,8 +26,14 @@ The module takes numpy arrays and plain values, never ROS messages.  It imports 
 rerun installed (``Recorder`` then raises :class:`RecordingUnavailable` with the install
 command), so callers need only guard the construction of a ``Recorder``.
 
-Sample blocks go out with ``send_columns`` (about 0.1 us a sample, against about 37 us for
-a per-sample ``rr.log``); events use ``rr.log``; geometry is logged ``static=True``.
+High-rate data is buffered and goes out in batches with ``send_columns``, as ready-made
+Arrow columns (no per-sample Python work, no conversion by rerun's Python layer): the raw
+channels are one entity, ``rig/sensors``, with one row per sample holding the five channels
+as five series (one time column and one row id per sample instead of five), cut into batches
+of ``batch_s`` of simulated time (0.5 s) on the absolute sample grid, so a batch does not
+depend on how the caller cut its blocks.  The orbit strips, the rotor poses and snapshots and
+the ground truth go out with the same batches.  Events and state changes use ``rr.log`` at
+once; geometry is logged ``static=True``.  See doc/recording.md (Cost) for the figures.
 
 The API calls are those of rerun-sdk 0.41 (``rr.Scalars``, ``rr.set_time(timeline,
 duration=...)``, ``rr.StateChange``, ``rrb.StateTimelineView``); other versions are refused
@@ -52,14 +58,17 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 try:  # rerun is optional: everything else in the package runs without it
+    import pyarrow as pa  # a dependency of rerun-sdk
     import rerun as rr
     import rerun.blueprint as rrb
 except ImportError:  # pragma: no cover - exercised only without rerun installed
+    pa = None
     rr = None
     rrb = None
 
 __all__ = [
-    'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'RAW_CHANNELS', 'RERUN_PIN',
+    'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'RAW_CHANNELS', 'RAW_COLUMNS',
+    'RERUN_PIN',
     'Recorder', 'RecordingError', 'RecordingUnavailable', 'SPECTRUM_CHANNELS', 'TIMELINE',
     'build_blueprint', 'rerun_available', 'sink_options_from_args',
 ]
@@ -76,6 +85,11 @@ RAW_CHANNELS: tuple[tuple[str, str], ...] = (
     ('x', 'm'), ('y', 'm'), ('torsion_angle', 'rad'), ('torsion_rate', 'rad/s'),
     ('speed', 'rad/s'),
 )
+#: Column of each channel in a row of ``rig/sensors`` (the order of :data:`RAW_CHANNELS`).
+RAW_COLUMNS = {name: j for j, (name, _unit) in enumerate(RAW_CHANNELS)}
+#: Buffer column of the shaft angle (buffered for the rotor pose, not recorded as a series).
+_SHAFT_COLUMN = len(RAW_CHANNELS)
+_BUFFER_COLUMNS = dict(RAW_COLUMNS, shaft_angle=_SHAFT_COLUMN)
 #: Channels whose order spectra are lateral (the others are torsional).
 LATERAL_CHANNELS = ('x', 'y')
 #: Channels whose rolling order spectra the blueprint shows.
@@ -94,7 +108,7 @@ _SPECTRUM_DISPLAY = {
 
 #: Entity paths, one place: tests, docs and the blueprint use these.
 ENTITY_PATHS = {
-    'sensors': 'rig/sensors',                    # + /<channel>: Scalars at fs
+    'sensors': 'rig/sensors',                    # Scalars at fs, one series per channel
     'orbit': 'rig/orbit',                        # LineStrips2D, um, drawn y up
     'truth': 'rig/truth',                        # + /speed_rpm, /crack_depth_ratio, ...
     'truth_crack': 'rig/truth/crack',            # StateChange 'no crack' / 'crack'
@@ -212,22 +226,17 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
     rerun.blueprint.Blueprint
     """
     _require_rerun()
-    sensors = ENTITY_PATHS['sensors']
     past = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                 end=rrb.TimeRangeBoundary.cursor_relative())
     recent = rrb.VisibleTimeRange(
         TIMELINE, start=rrb.TimeRangeBoundary.cursor_relative(seconds=-float(orbit_window_s)),
         end=rrb.TimeRangeBoundary.cursor_relative())
     series = rrb.Vertical(
-        rrb.TimeSeriesView(name='Lateral x, y (m)', origin=sensors,
-                           contents=[f'{sensors}/x', f'{sensors}/y']),
+        _sensor_view('Lateral x, y (m)', ('x', 'y')),
         rrb.Tabs(
-            rrb.TimeSeriesView(name='Torsion angle (rad)', origin=sensors,
-                               contents=[f'{sensors}/torsion_angle']),
-            rrb.TimeSeriesView(name='Torsion rate (rad/s)', origin=sensors,
-                               contents=[f'{sensors}/torsion_rate']),
-            rrb.TimeSeriesView(name='Speed (rad/s)', origin=sensors,
-                               contents=[f'{sensors}/speed']),
+            _sensor_view('Torsion angle (rad)', ('torsion_angle',)),
+            _sensor_view('Torsion rate (rad/s)', ('torsion_rate',)),
+            _sensor_view('Speed (rad/s)', ('speed',)),
         ),
         rrb.Tabs(
             rrb.TimeSeriesView(name='Crack indicators (dB over baseline)',
@@ -273,6 +282,20 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
         rrb.BlueprintPanel(state='collapsed'),
         auto_views=False,
     )
+
+
+def _sensor_view(name: str, channels: Sequence[str]) -> 'rrb.TimeSeriesView':
+    """Return a time series view of ``rig/sensors`` that draws only ``channels``.
+
+    The five channels are five series of one entity; the view hides the others with a
+    ``SeriesLines:visible_series`` override (they stay in its legend, greyed out, and a click
+    there shows them).
+    """
+    sensors = ENTITY_PATHS['sensors']
+    visible = [ch in channels for ch, _unit in RAW_CHANNELS]
+    return rrb.TimeSeriesView(
+        name=name, origin=sensors, contents=['$origin'],
+        overrides={f'/{sensors}': rr.SeriesLines.from_fields(visible_series=visible)})
 
 
 def _require_rerun() -> None:
@@ -344,6 +367,19 @@ class Recorder:
         together are dropped (the monitor may compute more).
     max_order : float
         Spectra are recorded up to this order (bins above it are dropped).
+    batch_s : float
+        Simulated time per batch of the high-rate data (s): samples, orbit strips, rotor
+        poses and snapshots, ground truth are buffered and sent together, on the absolute
+        sample grid (batch k holds samples ``k * round(batch_s * f_s)`` and on).  A live
+        viewer sees the data up to one batch late; :meth:`flush` and :meth:`close` send what
+        is buffered.
+    orbit_period_s : float
+        Simulated time covered by one orbit strip (s); the batch is a whole number of them.
+    rotor_from_samples : bool
+        Derive the 3D rotor pose (rotation shaft_angle + torsion_angle, disk centre from the
+        probe's x, y) from the buffered samples, at ``rotor_rate_hz``, for sessions without
+        rotor snapshots.  The first :meth:`log_rotor_snapshot` turns it off: the snapshots
+        (true disk centre, blade deflections) are the better source.
 
     Raises
     ------
@@ -362,7 +398,8 @@ class Recorder:
                  warn: Callable[[str], None] | None = None,
                  flush_interval_s: float = 2.0, rotor_rate_hz: float = 30.0,
                  orbit_points: int = 400, spectrum_rate_hz: float = 2.0,
-                 max_order: float = 40.0) -> None:
+                 max_order: float = 40.0, batch_s: float = 0.5,
+                 orbit_period_s: float = 0.05, rotor_from_samples: bool = False) -> None:
         _require_rerun()
         self._warn = warn or _default_warn
         _check_version(self._warn)
@@ -377,6 +414,11 @@ class Recorder:
             raise ValueError(f'max_order={max_order!r} must be > 0')
         if orbit_points < 2:
             raise ValueError(f'orbit_points={orbit_points!r} must be an integer >= 2')
+        if not (math.isfinite(orbit_period_s) and orbit_period_s > 0):
+            raise ValueError(f'orbit_period_s={orbit_period_s!r} must be > 0 (s)')
+        if not (math.isfinite(batch_s) and batch_s >= orbit_period_s):
+            raise ValueError(f'batch_s={batch_s!r} must be >= orbit_period_s='
+                             f'{orbit_period_s!r} (s)')
         self.rrd_path = None if rrd_path is None else os.fspath(rrd_path)
         self.web_url: str | None = None
         self.spectrum_channels = tuple(spectrum_channels)
@@ -394,13 +436,21 @@ class Recorder:
         self._deflection_gain: float | None = None
         self._orbit_gain: float | None = None
         self._blades_signature: tuple | None = None
-        self._declared_series: set[str] = set()
-        self._offsets_cache: dict[int, Any] = {}
         self._spectrum_period_s = 1.0 / float(spectrum_rate_hz)
         self._last_spectrum_time: dict[str, float] = {}
         self._abscissa: dict[str, tuple[int, float, float]] = {}
         self.max_order = float(max_order)
-        self.samples_logged = 0
+        self.samples_logged = 0  # rows of rig/sensors sent (one per sample)
+        self.rotor_from_samples = bool(rotor_from_samples)
+        self._batch_s = float(batch_s)
+        self._orbit_period_s = float(orbit_period_s)
+        self._samples = _SampleBuffer()
+        self._snapshots: list[tuple] = []
+        self._truth_rows: list[tuple] = []
+        self._indicator_rows: dict[str, list[tuple[float, float]]] = {}
+        self._pending_indicators = 0
+        self._snapshot_mode = False
+        self._crack: tuple[float, tuple[int, ...]] = (0.0, ())
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id,
                                       send_properties=True)
         self._blueprint = build_blueprint(self.spectrum_channels)
@@ -454,7 +504,7 @@ class Recorder:
             self._warn(f'recording stopped ({target}) while {where}: {exc}; the session goes '
                        'on without a recording')
 
-    def _guard(self, where: str, fn: Callable[[], None]) -> None:
+    def _guard(self, where: str, fn: Callable[[], None], check: bool = True) -> None:
         if not self._active:
             return
         try:
@@ -463,12 +513,23 @@ class Recorder:
             self._fail(exc, where)
             return
         now = time.monotonic()
-        if now - self._last_flush > self._flush_interval_s:
+        if check and now - self._last_flush > self._flush_interval_s:
             self._last_flush = now
-            self.flush()
+            self._check_sink()
 
     def flush(self, timeout_s: float = 3.0) -> bool:
-        """Push buffered data to the sinks; return False (and warn once) if a sink failed."""
+        """Send every buffered batch (also an incomplete one) and push it to the sinks.
+
+        Returns False (and warns once) if a sink failed.  Not needed in normal use: full
+        batches go out by themselves and :meth:`close` sends the rest.  A batch cut by a
+        flush goes out in two parts; a channel that had not yet delivered the first part
+        (another ROS topic) is NaN in those rows and its samples become extra rows.
+        """
+        self._guard('flushing', self._send_buffered, check=False)
+        return self._check_sink(timeout_s)
+
+    def _check_sink(self, timeout_s: float = 3.0) -> bool:
+        """Health check: flush rerun's queues and look at the disk (warns once on failure)."""
         if not self._active:
             return False
         try:
@@ -494,6 +555,8 @@ class Recorder:
         """Flush and close the sinks; the .rrd then has its footer (safe to call twice)."""
         if self.rec is None:
             return
+        if self._active:
+            self._guard('closing', self._send_buffered, check=False)
         if self._active:
             try:
                 self.rec.flush(timeout_sec=30.0)
@@ -597,11 +660,13 @@ class Recorder:
 
     def _declare_series(self) -> None:
         def go() -> None:
-            for channel, unit in RAW_CHANNELS:
-                path = f"{ENTITY_PATHS['sensors']}/{channel}"
-                self.rec.log(path, rr.SeriesLines(names=[f'{channel} ({unit})'],
-                                                  colors=[_CHANNEL_COLORS[channel]],
-                                                  widths=[1.0]), static=True)
+            self.rec.log(ENTITY_PATHS['sensors'], rr.SeriesLines(
+                names=[f'{channel} ({unit})' for channel, unit in RAW_CHANNELS],
+                colors=[_CHANNEL_COLORS[channel] for channel, _unit in RAW_CHANNELS],
+                widths=[1.0] * len(RAW_CHANNELS)), static=True)
+            # the orbit strips go out as columns of points only; their look is static
+            self.rec.log(ENTITY_PATHS['orbit'], rr.LineStrips2D.from_fields(
+                colors=[_CHANNEL_COLORS['x']], radii=[-1.0]), static=True)
             self.rec.log(f"{ENTITY_PATHS['truth']}/crack_depth_ratio", rr.SeriesLines(
                 names=['crack depth a/h (truth)'], colors=[_CRACK], widths=[2.5]),
                 static=True)
@@ -618,85 +683,211 @@ class Recorder:
     def log_sensor_block(self, t0_s: float, sample_rate_hz: float,
                          channels: Mapping[str, np.ndarray], *,
                          start_index: int | None = None) -> None:
-        """Log one block of sensor samples at the full rate (one column batch per channel).
+        """Buffer one block of sensor samples; full batches go out by themselves.
+
+        Every sample becomes one row of ``rig/sensors`` (the channels of
+        :data:`RAW_CHANNELS` as its series, NaN for a channel that no block delivered);
+        ``x`` and ``y`` also make the orbit strips, ``shaft_angle`` (with ``torsion_angle``,
+        ``x``, ``y``) the rotor pose when ``rotor_from_samples`` is set.  Channels may come in
+        separate calls for the same samples (one per ROS topic): a batch goes out when every
+        channel seen so far has filled it and samples of the next batch have arrived, or
+        once samples two batches later arrive (a channel whose block was lost is then NaN in
+        those rows).  Samples more than a batch older than the newest ones (the rig was
+        reset) start a new sample grid.
 
         Parameters
         ----------
         t0_s : float
-            Simulation time of the first sample (s).
+            Simulation time of the first sample (s); used when ``start_index`` is None.
         sample_rate_hz : float
-            Sample rate f_s (Hz); sample k is at ``t0_s + k / f_s``.
+            Sample rate f_s (Hz).
         channels : mapping of str to ndarray
-            Channel name to samples (n,), SI units; names from :data:`RAW_CHANNELS` are
-            recorded, ``x`` and ``y`` also feed the orbit.
+            Channel name to samples (n,), SI units; names other than those of
+            :data:`RAW_CHANNELS` and ``shaft_angle`` are ignored.
         start_index : int, optional
-            Running index of the first sample; when given the sample times are
-            ``(start_index + k) / f_s`` computed in integer nanoseconds (exact at 10 kHz).
+            Running index of the first sample (default ``round(t0_s * f_s)``); sample k is
+            at ``(start_index + k) / f_s``, computed in integer nanoseconds.
         """
         if not self._active:
             return
-        if not sample_rate_hz > 0:
-            raise ValueError(f'sample_rate_hz={sample_rate_hz!r} must be > 0 (Hz)')
-        names = [name for name, _unit in RAW_CHANNELS if name in channels]
+        _check_rate(sample_rate_hz)
+        names = [name for name in channels if name in _BUFFER_COLUMNS]
         if not names:
             return
         n = len(channels[names[0]])
-        if n == 0:
-            return
-        period_ns = 1e9 / sample_rate_hz
-        if start_index is not None:
-            first = np.int64(start_index)
-            ns = np.rint((first + np.arange(n, dtype=np.int64)) * period_ns).astype(np.int64)
-        else:
-            ns = np.rint(t0_s * 1e9 + np.arange(n) * period_ns).astype(np.int64)
-
-        def go() -> None:
-            index = [_TimeNs(ns)]
-            offsets = self._unit_offsets(n)
-            for name in names:
-                values = np.ascontiguousarray(channels[name], dtype=np.float64)
-                if values.shape != (n,):
-                    raise ValueError(f'channel {name!r} has shape {values.shape}, '
-                                     f'expected ({n},)')
-                self.rec.send_columns(f"{ENTITY_PATHS['sensors']}/{name}", indexes=index,
-                                      columns=[_ScalarColumn(values, offsets)])
-            if 'x' in channels and 'y' in channels:
-                self._log_orbit(ns[-1] * 1e-9, channels['x'], channels['y'])
-        self._guard('logging sensor samples', go)
-        self.samples_logged += n
-
-    def _unit_offsets(self, n: int) -> 'Any':
-        cached = self._offsets_cache.get(n)
-        if cached is None:
-            import pyarrow as pa
-            cached = pa.array(np.arange(n + 1, dtype=np.int32))
-            self._offsets_cache = {n: cached}
-        return cached
+        runs = []
+        for name in names:
+            values = np.asarray(channels[name], dtype=np.float64)
+            if values.shape != (n,):
+                raise ValueError(f'channel {name!r} has shape {values.shape}, expected ({n},)')
+            runs.append((_BUFFER_COLUMNS[name], 1, values[:, None]))
+        if n:
+            first = _first_index(t0_s, sample_rate_hz, start_index)
+            self._guard('logging sensor samples',
+                        lambda: self._buffer_samples(first, float(sample_rate_hz), n, runs))
 
     def log_sensor_array(self, t0_s: float, sample_rate_hz: float, data: np.ndarray,
-                         channel_names: Sequence[str]) -> None:
-        """Log a (n, len(channel_names)) block, e.g. ``SensorBlock.data`` with ``CHANNELS``."""
-        data = np.asarray(data)
+                         channel_names: Sequence[str], *,
+                         start_index: int | None = None) -> None:
+        """Buffer a (n, len(channel_names)) block, e.g. ``SensorBlock.data`` with ``CHANNELS``.
+
+        The same as :meth:`log_sensor_block`, without a mapping: columns whose channels are
+        neighbours in the row of ``rig/sensors`` are copied as one slice.
+        """
+        data = np.asarray(data, dtype=np.float64)
         if data.ndim != 2 or data.shape[1] != len(channel_names):
             raise ValueError(f'data.shape={data.shape} must be (n, {len(channel_names)}) for '
                              f'channel_names={tuple(channel_names)}')
-        self.log_sensor_block(t0_s, sample_rate_hz,
-                              {name: data[:, j] for j, name in enumerate(channel_names)})
+        if not self._active:
+            return
+        _check_rate(sample_rate_hz)
+        n = data.shape[0]
+        runs = [(column, width, data[:, a:a + width])
+                for a, width, column in _column_runs(tuple(channel_names))]
+        if n and runs:
+            first = _first_index(t0_s, sample_rate_hz, start_index)
+            self._guard('logging sensor samples',
+                        lambda: self._buffer_samples(first, float(sample_rate_hz), n, runs))
 
-    def _log_orbit(self, time_s: float, x: np.ndarray, y: np.ndarray) -> None:
-        step = max(1, int(math.ceil(len(x) / self._orbit_points)))
+    def _buffer_samples(self, first: int, fs_hz: float, n: int,
+                        runs: list[tuple[int, int, np.ndarray]]) -> None:
+        buf = self._samples
+        if buf.fs_hz != fs_hz:  # new rate: a new sample grid
+            self._send_buffered()
+            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first)
+        elif buf.newest is not None and first < (buf.newest - 1) * buf.length:
+            # back in time by more than a batch (the rig was reset): start a new grid
+            self._send_buffered()
+            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first)
+        length = buf.length
+        k = 0
+        while k < n:
+            window_index, row = divmod(first + k, length)
+            m = min(n - k, length - row)
+            window = buf.windows.get(window_index)
+            if window is None:
+                window = buf.windows[window_index] = _SampleWindow(window_index, length)
+            for column, width, source in runs:
+                if column == _SHAFT_COLUMN:
+                    window.shaft[row:row + m] = source[k:k + m, 0]
+                else:
+                    window.values[row:row + m, column:column + width] = source[k:k + m]
+                for c in range(column, column + width):
+                    window.cover[c].append((row, row + m))
+                    window.counts[c] += m
+            k += m
+        for column, width, _source in runs:
+            buf.seen.update(range(column, column + width))
+        buf.newest = window_index if buf.newest is None else max(buf.newest, window_index)
+        for index in sorted(buf.windows):
+            # complete and a later batch begun (a channel not seen yet may still come for
+            # this one, e.g. another topic matched a moment later), or two batches behind
+            if index <= buf.newest - 2 or (index < buf.newest
+                                           and buf.complete(buf.windows[index])):
+                self._send_window(buf.windows.pop(index))
+
+    def _send_buffered(self) -> None:
+        """Send every buffered batch, complete or not, the rotor snapshots and the truth."""
+        buf = self._samples
+        for index in sorted(buf.windows):
+            self._send_window(buf.windows.pop(index))
+        self._send_snapshots()
+        self._send_truth()
+        self._send_indicators()
+
+    def _send_window(self, window: '_SampleWindow') -> None:
+        buf = self._samples
+        length = buf.length
+        base = window.index * length
+        values = window.values
+        rows = None
+        if not all(window.full(c) for c in range(_SHAFT_COLUMN)):
+            raw_mask = np.column_stack([window.mask(c) for c in range(_SHAFT_COLUMN)])
+            values[~raw_mask] = np.nan
+            present = raw_mask.any(axis=1)
+            if not present.all():
+                rows = np.flatnonzero(present)
+        if rows is None:
+            index = base + np.arange(length, dtype=np.int64)
+        else:
+            index = base + rows.astype(np.int64)
+            values = values[rows]
+        if len(index):
+            self.rec.send_columns(ENTITY_PATHS['sensors'], indexes=[_TimeNs(buf.ns(index))],
+                                  columns=[_Column(rr.Scalars.descriptor_scalars(),
+                                                   _f64_lists(values))])
+            self.samples_logged += len(index)
+        self._send_orbit(window)
+        if self.rotor_from_samples and not self._snapshot_mode:
+            self._send_sample_poses(window)
+        self._send_snapshots()
+        self._send_truth()
+        self._send_indicators()
+
+    def _send_orbit(self, window: '_SampleWindow') -> None:
+        buf = self._samples
+        length, segment = buf.length, buf.segment
+        base = window.index * length
+        step = max(1, int(math.ceil(segment / self._orbit_points)))
+        if window.full(0) and window.full(1):  # one strip per orbit period, all as long
+            xy = window.values[:, :2].reshape(length // segment, segment, 2)[:, ::step]
+            points = xy.reshape(-1, 2)
+            lengths = xy.shape[1]
+            ends = base + np.arange(segment - 1, length, segment, dtype=np.int64)
+        else:
+            both = window.mask(0) & window.mask(1)
+            pieces, lengths, ends = [], [], []
+            for start in range(0, length, segment):
+                rows = start + np.flatnonzero(both[start:start + segment])
+                if len(rows) < 2:
+                    continue
+                pieces.append(window.values[rows[::step], :2])
+                lengths.append(len(pieces[-1]))
+                ends.append(base + int(rows[-1]))
+            if not pieces:
+                return
+            points = np.concatenate(pieces)
+            lengths, ends = np.asarray(lengths), np.asarray(ends, dtype=np.int64)
         # micrometres; y negated because 2D views draw +y downward: the orbit keeps its
         # handedness (forward whirl turns counter-clockwise on screen)
-        pts = np.column_stack([np.asarray(x[::step]) * 1e6, -np.asarray(y[::step]) * 1e6])
-        self.rec.set_time(TIMELINE, duration=float(time_s))
-        self.rec.log(ENTITY_PATHS['orbit'], rr.LineStrips2D(
-            [pts], colors=[_CHANNEL_COLORS['x']], radii=[-1.0]))
+        shown = np.empty(points.shape, dtype=np.float32)
+        shown[:, 0] = points[:, 0] * 1e6
+        shown[:, 1] = points[:, 1] * -1e6
+        self.rec.send_columns(
+            ENTITY_PATHS['orbit'], indexes=[_TimeNs(buf.ns(ends))],
+            columns=[_Column(rr.LineStrips2D.descriptor_strips(),
+                             _strip_lists(shown, lengths, 1, rows=len(ends)))])
+
+    def _send_sample_poses(self, window: '_SampleWindow') -> None:
+        """Rotor poses at rotor_rate_hz on the absolute sample grid, from the samples."""
+        if self._geometry is None:
+            return
+        buf = self._samples
+        base = window.index * buf.length
+        step = max(1, int(round(buf.fs_hz * self._rotor_period_s)))
+        rows = np.arange(-(-base // step) * step, base + buf.length, step, dtype=np.int64) - base
+        if not window.full(_SHAFT_COLUMN):
+            rows = rows[window.mask(_SHAFT_COLUMN)[rows]]
+        if not len(rows):
+            return
+        values = np.nan_to_num(window.values[rows])  # a channel not received: 0
+        index = base + rows
+        ns = buf.ns(index)
+        if self._blades_signature is None:
+            self._send_blades(ns[:1], np.zeros((1, self._geometry.blade_count)),
+                              [self._crack], [None])
+        self._send_poses(ns, window.shaft[rows] + values[:, RAW_COLUMNS['torsion_angle']],
+                         values[:, :2])
 
     # ------------------------------------------------------------------ ground truth
     def log_truth(self, time_s: float, *, speed_rpm: float, crack_depth_ratio: float,
                   crack_blades: Sequence[int] = (), crack_open_fraction: float | None = None,
                   eccentricity: float | None = None) -> None:
         """Log the rig's ground truth at ``time_s`` (s); crack changes become events.
+
+        The values go out with the next batch (see ``batch_s``); a crack change is logged
+        at once, as a state change and a text event.  The crack also colours the blades of
+        the 3D view.
 
         Parameters
         ----------
@@ -717,19 +908,34 @@ class Recorder:
         detail = _crack_state(crack_depth_ratio, crack_blades)
 
         def go() -> None:
-            rec = self.rec
-            rec.set_time(TIMELINE, duration=float(time_s))
-            base = ENTITY_PATHS['truth']
-            rec.log(f'{base}/speed_rpm', rr.Scalars(float(speed_rpm)))
-            rec.log(f'{base}/crack_depth_ratio', rr.Scalars(float(crack_depth_ratio)))
-            if crack_open_fraction is not None:
-                rec.log(f'{base}/crack_open_fraction', rr.Scalars(float(crack_open_fraction)))
-            if eccentricity is not None:
-                rec.log(f'{base}/eccentricity', rr.Scalars(float(eccentricity)))
+            self._truth_rows.append((float(time_s), float(speed_rpm), float(crack_depth_ratio),
+                                     None if crack_open_fraction is None
+                                     else float(crack_open_fraction),
+                                     None if eccentricity is None else float(eccentricity)))
             self._log_state_change(ENTITY_PATHS['truth_crack'], state, time_s,
                                    event_path=ENTITY_PATHS['rig_events'],
                                    event_text=f'rig truth: {detail} at {speed_rpm:.0f} rpm')
+            self._set_crack(time_s, crack_depth_ratio, crack_blades)
+            if len(self._truth_rows) >= _MAX_PENDING_ROWS:
+                self._send_truth()
         self._guard('logging ground truth', go)
+
+    def _send_truth(self) -> None:
+        rows, self._truth_rows = self._truth_rows, []
+        if not rows:
+            return
+        table = np.array([[math.nan if v is None else v for v in row] for row in rows])
+        ns = np.rint(table[:, 0] * 1e9).astype(np.int64)
+        base = ENTITY_PATHS['truth']
+        for column, name in enumerate(('speed_rpm', 'crack_depth_ratio', 'crack_open_fraction',
+                                       'eccentricity'), start=1):
+            have = np.isfinite(table[:, column])
+            if not have.any():
+                continue
+            self.rec.send_columns(
+                f'{base}/{name}', indexes=[_TimeNs(ns[have])],
+                columns=[_Column(rr.Scalars.descriptor_scalars(),
+                                 _f64_lists(np.ascontiguousarray(table[have, column, None])))])
 
     def log_truth_columns(self, times_s: np.ndarray, *, speed_rpm: np.ndarray,
                           crack_depth_ratio: np.ndarray,
@@ -742,19 +948,31 @@ class Recorder:
             return
 
         def go() -> None:
-            index = [rr.TimeColumn(TIMELINE, duration=times_s)]
+            index = [_TimeNs(np.rint(times_s * 1e9).astype(np.int64))]
             base = ENTITY_PATHS['truth']
-            self.rec.send_columns(f'{base}/speed_rpm', indexes=index,
-                                  columns=rr.Scalars.columns(scalars=speed_rpm))
-            self.rec.send_columns(f'{base}/crack_depth_ratio', indexes=index,
-                                  columns=rr.Scalars.columns(scalars=depth))
+            descriptor = rr.Scalars.descriptor_scalars()
+            self.rec.send_columns(f'{base}/speed_rpm', indexes=index, columns=[
+                _Column(descriptor, _f64_lists(np.ascontiguousarray(speed_rpm[:, None])))])
+            self.rec.send_columns(f'{base}/crack_depth_ratio', indexes=index, columns=[
+                _Column(descriptor, _f64_lists(np.ascontiguousarray(depth[:, None])))])
             for t, rpm, d in zip(times_s, speed_rpm, depth):
                 self._log_state_change(ENTITY_PATHS['truth_crack'],
                                        'crack' if d > 0 else 'no crack', t,
                                        event_path=ENTITY_PATHS['rig_events'],
                                        event_text=f'rig truth: {_crack_state(d, crack_blades)}'
                                        f' at {rpm:.0f} rpm')
+                self._set_crack(t, d, crack_blades)
         self._guard('logging ground truth', go)
+
+    def _set_crack(self, time_s: float, depth: float, blades: Iterable[int]) -> None:
+        """Track the crack for the 3D view; redraw undeflected blades when it changes."""
+        crack = (round(float(depth), 4), tuple(sorted(int(b) for b in blades)) if depth > 0
+                 else ())
+        changed, self._crack = crack != self._crack, crack
+        if (self.rotor_from_samples and not self._snapshot_mode and self._geometry is not None
+                and (changed or self._blades_signature is None)):
+            self._send_blades(np.array([round(float(time_s) * 1e9)], dtype=np.int64),
+                              np.zeros((1, self._geometry.blade_count)), [crack], [None])
 
     def _log_state_change(self, path: str, state: str, time_s: float, *,
                           event_path: str | None = None, event_text: str | None = None,
@@ -806,9 +1024,10 @@ class Recorder:
                              f'{amplitude.shape} must be the same 1-D shape')
         if not self._active:
             return False
-        last = self._last_spectrum_time.get(channel, -math.inf)
-        if not force and time_s - last < self._spectrum_period_s * 0.999:
-            return False
+        since = time_s - self._last_spectrum_time.get(channel, -math.inf)
+        if (not force and 0 <= since + self._spectrum_period_s
+                and since < self._spectrum_period_s * 0.999):
+            return False  # (back in time by more than a period: the rig was reset)
         self._last_spectrum_time[channel] = time_s
         keep = (orders >= _MIN_ORDER) & (orders <= self.max_order)  # no DC bin
         self._guard('logging a spectrum',
@@ -844,8 +1063,8 @@ class Recorder:
             rec.log(f'{base}/amplitude', rr.BarChart(
                 shown.astype(np.float32), abscissa=orders.astype(np.float32), color=_GREY,
                 widths=np.full(len(orders), width, dtype=np.float32)))
-        else:
-            rec.log(f'{base}/amplitude', rr.BarChart.from_fields(values=shown.astype(np.float32)))
+        else:  # values only, as a ready column (rr.BarChart converts at ~0.2 ms a call)
+            self._send_bars(f'{base}/amplitude', time_s, shown)
         for name, marks, color in (('aero_orders', aero, _AERO), ('crack_orders', crack, _CRACK)):
             if not len(marks):
                 continue
@@ -855,13 +1074,18 @@ class Recorder:
                     peaks, abscissa=marks.astype(np.float32), color=color,
                     widths=np.full(len(marks), max(3 * width, 0.2), dtype=np.float32)))
             else:
-                rec.log(f'{base}/{name}', rr.BarChart.from_fields(values=peaks))
+                self._send_bars(f'{base}/{name}', time_s, peaks)
         if first:
             self._log_waterfall_axes(channel, aero, crack)
-        self._log_waterfall(time_s, channel, orders, amplitude)
+        self._log_waterfall(time_s, channel, orders, amplitude, first)
+
+    def _send_bars(self, path: str, time_s: float, values: np.ndarray) -> None:
+        self.rec.send_columns(path, indexes=[_TimeNs(np.array([round(time_s * 1e9)]))],
+                              columns=[_Column(rr.BarChart.descriptor_values(),
+                                               _tensor_f32_lists(values))])
 
     def _log_waterfall(self, time_s: float, channel: str, orders: np.ndarray,
-                       amplitude: np.ndarray) -> None:
+                       amplitude: np.ndarray, first: bool = True) -> None:
         # waterfall: order on x, time on y (0.5 unit a second), level on z (1 unit / 10 dB)
         pool = max(1, int(math.ceil(len(orders) / _WATERFALL_POINTS)))
         m = (len(orders) // pool) * pool
@@ -876,8 +1100,14 @@ class Recorder:
         level_db = 20.0 * np.log10(np.maximum(a, ref * 1e-3) / ref)
         strip = np.column_stack([o, np.full_like(o, 0.5 * time_s),
                                  np.clip(level_db, 0.0, None) / 10.0]).astype(np.float32)
-        self.rec.log(f"{ENTITY_PATHS['waterfall']}/{channel}", rr.LineStrips3D(
-            [strip], colors=[_CHANNEL_COLORS.get(channel, _GREY)], radii=[-1.0]))
+        path = f"{ENTITY_PATHS['waterfall']}/{channel}"
+        if first:  # colour and width with the first line, later lines are points only
+            self.rec.log(path, rr.LineStrips3D(
+                [strip], colors=[_CHANNEL_COLORS.get(channel, _GREY)], radii=[-1.0]))
+        else:
+            self.rec.send_columns(path, indexes=[_TimeNs(np.array([round(time_s * 1e9)]))],
+                                  columns=[_Column(rr.LineStrips3D.descriptor_strips(),
+                                                   _strip_lists(strip, len(strip), 1, rows=1))])
 
     def _log_waterfall_axes(self, channel: str, aero: np.ndarray, crack: np.ndarray) -> None:
         labels, points, colors = [], [], []
@@ -902,15 +1132,26 @@ class Recorder:
             Detector state, e.g. ``learning``, ``healthy``, ``warning``, ``alarm``.
         indicators : mapping of str to float, optional
             Crack indicators (name to value), each a time series under
-            ``monitor/indicators/<name>``.
+            ``monitor/indicators/<name>``; sent with the next batch (see ``batch_s``).
         """
         def go() -> None:
-            self.rec.set_time(TIMELINE, duration=float(time_s))
-            for name, value in (indicators or {}).items():
-                self.rec.log(f"{ENTITY_PATHS['indicators']}/{_path_part(name)}",
-                             rr.Scalars(float(value)))
+            for name, value in (indicators or {}).items():  # sent with the next batch
+                self._indicator_rows.setdefault(name, []).append((float(time_s), float(value)))
+                self._pending_indicators += 1
             self._log_state_change(ENTITY_PATHS['detector_state'], str(state), time_s)
+            if self._pending_indicators >= _MAX_PENDING_ROWS:
+                self._send_indicators()
         self._guard('logging the detector state', go)
+
+    def _send_indicators(self) -> None:
+        rows, self._indicator_rows, self._pending_indicators = self._indicator_rows, {}, 0
+        for name, values in rows.items():
+            table = np.array(values)
+            self.rec.send_columns(
+                f"{ENTITY_PATHS['indicators']}/{_path_part(name)}",
+                indexes=[_TimeNs(np.rint(table[:, 0] * 1e9).astype(np.int64))],
+                columns=[_Column(rr.Scalars.descriptor_scalars(),
+                                 _f64_lists(np.ascontiguousarray(table[:, 1:2])))])
 
     def log_indicator_columns(self, times_s: np.ndarray,
                               indicators: Mapping[str, np.ndarray]) -> None:
@@ -967,9 +1208,14 @@ class Recorder:
     def log_rotor(self, time_s: float, *, shaft_angle: float, torsion_angle: float = 0.0,
                   disk_center: Sequence[float] = (0.0, 0.0),
                   blade_tip_deflection: np.ndarray | None = None,
-                  cracked_blades: Sequence[int] = (), crack_depth_ratio: float = 0.0,
+                  cracked_blades: Sequence[int] | None = None,
+                  crack_depth_ratio: float | None = None,
                   crack_open_fraction: float | None = None, force: bool = False) -> bool:
         """Log one 3D rotor snapshot (at most ``rotor_rate_hz`` per simulated second).
+
+        Snapshots go out with the next batch (see ``batch_s``), as columns: the rotor pose
+        on ``rotor`` and the deflected blades on ``rotor/blades``.  The first snapshot turns
+        ``rotor_from_samples`` off.
 
         Parameters
         ----------
@@ -981,10 +1227,12 @@ class Recorder:
             Disk centre in the fixed frame (m); exaggerated in the view.
         blade_tip_deflection : ndarray (blade_count,) or None
             Blade tip deflections (m); exaggerated in the view, zero when None.
-        cracked_blades : sequence of int
-            Blades drawn red (when ``crack_depth_ratio`` > 0).
-        crack_depth_ratio : float
-            Crack depth a/h; labels the cracked blade.
+        cracked_blades : sequence of int or None
+            Blades drawn red (when the crack depth is > 0); None: those of the last
+            :meth:`log_truth`.
+        crack_depth_ratio : float or None
+            Crack depth a/h, labels the cracked blade; None: that of the last
+            :meth:`log_truth`.
         crack_open_fraction : float or None
             0..1, brightens the cracked blade while its crack is open.
         force : bool
@@ -993,121 +1241,260 @@ class Recorder:
         Returns
         -------
         bool
-            True if the snapshot was logged.
+            True if the snapshot was taken.
         """
         if not self._active or self._geometry is None:
             return False
-        if not force and time_s - self._last_rotor_time < self._rotor_period_s * 0.999:
-            return False
+        since = time_s - self._last_rotor_time
+        if (not force and 0 <= since + self._rotor_period_s
+                and since < self._rotor_period_s * 0.999):
+            return False  # (back in time by more than a period: the rig was reset)
         self._last_rotor_time = time_s
-        self._guard('logging the rotor', lambda: self._log_rotor(
-            time_s, shaft_angle, torsion_angle, disk_center, blade_tip_deflection,
-            cracked_blades, crack_depth_ratio, crack_open_fraction))
+        depth = self._crack[0] if crack_depth_ratio is None else float(crack_depth_ratio)
+        blades = self._crack[1] if cracked_blades is None else cracked_blades
+        crack = (round(depth, 4), tuple(sorted(int(b) for b in blades)) if depth > 0 else ())
+        center = np.zeros(2)
+        given = np.asarray(disk_center, float).reshape(-1)[:2]
+        center[:len(given)] = given
+        deflection = (None if blade_tip_deflection is None
+                      else np.asarray(blade_tip_deflection, float).reshape(-1))
+
+        def go() -> None:
+            self._snapshot_mode = True
+            self._snapshots.append((float(time_s), float(shaft_angle) + float(torsion_angle),
+                                    center, deflection, crack,
+                                    None if crack_open_fraction is None
+                                    else float(crack_open_fraction)))
+            if len(self._snapshots) >= _MAX_PENDING_ROWS:
+                self._send_snapshots()
+        self._guard('logging the rotor', go)
         return True
 
     def log_rotor_snapshot(self, time_s: float, snapshot: Mapping[str, Any],
-                           crack_depth_ratio: float = 0.0,
+                           crack_depth_ratio: float | None = None,
                            crack_open_fraction: float | None = None,
                            force: bool = False) -> bool:
-        """Log ``RigSimulator.snapshot()`` (a dict of plain values and arrays)."""
+        """Log ``RigSimulator.snapshot()`` or ``messages.msg_to_snapshot()`` (a dict).
+
+        ``cracked_blades`` and the crack depth come from the snapshot and the arguments
+        when given, else from the last :meth:`log_truth`.
+        """
         return self.log_rotor(
             time_s, shaft_angle=float(snapshot.get('shaft_angle', 0.0)),
             torsion_angle=float(snapshot.get('torsion_angle', 0.0)),
             disk_center=snapshot.get('disk_center', (0.0, 0.0)),
             blade_tip_deflection=snapshot.get('blade_tip_deflection'),
-            cracked_blades=snapshot.get('cracked_blades', ()),
+            cracked_blades=snapshot.get('cracked_blades'),
             crack_depth_ratio=crack_depth_ratio, crack_open_fraction=crack_open_fraction,
             force=force)
 
-    def _log_rotor(self, time_s: float, shaft_angle: float, torsion_angle: float,
-                   disk_center: Sequence[float], deflection: np.ndarray | None,
-                   cracked: Sequence[int], depth: float, open_fraction: float | None) -> None:
+    def _send_snapshots(self) -> None:
+        rows, self._snapshots = self._snapshots, []
+        if not rows or self._geometry is None:
+            return
+        blade_count = self._geometry.blade_count
+        ns = np.rint(np.array([r[0] for r in rows]) * 1e9).astype(np.int64)
+        deflection = np.zeros((len(rows), blade_count))
+        for i, row in enumerate(rows):
+            if row[3] is not None:
+                part = row[3][:blade_count]
+                deflection[i, :len(part)] = part
+        self._send_poses(ns, np.array([r[1] for r in rows]), np.array([r[2] for r in rows]))
+        self._send_blades(ns, deflection, [r[4] for r in rows], [r[5] for r in rows])
+
+    def _send_poses(self, ns: np.ndarray, angle_rad: np.ndarray, center_m: np.ndarray) -> None:
+        """Send rotor poses: rotation ``angle_rad`` about z, disk centre (exaggerated)."""
         g = self._geometry
-        rec = self.rec
-        center = np.asarray(disk_center, float)[:2]
-        if self._orbit_gain is None and np.any(center):
+        if self._orbit_gain is None and np.any(center_m):
             # the orbit is a few um: show it as ~4 % of the disk radius
-            self._orbit_gain = min(1e4, 0.04 * g.disk_outer_radius / float(np.max(np.abs(center))))
-        gain_c = self._orbit_gain or 0.0
-        defl = (np.zeros(g.blade_count) if deflection is None
-                else np.asarray(deflection, float).reshape(-1)[:g.blade_count])
-        if self._deflection_gain is None and np.any(defl):
+            self._orbit_gain = min(1e4, 0.04 * g.disk_outer_radius
+                                   / float(np.max(np.abs(center_m))))
+        gain = self._orbit_gain or 0.0
+        n = len(ns)
+        translation = np.zeros((n, 3), dtype=np.float32)
+        translation[:, :2] = center_m * gain
+        quaternion = np.zeros((n, 4), dtype=np.float32)  # x, y, z, w: about z
+        quaternion[:, 2] = np.sin(0.5 * angle_rad)
+        quaternion[:, 3] = np.cos(0.5 * angle_rad)
+        self.rec.send_columns(ENTITY_PATHS['rotor'], indexes=[_TimeNs(ns)], columns=[
+            _Column(rr.Transform3D.descriptor_translation(), _vector_lists(translation)),
+            _Column(rr.Transform3D.descriptor_quaternion(), _vector_lists(quaternion))])
+
+    def _send_blades(self, ns: np.ndarray, deflection: np.ndarray,
+                     cracks: Sequence[tuple[float, tuple[int, ...]]],
+                     open_fractions: Sequence[float | None]) -> None:
+        """Send the blades (rotor frame) for each row: cantilever shape, crack colours."""
+        g = self._geometry
+        n, blade_count = deflection.shape
+        if self._deflection_gain is None and np.any(deflection):
             # show the first nonzero deflection as ~8 % of the blade length, then keep the gain
-            self._deflection_gain = min(1e5, 0.08 * g.blade_length / float(np.max(np.abs(defl))))
-        gain_d = self._deflection_gain or 0.0
-        angle = float(shaft_angle) + float(torsion_angle)
-        rec.set_time(TIMELINE, duration=float(time_s))
-        rec.log(ENTITY_PATHS['rotor'], rr.Transform3D(
-            translation=[center[0] * gain_c, center[1] * gain_c, 0.0],
-            rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=angle)))
-        cracked_set = {int(b) for b in cracked} if depth > 0 else set()
-        signature = (tuple(sorted(cracked_set)), round(float(depth), 4),
-                     None if open_fraction is None else round(float(open_fraction), 2))
-        if not np.any(defl) and signature == self._blades_signature:
-            return  # undeflected blades in the rotor frame: the last strips still hold
-        self._blades_signature = signature if not np.any(defl) else None
-        xi = np.linspace(0.0, 1.0, 7)
+            self._deflection_gain = min(1e5, 0.08 * g.blade_length
+                                        / float(np.max(np.abs(deflection))))
+        gain = self._deflection_gain or 0.0
+        xi = np.linspace(0.0, 1.0, _BLADE_POINTS)
         shape = 0.5 * xi ** 2 * (3.0 - xi)  # static cantilever deflection shape, tip = 1
-        cos_b, sin_b = math.cos(g.blade_setting_angle), math.sin(g.blade_setting_angle)
-        strips, colors, radii, labels = [], [], [], []
-        for i in range(g.blade_count):
-            phi = 2 * math.pi * i / g.blade_count
-            r = g.disk_outer_radius + g.blade_length * xi
-            w = gain_d * defl[i] * shape
-            radial = np.array([math.cos(phi), math.sin(phi)])
-            tangential = np.array([-math.sin(phi), math.cos(phi)])
-            xy = np.outer(r, radial) + np.outer(w * cos_b, tangential)
-            strips.append(np.column_stack([xy, w * sin_b]))
-            if i in cracked_set:
-                shade = 0.55 + 0.45 * (1.0 if open_fraction is None else float(open_fraction))
-                colors.append((int(235 * shade), int(60 * shade), int(50 * shade), 255))
-                radii.append(0.006)
-                labels.append(f'blade {i}: crack a/h={depth:.2f}')
-            else:
-                colors.append(_BLADE)
-                radii.append(0.004)
-                labels.append(f'blade {i}')
-        rec.log(ENTITY_PATHS['blades'], rr.LineStrips3D(
-            strips, colors=colors, radii=radii, labels=labels,
-            show_labels=bool(cracked_set)))
-
-    def log_rotor_from_samples(self, t0_s: float, sample_rate_hz: float,
-                               channels: Mapping[str, np.ndarray],
-                               cracked_blades: Sequence[int] = (),
-                               crack_depth_ratio: float = 0.0) -> int:
-        """Log rotor poses from a sensor block (rotation and orbit; no blade deflection).
-
-        For sessions that do not publish ``RigSimulator.snapshot()``: the pose comes from
-        ``shaft_angle`` + ``torsion_angle`` and the disk centre from the probe's ``x``, ``y``.
-        Returns the number of snapshots logged.
-        """
-        if 'shaft_angle' not in channels or not self._active or self._geometry is None:
-            return 0
-        n = len(channels['shaft_angle'])
-        logged = 0
-        next_t = self._last_rotor_time + self._rotor_period_s
-        k0 = 0 if not math.isfinite(next_t) else max(
-            0, int(math.ceil((next_t - t0_s) * sample_rate_hz - 1e-9)))
-        step = max(1, int(round(self._rotor_period_s * sample_rate_hz)))
-        zero = np.zeros(n)
-        for k in range(k0, n, step):
-            logged += self.log_rotor(
-                t0_s + k / sample_rate_hz,
-                shaft_angle=float(channels['shaft_angle'][k]),
-                torsion_angle=float(channels.get('torsion_angle', zero)[k]),
-                disk_center=(float(channels.get('x', zero)[k]), float(channels.get('y', zero)[k])),
-                cracked_blades=cracked_blades, crack_depth_ratio=crack_depth_ratio)
-        return logged
+        phi = 2 * math.pi * np.arange(blade_count) / blade_count
+        radial = np.column_stack([np.cos(phi), np.sin(phi)])
+        tangential = np.column_stack([-np.sin(phi), np.cos(phi)])
+        radius = g.disk_outer_radius + g.blade_length * xi
+        w = gain * deflection[:, :, None] * shape  # (n, blades, points) m
+        points = np.empty((n, blade_count, _BLADE_POINTS, 3), dtype=np.float32)
+        points[..., :2] = (radius[None, None, :, None] * radial[None, :, None, :]
+                           + (w * math.cos(g.blade_setting_angle))[..., None]
+                           * tangential[None, :, None, :])
+        points[..., 2] = w * math.sin(g.blade_setting_angle)
+        colors = np.full((n, blade_count), _rgba_u32(_BLADE), dtype=np.uint32)
+        radii = np.full((n, blade_count), 0.004, dtype=np.float32)
+        labels = [f'blade {i}' for i in range(blade_count)] * n
+        show = np.zeros(n, dtype=bool)
+        for row, ((depth, cracked), open_fraction) in enumerate(zip(cracks, open_fractions)):
+            shade = 0.55 + 0.45 * (1.0 if open_fraction is None else float(open_fraction))
+            for i in cracked:
+                if 0 <= i < blade_count:
+                    colors[row, i] = _rgba_u32((int(235 * shade), int(60 * shade),
+                                                int(50 * shade), 255))
+                    radii[row, i] = 0.006
+                    labels[row * blade_count + i] = f'blade {i}: crack a/h={depth:.2f}'
+                    show[row] = True
+        self._blades_signature = cracks[-1]
+        strips = _strip_lists(points.reshape(-1, 3), _BLADE_POINTS, blade_count, rows=n)
+        self.rec.send_columns(ENTITY_PATHS['blades'], indexes=[_TimeNs(ns)], columns=[
+            _Column(rr.LineStrips3D.descriptor_strips(), strips),
+            _Column(rr.LineStrips3D.descriptor_colors(),
+                    _lists(pa.array(colors.reshape(-1), pa.uint32()), n, blade_count)),
+            _Column(rr.LineStrips3D.descriptor_radii(),
+                    _lists(pa.array(radii.reshape(-1), pa.float32()), n, blade_count)),
+            _Column(rr.LineStrips3D.descriptor_labels(),
+                    _lists(pa.array(labels, pa.string()), n, blade_count)),
+            _Column(rr.LineStrips3D.descriptor_show_labels(),
+                    _lists(pa.array(show, pa.bool_()), n, 1))])
 
 
 # ---------------------------------------------------------------------- helpers
+#: Largest number of buffered truth rows or rotor snapshots before they go out by themselves.
+_MAX_PENDING_ROWS = 64
+#: Points along a blade of the 3D view.
+_BLADE_POINTS = 7
+
+
+def _check_rate(sample_rate_hz: float) -> None:
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ValueError(f'sample_rate_hz={sample_rate_hz!r} must be > 0 (Hz)')
+
+
+def _first_index(t0_s: float, sample_rate_hz: float, start_index: int | None) -> int:
+    if start_index is not None:
+        return int(start_index)
+    return int(round(float(t0_s) * float(sample_rate_hz)))
+
+
+def _column_runs(names: tuple[str, ...]) -> list[tuple[int, int, int]]:
+    """Return (first source column, width, first buffer column) of neighbouring channels."""
+    cached = _RUNS_CACHE.get(names)
+    if cached is None:
+        cached = []
+        for position, name in enumerate(names):
+            column = _BUFFER_COLUMNS.get(name)
+            if column is None:
+                continue
+            if cached:
+                a, width, first = cached[-1]
+                if (a + width == position and first + width == column
+                        and column != _SHAFT_COLUMN and first != _SHAFT_COLUMN):
+                    cached[-1] = (a, width + 1, first)
+                    continue
+            cached.append((position, 1, column))
+        _RUNS_CACHE[names] = cached
+    return cached
+
+
+_RUNS_CACHE: dict[tuple[str, ...], list[tuple[int, int, int]]] = {}
+
+
+class _SampleWindow:
+    """One batch of samples: rows ``index * length`` to ``(index + 1) * length - 1``.
+
+    Arrays are new for every batch: rerun keeps a reference to the memory it was given
+    (no copy) until it has written it out.  What was written is kept as row intervals per
+    buffer column (cheaper than a mask per block); :meth:`mask` builds the mask when a
+    batch is not full.
+    """
+
+    __slots__ = ('index', 'length', 'values', 'shaft', 'cover', 'counts')
+
+    def __init__(self, index: int, length: int) -> None:
+        self.index = index
+        self.length = length
+        self.values = np.empty((length, len(RAW_CHANNELS)))
+        self.shaft = np.empty(length)
+        self.cover: list[list[tuple[int, int]]] = [[] for _ in _BUFFER_COLUMNS]
+        self.counts = [0] * len(_BUFFER_COLUMNS)
+
+    def full(self, column: int) -> bool:
+        """True when every row of ``column`` was written."""
+        if self.counts[column] < self.length:
+            return False
+        end = 0
+        for a, b in sorted(self.cover[column]):
+            if a > end:
+                return False
+            end = max(end, b)
+        return end >= self.length
+
+    def mask(self, column: int) -> np.ndarray:
+        """Return the rows of ``column`` that were written (bool, (length,))."""
+        written = np.zeros(self.length, dtype=bool)
+        for a, b in self.cover[column]:
+            written[a:b] = True
+        return written
+
+
+class _SampleBuffer:
+    """Open batches of the sample grid of one sample rate (see ``Recorder(batch_s=...)``)."""
+
+    def __init__(self) -> None:
+        self.fs_hz: float | None = None
+        self.length = 0    # samples per batch
+        self.segment = 0   # samples per orbit strip
+        self.origin = 0    # first sample index since the grid started
+        self.newest: int | None = None
+        self.windows: dict[int, _SampleWindow] = {}
+        self.seen: set[int] = set()  # buffer columns written since the start
+
+    def restart(self, fs_hz: float, batch_s: float, orbit_period_s: float, first: int) -> None:
+        self.fs_hz = fs_hz
+        self.segment = max(1, int(round(orbit_period_s * fs_hz)))
+        self.length = self.segment * max(1, int(round(batch_s / orbit_period_s)))
+        self.origin = first
+        self.newest = None
+        self.windows = {}
+        self._period_ns = 1e9 / fs_hz
+        self._fs_int = int(fs_hz) if float(fs_hz).is_integer() else 0
+        # an integer period in ns (10 kHz: 100000): times are exact products
+        self._period_int = (1_000_000_000 // self._fs_int
+                            if self._fs_int and 1_000_000_000 % self._fs_int == 0 else 0)
+
+    def complete(self, window: _SampleWindow) -> bool:
+        """True when every channel seen so far has filled the batch (from the origin on)."""
+        needed = self.length - max(0, self.origin - window.index * self.length)
+        counts = window.counts
+        return all(counts[column] >= needed for column in self.seen)
+
+    def ns(self, index: np.ndarray) -> np.ndarray:
+        """Return the time of sample ``index`` in integer ns, ``index / f_s`` rounded."""
+        if self._period_int:
+            return index * self._period_int
+        if self._fs_int:
+            return (index * 1_000_000_000 + self._fs_int // 2) // self._fs_int
+        return np.rint(index * self._period_ns).astype(np.int64)
+
+
 class _TimeNs:
     """``sim_time`` index column from integer nanoseconds (the ``TimeColumnLike`` protocol)."""
 
     __slots__ = ('_array',)
 
     def __init__(self, ns: np.ndarray) -> None:
-        import pyarrow as pa
         ns = np.ascontiguousarray(ns, dtype=np.int64)
         self._array = pa.Array.from_buffers(pa.duration('ns'), len(ns), [None, pa.py_buffer(ns)])
 
@@ -1118,39 +1505,146 @@ class _TimeNs:
         return self._array
 
 
-class _ScalarColumn:
-    """One ``Scalars:scalars`` value per row, built without copies (``ComponentColumn`` protocol).
+class _Column:
+    """A ready Arrow component column (the ``ComponentColumn`` protocol of ``send_columns``).
 
-    ``rr.Scalars.columns(scalars=v)`` gives the same column; this form skips its per-call
-    conversions (about half of the caller-side cost at 10 kHz, benchmarks/bench_recording.py).
+    ``rr.Scalars.columns(scalars=v)`` and the like give the same columns; building them
+    here from the numpy buffers skips rerun's per-call conversions, which cost more than
+    the rest of the caller's side at 10 kHz (benchmarks/bench_recording.py).  The types
+    are those of rerun-sdk 0.41; test_recording.py checks them against rerun's builders.
     """
 
-    __slots__ = ('_array',)
+    __slots__ = ('_descriptor', '_array')
 
-    def __init__(self, values: np.ndarray, offsets: Any) -> None:
-        import pyarrow as pa
-        flat = pa.Array.from_buffers(pa.float64(), len(values), [None, pa.py_buffer(values)])
-        self._array = pa.ListArray.from_arrays(offsets, flat)
+    def __init__(self, descriptor: Any, array: Any) -> None:
+        self._descriptor = descriptor
+        self._array = array
 
     def component_descriptor(self) -> Any:
-        return rr.Scalars.descriptor_scalars()
+        return self._descriptor
 
     def as_arrow_array(self) -> Any:
         return self._array
 
 
+_OFFSETS_CACHE: dict[tuple[int, int], Any] = {}
+
+
+def _offsets(rows: int, width: int) -> Any:
+    """Return list offsets 0, width, 2 * width, ... (int32, ``rows + 1`` of them)."""
+    key = (rows, width)
+    cached = _OFFSETS_CACHE.get(key)
+    if cached is None:
+        if len(_OFFSETS_CACHE) > 64:
+            _OFFSETS_CACHE.clear()
+        cached = _OFFSETS_CACHE[key] = pa.array(
+            np.arange(0, rows * width + 1, width, dtype=np.int32))
+    return cached
+
+
+def _lists(flat: Any, rows: int, width: int, item_nullable: bool = True) -> Any:
+    """Return a list array of ``rows`` lists of ``width`` items of ``flat``."""
+    return pa.ListArray.from_arrays(_offsets(rows, width), flat, type=pa.list_(
+        pa.field('item', flat.type, nullable=item_nullable)))
+
+
+def _f64_lists(values: np.ndarray) -> Any:
+    """``list<double>``, one list per row of a C-contiguous float64 (n, k) array, no copy."""
+    rows, width = values.shape
+    flat = pa.Array.from_buffers(pa.float64(), rows * width, [None, pa.py_buffer(values)])
+    return _lists(flat, rows, width)
+
+
+def _fixed_f32(points: np.ndarray) -> Any:
+    """``fixed_size_list<float not null>[k]`` of a float32 (m, k) array."""
+    points = np.ascontiguousarray(points, dtype=np.float32)
+    m, k = points.shape
+    flat = pa.Array.from_buffers(pa.float32(), m * k, [None, pa.py_buffer(points)])
+    return pa.FixedSizeListArray.from_arrays(
+        flat, type=pa.list_(pa.field('item', pa.float32(), nullable=False), k))
+
+
+def _vector_lists(vectors: np.ndarray) -> Any:
+    """One vector per row (Transform3D translation, quaternion)."""
+    return _lists(_fixed_f32(vectors), len(vectors), 1)
+
+
+def _strip_lists(points: np.ndarray, strip_length: int | np.ndarray,
+                 strips_per_row: int | np.ndarray, rows: int | None = None) -> Any:
+    """LineStrips ``strips``: per row a list of strips, a strip a list of points.
+
+    ``strip_length`` and ``strips_per_row`` are ints (all alike, ``rows`` rows) or arrays.
+    """
+    vectors = _fixed_f32(points)
+    if isinstance(strip_length, (int, np.integer)):
+        count = len(vectors) // int(strip_length)
+        inner = _offsets(count, int(strip_length))
+    else:
+        count = len(strip_length)
+        inner = np.zeros(count + 1, dtype=np.int32)
+        np.cumsum(strip_length, out=inner[1:])
+        inner = pa.array(inner)
+    if isinstance(strips_per_row, (int, np.integer)):
+        outer = _offsets(int(rows), int(strips_per_row))
+    else:
+        outer = np.zeros(len(strips_per_row) + 1, dtype=np.int32)
+        np.cumsum(strips_per_row, out=outer[1:])
+        outer = pa.array(outer)
+    strips = pa.ListArray.from_arrays(inner, vectors, type=pa.list_(
+        pa.field('item', vectors.type, nullable=False)))
+    return pa.ListArray.from_arrays(outer, strips, type=pa.list_(
+        pa.field('item', strips.type)))
+
+
+_TENSOR_TYPE: list[Any] = []
+
+
+def _tensor_f32_lists(values: np.ndarray) -> Any:
+    """``BarChart:values`` of one row: a 1-D float32 TensorData, built without rerun's
+    conversions (its type is taken from rerun's own builder once)."""
+    if not _TENSOR_TYPE:
+        batch = next(b for b in rr.BarChart.from_fields(values=np.zeros(1, np.float32))
+                     .as_component_batches()
+                     if str(b.component_descriptor()) == 'BarChart:values')
+        tensor = batch.as_arrow_array().type
+        union = tensor.field('buffer').type
+        slot = [f.name for f in union].index('F32')
+        empty = [pa.array([], type=f.type) for f in union]  # immutable: shared by all rows
+        _TENSOR_TYPE.extend([tensor, union, slot, empty, pa.nulls(1, tensor.field('names').type),
+                             pa.py_buffer(np.array([union.type_codes[slot]], np.int8)),
+                             pa.py_buffer(np.zeros(1, np.int32))])
+    tensor, union, slot, empty, names, type_id, offset = _TENSOR_TYPE
+    values = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
+    n = len(values)
+    flat = pa.Array.from_buffers(pa.float32(), n, [None, pa.py_buffer(values)])
+    children = list(empty)
+    children[slot] = pa.ListArray.from_arrays(_offsets(1, n), flat, type=union[slot].type)
+    buffer = pa.Array.from_buffers(union, 1, [None, type_id, offset], children=children)
+    shape = pa.ListArray.from_arrays(_offsets(1, 1), pa.array([n], pa.uint64()),
+                                     type=tensor.field('shape').type)
+    return _lists(pa.StructArray.from_arrays([shape, names, buffer], fields=list(tensor)), 1, 1)
+
+
+def _rgba_u32(color: Sequence[int]) -> int:
+    r, g, b, a = (int(c) & 0xFF for c in color)
+    return (r << 24) | (g << 16) | (b << 8) | a
+
+
 def _peak_near(orders: np.ndarray, values: np.ndarray, marks: np.ndarray,
                width: float) -> np.ndarray:
     """Return, for each marked order, the largest value within half a bin of it."""
+    if not len(marks):
+        return np.zeros(0)
     half = max(0.5 * width, 0.05)
-    out = np.zeros(len(marks))
-    for j, m in enumerate(marks):
-        lo, hi = np.searchsorted(orders, [m - half, m + half + 1e-12])
-        if hi > lo:
-            out[j] = float(np.max(values[lo:hi]))
-        else:
-            out[j] = float(values[int(np.argmin(np.abs(orders - m)))])
-    return out
+    lo = np.searchsorted(orders, marks - half)
+    hi = np.searchsorted(orders, marks + half + 1e-12)
+    # no bin within half a bin: the nearest one
+    nearest = np.abs(orders[None, :] - marks[:, None]).argmin(axis=1)
+    lo = np.where(hi > lo, lo, nearest)
+    hi = np.where(hi > lo, hi, nearest + 1)
+    edges = np.column_stack([lo, hi]).reshape(-1)
+    padded = np.append(values, 0.0)  # reduceat needs the end index inside the array
+    return np.maximum.reduceat(padded, edges)[::2].astype(float)
 
 
 def _crack_state(depth: float, blades: Iterable[int]) -> str:

@@ -25,6 +25,7 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import rclpy  # noqa: F401 - ROS tests must run where ROS is installed (CI): never skip
 from rclpy.executors import SingleThreadedExecutor
@@ -33,7 +34,8 @@ from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ros_helpers import NodeProcess, REPO_ROOT, ros_context, ros_env, running, spin_until  # noqa
-from test_recording import blueprint_views, column_values, temporal_rows  # noqa: E402
+from test_recording import (blade_tip_heights, blueprint_views, column_values,  # noqa: E402
+                            sensor_table, SENSORS, temporal_rows)
 
 from bladerotor_ros.messages import LATERAL, sensor_qos  # noqa: E402
 
@@ -60,8 +62,7 @@ def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     # every block the recorder received is in the file; it receives from the moment DDS
     # matched it with the rig (1-2 s of wall time after the rig starts)
     received = int(out.split('wrote ')[1].split('(')[1].split()[2])
-    for ch in ('x', 'y'):
-        assert rows[f'/rig/sensors/{ch}'] == received, (ch, rows[f'/rig/sensors/{ch}'])
+    assert rows[SENSORS] == received
     assert received >= 0.3 * 14 * 10000
     alarms = [t for t in _texts(rrd, '/monitor/events') if '[ALARM]' in t]
     assert len(alarms) == 1 and 'crack suspected' in alarms[0]
@@ -70,6 +71,8 @@ def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     truth = [s[0] for s in column_values(rrd, '/rig/truth/crack', 'StateChange:state')]
     assert truth[-1] == 'crack'
     assert len(blueprint_views(rrd)) >= 12
+    # the 3D view is driven by the rig's rotor snapshots: deflected blades
+    assert rows['/rotor/blades'] > 0 and np.any(np.abs(blade_tip_heights(rrd)) > 0)
 
 
 def test_offline_demo_cli(tmp_path):
@@ -81,7 +84,7 @@ def test_offline_demo_cli(tmp_path):
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stdout + done.stderr
     assert 'ALARM at t=' in done.stdout and 'detection latency:' in done.stdout
-    assert temporal_rows(rrd)['/rig/sensors/x'] == 80000
+    assert temporal_rows(rrd)[SENSORS] == 80000
 
 
 @pytest.mark.parametrize('argv, match', [
@@ -128,9 +131,15 @@ def test_recorder_closes_a_readable_recording_on_signal(tmp_path, sig, domain_id
     assert 'Traceback' not in log and 'recording closed:' in log, log
     recorded = int(log.split('recording closed:')[1].split()[0])
     rows = temporal_rows(rrd)  # store() needs the footer: the file was closed properly
-    assert rows['/rig/sensors/x'] == recorded > 0
-    assert rows['/rig/sensors/torsion_angle'] > 0 and rows['/rig/sensors/speed'] > 0
+    assert rows[SENSORS] == recorded > 0
+    ns, values = sensor_table(rrd)
+    assert len(np.unique(ns)) == len(ns) == recorded  # one row per sample received
+    # every channel (lateral, torsion, keyphasor topics) arrived for most samples
+    assert np.all(np.isfinite(values).mean(axis=0) > 0.9), np.isfinite(values).mean(axis=0)
     assert rows['/rig/truth/speed_rpm'] > 0 and rows['/rotor'] > 0
+    # blade deflection from the rig's ground_truth/rotor snapshots (25 Hz by default)
+    assert 'rotor snapshot' in log and rows['/rotor/blades'] > 0
+    assert np.any(np.abs(blade_tip_heights(rrd)) > 0)
 
 
 def test_unwritable_recording_path_keeps_the_recorder_running(tmp_path):

@@ -24,8 +24,9 @@ from std_msgs.msg import Float64MultiArray
 
 from bladerotor_ros import messages
 from bladerotor_ros.messages import (block_to_msg, channel_label, KEYPHASOR, LATERAL,
-                                     msg_to_block, msg_to_truth, parse_channel_label,
-                                     SENSOR_STREAMS, TORSION, truth_to_msg)
+                                     msg_to_block, msg_to_snapshot, msg_to_truth,
+                                     parse_channel_label, SENSOR_STREAMS, snapshot_label,
+                                     snapshot_to_msg, TORSION, truth_to_msg)
 
 
 def example_samples(n: int = 100, c: int = 2) -> np.ndarray:
@@ -144,3 +145,67 @@ def test_truth_round_trip():
                                       'crack_blades': [0, 3], 'seed': 7, 'scenario': ''}
     with pytest.raises(ValueError, match='ground truth'):
         msg_to_truth(DiagnosticArray())
+
+
+def example_snapshot(blade_count: int = 5) -> dict:
+    rng = np.random.default_rng(11)
+    return {'shaft_angle': 1.25, 'torsion_angle': -3e-5,
+            'disk_center': rng.standard_normal(2) * 1e-5,
+            'blade_tip_deflection': rng.standard_normal(blade_count) * 1e-4,
+            'cracked_blades': [2], 'blade_angles': np.linspace(0, 6, blade_count)}
+
+
+def test_snapshot_round_trip_and_layout():
+    snapshot = example_snapshot(5)
+    msg = snapshot_to_msg(snapshot, sample_index=20_000, sample_period_s=1e-4)
+    assert msg.layout.dim[0].size == 1
+    assert msg.layout.dim[1].label == ('shaft_angle[rad],torsion_angle[rad],disk_x[m],'
+                                       'disk_y[m],tip_0[m],tip_1[m],tip_2[m],tip_3[m],tip_4[m]')
+    assert msg.layout.dim[1].size == 9 and msg.layout.data_offset == 3
+    assert list(msg.data[:3]) == [20_000.0, 2.0, 1e-4]
+    received = deserialize_message(serialize_message(msg), Float64MultiArray)
+    # it is a valid sensor block too
+    assert msg_to_block(received).start_index == 20_000
+    decoded = msg_to_snapshot(received)
+    assert set(decoded) == {'time', 'sample_index', 'shaft_angle', 'torsion_angle',
+                            'disk_center', 'blade_tip_deflection'}
+    assert decoded['time'] == 2.0 and decoded['sample_index'] == 20_000
+    assert decoded['shaft_angle'] == 1.25 and decoded['torsion_angle'] == -3e-5
+    npt.assert_array_equal(decoded['disk_center'], snapshot['disk_center'])
+    npt.assert_array_equal(decoded['blade_tip_deflection'], snapshot['blade_tip_deflection'])
+    assert decoded['blade_tip_deflection'].shape == (5,)
+    assert snapshot_label(2) == ('shaft_angle[rad],torsion_angle[rad],disk_x[m],disk_y[m],'
+                                 'tip_0[m],tip_1[m]')
+
+
+def test_snapshot_of_the_simulator():
+    from bladerotor_ros.config import RigConfig
+    from bladerotor_ros.simulation import RigSimulator
+
+    sim = RigSimulator(RigConfig().replace(blade_count=7, crack_depth_ratio=0.3))
+    sim.step(123)
+    snapshot = sim.snapshot()
+    decoded = msg_to_snapshot(snapshot_to_msg(snapshot, sim.sample_index,
+                                              1.0 / sim.config.sample_rate))
+    assert decoded['sample_index'] == 123
+    assert decoded['time'] == pytest.approx(sim.time)
+    npt.assert_array_equal(decoded['blade_tip_deflection'], snapshot['blade_tip_deflection'])
+    assert decoded['blade_tip_deflection'].shape == (7,)
+
+
+@pytest.mark.parametrize('change, match', [
+    ({'disk_center': np.zeros(3)}, 'disk_center'),
+    ({'blade_tip_deflection': np.zeros(0)}, 'blade_tip_deflection'),
+    ({'blade_tip_deflection': np.zeros((2, 2))}, 'blade_tip_deflection'),
+])
+def test_snapshot_to_msg_refuses(change, match):
+    snapshot = {**example_snapshot(), **change}
+    with pytest.raises(ValueError, match=match):
+        snapshot_to_msg(snapshot, 0, 1e-4)
+
+
+def test_msg_to_snapshot_refuses_other_blocks():
+    with pytest.raises(ValueError, match='snapshot label'):
+        msg_to_snapshot(block_to_msg(example_samples(1, 2), 0, 1e-4, LATERAL.label))
+    with pytest.raises(ValueError, match='exactly 1 row'):
+        msg_to_snapshot(block_to_msg(example_samples(2, 6), 0, 1e-4, snapshot_label(2)))

@@ -20,6 +20,7 @@ with ``rerun.chunk.RrdReader(path).store()``, which needs the footer written on 
 from __future__ import annotations
 
 import collections
+import math
 import os
 from pathlib import Path
 import subprocess
@@ -27,18 +28,21 @@ import sys
 
 import numpy as np
 import pytest
+# rerun-sdk is in setup.py's `record` extra, which CI installs: a missing rerun must fail here,
+# not turn these tests into silent skips
+import rerun
+from rerun.chunk import RrdReader
 
 from bladerotor_ros import demo, recording
 from bladerotor_ros.config import RigConfig
 from bladerotor_ros.recording import ENTITY_PATHS, Recorder, RecordingError
 from bladerotor_ros.simulation import CHANNELS, RigSimulator, simulate
 
-rerun = pytest.importorskip('rerun')  # rerun-sdk is in setup.py's `record` extra
-from rerun.chunk import RrdReader  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SENSORS = [f"/{ENTITY_PATHS['sensors']}/{c}" for c in
-           ('x', 'y', 'torsion_angle', 'torsion_rate', 'speed')]
+SENSORS = f"/{ENTITY_PATHS['sensors']}"  # one row per sample, the raw channels as series
+#: Columns of SensorBlock.data (simulation.CHANNELS) in the order of a rig/sensors row.
+RAW = [CHANNELS.index(name) for name, _unit in recording.RAW_CHANNELS]
 
 
 def temporal_rows(path: str | os.PathLike) -> collections.Counter:
@@ -77,6 +81,41 @@ def times_ns(path: str | os.PathLike, entity: str) -> np.ndarray:
     return np.sort(np.concatenate(out))
 
 
+def timed_values(path: str | os.PathLike, entity: str, column: str) -> list:
+    """Return every non-static row of ``column`` of ``entity``, sorted by sim_time."""
+    import pyarrow as pa
+    rows = []
+    for chunk in RrdReader(path).store().stream():
+        if chunk.entity_path == entity and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            if column in batch.schema.names:
+                rows += zip(batch.column('sim_time').cast(pa.int64()).to_pylist(),
+                            batch.column(column).to_pylist())
+    return [value for _t, value in sorted(rows, key=lambda r: r[0])]
+
+
+def sensor_table(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """Return (sim_time ns, values (rows, 5)) of rig/sensors, sorted by time."""
+    import pyarrow as pa
+    times, values = [], []
+    for chunk in RrdReader(path).store().stream():
+        if chunk.entity_path == SENSORS and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            times.append(batch.column('sim_time').cast(pa.int64()).to_numpy())
+            values.append(np.array(batch.column('Scalars:scalars').to_pylist(), dtype=float))
+    times, values = np.concatenate(times), np.concatenate(values)
+    order = np.argsort(times, kind='stable')
+    return times[order], values[order]
+
+
+def blade_tip_heights(path: str | os.PathLike) -> np.ndarray:
+    """Return the out-of-plane coordinate (z) of every blade tip of rotor/blades."""
+    tips = []
+    for row in column_values(path, '/rotor/blades', 'LineStrips3D:strips'):
+        tips.extend(strip[-1][2] for strip in row or [])
+    return np.asarray(tips, dtype=float)
+
+
 def blueprint_views(path: str | os.PathLike) -> list[tuple[str, str, str]]:
     """Return (class, display name, origin) of every view in the recording's blueprint."""
     reader = RrdReader(path)
@@ -111,27 +150,145 @@ def test_sensor_rows_match_the_samples_simulated(tmp_path):
     sim = RigSimulator(cfg)
     path = tmp_path / 'blocks.rrd'
     n_blocks, block = 23, 437  # an odd block length: times must stay sample-exact
+    data = []
     with Recorder(rrd_path=path) as rec:
         rec.log_setup(cfg)
-        for _ in range(n_blocks):
+        for k in range(n_blocks):
             b = sim.step(block)
-            channels = {name: b.data[:, j] for j, name in enumerate(CHANNELS)}
-            rec.log_sensor_block(b.t0, b.sample_rate, channels, start_index=b.start_index)
+            data.append(b.data)
+            if k % 2:  # both entry points: a mapping of channels and a (n, c) array
+                channels = {name: b.data[:, j] for j, name in enumerate(CHANNELS)}
+                rec.log_sensor_block(b.t0, b.sample_rate, channels, start_index=b.start_index)
+            else:
+                rec.log_sensor_array(b.t0, b.sample_rate, b.data, CHANNELS,
+                                     start_index=b.start_index)
             rec.log_rotor_snapshot(b.t0, sim.snapshot(), crack_depth_ratio=0.3)
             rec.log_truth(b.t0, **{k: sim.truth()[k] for k in ('speed_rpm', 'crack_depth_ratio',
                                                               'crack_blades')})
+        assert rec.samples_logged < n_blocks * block  # the last batch is still buffered
+    assert rec.samples_logged == n_blocks * block  # close() sent it
     rows = temporal_rows(path)
-    for entity in SENSORS:
-        assert rows[entity] == n_blocks * block, entity
-    assert rows['/rig/orbit'] == n_blocks
-    assert rows['/rotor/blades'] > 0 and rows['/rotor'] == rows['/rotor/blades']
+    assert rows[SENSORS] == n_blocks * block
+    assert not any(p.startswith(SENSORS + '/') for p in rows)  # one entity, not one per channel
+    # one orbit strip per 50 ms (500 samples at 10 kHz), the last one partial
+    assert rows['/rig/orbit'] == math.ceil(n_blocks * block / 500)
+    assert rows['/rotor/blades'] == rows['/rotor'] == n_blocks  # one snapshot per block
+    assert np.any(np.abs(blade_tip_heights(path)) > 0)  # the blades are deflected
+    assert rows['/rig/truth/speed_rpm'] == rows['/rig/truth/crack_depth_ratio'] == n_blocks
     assert rows['/rig/truth/crack'] == 1  # one state change: crack from the start
-    assert {'/rotor/disk', '/stator/vanes', '/session/config'} <= static_paths(path)
-    # sample k is at exactly k / fs (integer nanoseconds, 10 kHz -> 100 us)
-    ns = times_ns(path, SENSORS[0])
+    assert {'/rotor/disk', '/stator/vanes', '/session/config', SENSORS,
+            '/rig/orbit'} <= static_paths(path)
+    # sample k is at exactly k / fs (integer nanoseconds, 10 kHz -> 100 us), and a row holds
+    # x, y, torsion_angle, torsion_rate, speed of that sample, bit for bit
+    ns, values = sensor_table(path)
     np.testing.assert_array_equal(ns, np.arange(n_blocks * block, dtype=np.int64) * 100_000)
-    values = np.array(column_values(path, SENSORS[0], 'Scalars:scalars'), dtype=float).ravel()
-    assert values.size == n_blocks * block and np.all(np.isfinite(values))
+    np.testing.assert_array_equal(values, np.concatenate(data)[:, RAW])
+    names = column_values(path, SENSORS, 'SeriesLines:names')[0]
+    assert [n.split()[0] for n in names] == [c for c, _u in recording.RAW_CHANNELS]
+
+
+def test_channels_in_separate_calls_make_one_row_per_sample(tmp_path):
+    """The recorder node's pattern: one call per topic, blocks lost, a stream late."""
+    sim = RigSimulator(RigConfig({'noise_std': 1e-6}))
+    path = tmp_path / 'streams.rrd'
+    streams = {'lateral': ('x', 'y'), 'torsion': ('torsion_angle', 'torsion_rate'),
+               'keyphasor': ('shaft_angle', 'speed')}
+    block, n_blocks = 100, 120  # 12000 samples = 2.4 batches of 0.5 s
+    lost = {('torsion', 7), ('lateral', 30)}
+    data = []
+    late = []
+    with Recorder(rrd_path=path, rotor_from_samples=True) as rec:
+        rec.log_setup(RigConfig())
+        for k in range(n_blocks):
+            b = sim.step(block)
+            data.append(b.data)
+            for stream, names in streams.items():
+                part = b.data[:, [CHANNELS.index(n) for n in names]]
+                if (stream, k) in lost:
+                    continue
+                if stream == 'keyphasor' and k == 49:  # arrives after the next block
+                    late.append((b.t0, b.sample_rate, part, names, b.start_index))
+                    continue
+                rec.log_sensor_array(b.t0, b.sample_rate, part, names,
+                                     start_index=b.start_index)
+            if k == 50:
+                t0, fs, part, names, start = late.pop()
+                rec.log_sensor_array(t0, fs, part, names, start_index=start)
+    data = np.concatenate(data)[:, RAW]
+    ns, values = sensor_table(path)
+    np.testing.assert_array_equal(ns, np.arange(n_blocks * block, dtype=np.int64) * 100_000)
+    expected = data.copy()
+    expected[700:800, 2:4] = np.nan  # torsion block 7 lost
+    expected[3000:3100, 0:2] = np.nan  # lateral block 30 lost
+    np.testing.assert_array_equal(values, expected)
+    assert rec.samples_logged == n_blocks * block
+    rows = temporal_rows(path)
+    assert rows[SENSORS] == n_blocks * block
+    # 3D pose from the samples: 30 Hz in sim time, on the sample grid (every 333 samples)
+    assert rows['/rotor'] == len(range(0, n_blocks * block, 333))
+    assert rows['/rotor/blades'] == 1  # undeflected blades, drawn once
+
+
+def test_a_reset_of_the_rig_starts_a_new_sample_grid(tmp_path):
+    """After ``~/reset`` the sample index starts at 0 again: every sample is still a row."""
+    path = tmp_path / 'reset.rrd'
+    sim = RigSimulator(RigConfig())
+    with Recorder(rrd_path=path) as rec:
+        for n_blocks in (70, 30):  # 7000 samples, reset, 3000 samples
+            sim.reset()
+            for _ in range(n_blocks):
+                b = sim.step(100)
+                rec.log_sensor_array(b.t0, b.sample_rate, b.data, CHANNELS,
+                                     start_index=b.start_index)
+    ns, values = sensor_table(path)
+    assert len(ns) == 10000 and np.all(np.isfinite(values))
+    expected = np.sort(np.concatenate([np.arange(7000), np.arange(3000)])) * 100_000
+    np.testing.assert_array_equal(ns, expected)
+
+
+def test_arrow_columns_have_reruns_types(tmp_path):
+    """The columns built from numpy buffers must have the types rerun's builders give."""
+    path = tmp_path / 'types.rrd'
+    sim = RigSimulator(RigConfig())
+    with Recorder(rrd_path=path, rotor_from_samples=True) as rec:
+        rec.log_setup(RigConfig())
+        b = sim.step(6000)
+        rec.log_sensor_array(b.t0, b.sample_rate, b.data, CHANNELS, start_index=0)
+        rec.log_truth(0.1, speed_rpm=2900.0, crack_depth_ratio=0.0)
+        rec.log_rotor_snapshot(0.2, sim.snapshot())
+        orders = np.arange(1, 401) * 0.1
+        frames = np.random.default_rng(1).random((3, 400)) * 1e-6
+        for k, amplitude in enumerate(frames):  # the first by rerun, the others by us
+            assert rec.log_spectrum(0.5 * k, 'x', orders, amplitude)
+    expected = {
+        '/rig/sensors': rerun.Scalars.columns(scalars=np.zeros((2, 5))),
+        '/rig/orbit': rerun.LineStrips2D.columns(strips=[[[0, 0], [1, 1]]]),
+        '/rotor': rerun.Transform3D.columns(translation=np.zeros((1, 3)),
+                                            quaternion=np.zeros((1, 4))),
+        '/rotor/blades': rerun.LineStrips3D.columns(
+            strips=[[[0, 0, 0], [1, 1, 1]]], colors=[[1, 2, 3, 4]], radii=[0.1],
+            labels=['a'], show_labels=[True]),
+        '/rig/truth/speed_rpm': rerun.Scalars.columns(scalars=np.zeros(2)),
+        '/monitor/spectrum/x/amplitude': rerun.BarChart.columns(values=np.zeros((1, 3))),
+        '/monitor/waterfall/x': rerun.LineStrips3D.columns(strips=[[[0, 0, 0], [1, 1, 1]]]),
+    }
+    stored: dict[tuple[str, str], set] = collections.defaultdict(set)
+    for chunk in RrdReader(path).store().stream():
+        if not chunk.is_static:
+            for field in chunk.to_record_batch().schema:
+                stored[chunk.entity_path, field.name].add(field.type)
+    for entity, columns in expected.items():
+        for column in columns:
+            name = str(column.component_descriptor())
+            assert stored[entity, name] == {column.as_arrow_array().type}, (entity, name)
+    # the spectrum frames hold the amplitudes (um, float32), whoever built the column
+    bars = timed_values(path, '/monitor/spectrum/x/amplitude', 'BarChart:values')
+    assert len(bars) == 3
+    keep = orders >= 0.5  # no DC bins
+    for bar, amplitude in zip(bars, frames):
+        assert bar[0]['shape'] == [keep.sum()]
+        np.testing.assert_array_equal(bar[0]['buffer'],
+                                      (amplitude[keep] * 1e6).astype(np.float32))
 
 
 def test_offline_demo_records_the_alarm_with_its_explanation(tmp_path):
@@ -142,8 +299,8 @@ def test_offline_demo_records_the_alarm_with_its_explanation(tmp_path):
     assert report.first_alarm_s is not None, lines
     assert 0.0 < report.latency_s < 2.0
     rows = temporal_rows(path)
-    for entity in SENSORS:
-        assert rows[entity] == 80000, entity
+    assert rows[SENSORS] == 80000
+    assert rows['/rotor/blades'] > 0 and np.any(np.abs(blade_tip_heights(path)) > 0)
     texts = [t[0] if isinstance(t, list) else t
              for t in column_values(path, '/monitor/events', 'TextLog:text')]
     alarms = [t for t in texts if '[ALARM]' in t]
@@ -178,6 +335,18 @@ def test_blueprint_lays_out_the_views(tmp_path):
     origins = {name: origin for _, name, origin in views}
     assert origins['Order spectrum x'].lstrip('/') == 'monitor/spectrum/x'
     assert origins['Shaft orbit (um, y up)'].lstrip('/') == 'rig/orbit'
+    assert origins['Lateral x, y (m)'].lstrip('/') == 'rig/sensors'
+    # each sensor view draws its channels of rig/sensors only (visible_series overrides)
+    reader = RrdReader(path)
+    overrides = []
+    for chunk in reader.store(store=reader.blueprints()[0]).stream():
+        batch = chunk.to_record_batch()
+        if 'SeriesLines:visible_series' in batch.schema.names:
+            overrides += batch.column('SeriesLines:visible_series').to_pylist()
+    assert sorted(overrides) == sorted([[True, True, False, False, False],
+                                        [False, False, True, False, False],
+                                        [False, False, False, True, False],
+                                        [False, False, False, False, True]])
 
 
 def test_simulate_hook_writes_truth_from_the_scenario(tmp_path):
@@ -187,12 +356,15 @@ def test_simulate_hook_writes_truth_from_the_scenario(tmp_path):
     path = tmp_path / 'sim.rrd'
     assert demo.log_simulation_file(str(path), result, cfg)
     rows = temporal_rows(path)
-    for entity in SENSORS:
-        assert rows[entity] == len(result['t']) == 20000
+    assert rows[SENSORS] == len(result['t']) == 20000
     truth = [s[0] for s in column_values(path, '/rig/truth/crack', 'StateChange:state')]
     assert truth == ['no crack', 'crack']
     assert rows['/monitor/spectrum/x/amplitude'] > 0
     assert rows['/rotor'] > 0
+    # the blades are drawn at t = 0 and redrawn (red) as the truth's crack grows to 0.3
+    labels = timed_values(path, '/rotor/blades', 'LineStrips3D:labels')
+    assert len(labels) >= 2 and labels[0][0] == 'blade 0'
+    assert labels[-1][0] == 'blade 0: crack a/h=0.30'
 
 
 def test_unwritable_path_is_a_clear_error_and_the_hook_goes_on(tmp_path):
@@ -293,6 +465,8 @@ def test_everything_runs_without_rerun(tmp_path):
     ({'spectrum_rate_hz': -1.0}, 'spectrum_rate_hz'),
     ({'max_order': 0.0}, 'max_order'),
     ({'orbit_points': 1}, 'orbit_points'),
+    ({'orbit_period_s': 0.0}, 'orbit_period_s'),
+    ({'batch_s': 0.01}, 'batch_s'),
 ])
 def test_bad_recorder_options_name_the_parameter(tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):

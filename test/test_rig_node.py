@@ -41,8 +41,9 @@ import yaml
 from bladerotor_ros import cli
 from bladerotor_ros.config import ConfigError, load_yaml
 from bladerotor_ros.laws import order_law
-from bladerotor_ros.messages import (ground_truth_qos, LATERAL, msg_to_block, msg_to_truth,
-                                     SENSOR_STREAMS)
+from bladerotor_ros.messages import (ground_truth_qos, LATERAL, msg_to_block, msg_to_snapshot,
+                                     msg_to_truth, SENSOR_STREAMS)
+from bladerotor_ros.simulation import RigSimulator
 from ros_helpers import (call_service, CONFIG_DIR, get_parameters, NodeProcess, ros_context,
                          running, set_parameters, spin_until, wait_for_subscriptions_matched)
 
@@ -433,3 +434,219 @@ def test_launcher_refuses_a_bad_file_before_starting_anything(tmp_path, capsys):
     (command,) = capsys.readouterr().out.splitlines()
     assert command.endswith(f'-m bladerotor_ros.nodes.rig --ros-args --params-file {good} '
                             '-r __ns:=/rig2 -p publish_clock:=false'), command
+
+
+def rig_diagnostics(node: Any, store: list, rig_name: str = '/rig') -> Any:
+    """Subscribe to /diagnostics; append the rig's key values (plus 'level') to ``store``."""
+    def callback(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.hardware_id == rig_name:
+                values = {kv.key: kv.value for kv in status.values}
+                values['level'] = status.level
+                values['message'] = status.message
+                store.append(values)
+    return node.create_subscription(DiagnosticArray, '/diagnostics', callback, 50)
+
+
+def test_wait_for_subscribers_gives_data_from_t0_and_snapshots_are_ground_truth():
+    """The rig waits for its subscribers (at start and after a reset); snapshots are true."""
+    config = load_yaml(ASYNCHRONOUS)
+    fs = config.sample_rate
+    diagnostics: list = []
+    blocks: dict[str, list] = {s.name: [] for s in SENSOR_STREAMS}
+    snapshots: list = []
+    best_effort = QoSProfile(depth=500, reliability=ReliabilityPolicy.BEST_EFFORT)
+    with rig_session(18, params_file=ASYNCHRONOUS, params={
+            'wait_for_subscribers': 1, 'real_time_factor': 2.0, 'diagnostics_period': 0.2,
+            'snapshot_rate': 25.0}) as (rig, node, executor):
+        diag_sub = rig_diagnostics(node, diagnostics)
+        wait_for_subscriptions_matched(executor, [diag_sub], START_TIMEOUT, rig)
+
+        def waiting_reports() -> list:
+            return [d for d in diagnostics if d['waiting_for_subscribers'] == 'true']
+        spin_until(executor, lambda: len(waiting_reports()) >= 3, 20.0,
+                   'three diagnostics while the rig waits', rig)
+        assert all(d['sample_index'] == '0' and d['level'] == b'\x00'
+                   for d in waiting_reports()), waiting_reports()
+        assert 'not stepping yet' in waiting_reports()[-1]['message']
+        # the rig has not stepped: subscribers created now get everything from t = 0
+        subs = [node.create_subscription(Float64MultiArray, '/' + s.topic,
+                                         lambda m, n=s.name: blocks[n].append(msg_to_block(m)),
+                                         best_effort) for s in SENSOR_STREAMS]
+        subs.append(node.create_subscription(Float64MultiArray, '/ground_truth/rotor',
+                                             lambda m: snapshots.append(msg_to_snapshot(m)),
+                                             best_effort))
+        wait_for_subscriptions_matched(executor, subs, 20.0, rig)
+        spin_until(executor, lambda: all(len(b) >= 20 for b in blocks.values())
+                   and len(snapshots) >= 5, 30.0, 'blocks and snapshots', rig)
+        for name, received in blocks.items():
+            starts = [b.start_index for b in received]
+            assert starts[0] == 0, f'{name}: first block starts at {starts[0]}'
+            assert starts == [k * 100 for k in range(len(starts))], f'{name}: gap {starts}'
+        # snapshots: every 400 samples (fs / 25 Hz), from t = 0, equal to the simulator's
+        indices = [s['sample_index'] for s in snapshots]
+        assert indices[:5] == [0, 400, 800, 1200, 1600], indices
+        offline = RigSimulator(config)
+        for snapshot in snapshots[:5]:
+            offline.step(snapshot['sample_index'] - offline.sample_index)
+            expected = offline.snapshot()
+            assert snapshot['time'] == pytest.approx(snapshot['sample_index'] / fs)
+            assert snapshot['blade_tip_deflection'].shape == (config.blade_count,)
+            npt.assert_allclose(snapshot['blade_tip_deflection'],
+                                expected['blade_tip_deflection'], rtol=1e-9, atol=1e-15)
+            npt.assert_allclose(snapshot['disk_center'], expected['disk_center'],
+                                rtol=1e-9, atol=1e-15)
+            assert snapshot['shaft_angle'] == pytest.approx(expected['shaft_angle'], abs=1e-12)
+            assert snapshot['torsion_angle'] == pytest.approx(expected['torsion_angle'],
+                                                              rel=1e-9, abs=1e-15)
+        assert np.max(np.abs([s['blade_tip_deflection'] for s in snapshots])) > 0
+        # after a reset the rig waits again: ask for 2 subscriptions per topic, we have 1
+        (result,) = set_parameters(executor, node, '/rig', {'wait_for_subscribers': 2},
+                                   process=rig)
+        assert result.successful, result.reason
+        assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
+                            Trigger.Request(), 20.0, rig).success
+        seen = len(diagnostics)
+        spin_until(executor, lambda: len([d for d in diagnostics[seen:]
+                                          if d['waiting_for_subscribers'] == 'true']) >= 2,
+                   20.0, 'diagnostics while waiting after the reset', rig)
+        assert [d['sample_index'] for d in diagnostics[seen:]
+                if d['waiting_for_subscribers'] == 'true'][-2:] == ['0', '0']
+        for stream in blocks.values():
+            stream.clear()
+        second = [node.create_subscription(Float64MultiArray, '/' + s.topic,
+                                           lambda m: None, best_effort)
+                  for s in SENSOR_STREAMS]
+        wait_for_subscriptions_matched(executor, second, 20.0, rig)
+        spin_until(executor, lambda: all(len(b) >= 5 for b in blocks.values()), 30.0,
+                   'blocks after the second reset', rig)
+        for name, received in blocks.items():
+            assert received[0].start_index == 0, (name, [b.start_index for b in received])
+        code, log = rig.stop()
+    assert_clean_exit(code, log)
+    assert 'waiting for 1 subscription(s) on every sensor topic' in log, log
+    assert 'stepping starts' in log, log
+
+
+def test_wait_timeout_and_snapshot_rate_at_runtime():
+    """No subscriber: the rig starts after the timeout; snapshot_rate 0 is off, 10 Hz works."""
+    diagnostics: list = []
+    snapshots: list = []
+    clocks: list = []
+    with rig_session(19, params_file=ASYNCHRONOUS, params={
+            'wait_for_subscribers': 1, 'wait_for_subscribers_timeout': 0.5,
+            'snapshot_rate': 0.0, 'real_time_factor': 5.0,
+            'diagnostics_period': 0.2}) as (rig, node, executor):
+        subs = [rig_diagnostics(node, diagnostics),
+                node.create_subscription(Float64MultiArray, '/ground_truth/rotor',
+                                         lambda m: snapshots.append(msg_to_snapshot(m)),
+                                         QoSProfile(depth=100,
+                                                    reliability=ReliabilityPolicy.BEST_EFFORT)),
+                node.create_subscription(Clock, '/clock', lambda m: clocks.append(
+                    m.clock.sec + 1e-9 * m.clock.nanosec), 100)]
+        wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig)
+        spin_until(executor, lambda: diagnostics and int(diagnostics[-1]['sample_index']) > 0,
+                   20.0, 'stepping after the timeout', rig)
+        start = clocks[-1] if clocks else 0.0
+        spin_until(executor, lambda: clocks and clocks[-1] > start + 2.0, 20.0,
+                   '2 s of simulated time', rig)
+        assert snapshots == []                                   # snapshot_rate 0: off
+        (result,) = set_parameters(executor, node, '/rig', {'snapshot_rate': 10.0},
+                                   process=rig)
+        assert result.successful, result.reason
+        spin_until(executor, lambda: len(snapshots) >= 4, 20.0, 'snapshots at 10 Hz', rig)
+        indices = [s['sample_index'] for s in snapshots]
+        assert all(i % 1000 == 0 for i in indices), indices      # fs / 10 Hz
+        assert set(np.diff(indices)) <= {1000, 2000}, indices   # best effort may drop one
+        code, log = rig.stop()
+    assert_clean_exit(code, log)
+    assert 'stepping starts anyway' in log, log
+
+
+def test_launcher_makes_the_rig_wait_for_the_nodes_it_starts(tmp_path, capsys):
+    from bladerotor_ros import launcher
+    good = write_params(tmp_path / 'good.yaml')
+    assert launcher.main([str(good), '--nodes', 'rig,monitor,recorder', '--dry-run']) == 0
+    rig, monitor, recorder = capsys.readouterr().out.splitlines()
+    assert rig.endswith(f'-m bladerotor_ros.nodes.rig --ros-args --params-file {good} '
+                        '-p wait_for_subscribers:=2'), rig
+    assert 'wait_for_subscribers' not in monitor + recorder
+    # an explicit value wins
+    assert launcher.main([str(good), '--nodes', 'rig,monitor', '--dry-run',
+                          '-p', 'wait_for_subscribers:=0']) == 0
+    rig, monitor = capsys.readouterr().out.splitlines()
+    assert rig.count('wait_for_subscribers') == 1 and rig.endswith('wait_for_subscribers:=0')
+    assert launcher.rig_wait_parameters(['rig', 'monitor'], [], {
+        '/**': {'ros__parameters': {'wait_for_subscribers': 0}}}) == []
+    assert launcher.rig_wait_parameters(['monitor'], [], {}) == []
+
+
+def test_executor_choice_single_fallback_runs_and_a_bad_choice_exits_2():
+    """run_node spins the EventsExecutor by default; BLADEROTOR_EXECUTOR=single still works."""
+    from bladerotor_ros.nodes.params import EXECUTOR_ENV, make_executor
+    with pytest.raises(ValueError, match=EXECUTOR_ENV):
+        make_executor('multi')
+    bad = NodeProcess.start(RIG_MODULE, 20, env={EXECUTOR_ENV: 'multi'})
+    code, log = bad.wait(START_TIMEOUT)
+    assert code == 2 and f"{EXECUTOR_ENV}='multi' is not one of events, single" in log, log
+    blocks: list = []
+    with rig_session(20, env={EXECUTOR_ENV: 'single'},
+                     params={'real_time_factor': 5.0}) as (rig, node, executor):
+        sub = node.create_subscription(Float64MultiArray, '/sensors/lateral',
+                                       lambda m: blocks.append(msg_to_block(m)),
+                                       QoSProfile(depth=50,
+                                                  reliability=ReliabilityPolicy.BEST_EFFORT))
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+        spin_until(executor, lambda: len(blocks) >= 5, 20.0, 'blocks', rig)
+        (result,) = set_parameters(executor, node, '/rig', {'diagnostics_period': 0.5},
+                                   process=rig)
+        assert result.successful, result.reason
+        code, log = rig.stop(signal.SIGTERM)
+    assert_clean_exit(code, log)
+
+
+@pytest.mark.parametrize('block_length, interval', [(130, 400), (100, 400), (1000, 333),
+                                                    (50, 0)])
+def test_step_with_snapshots_keeps_the_stream_and_takes_exact_snapshots(block_length,
+                                                                         interval):
+    from bladerotor_ros.config import RigConfig
+    from bladerotor_ros.nodes.rig import step_with_snapshots
+    config = RigConfig().replace(noise_std=1e-7, crack_depth_ratio=0.3)
+    reference, cut = RigSimulator(config), RigSimulator(config)
+    expected = reference.step(3000).data
+    pieces, snapshots = [], []
+    while cut.sample_index < 3000:
+        block, taken = step_with_snapshots(cut, block_length, interval)
+        assert len(block) == block_length and block.start_index == cut.sample_index - block_length
+        pieces.append(block.data)
+        snapshots += taken
+    npt.assert_array_equal(np.concatenate(pieces)[:3000], expected)   # bit for bit
+    indices = [i for i, _ in snapshots]
+    last = cut.sample_index
+    assert indices == (list(range(0, last, interval)) if interval else [])
+    check = RigSimulator(config)
+    for index, snapshot in snapshots[:4]:
+        check.step(index - check.sample_index)
+        npt.assert_array_equal(snapshot['blade_tip_deflection'],
+                               check.snapshot()['blade_tip_deflection'])
+
+
+def test_thread_priority_is_raised_if_permitted_and_never_fails():
+    import threading
+    from bladerotor_ros.nodes.rig import raise_thread_priority, reset_thread_priority
+    got: dict = {}
+
+    def worker() -> None:
+        got['off'] = raise_thread_priority(0)
+        got['on'] = raise_thread_priority(1)
+        got['policy'] = os.sched_getscheduler(0)
+        got['reset'] = reset_thread_priority()
+        got['after'] = os.sched_getscheduler(0)
+    thread = threading.Thread(target=worker)
+    thread.start()
+    thread.join()
+    assert got['off'] == 'normal' and got['reset'] == 'normal'
+    assert got['on'] in ('SCHED_FIFO 1', 'nice -10') or got['on'].startswith('normal (refused')
+    if got['on'] == 'SCHED_FIFO 1':
+        assert got['policy'] == os.SCHED_FIFO
+    assert got['after'] == os.SCHED_OTHER

@@ -21,7 +21,8 @@
   reason=<the ConfigError text>)`` and the node keeps its old values.
 * :func:`run_node` is the ``main`` body shared by the nodes: ``rclpy.init`` as a context,
   spin, clean exit on SIGINT/SIGTERM, exit status 2 with one line for a refused start-up
-  configuration.
+  configuration.  It spins rclpy's ``EventsExecutor`` (less CPU per message) and falls back
+  to ``SingleThreadedExecutor`` where that does not exist; :func:`make_executor`.
 
 rclpy checks a descriptor's numeric range before any callback, so for a plain out-of-range
 number the reason is rclpy's (``Parameter crack_depth_ratio out of range Min: 0.0, Max: 0.9,
@@ -32,6 +33,7 @@ settings and the scenario syntax are refused with the ConfigError text.
 from __future__ import annotations
 
 from array import array
+import os
 import sys
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
@@ -40,14 +42,22 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 
-__all__ = ['SpecParameters', 'config_from_values', 'descriptor_for', 'normalise_value',
-           'run_node', 'split_values']
+__all__ = ['EXECUTOR_ENV', 'SpecParameters', 'config_from_values', 'descriptor_for',
+           'make_executor', 'normalise_value', 'run_node', 'split_values']
+
+#: Environment variable that picks the executor of :func:`run_node`: ``events`` (default) or
+#: ``single`` (rclpy's SingleThreadedExecutor).
+EXECUTOR_ENV = 'BLADEROTOR_EXECUTOR'
+EXECUTOR_CHOICES = ('events', 'single')
+#: :func:`run_node` returns to Python at least this often (s): rclpy's EventsExecutor.spin()
+#: does not return on SIGINT/SIGTERM (Kilted wheels), a loop of spin_once() does.
+SPIN_POLL_S = 0.1
 
 
 def descriptor_for(spec: ParameterSpec, enforce_range: bool = True) -> ParameterDescriptor:
@@ -235,22 +245,68 @@ def _declared_default(spec: ParameterSpec) -> Any:
     return spec.default
 
 
+def _executor_choice(choice: str | None = None) -> str:
+    if choice is None:
+        choice = os.environ.get(EXECUTOR_ENV, '').strip().lower() or 'events'
+    if choice not in EXECUTOR_CHOICES:
+        raise ValueError(f'{EXECUTOR_ENV}={choice!r} is not one of {", ".join(EXECUTOR_CHOICES)}')
+    return choice
+
+
+def make_executor(choice: str | None = None) -> tuple[Executor, str]:
+    """Return ``(executor, name)``: rclpy's EventsExecutor if available, else single-threaded.
+
+    ``rclpy.experimental.EventsExecutor`` (Jazzy and newer) dispatches ready entities from
+    C++ instead of rebuilding a wait set in Python for every message; the monitor at RTF 1
+    uses about a fifth less CPU with it.  It is not in Humble, and a failure to build it
+    falls back too.
+
+    Parameters
+    ----------
+    choice : {'events', 'single'}, optional
+        Default: the environment variable ``BLADEROTOR_EXECUTOR``, else ``'events'``.
+
+    Raises
+    ------
+    ValueError
+        If ``choice`` (or the environment variable) is not one of the choices.
+    """
+    if _executor_choice(choice) == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor(), 'events'
+        except (ImportError, AttributeError, RuntimeError):
+            pass  # Humble, or the C++ extension is missing: the Python executor works everywhere
+    return SingleThreadedExecutor(), 'single'
+
+
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create and spin a node; return the process exit status.
 
     SIGINT and SIGTERM (rclpy's signal handlers shut the context down) end the node
     cleanly with status 0, also when they arrive while the node is being built.  A refused
     configuration at start-up is logged as one line and returns 2.  The node's
-    ``shutdown()`` method, if any, is called before it is destroyed.
+    ``shutdown()`` method, if any, is called, and the executor is shut down, before the node
+    is destroyed.  The executor is :func:`make_executor`'s (``BLADEROTOR_EXECUTOR``); it is
+    spun with ``spin_once(SPIN_POLL_S)`` in a loop, because the EventsExecutor's ``spin()``
+    would not return on a signal.
     """
+    try:
+        choice = _executor_choice()
+    except ValueError as exc:
+        print(f'[ERROR] refused configuration: {exc}', file=sys.stderr, flush=True)
+        return 2
     context = rclpy.init(args=args)  # an InitContextManager on Jazzy and newer, None on Humble
     node = None
+    executor = None
     status = 0
     try:
-        executor = SingleThreadedExecutor()  # before the node: a signal may come at any time
+        # before the node: a signal may come at any time
+        executor, _ = make_executor(choice)
         node = node_factory()
         executor.add_node(node)
-        executor.spin()
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, InvalidParameterValueException, InvalidParameterTypeException,
@@ -267,6 +323,10 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
                 stop = getattr(node, 'shutdown', None)
                 if callable(stop):
                     stop()
+            if executor is not None:
+                # the EventsExecutor holds the node's entities: release them before the node
+                executor.shutdown()
+            if node is not None:
                 node.destroy_node()
         except KeyboardInterrupt:  # a second Ctrl-C while stopping: finish quietly
             pass

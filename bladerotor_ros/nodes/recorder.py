@@ -17,8 +17,12 @@ Node ``recorder`` (console script ``recorder_node``).  Subscribes (relative name
 it records the rig of its namespace):
 
 * ``sensors/lateral``, ``sensors/torsion``, ``sensors/keyphasor`` (std_msgs/Float64MultiArray,
-  sensor-data QoS): the rig's sample blocks, recorded at the full rate; x, y also make the
-  orbit, the keyphasor angle and the torsion the pose of the 3D rotor.
+  sensor-data QoS): the rig's sample blocks, recorded at the full rate (one row of
+  ``rig/sensors`` per sample); x, y also make the orbit, and until the first rotor snapshot
+  the keyphasor angle, the torsion and x, y give the pose of the 3D rotor.
+* ``ground_truth/rotor`` (std_msgs/Float64MultiArray, sensor-data QoS): the rig's rotor
+  snapshots (true disk centre, angles, blade tip deflections), which drive the 3D rotor with
+  its deflected blades, as the offline demo does.
 * ``ground_truth/state`` (diagnostic_msgs/DiagnosticArray, transient local): speed, crack
   on/off and depth, vane and blade counts (these set the law's orders and the 3D rotor).
 * ``monitor/spectrum/lateral``, ``monitor/spectrum/torsion`` (std_msgs/Float64MultiArray):
@@ -32,7 +36,11 @@ Parameters (read once; see :data:`RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_v
 ``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``.
 
 The timeline is the simulated time carried in the messages (block header ``t0_s``, truth
-``time``, spectrum window end), so ``use_sim_time`` does not matter.  The recording is
+``time``, spectrum window end), so ``use_sim_time`` does not matter.  The callbacks only
+decode (``bladerotor_ros.messages``) and hand the arrays to the
+:class:`~bladerotor_ros.recording.Recorder`, which copies them into its batch buffers and
+sends them to rerun every ``batch_s`` of simulated time (0.5 s), so the per-message cost
+stays small at the rig's default 100 blocks a second.  The recording is
 closed (flushed, footer written) when the node shuts down, on SIGINT or SIGTERM.  If rerun
 is missing or the file cannot be written the node logs one error and keeps running without
 a recording, so the rig and the monitor are never held up.
@@ -52,7 +60,8 @@ from std_msgs.msg import Float64MultiArray
 
 from ..config import ConfigError, ParameterSpec, RigConfig
 from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block,
-                        msg_to_truth, SENSOR_STREAMS, sensor_qos)
+                        msg_to_snapshot, msg_to_truth, ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS,
+                        sensor_qos)
 from .params import run_node
 
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
@@ -84,18 +93,19 @@ class RecorderNode(Node):
         self._settings = self._declare_settings()
         self._recorder = self._open_recording()
         self._setup_key: tuple[int, int] | None = None
-        self._latest: dict[str, Any] = {}
         self._expected: dict[str, int] = {}
         self.samples = {s.name: 0 for s in SENSOR_STREAMS}
         self.gaps = 0
         self.blocks = 0
         self.truths = 0
+        self.snapshots = 0
         self.monitor_messages = 0
-        self._crack = (0.0, [])
         self.last_time_s = 0.0
         self._monitor = _MonitorAdapter(self)
         self._truth_subscription = self.create_subscription(
             DiagnosticArray, GROUND_TRUTH_TOPIC, self.truth_callback, ground_truth_qos())
+        self._snapshot_subscription = self.create_subscription(
+            Float64MultiArray, ROTOR_SNAPSHOT_TOPIC, self.snapshot_callback, sensor_qos(50))
         # last: a matched sensor subscription means the node is ready to spin (the demo
         # starts the rig when it sees it)
         self._sensor_subscriptions = [
@@ -129,7 +139,7 @@ class RecorderNode(Node):
                            connect_url=s['connect_url'] or None, serve_web=s['serve_web'],
                            web_port=s['web_port'], grpc_port=s['grpc_port'],
                            recording_name=s['recording_name'] or None,
-                           warn=self.get_logger().warning)
+                           warn=self.get_logger().warning, rotor_from_samples=True)
         except RecordingError as exc:
             self.get_logger().error(f'no recording, the session goes on without one: {exc}')
             return None
@@ -149,11 +159,11 @@ class RecorderNode(Node):
         rec, self._recorder = self._recorder, None
         if rec is None:
             return
-        rec.close()
+        rec.close()  # sends the last batch: samples_logged is final after it
         counts = ' '.join(f'{k}={v}' for k, v in self.samples.items())
-        text = (f'recording closed: {self.samples.get("lateral", 0)} samples ({counts}) in '
-                f'{self.blocks} blocks, {self.gaps} gaps, {self.truths} ground-truth and '
-                f'{self.monitor_messages} monitor messages')
+        text = (f'recording closed: {rec.samples_logged} samples ({counts}) in '
+                f'{self.blocks} blocks, {self.gaps} gaps, {self.truths} ground-truth, '
+                f'{self.snapshots} rotor snapshot and {self.monitor_messages} monitor messages')
         if self.context.ok():
             self.get_logger().info(text)
         else:  # after SIGINT/SIGTERM the context is down and /rosout cannot be published
@@ -186,27 +196,30 @@ class RecorderNode(Node):
             self.get_logger().warning(f'{stream}: block refused: {exc}',
                                       throttle_duration_sec=5.0)
             return
+        n = view.sample_count
         expected = self._expected.get(stream)
         if expected is not None and view.start_index != expected:
             self.gaps += 1
-        self._expected[stream] = view.next_index
-        self.samples[stream] += view.sample_count
+        self._expected[stream] = view.start_index + n
+        self.samples[stream] += n
         self.blocks += stream == 'keyphasor'
-        self._latest[stream] = view
-        self.last_time_s = view.t0_s + view.sample_count / view.fs_hz
+        self.last_time_s = view.t0_s + n * view.sample_period_s
         rec = self._recorder
-        if rec is None:
+        if rec is not None:
+            rec.log_sensor_array(view.t0_s, view.fs_hz, view.samples, view.channels,
+                                 start_index=view.start_index)
+
+    def snapshot_callback(self, msg: Float64MultiArray) -> None:
+        """Record a rotor snapshot of the rig (pose and blade tip deflections, 3D view)."""
+        try:
+            snapshot = msg_to_snapshot(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'rotor snapshot refused: {exc}',
+                                      throttle_duration_sec=5.0)
             return
-        channels = {name: view.channel(name) for name in view.channels}
-        rec.log_sensor_block(view.t0_s, view.fs_hz, channels, start_index=view.start_index)
-        if stream == 'keyphasor':
-            pose = dict(channels)
-            for other in ('lateral', 'torsion'):
-                v = self._latest.get(other)
-                if v is not None and v.start_index == view.start_index:
-                    pose.update({name: v.channel(name) for name in v.channels})
-            depth, blades = self._crack
-            rec.log_rotor_from_samples(view.t0_s, view.fs_hz, pose, blades, depth)
+        self.snapshots += 1
+        if self._recorder is not None:
+            self._recorder.log_rotor_snapshot(snapshot['time'], snapshot)
 
     def truth_callback(self, msg: DiagnosticArray) -> None:
         """Record the rig's ground truth (speed, crack) and set up the law and the 3D view."""
@@ -220,7 +233,6 @@ class RecorderNode(Node):
             self._ensure_setup(truth['vane_count'], truth['blade_count'])
         depth = float(truth.get('crack_depth_ratio', 0.0))
         blades = list(truth.get('crack_blades', []))
-        self._crack = (depth, blades)
         if self._recorder is not None:
             self._recorder.log_truth(
                 float(truth.get('time', 0.0)), speed_rpm=float(truth.get('speed_rpm', math.nan)),

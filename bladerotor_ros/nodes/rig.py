@@ -21,6 +21,9 @@ namespaces run side by side; the contract is in ``doc/topics.md``):
   :mod:`bladerotor_ros.messages`.
 * ``ground_truth/state`` (diagnostic_msgs/DiagnosticArray, reliable, transient local): the
   rig's true state, for scoring diagnosis software only.
+* ``ground_truth/rotor`` (std_msgs/Float64MultiArray, sensor-data QoS): true rotor snapshots
+  (shaft and torsion angle, disk centre, blade tip deflections) for a 3D view, at most
+  ``snapshot_rate`` per simulated second; ground truth, monitors must not need it.
 * ``/clock`` (rosgraph_msgs/Clock): simulated time after each block (``publish_clock``).
 * ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): achieved real-time factor, lag,
   overruns, simulated time and model state; WARN when the rig cannot keep up.
@@ -28,25 +31,35 @@ namespaces run side by side; the contract is in ``doc/topics.md``):
 
 Parameters: every model setting of :data:`bladerotor_ros.config.PARAMETERS`, plus
 :data:`RIG_NODE_PARAMETERS` (``real_time_factor``, ``block_rate``, ``publish_clock``,
-``diagnostics_period``).  Changes take effect at the next block; a structural change
-(blade count, ...) rebuilds the model; a refused value leaves the old one in force.
+``diagnostics_period``, ``snapshot_rate``, ``wait_for_subscribers``,
+``wait_for_subscribers_timeout``, ``realtime_priority``).  Changes take effect at the next
+block; a structural change (blade count, ...) rebuilds the model; a refused value leaves the
+old one in force.
+With ``wait_for_subscribers`` = k > 0 the rig does not step (at start and after a reset)
+until every sensor publisher has k matched subscriptions, so that nodes started with it get
+the data from t = 0.
 
 Stepping runs in its own thread, scheduled on the monotonic clock: block ``k`` is published
 at ``anchor + (end index of k - anchor index) / fs / real_time_factor``, so the schedule does
 not drift.  If the rig falls behind by more than ``max(0.5 s, 5 blocks)`` it re-anchors the
-schedule (counted as a resync) and reports WARN on ``/diagnostics``.
+schedule (counted as a resync) and reports WARN on ``/diagnostics``.  While pacing
+(``real_time_factor`` > 0) the thread asks for ``SCHED_FIFO`` priority ``realtime_priority``
+(else nice -10, else nothing, whatever the system permits; see :func:`raise_thread_priority`),
+because a normal thread on a loaded machine wakes up several ms late.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import threading
 import time
 from typing import Any
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -56,11 +69,12 @@ from std_srvs.srv import Trigger
 from .params import config_from_values, run_node, SpecParameters, split_values
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
-                        GROUND_TRUTH_TOPIC, RESET_SERVICE, sensor_qos, SENSOR_STREAMS,
-                        truth_to_msg)
-from ..simulation import CHANNELS, RigSimulator, SimulationError
+                        GROUND_TRUTH_TOPIC, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC, sensor_qos,
+                        SENSOR_STREAMS, snapshot_to_msg, truth_to_msg)
+from ..simulation import CHANNELS, RigSimulator, SensorBlock, SimulationError
 
-__all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'main']
+__all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'main', 'raise_thread_priority',
+           'reset_thread_priority', 'step_with_snapshots']
 
 #: Node-level settings of the rig (not model settings; listed in config.NODE_ONLY_PARAMETERS).
 RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
@@ -76,6 +90,20 @@ RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('diagnostics_period', 1.0, float, 0.1, 60.0, 's',
                   'Wall-clock period of /diagnostics and of the ground-truth heartbeat',
                   False, 'node'),
+    ParameterSpec('snapshot_rate', 25.0, float, 0.0, 1000.0, 'Hz',
+                  'Rotor snapshots (true blade tip deflections, disk centre, angles) on '
+                  'ground_truth/rotor per simulated second, at most; 0 = off', False, 'node'),
+    ParameterSpec('wait_for_subscribers', 0, int, 0, 1000, '',
+                  'Before stepping starts and after a reset, wait until every sensor topic '
+                  'has at least this many matched subscriptions (0 = start at once)',
+                  False, 'node'),
+    ParameterSpec('wait_for_subscribers_timeout', 0.0, float, 0.0, 86400.0, 's',
+                  'Wall-clock time after which the rig starts without the subscribers of '
+                  'wait_for_subscribers (0 = wait as long as it takes)', False, 'node'),
+    ParameterSpec('realtime_priority', 1, int, 0, 99, '',
+                  'SCHED_FIFO priority of the stepping thread while real_time_factor > 0, '
+                  'if the system permits it (else nice -10, else normal); 0 = normal '
+                  'scheduling', False, 'node'),
 )
 #: Continuous ground-truth values are republished at most this often while they change (s).
 TRUTH_MIN_INTERVAL_S = 0.1
@@ -84,6 +112,20 @@ _DISCRETE_TRUTH_KEYS = ('crack_present', 'crack_blades', 'blade_count', 'vane_co
                         'mistuning')
 #: Ground-truth keys that vary all the time and do not trigger a publication.
 _RUNNING_TRUTH_KEYS = ('time', 'sample_index', 'crack_open_fraction')
+#: While waiting for subscribers: poll period and period of the log line (wall-clock s).
+WAIT_POLL_S = 0.02
+WAIT_LOG_PERIOD_S = 5.0
+#: Once the rig's publishers see the subscriptions, it waits this long (wall-clock s) before
+#: stepping: discovery is not symmetric, and a best-effort reader drops data from a writer it
+#: has not matched yet.
+WAIT_SETTLE_S = 0.1
+#: Nice value asked for when SCHED_FIFO is not permitted.
+FALLBACK_NICE = -10
+#: The stepping thread gives up its raised priority when it is busy more than this fraction
+#: of the wall-clock time (measured over BUSY_WINDOW_S): at a high real_time_factor a
+#: real-time thread would take the CPU from the subscribers.
+REALTIME_MAX_BUSY = 0.25
+BUSY_WINDOW_S = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,11 +137,25 @@ class RigSettings:
     block_rate: float
     publish_clock: bool
     diagnostics_period: float
+    snapshot_rate: float = 25.0
+    wait_for_subscribers: int = 0
+    wait_for_subscribers_timeout: float = 0.0
+    realtime_priority: int = 1
 
     @property
     def block_length(self) -> int:
         """Return the number of samples per block, ``round(sample_rate / block_rate)`` >= 1."""
         return max(1, int(round(self.config.sample_rate / self.block_rate)))
+
+    @property
+    def snapshot_interval(self) -> int:
+        """Return the samples between rotor snapshots, ``ceil(fs / snapshot_rate)`` (0 = off).
+
+        Rounding up keeps the rate at most ``snapshot_rate``.
+        """
+        if self.snapshot_rate <= 0:
+            return 0
+        return max(1, math.ceil(self.config.sample_rate / self.snapshot_rate - 1e-9))
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> 'RigSettings':
@@ -107,6 +163,93 @@ class RigSettings:
         _, node_values = split_values(values)
         return cls(config=config_from_values(values), **{
             spec.name: node_values.get(spec.name, spec.default) for spec in RIG_NODE_PARAMETERS})
+
+
+def step_with_snapshots(sim: RigSimulator, sample_count: int, snapshot_interval: int
+                        ) -> tuple[SensorBlock, list[tuple[int, dict[str, Any]]]]:
+    """Step ``sample_count`` samples and take the snapshots that fall inside the block.
+
+    A snapshot is taken at every sample index ``i`` with ``i % snapshot_interval == 0`` and
+    ``start <= i < start + sample_count``: the simulator is stepped up to ``i`` and
+    :meth:`RigSimulator.snapshot` gives the state at the time of sample ``i``.  The sensor
+    stream does not depend on where the block is cut, so the block equals
+    ``sim.step(sample_count)``.  (Only the ground truth's ``crack_open_fraction``, a mean
+    over the last ``step``, then covers the last piece of a cut block.)
+
+    Parameters
+    ----------
+    sim : RigSimulator
+    sample_count : int
+        Samples in the block, >= 1.
+    snapshot_interval : int
+        Samples between snapshots; 0 = no snapshots.
+
+    Returns
+    -------
+    block : SensorBlock
+        The ``sample_count`` samples.
+    snapshots : list of (int, dict)
+        ``(sample_index, snapshot)`` in increasing index order.
+    """
+    start = sim.sample_index
+    if snapshot_interval <= 0:
+        return sim.step(sample_count), []
+    end = start + sample_count
+    first = -(-start // snapshot_interval) * snapshot_interval
+    snapshots = []
+    pieces = []
+    for index in range(first, end, snapshot_interval):
+        if index > sim.sample_index:
+            pieces.append(sim.step(index - sim.sample_index).data)
+        snapshots.append((index, sim.snapshot()))
+    if not pieces:
+        return sim.step(end - sim.sample_index), snapshots
+    if end > sim.sample_index:
+        pieces.append(sim.step(end - sim.sample_index).data)
+    return SensorBlock(start, sim.config.sample_rate, np.concatenate(pieces)), snapshots
+
+
+def raise_thread_priority(realtime_priority: int) -> str:
+    """Raise the calling thread's scheduling priority as far as the system permits.
+
+    Tries ``SCHED_FIFO`` with ``realtime_priority`` (1..99), then nice ``FALLBACK_NICE`` for
+    this thread only; a refusal (no CAP_SYS_NICE / RLIMIT_RTPRIO, not Linux) is not an error.
+
+    Parameters
+    ----------
+    realtime_priority : int
+        SCHED_FIFO priority, 0 = leave the scheduling alone.
+
+    Returns
+    -------
+    str
+        What the thread got: ``'SCHED_FIFO 1'``, ``'nice -10'`` or ``'normal'`` (with the
+        reason when the system refused).
+    """
+    if realtime_priority <= 0:
+        return 'normal'
+    refused = []
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
+        return f'SCHED_FIFO {realtime_priority}'
+    except (AttributeError, OSError) as exc:
+        refused.append(f'SCHED_FIFO: {getattr(exc, "strerror", None) or exc}')
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), FALLBACK_NICE)
+        return f'nice {FALLBACK_NICE}'
+    except (AttributeError, OSError) as exc:
+        refused.append(f'nice: {getattr(exc, "strerror", None) or exc}')
+    return 'normal (refused ' + '; '.join(refused) + ')'
+
+
+def reset_thread_priority() -> str:
+    """Return the calling thread to ``SCHED_OTHER``, nice 0 (always permitted when lowering)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 0)
+    except (AttributeError, OSError):
+        pass  # raising a nice value back to 0 from below needs no privilege; other systems
+    return 'normal'
 
 
 def _time_msg(sample_index: int, fs_hz: float) -> Time:
@@ -152,6 +295,10 @@ class RigNode(Node):
         self._stats = _Stats()
         self._generation = 0                # bumped by reset: drops a block stepped before it
         self._reanchor = True
+        self._wait_pending = True           # wait for subscribers before the next block
+        self._waiting: str | None = None    # what the stepping thread is waiting for
+        self._priority_demoted = False      # set on a resync: the thread runs flat out
+        self._scheduling = 'normal'         # what the stepping thread got
         self._fault: str | None = None
         self._force_truth = True
         self._last_truth: dict[str, Any] | None = None
@@ -167,6 +314,8 @@ class RigNode(Node):
             Float64MultiArray, s.topic, sensor_qos()) for s in SENSOR_STREAMS}
         self._truth_publisher = self.create_publisher(DiagnosticArray, GROUND_TRUTH_TOPIC,
                                                       ground_truth_qos())
+        self._snapshot_publisher = self.create_publisher(Float64MultiArray,
+                                                         ROTOR_SNAPSHOT_TOPIC, sensor_qos())
         self._clock_publisher = None
         self._set_clock_publishing(self._settings.publish_clock)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
@@ -205,6 +354,8 @@ class RigNode(Node):
             self._sim.reset()
             self._generation += 1
             self._reanchor = True
+            self._wait_pending = True
+            self._priority_demoted = False
             self._fault = None
             self._publish_truth_locked()
         response.success = True
@@ -223,6 +374,7 @@ class RigNode(Node):
         with self._lock:
             truth = self._truth_now()
             fault = self._fault
+        waiting = self._waiting
         target = settings.real_time_factor
         achieved = window['sim_seconds'] / wall
         block_wall_s = (settings.block_length / settings.config.sample_rate / target
@@ -230,6 +382,8 @@ class RigNode(Node):
         level, message = DiagnosticStatus.OK, ''
         if fault:
             level, message = DiagnosticStatus.ERROR, f'simulation stopped: {fault}'
+        elif waiting:
+            message = f'not stepping yet: {waiting}'
         elif target > 0 and (window['overruns'] or window['resyncs']
                              or (window['blocks'] >= 3 and achieved < 0.9 * target)):
             level = DiagnosticStatus.WARN
@@ -263,6 +417,8 @@ class RigNode(Node):
             'blade_count': str(truth['blade_count']),
             'vane_count': str(truth['vane_count']),
             'fault': fault or '',
+            'waiting_for_subscribers': 'true' if waiting else 'false',
+            'scheduling': self._scheduling,
         }
         fqn = self.get_fully_qualified_name()
         status = DiagnosticStatus(level=level, name=f'{fqn}: simulation', message=message,
@@ -290,6 +446,9 @@ class RigNode(Node):
                     self._reanchor = True
             if new.real_time_factor != old.real_time_factor:
                 self._reanchor = True
+            if (new.real_time_factor, new.realtime_priority) != (old.real_time_factor,
+                                                                 old.realtime_priority):
+                self._priority_demoted = False
             if new.publish_clock != old.publish_clock:
                 self._set_clock_publishing(new.publish_clock)
             self._settings = new
@@ -343,19 +502,104 @@ class RigNode(Node):
             self._publish_truth_locked(truth)
 
     # ------------------------------------------------------------------ stepping thread
+    def _wait_for_subscribers(self) -> bool:
+        """Wait until each sensor publisher has ``wait_for_subscribers`` matches.
+
+        Returns False if the node is stopping.  Logs every ``WAIT_LOG_PERIOD_S`` while it
+        waits; after ``wait_for_subscribers_timeout`` (if > 0) it warns and goes on.
+        """
+        start = time.monotonic()
+        next_log = start
+        logger = self.get_logger()
+        while not self._stop.is_set():
+            settings = self._settings
+            needed = settings.wait_for_subscribers
+            counts = {s.topic: self._sensor_publishers[s.name].get_subscription_count()
+                      for s in SENSOR_STREAMS}
+            if needed <= 0 or min(counts.values()) >= needed:
+                if needed > 0:
+                    logger.info(f'{needed} matched subscription(s) on every sensor topic '
+                                f'after {time.monotonic() - start:.2f} s: stepping starts')
+                    if self._stop.wait(WAIT_SETTLE_S):
+                        return False
+                self._waiting = None
+                return True
+            have = ', '.join(f'{topic}: {count}' for topic, count in counts.items())
+            self._waiting = (f'waiting for {needed} subscription(s) on every sensor topic '
+                             f'(wait_for_subscribers), matched {have}')
+            now = time.monotonic()
+            timeout = settings.wait_for_subscribers_timeout
+            if timeout > 0 and now - start >= timeout:
+                logger.warning(f'{self._waiting} after {timeout:g} s '
+                               '(wait_for_subscribers_timeout): stepping starts anyway')
+                self._waiting = None
+                return True
+            if now >= next_log:
+                logger.info(f'{self._waiting}; waited {now - start:.0f} s')
+                next_log += WAIT_LOG_PERIOD_S
+            self._stop.wait(WAIT_POLL_S)
+        return False
+
+    def _update_priority(self, wanted: int, current: int) -> int:
+        """Give the stepping thread the scheduling ``wanted`` (0 = normal); return it."""
+        if wanted == current:
+            return current
+        if wanted > 0:
+            self._scheduling = raise_thread_priority(wanted)
+        else:
+            self._scheduling = reset_thread_priority()
+        self.get_logger().info(f'stepping thread scheduling: {self._scheduling}')
+        return wanted
+
+    def _demote_priority(self, reason: str) -> None:
+        """Run the stepping thread at normal priority until the next RTF change or reset."""
+        with self._lock:
+            if self._priority_demoted:
+                return
+            self._priority_demoted = True
+            rtf = self._settings.real_time_factor
+        self.get_logger().info(f'{reason} at real_time_factor={rtf:g}: back to normal '
+                               'scheduling (until real_time_factor changes or a reset), so '
+                               'that the subscribers get the CPU')
+
     def _run(self) -> None:
         anchor_wall, anchor_index = time.monotonic(), 0
+        priority = 0
+        busy_start = (time.monotonic(), time.thread_time())
         try:
             while not self._stop.is_set():
                 with self._lock:
+                    wait = self._wait_pending
+                    self._wait_pending = False
+                if wait:
+                    if not self._wait_for_subscribers():
+                        break
+                    with self._lock:
+                        self._reanchor = True
+                now = (time.monotonic(), time.thread_time())
+                if now[0] - busy_start[0] >= BUSY_WINDOW_S:
+                    busy = (now[1] - busy_start[1]) / (now[0] - busy_start[0])
+                    busy_start = now
+                    if priority > 0 and busy > REALTIME_MAX_BUSY:
+                        self._demote_priority(
+                            f'stepping thread busy {100 * busy:.0f} % of the time')
+                with self._lock:
                     settings = self._settings
-                    if self._fault is not None:
+                    demoted = self._priority_demoted
+                priority = self._update_priority(
+                    0 if demoted or settings.real_time_factor <= 0
+                    else settings.realtime_priority, priority)
+                with self._lock:
+                    settings = self._settings
+                    snapshots = []
+                    if self._fault is not None or self._wait_pending:
                         block = None
                     else:
                         generation = self._generation
                         start_step = time.perf_counter()
                         try:
-                            block = self._sim.step(settings.block_length)
+                            block, snapshots = step_with_snapshots(
+                                self._sim, settings.block_length, settings.snapshot_interval)
                         except SimulationError as exc:
                             self._fault = str(exc)
                             self.get_logger().error(f'simulation stopped: {exc}')
@@ -369,12 +613,16 @@ class RigNode(Node):
                             anchor_wall, anchor_index = time.monotonic(), block.start_index
                             self._reanchor = False
                 if block is None:
-                    self._stop.wait(0.05)
+                    if not self._wait_pending:
+                        self._stop.wait(0.05)
                     continue
                 messages = [(self._sensor_publishers[name], block_to_msg(
                     block.data[:, columns], block.start_index, 1.0 / fs,
                     stream.label, t0_s=block.t0))
                     for stream, (name, columns) in zip(SENSOR_STREAMS, self._columns.items())]
+                messages += [(self._snapshot_publisher,
+                              snapshot_to_msg(snapshot, index, 1.0 / fs))
+                             for index, snapshot in snapshots]
                 lag = 0.0
                 if rtf > 0:
                     deadline = anchor_wall + (end_index - anchor_index) / fs / rtf
@@ -394,6 +642,8 @@ class RigNode(Node):
                     resync = rtf > 0 and lag > max(0.5, 5 * block_wall_s)
                     if resync:
                         self._reanchor = True
+                        if priority > 0:
+                            self._demote_priority('the rig cannot keep up')
                 self._record(len(block.data) / fs, step_s, lag, lag > block_wall_s, resync)
         except Exception as exc:  # noqa: B902 - the thread must not die silently
             if self._stop.is_set() or not self.context.ok():
