@@ -121,7 +121,7 @@ class _Segment:
                   for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
         a, m_inv = rotor.state_matrix(self.omega)
         lam, vec = np.linalg.eig(a)
-        self.lam, self.vec, self._vec_full = lam, vec, vec
+        self._vec_full = vec                         # all modes: the periodic solution
         self.vec_inv = np.linalg.inv(vec)
         self.e = np.exp(lam * h)                     # one sample, exact (no crack)
         self.e_sub, phi1, phi2 = _phi_functions(lam, h / CRACK_SUBSTEPS)
