@@ -20,11 +20,13 @@ Prints figures, asserts nothing (timings are no test).  Run::
 
 1. Offline: the simulator alone against the simulator plus the recording of the raw channels
    (``Recorder.log_sensor_array`` with ``SensorBlock.data``: rig/sensors and the orbit), in
-   blocks of 1 s and of 0.05 s (the demo's).  Wall and process CPU time (the CPU time
-   includes rerun's encoder and file-writer threads), and the time the caller's thread
-   spends in the logging calls.  Every figure is the median of ``--repeats`` runs, the runs
-   with and without the recording interleaved, after one warm-up run of each (imports,
-   numba, rerun's threads): the machine is shared, single runs are noisy.
+   blocks of 1 s and of 0.05 s (the demo's): every sample, and the min/max envelope of 10
+   samples (``raw_decimation=10``), and, as the floor that no recording code can go below,
+   the same rows sent straight to rerun as ready Arrow columns.  Wall and process CPU time
+   (the CPU time includes rerun's encoder and file-writer threads), and the time the
+   caller's thread spends in the logging calls.  Every figure is the median of
+   ``--repeats`` runs, the runs of all variants interleaved, after one warm-up run of each
+   (imports, numba, rerun's threads): the machine is shared, single runs are noisy.
 2. The full demo session offline (sim + order tracking + detector + everything recorded)
    against the same session without a recording, and the size of the .rrd per simulated
    minute.
@@ -32,8 +34,7 @@ Prints figures, asserts nothing (timings are no test).  Run::
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
 
-The script runs against the tree it sits in (``REPO_ROOT``); copied into an older tree it
-measures that tree (the calls it makes exist there too).
+The script runs against the tree it sits in (``REPO_ROOT``).
 """
 
 from __future__ import annotations
@@ -53,8 +54,13 @@ sys.path.insert(0, str(REPO_ROOT))
 
 from bladerotor_ros import demo  # noqa: E402
 from bladerotor_ros.config import RigConfig  # noqa: E402
-from bladerotor_ros.recording import Recorder  # noqa: E402
+from bladerotor_ros.recording import (  # noqa: E402
+    _Column, _f64_lists, _TimeNs, ENTITY_PATHS, RAW_CHANNELS, Recorder)
 from bladerotor_ros.simulation import CHANNELS, RigSimulator  # noqa: E402
+import numpy as np  # noqa: E402
+import rerun as rr  # noqa: E402
+
+RAW = [CHANNELS.index(name) for name, _unit in RAW_CHANNELS]
 
 
 def _clock() -> tuple[float, float]:
@@ -65,47 +71,79 @@ def _median(values: list[float]) -> float:
     return statistics.median(values)
 
 
-def _offline_run(cfg: RigConfig, duration_s: float, block_s: float,
-                 path: str | None) -> tuple[float, float, float, int]:
-    """Return wall s, process CPU s, caller-thread s in logging calls, samples."""
+def _offline_run(cfg: RigConfig, duration_s: float, block_s: float, path: str | None,
+                 variant: str = 'sim') -> tuple[float, float, float, int]:
+    """Return wall s, process CPU s, caller-thread s in logging calls, samples.
+
+    ``variant``: ``sim`` (no recording), ``raw`` / ``raw/K`` (``Recorder.log_sensor_array``,
+    every sample / the min-max envelope of K samples), ``floor`` (no Recorder: every block's
+    raw channels straight to ``send_columns`` as ready Arrow columns, one row per sample:
+    rerun's own cost, which no recording code can go below).
+    """
     fs = cfg.sample_rate
     block = int(round(block_s * fs))
     n_blocks = int(round(duration_s / block_s))
     sim = RigSimulator(cfg)
     sim.step(block)  # warm caches (numba is compiled by the warm-up run)
     sim.reset()
-    rec = Recorder(rrd_path=path) if path else None
+    rec = stream = None
+    if variant.startswith('raw'):
+        rec = Recorder(rrd_path=path, raw_decimation=int(variant.partition('/')[2] or 1))
+    elif variant == 'floor':
+        stream = rr.RecordingStream('bench_floor')
+        stream.save(path)
     caller = 0.0
     w0, c0 = _clock()
     for _ in range(n_blocks):
         b = sim.step(block)
-        if rec is not None:
-            t = time.thread_time()
-            rec.log_sensor_array(b.t0, fs, b.data, CHANNELS)
-            caller += time.thread_time() - t
-    if rec is not None:
         t = time.thread_time()
-        rec.close()  # the cost of writing everything out belongs to the recording
+        if rec is not None:
+            rec.log_sensor_array(b.t0, fs, b.data, CHANNELS)
+        elif stream is not None:
+            ns = (b.start_index + np.arange(len(b.data), dtype=np.int64)) * int(1e9 / fs)
+            stream.send_columns(ENTITY_PATHS['sensors'], indexes=[_TimeNs(ns)], columns=[
+                _Column(rr.Scalars.descriptor_scalars(),
+                        _f64_lists(np.ascontiguousarray(b.data[:, RAW])))])
         caller += time.thread_time() - t
+    t = time.thread_time()
+    if rec is not None:
+        rec.close()  # the cost of writing everything out belongs to the recording
+    elif stream is not None:
+        stream.flush()
+        stream.disconnect()
+    caller += time.thread_time() - t
     w1, c1 = _clock()
     return w1 - w0, c1 - c0, caller, n_blocks * block
 
 
+#: What the offline figure compares with the simulator alone.
+_VARIANTS = ('raw', 'raw/10', 'floor')
+
+
 def bench_offline(duration_s: float, block_s: float, tmp: str, repeats: int) -> dict:
-    """Return median wall/CPU seconds of the simulator with and without raw-channel logging."""
+    """Return median wall/CPU/caller seconds of the simulator alone and with each variant."""
     cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
-    path = os.path.join(tmp, 'raw.rrd')
-    _offline_run(cfg, 1.0, block_s, None)  # warm-up of both
-    _offline_run(cfg, 1.0, block_s, path)
-    runs: dict[str, list] = {'sim': [], 'sim+raw': []}
-    for _ in range(repeats):
-        runs['sim'].append(_offline_run(cfg, duration_s, block_s, None))
-        runs['sim+raw'].append(_offline_run(cfg, duration_s, block_s, path))
-    out = {label: tuple(_median([r[i] for r in rs]) for i in range(3))
-           for label, rs in runs.items()}
-    out['raw_bytes'] = os.path.getsize(path)
+    paths = {v: os.path.join(tmp, v.replace('/', '_') + '.rrd') for v in _VARIANTS}
+    for v in ('sim',) + _VARIANTS:  # warm-up of each
+        _offline_run(cfg, 1.0, block_s, paths.get(v), v)
+    runs: dict[str, list] = {v: [] for v in ('sim',) + _VARIANTS}
+    for _ in range(repeats):  # interleaved: each variant sees the same machine
+        for v in runs:
+            runs[v].append(_offline_run(cfg, duration_s, block_s, paths.get(v), v))
+    out = {v: tuple(_median([r[i] for r in rs]) for i in range(3)) for v, rs in runs.items()}
+    out['bytes'] = {v: os.path.getsize(p) for v, p in paths.items()}
     out['samples'] = runs['sim'][0][3]
+    out['open_close'] = _median([_open_close(os.path.join(tmp, 'empty.rrd'))
+                                 for _ in range(repeats)])
     return out
+
+
+def _open_close(path: str) -> tuple[float, float]:
+    """Return wall and CPU s of opening and closing a recording with no data."""
+    w0, c0 = _clock()
+    Recorder(rrd_path=path).close()
+    w1, c1 = _clock()
+    return w1 - w0, c1 - c0
 
 
 def bench_session(duration_s: float, tmp: str, repeats: int) -> dict:
@@ -185,17 +223,24 @@ def main() -> None:
               f'{args.repeats} ==')
         for block_s in (1.0, 0.05):
             r = bench_offline(args.duration, block_s, tmp, args.repeats)
-            (ws, cs, _), (wl, cl, caller) = r['sim'], r['sim+raw']
+            ws, cs, _ = r['sim']
             n = r['samples']
             print(f'blocks of {block_s:g} s: simulator {ws:.3f} s wall / {cs:.3f} s CPU '
-                  f'({ws / n * 1e6:.2f} us/sample); + raw channels {wl:.3f} s / {cl:.3f} s CPU: '
-                  f'overhead {100 * (wl - ws) / ws:.0f} % wall, {100 * (cl - cs) / cs:.0f} % CPU '
-                  f'({(wl - ws) / n * 1e6:.2f} us/sample wall, {(cl - cs) / n * 1e6:.2f} us '
-                  f'CPU, 5 channels; caller thread {caller / n * 1e6:.2f} us/sample)')
-            if block_s == 1.0:
-                minute = r['raw_bytes'] / (n / 10000.0) * 60.0
-                print(f'raw channels only: {r["raw_bytes"] / 1e6:.1f} MB, '
-                      f'{minute / 1e6:.0f} MB per simulated minute')
+                  f'({ws / n * 1e6:.2f} us/sample)')
+            for v in _VARIANTS:
+                wl, cl, caller = r[v]
+                label = {'raw': 'raw channels, every sample',
+                         'raw/10': 'raw channels, min/max envelope of 10 samples',
+                         'floor': "rerun's floor (ready columns, no Recorder)"}[v]
+                print(f'  + {label}: overhead {100 * (wl - ws) / ws:+.0f} % wall, '
+                      f'{100 * (cl - cs) / cs:+.0f} % CPU ({(wl - ws) / n * 1e6:.3f} us/sample '
+                      f'wall, {(cl - cs) / n * 1e6:.3f} us CPU; caller thread '
+                      f'{caller / n * 1e6:.3f} us/sample); '
+                      f'{r["bytes"][v] / (n / 1e4) * 60 / 1e6:.1f} MB per simulated minute')
+            ow, oc = r['open_close']
+            print(f'  (opening + closing an empty recording: {ow * 1e3:.1f} ms wall, '
+                  f'{oc * 1e3:.1f} ms CPU, part of each overhead above: '
+                  f'{100 * ow / ws:.0f} % of the simulator\'s wall time here)')
         s = bench_session(args.duration, tmp, max(1, args.repeats // 2))
         (w0, c0), (w1, c1) = s['session, no recording'], s['session + recording']
         print(f'full demo session (sim + order tracking + detector): {w0:.2f} s wall / {c0:.2f} s '

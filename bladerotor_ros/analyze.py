@@ -282,7 +282,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
                             config, baseline=baseline, start_index=recording['start_index'])
     if args.rrd:
         from .demo import log_analysis_file
-        log_analysis_file(args.rrd, recording, config, baseline=baseline)
+        log_analysis_file(args.rrd, recording, config, baseline=baseline,
+                          raw_decimation=args.rrd_decimation)
     if args.save_baseline:
         if result.baseline is None or not result.baseline.amplitude:
             raise ConfigError('save-baseline: no baseline was learned (file too short?)')
@@ -314,6 +315,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``analyze`` on the ``bladerotor`` subcommand parsers."""
+    from .recording import add_decimation_argument
     p = subparsers.add_parser(
         'analyze', help='run the crack monitor offline on a simulate file',
         description='Order-track a bladerotor simulate file and run the law-aware crack '
@@ -333,5 +335,6 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--rrd', metavar='FILE.rrd',
                    help='also write a rerun recording (spectra, detector state, alarm events)')
+    add_decimation_argument(p)
     p.set_defaults(func=_cmd_analyze)
     return p

@@ -91,7 +91,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except OSError as exc:
         fail(f'out={str(out)!r} cannot be written: {exc.strerror}')
     if args.rrd:
-        demo.log_simulation_file(args.rrd, result, cfg)
+        demo.log_simulation_file(args.rrd, result, cfg, raw_decimation=args.rrd_decimation)
     if not args.quiet:
         n = len(result['t'])
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '
@@ -197,6 +197,7 @@ def _plot_campbell(result, args, cfg: RigConfig) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``bladerotor`` argument parser with all subcommands."""
+    from .recording import add_decimation_argument
     parser = argparse.ArgumentParser(
         prog='bladerotor', description='Bladed-disk rotor virtual rig, offline tools.')
     sub = parser.add_subparsers(dest='command', required=True)
@@ -225,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='simulated and discarded first (default 2 s)')
     p.add_argument('--seed', type=int, metavar='N', help='random seed (mistuning, noise)')
     p.add_argument('--rrd', metavar='FILE.rrd', help='also write a rerun recording')
+    add_decimation_argument(p)
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
     p.set_defaults(func=_cmd_simulate)
 

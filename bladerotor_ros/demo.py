@@ -660,6 +660,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                   'serve_web': bool(sink.get('serve_web', False)),
                   'web_port': int(sink.get('web_port', 9090)),
                   'grpc_port': int(sink.get('grpc_port', 9876)),
+                  'raw_decimation': int(sink.get('raw_decimation', 1)),
                   'recording_name': 'bladerotor demo'}
     log = SessionLog(None, echo)
     crack_seen: list[float] = []
@@ -816,9 +817,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
           f'on blade 0 at t={args.crack_at:g} s, {args.duration:g} s of sim time', flush=True)
     if args.mode == 'offline':
         report = run_offline(config, args.duration, rrd_path=rrd, crack_at_s=args.crack_at,
-                             **{k: v for k, v in sink.items() if k in ('spawn', 'connect_url',
-                                                                      'serve_web', 'web_port',
-                                                                      'grpc_port')})
+                             **sink)
     else:
         report = run_ros_demo(config, args.duration, rrd_path=rrd, crack_at_s=args.crack_at,
                               crack_depth_ratio=args.crack_depth, real_time_factor=args.rtf,

@@ -48,6 +48,7 @@ file.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import math
 import os
@@ -313,7 +314,25 @@ def sink_options_from_args(args: Any) -> dict[str, Any]:
         'serve_web': bool(getattr(args, 'serve_web', False)),
         'web_port': int(getattr(args, 'web_port', 9090)),
         'grpc_port': int(getattr(args, 'grpc_port', 9876)),
+        'raw_decimation': int(getattr(args, 'rrd_decimation', 1) or 1),
     }
+
+
+def add_decimation_argument(parser: Any) -> None:
+    """Add ``--rrd-decimation K`` (see ``Recorder(raw_decimation=...)``) to a parser."""
+    def decimation(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if not 1 <= value <= _MAX_DECIMATION:
+            raise argparse.ArgumentTypeError(
+                f'{text!r} is out of range: allowed integers 1 to {_MAX_DECIMATION}')
+        return value
+
+    parser.add_argument('--rrd-decimation', type=decimation, default=1, metavar='K',
+                        help='record the raw channels as a min/max envelope of K samples '
+                        '(2 rows per K samples; default 1: every sample)')
 
 
 def add_sink_arguments(parser: Any, rrd_default: str | None = None) -> None:
@@ -331,6 +350,7 @@ def add_sink_arguments(parser: Any, rrd_default: str | None = None) -> None:
     group.add_argument('--web-port', type=int, default=9090, help='web viewer port (9090)')
     group.add_argument('--grpc-port', type=int, default=9876,
                        help='gRPC port of the spawned or served viewer (9876)')
+    add_decimation_argument(group)
 
 
 class Recorder:
@@ -375,6 +395,13 @@ class Recorder:
         is buffered.
     orbit_period_s : float
         Simulated time covered by one orbit strip (s); the batch is a whole number of them.
+    raw_decimation : int
+        1 (default): every sample is a row of ``rig/sensors``.  K > 1: each group of K
+        samples (on the absolute sample grid) becomes two rows, the group's minimum of each
+        channel at its first sample and the maximum at its middle sample, so the time series
+        draw the signal's envelope at 2/K of the rows.  The cost of a recording is mostly
+        per row (doc/recording.md, Cost); the spectra, orbit and rotor pose still come from
+        every sample.
     rotor_from_samples : bool
         Derive the 3D rotor pose (rotation shaft_angle + torsion_angle, disk centre from the
         probe's x, y) from the buffered samples, at ``rotor_rate_hz``, for sessions without
@@ -399,7 +426,8 @@ class Recorder:
                  flush_interval_s: float = 2.0, rotor_rate_hz: float = 30.0,
                  orbit_points: int = 400, spectrum_rate_hz: float = 2.0,
                  max_order: float = 40.0, batch_s: float = 0.5,
-                 orbit_period_s: float = 0.05, rotor_from_samples: bool = False) -> None:
+                 orbit_period_s: float = 0.05, raw_decimation: int = 1,
+                 rotor_from_samples: bool = False) -> None:
         _require_rerun()
         self._warn = warn or _default_warn
         _check_version(self._warn)
@@ -416,6 +444,10 @@ class Recorder:
             raise ValueError(f'orbit_points={orbit_points!r} must be an integer >= 2')
         if not (math.isfinite(orbit_period_s) and orbit_period_s > 0):
             raise ValueError(f'orbit_period_s={orbit_period_s!r} must be > 0 (s)')
+        if isinstance(raw_decimation, bool) or int(raw_decimation) != raw_decimation \
+                or not 1 <= raw_decimation <= _MAX_DECIMATION:
+            raise ValueError(f'raw_decimation={raw_decimation!r} must be an integer in '
+                             f'[1, {_MAX_DECIMATION}] (samples per envelope group)')
         if not (math.isfinite(batch_s) and batch_s >= orbit_period_s):
             raise ValueError(f'batch_s={batch_s!r} must be >= orbit_period_s='
                              f'{orbit_period_s!r} (s)')
@@ -440,7 +472,9 @@ class Recorder:
         self._last_spectrum_time: dict[str, float] = {}
         self._abscissa: dict[str, tuple[int, float, float]] = {}
         self.max_order = float(max_order)
-        self.samples_logged = 0  # rows of rig/sensors sent (one per sample)
+        self.samples_logged = 0  # samples covered by the rows of rig/sensors sent
+        self.sensor_rows_logged = 0  # rows of rig/sensors sent (= samples when not decimated)
+        self.raw_decimation = int(raw_decimation)
         self.rotor_from_samples = bool(rotor_from_samples)
         self._batch_s = float(batch_s)
         self._orbit_period_s = float(orbit_period_s)
@@ -660,8 +694,10 @@ class Recorder:
 
     def _declare_series(self) -> None:
         def go() -> None:
+            k = self.raw_decimation
+            envelope = f', min/max of {k} samples' if k > 1 else ''
             self.rec.log(ENTITY_PATHS['sensors'], rr.SeriesLines(
-                names=[f'{channel} ({unit})' for channel, unit in RAW_CHANNELS],
+                names=[f'{channel} ({unit}{envelope})' for channel, unit in RAW_CHANNELS],
                 colors=[_CHANNEL_COLORS[channel] for channel, _unit in RAW_CHANNELS],
                 widths=[1.0] * len(RAW_CHANNELS)), static=True)
             # the orbit strips go out as columns of points only; their look is static
@@ -754,11 +790,13 @@ class Recorder:
         buf = self._samples
         if buf.fs_hz != fs_hz:  # new rate: a new sample grid
             self._send_buffered()
-            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first)
+            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first,
+                        self.raw_decimation)
         elif buf.newest is not None and first < (buf.newest - 1) * buf.length:
             # back in time by more than a batch (the rig was reset): start a new grid
             self._send_buffered()
-            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first)
+            buf.restart(fs_hz, self._batch_s, self._orbit_period_s, first,
+                        self.raw_decimation)
         length = buf.length
         k = 0
         while k < n:
@@ -800,23 +838,27 @@ class Recorder:
         length = buf.length
         base = window.index * length
         values = window.values
-        rows = None
-        if not all(window.full(c) for c in range(_SHAFT_COLUMN)):
+        full = all(window.full(c) for c in range(_SHAFT_COLUMN))
+        samples = length
+        if not full:
             raw_mask = np.column_stack([window.mask(c) for c in range(_SHAFT_COLUMN)])
             values[~raw_mask] = np.nan
-            present = raw_mask.any(axis=1)
-            if not present.all():
-                rows = np.flatnonzero(present)
-        if rows is None:
-            index = base + np.arange(length, dtype=np.int64)
+            samples = int(raw_mask.any(axis=1).sum())
+        k = self.raw_decimation
+        if k > 1:
+            values, rows = _envelope(values, k)
         else:
-            index = base + rows.astype(np.int64)
-            values = values[rows]
-        if len(index):
-            self.rec.send_columns(ENTITY_PATHS['sensors'], indexes=[_TimeNs(buf.ns(index))],
+            rows = np.arange(length, dtype=np.int64)
+        if not full:
+            present = ~np.isnan(values).all(axis=1)
+            values, rows = values[present], rows[present]
+        if len(rows):
+            self.rec.send_columns(ENTITY_PATHS['sensors'],
+                                  indexes=[_TimeNs(buf.ns(base + rows))],
                                   columns=[_Column(rr.Scalars.descriptor_scalars(),
                                                    _f64_lists(values))])
-            self.samples_logged += len(index)
+            self.samples_logged += samples
+            self.sensor_rows_logged += len(rows)
         self._send_orbit(window)
         if self.rotor_from_samples and not self._snapshot_mode:
             self._send_sample_poses(window)
@@ -1377,6 +1419,32 @@ _MAX_PENDING_ROWS = 64
 _BLADE_POINTS = 7
 
 
+#: Largest ``raw_decimation`` (samples per envelope group).
+_MAX_DECIMATION = 1000
+
+
+def _envelope(values: np.ndarray, group: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return the min/max envelope of ``values`` (n, c), n a multiple of ``group``.
+
+    Two rows per group of ``group`` rows: the minimum of each column (NaN ignored) at the
+    group's first row, the maximum at its middle row.  Returns the rows (2 n / group, c)
+    and their row numbers in ``values``.
+    """
+    groups = values.reshape(-1, group, values.shape[1])
+    out = np.empty((len(groups), 2, values.shape[1]))
+    low, high = out[:, 0], out[:, 1]
+    if group <= 32:  # a ufunc call per member: 1.5x faster than a reduce over the short axis
+        low[...] = high[...] = groups[:, 0]
+        for j in range(1, group):
+            np.fmin(low, groups[:, j], out=low)
+            np.fmax(high, groups[:, j], out=high)
+    else:
+        np.fmin.reduce(groups, axis=1, out=low)
+        np.fmax.reduce(groups, axis=1, out=high)
+    rows = np.arange(0, len(values), group, dtype=np.int64)[:, None] + [0, group // 2]
+    return out.reshape(-1, values.shape[1]), rows.reshape(-1)
+
+
 def _check_rate(sample_rate_hz: float) -> None:
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
         raise ValueError(f'sample_rate_hz={sample_rate_hz!r} must be > 0 (Hz)')
@@ -1461,9 +1529,11 @@ class _SampleBuffer:
         self.windows: dict[int, _SampleWindow] = {}
         self.seen: set[int] = set()  # buffer columns written since the start
 
-    def restart(self, fs_hz: float, batch_s: float, orbit_period_s: float, first: int) -> None:
+    def restart(self, fs_hz: float, batch_s: float, orbit_period_s: float, first: int,
+                group: int = 1) -> None:
         self.fs_hz = fs_hz
-        self.segment = max(1, int(round(orbit_period_s * fs_hz)))
+        # a strip, hence a batch, is a whole number of envelope groups
+        self.segment = group * max(1, int(round(orbit_period_s * fs_hz / group)))
         self.length = self.segment * max(1, int(round(batch_s / orbit_period_s)))
         self.origin = first
         self.newest = None

@@ -331,6 +331,7 @@ class RigSimulator:
 
     def __init__(self, config: RigConfig) -> None:
         self._base = config
+        self._schedule_cache: tuple = (None, None, None)  # config, values, result
         self._build(config)
         self.reset()
 
@@ -467,9 +468,19 @@ class RigSimulator:
         self._tick = max(1, int(round(tick_s * self._fs)))
 
     def _scheduled(self, config: RigConfig, time_s: float) -> RigConfig:
+        """Return ``config`` with the scenario's values at ``time_s`` applied.
+
+        The last result is reused while the values do not change (between key frames of a
+        step, after the last one): validating a config costs more than a tick of samples.
+        """
         if not self._frames:
             return config
-        return config.replace(**scenario_values(self._frames, time_s))
+        values = scenario_values(self._frames, time_s)
+        base, last, scheduled = self._schedule_cache
+        if base is not config or last != values:
+            scheduled = config.replace(**values)
+            self._schedule_cache = (config, values, scheduled)
+        return scheduled
 
     def _theta_at(self, index: int) -> float:
         return self._theta0 + self._segment.omega * (index - self._seg_index0) / self._fs

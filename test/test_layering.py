@@ -19,3 +19,25 @@ def test_physics_and_analysis_do_not_import_ros_or_rerun():
                           env=os.environ.copy(), timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == '[]'
+
+
+def test_nodes_do_not_overwrite_rclpy_node_attributes():
+    """A node adapter's ``self._x = ...`` must not replace one of ``rclpy.node.Node``'s own.
+
+    ``MonitorNode`` once set ``self._subscriptions``: that is rclpy's list of the node's
+    subscriptions, so the executor lost the time source's /clock subscription and a monitor
+    with use_sim_time never saw the simulated time advance.
+    """
+    import inspect
+    import re
+    from pathlib import Path
+
+    import rclpy.node
+
+    assignment = re.compile(r'self\.(_\w+)\s*(?::[^=\n]+)?=(?!=)')
+    rclpy_attributes = set(assignment.findall(inspect.getsource(rclpy.node)))
+    assert '_subscriptions' in rclpy_attributes  # the check sees rclpy's attributes
+    nodes = Path(__file__).resolve().parents[1] / 'bladerotor_ros' / 'nodes'
+    clashes = {path.name: sorted(set(assignment.findall(path.read_text())) & rclpy_attributes)
+               for path in sorted(nodes.glob('*.py'))}
+    assert not any(clashes.values()), clashes

@@ -289,6 +289,30 @@ def test_gaps_nan_and_malformed_messages_neither_crash_nor_span_a_gap():
             assert 'NaN/inf dropped' in log and 'malformed block dropped' in log, log
 
 
+def test_monitor_on_sim_time_follows_the_rigs_clock():
+    """With use_sim_time the monitor's /diagnostics period and stamps are simulated time."""
+    domain = 34
+    with ros_context(domain) as ctx:
+        monitor = NodeProcess.start(MONITOR, domain, params={
+            'use_sim_time': True, 'diagnostics_period': 0.5})
+        rig = NodeProcess.start(RIG, domain, params={'real_time_factor': 5.0})
+        with running(monitor), running(rig):
+            probe = _Probe(ctx)
+            try:
+                probe.spin_until(lambda: len(probe.diagnostics) >= 6, 60.0,
+                                 'six /diagnostics from the monitor on sim time', monitor)
+            finally:
+                probe.close()
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                       for m in probe.diagnostics])
+    assert np.all(stamps < 600.0), stamps  # simulated seconds since the rig started
+    # one status every 0.5 s of simulated time (/clock comes once per 10 ms block; at RTF 5 a
+    # wall-clock timer would give 2.5 s steps), plus one at once on a change of state
+    steps = np.diff(stamps)
+    assert np.all(steps >= 0), steps
+    assert np.sum(np.abs(steps - 0.5) < 0.015) >= 3, steps
+
+
 def test_parameters_are_validated_at_start_and_at_runtime():
     domain = 33
     with ros_context(domain) as ctx:

@@ -229,6 +229,62 @@ def test_channels_in_separate_calls_make_one_row_per_sample(tmp_path):
     assert rows['/rotor/blades'] == 1  # undeflected blades, drawn once
 
 
+def _decimated_table(path, blocks, decimation, cut):
+    """Record ``blocks`` (SensorBlocks) cut into pieces of ``cut`` samples; return the table."""
+    with Recorder(rrd_path=path, raw_decimation=decimation) as rec:
+        rec.log_setup(RigConfig())
+        for b in blocks:
+            for a in range(0, len(b.data), cut):
+                rec.log_sensor_array(b.t0, b.sample_rate, b.data[a:a + cut], CHANNELS,
+                                     start_index=b.start_index + a)
+    return rec, sensor_table(path)
+
+
+def test_decimated_recording_is_the_min_max_envelope_of_every_sample(tmp_path):
+    sim = RigSimulator(RigConfig({'noise_std': 1e-6, 'crack_depth_ratio': 0.3}))
+    blocks = [sim.step(437) for _ in range(23)]  # 10051 samples: the last group is 1 sample
+    samples = np.concatenate([b.data for b in blocks])[:, RAW]
+    k = 10
+    rec, (ns, values) = _decimated_table(tmp_path / 'env.rrd', blocks, k, cut=437)
+    groups = -(-len(samples) // k)
+    assert rec.samples_logged == len(samples) and rec.sensor_rows_logged == 2 * groups
+    # expected from the samples themselves: per group of k on the sample grid, the minimum
+    # at its first sample and the maximum at its middle one
+    padded = np.full((groups * k, samples.shape[1]), np.nan)
+    padded[:len(samples)] = samples
+    grouped = padded.reshape(groups, k, -1)
+    expected = np.stack([np.nanmin(grouped, axis=1), np.nanmax(grouped, axis=1)], axis=1)
+    np.testing.assert_array_equal(values, expected.reshape(-1, samples.shape[1]))
+    start = np.arange(groups, dtype=np.int64) * k
+    np.testing.assert_array_equal(
+        ns, (np.stack([start, start + k // 2], axis=1).reshape(-1)) * 100_000)
+    assert np.all(values[1::2] >= values[0::2])
+    # the envelope does not depend on how the caller cut its blocks
+    _rec, (ns2, values2) = _decimated_table(tmp_path / 'cut.rrd', blocks, k, cut=61)
+    np.testing.assert_array_equal(ns2, ns)
+    np.testing.assert_array_equal(values2, values)
+    # the legend says what the rows are; the orbit still has every sample's strip
+    names = column_values(tmp_path / 'env.rrd', SENSORS, 'SeriesLines:names')[0]
+    assert all(name.endswith('min/max of 10 samples)') for name in names)
+    assert temporal_rows(tmp_path / 'env.rrd')['/rig/orbit'] == math.ceil(len(samples) / 500)
+
+
+def test_rrd_decimation_option_reaches_the_recording(tmp_path):
+    path = tmp_path / 'sim.rrd'
+    done = subprocess.run(
+        [sys.executable, '-m', 'bladerotor_ros.cli', 'simulate', '--duration', '1',
+         '--settle', '0', '--out', str(tmp_path / 'sim.npz'), '--rrd', str(path),
+         '--rrd-decimation', '4', '--quiet'], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert temporal_rows(path)[SENSORS] == 2 * 10_000 // 4
+    refused = subprocess.run(
+        [sys.executable, '-m', 'bladerotor_ros.cli', 'simulate', '--duration', '1',
+         '--out', str(tmp_path / 'x.npz'), '--rrd', str(tmp_path / 'x.rrd'),
+         '--rrd-decimation', '0'], capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2
+    assert "--rrd-decimation: '0' is out of range: allowed integers 1 to 1000" in refused.stderr
+
+
 def test_a_reset_of_the_rig_starts_a_new_sample_grid(tmp_path):
     """After ``~/reset`` the sample index starts at 0 again: every sample is still a row."""
     path = tmp_path / 'reset.rrd'
@@ -467,6 +523,8 @@ def test_everything_runs_without_rerun(tmp_path):
     ({'orbit_points': 1}, 'orbit_points'),
     ({'orbit_period_s': 0.0}, 'orbit_period_s'),
     ({'batch_s': 0.01}, 'batch_s'),
+    ({'raw_decimation': 0}, r'raw_decimation=0 must be an integer in \[1, 1000\]'),
+    ({'raw_decimation': 2.5}, 'raw_decimation=2.5'),
 ])
 def test_bad_recorder_options_name_the_parameter(tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):

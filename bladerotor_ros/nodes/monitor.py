@@ -183,7 +183,7 @@ class MonitorNode(Node):
         sub_events = SubscriptionEventCallbacks(incompatible_qos=self._incompatible_qos_callback,
                                                 use_default_callbacks=False)
         pub_events = PublisherEventCallbacks(use_default_callbacks=False)
-        self._subscriptions = [
+        self._sensor_subscriptions = [
             self.create_subscription(Float64MultiArray, stream.topic, callback, qos,
                                      event_callbacks=sub_events)
             for stream, callback in ((LATERAL, self.lateral_callback),
@@ -197,8 +197,9 @@ class MonitorNode(Node):
         self._alarm_publisher = self.create_publisher(Bool, CRACK_ALARM_TOPIC, alarm_qos(),
                                                       event_callbacks=pub_events)
         self._publish_alarm(False)
+        self._last_timer_stamp: Any = None
         self._diagnostics_timer = self.create_timer(self._config.diagnostics_period,
-                                                    self.diagnostics_callback)
+                                                    self._diagnostics_timer_callback)
         cfg = self._config
         self.get_logger().info(
             f'monitor started: N_s={cfg.vane_count}, N_d={cfg.blade_count}, window '
@@ -234,7 +235,7 @@ class MonitorNode(Node):
         if 'diagnostics_period' in changed:
             self.destroy_timer(self._diagnostics_timer)
             self._diagnostics_timer = self.create_timer(new.diagnostics_period,
-                                                        self.diagnostics_callback)
+                                                        self._diagnostics_timer_callback)
         self._config = new
 
     # ------------------------------------------------------------------ callbacks
@@ -265,6 +266,14 @@ class MonitorNode(Node):
             waiting = state.pending.pop(block.start_index, None)
             if waiting is not None:
                 self._analyse(state, waiting, block)
+
+    def _diagnostics_timer_callback(self) -> None:
+        # On sim time a jump of /clock (the first message, a rig far ahead) makes the timer
+        # catch up on every period it missed at one instant: publish once per instant.
+        now = self.get_clock().now()
+        if now != self._last_timer_stamp:
+            self._last_timer_stamp = now
+            self.diagnostics_callback()
 
     def diagnostics_callback(self) -> None:
         """Publish one status per channel and the crack status on /diagnostics."""

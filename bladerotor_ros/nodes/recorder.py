@@ -33,7 +33,8 @@ it records the rig of its namespace):
 * ``monitor/crack_alarm`` (std_msgs/Bool, transient local): each change as an event.
 
 Parameters (read once; see :data:`RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_viewer``,
-``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``.
+``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``,
+``raw_decimation``.
 
 The timeline is the simulated time carried in the messages (block header ``t0_s``, truth
 ``time``, spectrum window end), so ``use_sim_time`` does not matter.  The callbacks only
@@ -82,6 +83,9 @@ RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'gRPC port of a spawned or served viewer', False, 'node'),
     ParameterSpec('recording_name', '', str, None, None, '',
                   'Name of the recording shown in the viewer', False, 'node'),
+    ParameterSpec('raw_decimation', 1, int, 1, 1000, '',
+                  'Record the raw channels as a min/max envelope of this many samples '
+                  '(1: every sample)', False, 'node'),
 )
 
 
@@ -139,6 +143,7 @@ class RecorderNode(Node):
                            connect_url=s['connect_url'] or None, serve_web=s['serve_web'],
                            web_port=s['web_port'], grpc_port=s['grpc_port'],
                            recording_name=s['recording_name'] or None,
+                           raw_decimation=s['raw_decimation'],
                            warn=self.get_logger().warning, rotor_from_samples=True)
         except RecordingError as exc:
             self.get_logger().error(f'no recording, the session goes on without one: {exc}')
