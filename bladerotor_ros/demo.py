@@ -652,7 +652,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                        'wait_for_subscribers': 2})
     mon = dict(DEMO_MONITOR_SETTINGS)
     mon.update({'vane_count': config.vane_count, 'blade_count': config.blade_count,
-                'diagnostics_period': 0.5})
+                'diagnostics_period': 0.5, 'use_sim_time': True})
     mon.update(monitor_settings or {})
     rec_values = {'rrd_path': os.path.abspath(rrd_path) if rrd_path else '',
                   'spawn_viewer': bool(sink.get('spawn', False)),
@@ -661,7 +661,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                   'web_port': int(sink.get('web_port', 9090)),
                   'grpc_port': int(sink.get('grpc_port', 9876)),
                   'raw_decimation': int(sink.get('raw_decimation', 1)),
-                  'recording_name': 'bladerotor demo'}
+                  'recording_name': 'bladerotor demo', 'use_sim_time': True}
     log = SessionLog(None, echo)
     crack_seen: list[float] = []
     sim_time = [0.0]

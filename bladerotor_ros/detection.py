@@ -126,7 +126,7 @@ MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
        'one (written by CrackDetector.baseline.save or bladerotor analyze --save-baseline)',
        True, 'detection'),
     _P('diagnostics_period', 1.0, float, 0.05, 3600.0, 's', 'Period of the /diagnostics '
-       'messages (wall time)', False, 'node'),
+       'messages (node clock: sim time with use_sim_time)', False, 'node'),
     _P('spectrum_max_order', 60.0, float, 1.0, 2048.0, '', 'Largest order published on the '
        'spectrum topics', False, 'node'),
 )
