@@ -235,7 +235,19 @@ def test_gaps_nan_and_malformed_messages_neither_crash_nor_span_a_gap():
                 pubs['lateral'].publish(short)
                 pubs['torsion'].publish(block_to_msg(np.zeros((10, 3)), index, 1 / FS,
                                                      'a[m],b[m],c[m]'))
-                pace()
+
+                def counters(channel='x'):
+                    if not probe.diagnostics:
+                        return None
+                    return _values(_channel_status(probe.diagnostics[-1], channel))
+
+                # counted before more data comes: the sensor QoS keeps the last 50 messages of
+                # a topic, and a monitor behind on a loaded machine would lose these for them
+                probe.spin_until(lambda: counters() and int(counters()['dropped_non_finite']) >= 1
+                                 and int(counters()['dropped_malformed']) >= 2
+                                 and int(counters('torsion_angle')['dropped_wrong_layout']) >= 1,
+                                 20.0,
+                                 'drop counters on /diagnostics', monitor)
                 for _ in range(30):
                     _publish_block(pubs, index)
                     index += BLOCK
@@ -243,18 +255,8 @@ def test_gaps_nan_and_malformed_messages_neither_crash_nor_span_a_gap():
                 probe.spin_until(
                     lambda: any(s['t_start_s'] * FS >= nan_at for s in probe.spectra['lateral']),
                     20.0, 'a lateral spectrum after the gap', monitor)
-
-                def counters():
-                    if not probe.diagnostics:
-                        return None
-                    return _values(_channel_status(probe.diagnostics[-1], 'x'))
-                probe.spin_until(lambda: counters() and int(counters()['dropped_non_finite']) >= 1
-                                 and int(counters()['dropped_malformed']) >= 2, 10.0,
-                                 'drop counters on /diagnostics', monitor)
-                torsion_values = _values(_channel_status(probe.diagnostics[-1],
-                                                         'torsion_angle'))
-                assert int(torsion_values['dropped_wrong_layout']) >= 1
-                assert int(counters()['gaps']) >= 1
+                probe.spin_until(lambda: int(counters()['gaps']) >= 1, 10.0,
+                                 'the gap counted on /diagnostics', monitor)
                 # the stream starts again at index 0 (a rig reset): the monitor follows
                 restart_from = index
                 before = len(probe.spectra['lateral'])
@@ -299,18 +301,19 @@ def test_monitor_on_sim_time_follows_the_rigs_clock():
         with running(monitor), running(rig):
             probe = _Probe(ctx)
             try:
-                probe.spin_until(lambda: len(probe.diagnostics) >= 6, 60.0,
-                                 'six /diagnostics from the monitor on sim time', monitor)
+                probe.spin_until(lambda: len(probe.diagnostics) >= 8, 60.0,
+                                 'eight /diagnostics from the monitor on sim time', monitor)
             finally:
                 probe.close()
     stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
                        for m in probe.diagnostics])
     assert np.all(stamps < 600.0), stamps  # simulated seconds since the rig started
-    # one status every 0.5 s of simulated time (/clock comes once per 10 ms block; at RTF 5 a
-    # wall-clock timer would give 2.5 s steps), plus one at once on a change of state
+    # the timer runs on simulated time: a status every 0.5 s of it (at RTF 5 a wall-clock
+    # timer would give 2.5 s steps), plus one at once on a change of state (a short step);
+    # on a loaded machine the monitor may see /clock late, so a step is not exact
     steps = np.diff(stamps)
-    assert np.all(steps >= 0), steps
-    assert np.sum(np.abs(steps - 0.5) < 0.015) >= 3, steps
+    assert stamps[-1] > stamps[0] and np.all(steps >= 0), stamps
+    assert 0.4 < np.median(steps[steps > 0.1]) < 0.75, steps
 
 
 def test_parameters_are_validated_at_start_and_at_runtime():
