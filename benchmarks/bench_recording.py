@@ -133,8 +133,8 @@ def bench_offline(duration_s: float, block_s: float, tmp: str, repeats: int) -> 
     out = {v: tuple(_median([r[i] for r in rs]) for i in range(3)) for v, rs in runs.items()}
     out['bytes'] = {v: os.path.getsize(p) for v, p in paths.items()}
     out['samples'] = runs['sim'][0][3]
-    out['open_close'] = _median([_open_close(os.path.join(tmp, 'empty.rrd'))
-                                 for _ in range(repeats)])
+    empty = [_open_close(os.path.join(tmp, 'empty.rrd')) for _ in range(repeats)]
+    out['open_close'] = (_median([w for w, _c in empty]), _median([c for _w, c in empty]))
     return out
 
 
@@ -238,9 +238,9 @@ def main() -> None:
                       f'{caller / n * 1e6:.3f} us/sample); '
                       f'{r["bytes"][v] / (n / 1e4) * 60 / 1e6:.1f} MB per simulated minute')
             ow, oc = r['open_close']
-            print(f'  (opening + closing an empty recording: {ow * 1e3:.1f} ms wall, '
-                  f'{oc * 1e3:.1f} ms CPU, part of each overhead above: '
-                  f'{100 * ow / ws:.0f} % of the simulator\'s wall time here)')
+            print(f'  (opening + closing an empty Recorder: {ow * 1e3:.1f} ms wall, '
+                  f'{oc * 1e3:.1f} ms CPU, {100 * ow / ws:.0f} % of the simulator\'s wall time '
+                  'for this duration; included in the recorder\'s figures above)')
         s = bench_session(args.duration, tmp, max(1, args.repeats // 2))
         (w0, c0), (w1, c1) = s['session, no recording'], s['session + recording']
         print(f'full demo session (sim + order tracking + detector): {w0:.2f} s wall / {c0:.2f} s '
