@@ -68,7 +68,8 @@ except ImportError:  # pragma: no cover - exercised only without rerun installed
     rrb = None
 
 __all__ = [
-    'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'RAW_CHANNELS', 'RAW_COLUMNS',
+    'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'MAX_RAW_DECIMATION', 'RAW_CHANNELS',
+    'RAW_COLUMNS',
     'RERUN_PIN',
     'Recorder', 'RecordingError', 'RecordingUnavailable', 'SPECTRUM_CHANNELS', 'TIMELINE',
     'build_blueprint', 'rerun_available', 'sink_options_from_args',
@@ -80,6 +81,8 @@ RERUN_PIN = '0.41'
 APPLICATION_ID = 'bladerotor'
 #: The one timeline: simulation time, logged as a duration since t = 0.
 TIMELINE = 'sim_time'
+#: Largest ``raw_decimation`` (samples per min/max envelope group of ``rig/sensors``).
+MAX_RAW_DECIMATION = 1000
 
 #: Raw sensor channels recorded at the full sample rate, with their SI units.
 RAW_CHANNELS: tuple[tuple[str, str], ...] = (
@@ -325,9 +328,9 @@ def add_decimation_argument(parser: Any) -> None:
             value = int(text)
         except ValueError:
             value = 0
-        if not 1 <= value <= _MAX_DECIMATION:
+        if not 1 <= value <= MAX_RAW_DECIMATION:
             raise argparse.ArgumentTypeError(
-                f'{text!r} is out of range: allowed integers 1 to {_MAX_DECIMATION}')
+                f'{text!r} is out of range: allowed integers 1 to {MAX_RAW_DECIMATION}')
         return value
 
     parser.add_argument('--rrd-decimation', type=decimation, default=1, metavar='K',
@@ -445,9 +448,9 @@ class Recorder:
         if not (math.isfinite(orbit_period_s) and orbit_period_s > 0):
             raise ValueError(f'orbit_period_s={orbit_period_s!r} must be > 0 (s)')
         if isinstance(raw_decimation, bool) or int(raw_decimation) != raw_decimation \
-                or not 1 <= raw_decimation <= _MAX_DECIMATION:
+                or not 1 <= raw_decimation <= MAX_RAW_DECIMATION:
             raise ValueError(f'raw_decimation={raw_decimation!r} must be an integer in '
-                             f'[1, {_MAX_DECIMATION}] (samples per envelope group)')
+                             f'[1, {MAX_RAW_DECIMATION}] (samples per envelope group)')
         if not (math.isfinite(batch_s) and batch_s >= orbit_period_s):
             raise ValueError(f'batch_s={batch_s!r} must be >= orbit_period_s='
                              f'{orbit_period_s!r} (s)')
@@ -1417,10 +1420,6 @@ class Recorder:
 _MAX_PENDING_ROWS = 64
 #: Points along a blade of the 3D view.
 _BLADE_POINTS = 7
-
-
-#: Largest ``raw_decimation`` (samples per envelope group).
-_MAX_DECIMATION = 1000
 
 
 def _envelope(values: np.ndarray, group: int) -> tuple[np.ndarray, np.ndarray]:

@@ -63,6 +63,7 @@ from ..config import ConfigError, ParameterSpec, RigConfig
 from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block,
                         msg_to_snapshot, msg_to_truth, ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS,
                         sensor_qos)
+from ..recording import MAX_RAW_DECIMATION, Recorder, RecordingError
 from .params import run_node
 
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
@@ -83,7 +84,7 @@ RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'gRPC port of a spawned or served viewer', False, 'node'),
     ParameterSpec('recording_name', '', str, None, None, '',
                   'Name of the recording shown in the viewer', False, 'node'),
-    ParameterSpec('raw_decimation', 1, int, 1, 1000, '',
+    ParameterSpec('raw_decimation', 1, int, 1, MAX_RAW_DECIMATION, '',
                   'Record the raw channels as a min/max envelope of this many samples '
                   '(1: every sample)', False, 'node'),
 )
@@ -133,11 +134,6 @@ class RecorderNode(Node):
 
     def _open_recording(self) -> Any:
         s = self._settings
-        try:
-            from ..recording import Recorder, RecordingError
-        except ImportError as exc:  # pragma: no cover - recording.py imports without rerun
-            self.get_logger().error(f'no recording: {exc}')
-            return None
         try:
             rec = Recorder(rrd_path=s['rrd_path'] or None, spawn=s['spawn_viewer'],
                            connect_url=s['connect_url'] or None, serve_web=s['serve_web'],
