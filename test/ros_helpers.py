@@ -54,14 +54,37 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 
+from bladerotor_ros.domains import claim_domain, DomainClaim
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = REPO_ROOT / 'config'
 
 
+_DOMAINS: dict[int, DomainClaim] = {}
+
+
+def domain(requested: int) -> int:
+    """Return the DDS domain id this test session uses for a test's ``requested`` id.
+
+    Each test names its own id (so tests of one session never share a graph); two test
+    sessions on one machine (two checkouts, CI beside a developer) would still meet on the
+    same ids, so each is claimed with :func:`bladerotor_ros.domains.claim_domain` for the
+    life of this process: ``requested`` itself if no other session holds it, else a free one.
+    """
+    if requested not in _DOMAINS:
+        taken = {c.domain_id for c in _DOMAINS.values()}
+        _DOMAINS[requested] = claim_domain(requested, exclude=taken)
+    return _DOMAINS[requested].domain_id
+
+
 def ros_env(domain_id: int, extra: Mapping[str, str] | None = None) -> dict[str, str]:
-    """Return os.environ for a child process in ``domain_id`` (localhost discovery only)."""
+    """Return os.environ for a child process in the test domain ``domain_id``.
+
+    ``domain_id`` is the test's own id, mapped through :func:`domain`; discovery is
+    localhost only.
+    """
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_DOMAIN_ID'] = str(domain(domain_id))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.pop('ROS_LOCALHOST_ONLY', None)  # deprecated; conflicts with the discovery range
     env['PYTHONPATH'] = os.pathsep.join(
@@ -76,6 +99,7 @@ def ros_env(domain_id: int, extra: Mapping[str, str] | None = None) -> dict[str,
 @contextlib.contextmanager
 def ros_context(domain_id: int) -> Iterator[Context]:
     """Yield an initialised rclpy Context in ``domain_id``; set the same env for children."""
+    domain_id = domain(domain_id)
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
                                             'ROS_LOCALHOST_ONLY')}
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)

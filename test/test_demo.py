@@ -33,7 +33,8 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ros_helpers import NodeProcess, REPO_ROOT, ros_context, ros_env, running, spin_until  # noqa
+from ros_helpers import (domain, NodeProcess, REPO_ROOT, ros_context, ros_env, running,  # noqa
+                         spin_until)
 from test_recording import (blade_tip_heights, blueprint_views, column_values,  # noqa: E402
                             sensor_table, SENSORS, temporal_rows)
 
@@ -48,7 +49,7 @@ def _texts(path, entity):
 def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     rrd = tmp_path / 'demo.rrd'
     done = subprocess.run(
-        [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id', '56',
+        [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id', str(domain(56)),
          '--duration', '14', '--crack-at', '9', '--rrd', str(rrd)],
         cwd=tmp_path, env=ros_env(56), capture_output=True, text=True, timeout=120)
     out = done.stdout
