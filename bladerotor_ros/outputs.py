@@ -84,7 +84,8 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
         try:
             os.replace(tmp, target)
         except OSError as exc:
-            raise OutputError(f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
+            raise OutputError(
+                f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
