@@ -198,8 +198,12 @@ class _Segment:
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N)."""
         ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
-        # two real products: much faster than one complex one here
-        return self.row_phasors.real @ ph.real - self.row_phasors.imag @ ph.imag
+        # two real products: much faster than one complex one here; einsum, not BLAS: the
+        # sum over harmonics is then done in one order whatever the number of columns, so
+        # the stream does not depend on how it is cut into blocks (BLAS kernels change
+        # their summation order with the matrix shape)
+        return (np.einsum('rk,kn->rn', self.row_phasors.real, ph.real)
+                - np.einsum('rk,kn->rn', self.row_phasors.imag, ph.imag))
 
 
 def _harmonic_phasors(vane_count: int, theta: np.ndarray, count: int) -> np.ndarray:
@@ -549,8 +553,8 @@ class RigSimulator:
         elif np.any(self._z):
             powers = seg.e[:, None] ** np.arange(count)[None, :]
             modal = self._z[:, None] * powers
-            rot[:] = (y_p + seg.c_out_modal.real @ modal.real
-                      - seg.c_out_modal.imag @ modal.imag).T
+            rot[:] = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
+                      - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
             self._z = self._z * seg.e ** count
             self._z[np.abs(self._z) < 1e-300] = 0.0
         else:
