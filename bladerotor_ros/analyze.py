@@ -18,10 +18,20 @@ spectra, :mod:`.detection` law-aware crack detector) over the recorded channels,
 block as a stream would arrive.  Only the measured channels (x, y, torsion, torsion_rate,
 shaft_angle) and the sample rate are read from the file, plus the vane and blade counts when
 ``--vanes``/``--blades`` are not given; the stored rig configuration (which holds the true
-crack depth) is never looked at.
+crack depth) is never used by the analysis, only for one warning (below).
 
 The first ``baseline_duration`` seconds of the file are the healthy baseline unless
 ``--baseline`` names another simulate file (learned over all of it) or a baseline JSON.
+Without ``--baseline``, a crack present in those first seconds becomes the baseline and is
+not detected: when the stored configuration says so (``crack_depth_ratio > 0`` there, or a
+scenario that sets it within the learning window), a warning on stderr (and in the JSON's
+``warnings``) says to give a healthy reference.
+
+Every input is checked before the work: a file that is not an ``.npz``, truncated or empty,
+channels that are complex, not 1-D or of unequal length, an ``fs`` that is not one number in
+the rig's ``sample_rate`` range, a baseline JSON without phasors (for
+``baseline_mode=vector``), and output paths (``--save-baseline``, ``--rrd``) that cannot be
+written: one line, status 2.  ``--save-baseline`` is written atomically.
 """
 
 from __future__ import annotations
@@ -32,16 +42,19 @@ import json
 import math
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
+import zipfile
 
 import numpy as np
 
-from .config import ConfigError
+from .config import ConfigError, PARAMETERS as _RIG_PARAMETERS, parse_scenario, scenario_values
 from .detection import (Baseline, CHANNEL_UNITS, CrackAssessment, CrackDetector,
                         make_tracker, MONITOR_PARAMETERS, MonitorConfig)
 from .spectral import OrderSpectrum, OrderTracker
 
+_RIG_SPECS = {p.name: p for p in _RIG_PARAMETERS}
+
 __all__ = ['ANALYSIS_CHANNELS', 'AnalysisResult', 'add_subparser', 'analyze_arrays',
-           'learn_baseline', 'load_recording']
+           'fault_in_learning_window', 'learn_baseline', 'load_recording']
 
 #: Channels analysed, and the key each one has in a ``bladerotor simulate`` file.
 ANALYSIS_CHANNELS: tuple[str, ...] = ('x', 'y', 'torsion_angle', 'torsion_rate')
@@ -97,46 +110,133 @@ class AnalysisResult:
         return out
 
 
-def load_recording(path: str | Path) -> dict[str, Any]:
+#: The sample rate a file may declare (Hz): the rig's own ``sample_rate`` range.
+_FS_SPEC = _RIG_SPECS['sample_rate']
+
+
+def load_recording(path: str | Path, what: str = 'file') -> dict[str, Any]:
     """Return the measured channels of a ``bladerotor simulate`` file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``.npz`` file.
+    what : str
+        Name of the argument that gave ``path`` (``file``, ``baseline``), used in errors.
 
     Returns
     -------
     dict
         ``data`` (n, 4) in :data:`ANALYSIS_CHANNELS` order, ``shaft_angle`` (rad), ``fs``
         (Hz), ``start_index`` (running index of the first sample), ``vanes``/``blades``
-        (int or None).
+        (int or None), ``config`` (the stored rig configuration as a dict, or None; only
+        used to warn about a fault inside the learning window).
 
     Raises
     ------
     ConfigError
-        If the file cannot be read or lacks a channel.
+        If the file cannot be read, is not an ``.npz`` (zip) file, is truncated, lacks a
+        channel, or holds channels that are not real 1-D arrays of one length, or an
+        ``fs`` that is not one number inside the rig's ``sample_rate`` range.
     """
     path = Path(path)
+    name = f'{what}={str(path)!r}'
     try:
+        if not zipfile.is_zipfile(path):
+            if path.is_dir() or not path.exists():
+                open(path, 'rb').close()   # raises the OSError that says why
+            raise ConfigError(f'{name} is not an .npz file (not a zip archive)')
         with np.load(path, allow_pickle=False) as f:
             missing = [k for k in (*_NPZ_KEYS.values(), 'shaft_angle', 'fs') if k not in f]
             if missing:
-                raise ConfigError(f'file={str(path)!r} is not a bladerotor simulate file: '
+                raise ConfigError(f'{name} is not a bladerotor simulate file: '
                                   f'missing {", ".join(missing)}')
-            data = np.stack([np.asarray(f[_NPZ_KEYS[c]], dtype=float)
-                             for c in ANALYSIS_CHANNELS], axis=1)
-            fs = float(f['fs'])
-            t = np.asarray(f['t'], dtype=float) if 't' in f else None
-            out = {'data': data, 'shaft_angle': np.asarray(f['shaft_angle'], dtype=float),
-                   'fs': fs,
-                   'start_index': int(round(t[0] * fs)) if t is not None and t.size else 0,
-                   'vanes': int(f['vanes']) if 'vanes' in f else None,
-                   'blades': int(f['blades']) if 'blades' in f else None}
+            columns = {key: _real_column(f[key], key, name)
+                       for key in (*_NPZ_KEYS.values(), 'shaft_angle')}
+            lengths = {len(c) for c in columns.values()}
+            if len(lengths) != 1:
+                raise ConfigError(f'{name}: channels differ in length '
+                                  f'({", ".join(f"{k}: {len(c)}" for k, c in columns.items())})')
+            fs = _scalar(f['fs'], 'fs', name, float)
+            t = _real_column(f['t'], 't', name) if 't' in f else None
+            vanes = _scalar(f['vanes'], 'vanes', name, int) if 'vanes' in f else None
+            blades = _scalar(f['blades'], 'blades', name, int) if 'blades' in f else None
+            config = _stored_config(f['config']) if 'config' in f else None
     except OSError as exc:
-        raise ConfigError(f'file={str(path)!r} cannot be read: '
-                          f'{exc.strerror or exc}') from None
-    except (ValueError, KeyError) as exc:
-        raise ConfigError(f'file={str(path)!r} is not a bladerotor simulate file: {exc}') \
-            from None
-    if not (math.isfinite(fs) and fs > 0):
-        raise ConfigError(f'file={str(path)!r}: fs={fs!r} must be > 0 (Hz)')
-    return out
+        raise ConfigError(f'{name} cannot be read: {exc.strerror or exc}') from None
+    except ConfigError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - zlib/zip/npy errors of a damaged file
+        raise ConfigError(f'{name} is damaged or truncated ({type(exc).__name__}: '
+                          f'{" ".join(str(exc).split())[:120]})') from None
+    if not (math.isfinite(fs) and _FS_SPEC.minimum <= fs <= _FS_SPEC.maximum):
+        raise ConfigError(f'{name}: fs={fs!r} is out of range: allowed '
+                          f'{_FS_SPEC.describe_range()} (Hz)')
+    start_index = 0
+    if t is not None and t.size:
+        if not math.isfinite(t[0]) or abs(t[0] * fs) > 2.0 ** 53:
+            raise ConfigError(f'{name}: t[0]={t[0]!r} must be a finite time (s)')
+        start_index = int(round(t[0] * fs))
+    data = np.stack([columns[_NPZ_KEYS[c]] for c in ANALYSIS_CHANNELS], axis=1)
+    return {'data': data, 'shaft_angle': columns['shaft_angle'], 'fs': fs,
+            'start_index': start_index, 'vanes': vanes, 'blades': blades, 'config': config}
+
+
+def _real_column(value: np.ndarray, key: str, name: str) -> np.ndarray:
+    """Return ``value`` as a float 1-D array, refusing complex, text and n-D arrays."""
+    if value.dtype.kind not in 'fiu':
+        raise ConfigError(f'{name}: {key} has dtype {value.dtype}: allowed real numbers '
+                          '(float or integer)')
+    if value.ndim != 1:
+        raise ConfigError(f'{name}: {key} has shape {value.shape}: allowed one column (n,)')
+    return np.asarray(value, dtype=float)
+
+
+def _scalar(value: np.ndarray, key: str, name: str, kind: type) -> Any:
+    """Return the one number ``value`` holds as ``kind``."""
+    allowed = 'fiu' if kind is float else 'iu'
+    if value.dtype.kind not in allowed or value.size != 1:
+        raise ConfigError(f'{name}: {key} holds {value.dtype} of shape {value.shape}: '
+                          f'allowed one {"number" if kind is float else "integer"}')
+    return kind(value.reshape(()).item())
+
+
+def _stored_config(value: np.ndarray) -> dict[str, Any] | None:
+    """Return the stored rig configuration (JSON text), or None if it is not readable."""
+    try:
+        out = json.loads(str(value.reshape(()).item()))
+    except (ValueError, TypeError):
+        return None
+    return out if isinstance(out, dict) else None
+
+
+def fault_in_learning_window(recording: Mapping[str, Any], config: MonitorConfig
+                             ) -> str | None:
+    """Return why the learning window of ``recording`` may hold a crack, or None.
+
+    Looks at the rig configuration stored in the file (the analysis itself never does):
+    ``crack_depth_ratio`` at the first sample and at every scenario key frame up to the end
+    of learning (``baseline_duration`` plus one analysis window after the first sample).
+    """
+    stored = recording.get('config')
+    if not stored:
+        return None
+    try:
+        frames = parse_scenario(str(stored.get('scenario', '') or ''))
+        depth0 = float(stored.get('crack_depth_ratio', 0.0) or 0.0)
+        rpm = float(stored.get('speed_rpm', 0.0) or 0.0)
+    except (ConfigError, TypeError, ValueError):
+        return None
+    t0 = recording['start_index'] / recording['fs']
+    window_s = config.window_revolutions * 60.0 / rpm if rpm > 0 else 0.0
+    t_end = t0 + config.baseline_duration + window_s
+    times = [t0] + [t for t, _ in frames if t0 < t <= t_end] + [t_end]
+    for t in times:
+        depth = scenario_values(frames, t).get('crack_depth_ratio', depth0)
+        if depth > 0:
+            return (f'crack_depth_ratio={depth:g} at t={t:g} s in the file\'s configuration, '
+                    f'inside the learning window (t={t0:g}-{t_end:g} s)')
+    return None
 
 
 def _feed(tracker: OrderTracker, data: np.ndarray, angle: np.ndarray,
@@ -267,6 +367,12 @@ def monitor_config_from_args(args: argparse.Namespace, recording: Mapping[str, A
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    import sys
+
+    from .outputs import atomic_path, check_output_path
+    for flag, value in (('save-baseline', args.save_baseline), ('rrd', args.rrd)):
+        if value:
+            check_output_path(value, flag)   # before the work, not after it
     recording = load_recording(args.file)
     config = monitor_config_from_args(args, recording)
     baseline = None
@@ -274,10 +380,21 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         if str(args.baseline).endswith('.json'):
             baseline = Baseline.load(args.baseline)
         else:
-            base_rec = load_recording(args.baseline)
+            base_rec = load_recording(args.baseline, 'baseline')
             baseline = learn_baseline(base_rec['data'], base_rec['shaft_angle'],
                                       base_rec['fs'], config,
                                       start_index=base_rec['start_index'])
+        CrackDetector(config, ANALYSIS_CHANNELS, baseline=baseline)  # refuse it before work
+    warnings = []
+    if baseline is None:
+        fault = fault_in_learning_window(recording, config)
+        if fault:
+            warnings.append(f'no healthy baseline given and the learning window may hold the '
+                            f'fault: {fault}; a crack learned as baseline is not detected: '
+                            f'give a healthy reference with --baseline HEALTHY.npz or '
+                            f'BASELINE.json')
+    for warning in warnings:
+        print(f'bladerotor analyze: warning: {warning}', file=sys.stderr)
     result = analyze_arrays(recording['data'], recording['shaft_angle'], recording['fs'],
                             config, baseline=baseline, start_index=recording['start_index'])
     if args.rrd:
@@ -287,9 +404,12 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if args.save_baseline:
         if result.baseline is None or not result.baseline.amplitude:
             raise ConfigError('save-baseline: no baseline was learned (file too short?)')
-        result.baseline.save(args.save_baseline)
+        with atomic_path(args.save_baseline, 'save-baseline') as tmp:
+            result.baseline.save(tmp)
     if args.json:
-        print(json.dumps(result.to_dict(config.spectrum_max_order)))
+        out = result.to_dict(config.spectrum_max_order)
+        out['warnings'] = warnings
+        print(json.dumps(out))
         return 0
     a = result.assessment
     source = (f'from {args.baseline}' if args.baseline
@@ -315,19 +435,24 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``analyze`` on the ``bladerotor`` subcommand parsers."""
+    from .cli import spec_type
     from .recording import add_decimation_argument
+    specs = {p.name: p for p in MONITOR_PARAMETERS}
     p = subparsers.add_parser(
         'analyze', help='run the crack monitor offline on a simulate file',
         description='Order-track a bladerotor simulate file and run the law-aware crack '
                     'detector of the monitor node on it. The first baseline seconds of the '
                     'file are the healthy baseline unless --baseline is given.')
     p.add_argument('file', metavar='FILE.npz', help='file written by bladerotor simulate')
-    p.add_argument('--vanes', type=int, help='stationary vane count N_s (default: from file)')
-    p.add_argument('--blades', type=int, help='moving blade count N_d (default: from file)')
+    p.add_argument('--vanes', type=spec_type('vane_count', specs),
+                   help='stationary vane count N_s (default: from file)')
+    p.add_argument('--blades', type=spec_type('blade_count', specs),
+                   help='moving blade count N_d (default: from file)')
     p.add_argument('--baseline', metavar='FILE',
                    help='healthy reference: a simulate .npz (learned over all of it) or a '
                         'baseline .json')
-    p.add_argument('--baseline-seconds', type=float, metavar='S',
+    p.add_argument('--baseline-seconds', type=spec_type('baseline_duration', specs),
+                   metavar='S',
                    help='seconds at the start of FILE learned as baseline (default 5)')
     p.add_argument('--save-baseline', metavar='FILE.json', help='write the baseline used')
     p.add_argument('--param', action='append', metavar='NAME=VALUE',

@@ -14,7 +14,13 @@
 """The offline ``bladerotor`` command: simulate, laws, modes, campbell (and analyze, demo).
 
 Runs the same physics API as the ROS nodes, without ROS.  A refused value exits with
-status 2 and one line that names the parameter, the value and the allowed range.
+status 2 and one line that names the flag (and the parameter behind it), the value and the
+allowed range; SIGINT exits with status 130 and SIGTERM with 143, each with one line, and
+no file is left half-written at an output path (:mod:`.outputs`).
+
+Start-up stays fast: this module imports only the standard library and the light
+:mod:`.config`, :mod:`.laws` and :mod:`.outputs`; numpy, scipy, rerun and the subcommands
+that live with their part (:data:`PART_SUBCOMMANDS`) are imported when a subcommand runs.
 """
 
 from __future__ import annotations
@@ -22,78 +28,205 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
+import signal
+import sys
+from typing import Any, Callable, Sequence
 
-import numpy as np
+from .config import ConfigError, PARAMETERS, RigConfig
+from .outputs import OutputError
 
-from . import analyze, demo
-from .config import ConfigError, RigConfig, load_yaml
-from .laws import order_law
+__all__ = ['main', 'build_parser', 'config_from_args', 'fail', 'one_line', 'LIMITS',
+           'PART_SUBCOMMANDS']
 
-__all__ = ['main', 'build_parser', 'config_from_args', 'fail']
+#: Subcommands that live with their part: name -> (module, one-line help).  The module is
+#: imported, and its ``add_subparser(subparsers)`` called, only when that subcommand runs
+#: (or its own ``--help`` is asked for), so ``bladerotor --help`` does not pay for it.
+PART_SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    'analyze': ('bladerotor_ros.analyze', 'run the crack monitor offline on a simulate file'),
+    'demo': ('bladerotor_ros.demo',
+             'rig + monitor + recorder: learn, inject a crack, raise the alarm'),
+}
+
+#: Size limits of the command line (inclusive): they keep a typo from asking for terabytes
+#: or hours of work.  ``simulate`` memory does not grow with the duration (the record is
+#: streamed to the file), its temporary disk use is 56 bytes per sample.
+LIMITS = {
+    'duration': 3600.0,          # s, recorded by simulate
+    'settle': 600.0,             # s, simulated and discarded first
+    'samples': 100_000_000,      # (duration + settle) * sample_rate
+    'max_order': 1000,           # laws, campbell
+    'points': 2001,              # campbell speeds
+}
+#: Longest error line printed (a YAML alias bomb once made a 522 MB one).
+MAX_ERROR_CHARS = 400
+#: File types ``campbell --out`` writes (matplotlib's Agg canvas).
+PLOT_SUFFIXES = ('.png', '.pdf', '.svg', '.svgz', '.eps', '.ps', '.jpg', '.jpeg', '.tif',
+                 '.tiff', '.webp')
+
+_SPECS = {p.name: p for p in PARAMETERS}
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks clean up."""
+
+
+def one_line(text: str, limit: int = MAX_ERROR_CHARS) -> str:
+    """Return ``text`` on one line, cut to ``limit`` characters."""
+    text = ' '.join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 3] + '...'
 
 
 def fail(message: str) -> None:
     """Print ``message`` as one error line and exit with status 2."""
-    print(f'bladerotor: error: {message}', file=sys.stderr)
+    print(f'bladerotor: error: {one_line(message)}', file=sys.stderr)
     raise SystemExit(2)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage block) and exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Print one error line naming the subcommand and exit with status 2."""
+        print(f'{self.prog}: error: {one_line(message)} (see {self.prog} --help)',
+              file=sys.stderr)
+        raise SystemExit(2)
+
+
+def spec_type(name: str, specs: dict | None = None) -> Callable[[str], Any]:
+    """Return an argparse ``type`` that parses and validates parameter ``name``.
+
+    The refusal names the parameter, the value and its range; argparse adds the flag.
+    """
+    spec = (specs or _SPECS)[name]
+
+    def convert(text: str) -> Any:
+        try:
+            value = int(text) if spec.kind in (int, list) else float(text)
+        except ValueError:
+            value = text
+        try:
+            return spec.validate(value)
+        except ConfigError as exc:
+            message = str(exc)
+            if 'allowed' not in message:
+                message += f': allowed {spec.describe_range()}' + (
+                    f' ({spec.unit})' if spec.unit else '')
+            raise argparse.ArgumentTypeError(message) from None
+    convert.__name__ = name
+    return convert
+
+
+def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
+            low_open: bool = False) -> Callable[[str], Any]:
+    """Return an argparse ``type`` for a number in ``[low, high]`` (``(low, high]``)."""
+    rule = f'{low:g} {"<" if low_open else "<="} {name} <= {high:g}' + (
+        f' ({unit})' if unit else '')
+
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f'{name}={text!r} is not {"an integer" if kind is int else "a number"}: '
+                f'allowed {rule}') from None
+        ok = math.isfinite(value) and (value > low if low_open else value >= low) and \
+            value <= high
+        if not ok:
+            raise argparse.ArgumentTypeError(f'{name}={value!r} is out of range: allowed {rule}')
+        return value
+    convert.__name__ = name
+    return convert
+
+
+def _rrd_decimation(text: str) -> int:
+    from .recording import MAX_RAW_DECIMATION  # only when the flag is given
+    return bounded('rrd_decimation', int, 1, MAX_RAW_DECIMATION)(text)
+
+
+#: Model flags: (flag, dest, parameter).
+_MODEL_FLAGS = (('--vanes', 'vanes', 'vane_count'), ('--blades', 'blades', 'blade_count'),
+                ('--rpm', 'rpm', 'speed_rpm'), ('--crack-depth', 'crack_depth',
+                                                'crack_depth_ratio'),
+                ('--crack-position', 'crack_position', 'crack_position'),
+                ('--eccentricity', 'eccentricity', 'eccentricity'),
+                ('--mistuning', 'mistuning', 'mistuning'), ('--noise', 'noise', 'noise_std'),
+                ('--fs', 'fs', 'sample_rate'), ('--seed', 'seed', 'seed'),
+                ('--crack-blade', 'crack_blade', 'crack_blades'))
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--config`` and the common model overrides to ``parser``."""
     parser.add_argument('--config', metavar='FILE.yaml',
-                        help='rig parameters (ROS params-file layout or plain mapping)')
-    parser.add_argument('--vanes', type=int, help='stationary vane count N_s')
-    parser.add_argument('--blades', type=int, help='moving blade count N_d')
-    parser.add_argument('--rpm', type=float, help='shaft speed (rpm)')
+                        help='rig parameters (ROS params-file layout or plain mapping, '
+                             'at most 1 MiB, no YAML aliases)')
+    parser.add_argument('--vanes', type=spec_type('vane_count'),
+                        help='stationary vane count N_s')
+    parser.add_argument('--blades', type=spec_type('blade_count'),
+                        help='moving blade count N_d')
+    parser.add_argument('--rpm', type=spec_type('speed_rpm'), help='shaft speed (rpm)')
+
+
+def _with_flag(message: str, args: argparse.Namespace) -> str:
+    """Name the flag the user typed in a refusal that names the parameter behind it."""
+    for flag, dest, name in _MODEL_FLAGS:
+        if getattr(args, dest, None) is not None and message.startswith(f'{name}='):
+            return f'{flag} ({name})={message[len(name) + 1:]}'
+    return message
 
 
 def config_from_args(args: argparse.Namespace) -> RigConfig:
     """Return the :class:`RigConfig` of ``--config`` plus the command-line overrides."""
-    overrides = {}
-    for flag, name in (('vanes', 'vane_count'), ('blades', 'blade_count'),
-                       ('rpm', 'speed_rpm'), ('crack_depth', 'crack_depth_ratio'),
-                       ('crack_position', 'crack_position'), ('eccentricity', 'eccentricity'),
-                       ('mistuning', 'mistuning'), ('noise', 'noise_std'),
-                       ('fs', 'sample_rate'), ('seed', 'seed')):
-        value = getattr(args, flag, None)
+    from .config import load_yaml
+    overrides: dict[str, Any] = {}
+    for _flag, dest, name in _MODEL_FLAGS:
+        value = getattr(args, dest, None)
         if value is not None:
-            overrides[name] = value
-    if getattr(args, 'crack_blade', None) is not None:
-        overrides['crack_blades'] = list(args.crack_blade)
+            overrides[name] = list(value) if name == 'crack_blades' else value
     if getattr(args, 'no_aero', False):
         overrides['aero_enabled'] = False
-    if args.config:
-        return load_yaml(args.config, **overrides)
-    return RigConfig(overrides)
+    try:
+        if args.config:
+            return load_yaml(args.config, **overrides)
+        return RigConfig(overrides)
+    except ConfigError as exc:
+        raise ConfigError(_with_flag(str(exc), args)) from None
+
+
+def _crack_blade(text: str) -> int:
+    return bounded('crack_blades', int, 0, _SPECS['crack_blades'].maximum)(text)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulation import SimulationError, simulate, stderr_progress
+    from .outputs import check_output_path
+    from .simulation import SimulationError
     cfg = config_from_args(args)
-    if not (args.duration > 0 and math.isfinite(args.duration)):
-        fail(f'duration={args.duration!r} is out of range: allowed duration > 0 (s)')
-    if not (args.settle >= 0 and math.isfinite(args.settle)):
-        fail(f'settle={args.settle!r} is out of range: allowed settle >= 0 (s)')
-    out = Path(args.out)
-    if not out.parent.exists():
-        fail(f'out={str(out)!r}: directory {str(out.parent)!r} does not exist')
-    long_run = (args.duration + args.settle) * cfg.sample_rate > 2e6
-    progress = stderr_progress() if long_run and not args.quiet else None
+    samples = (args.duration + args.settle) * cfg.sample_rate
+    if samples > LIMITS['samples']:
+        fail(f'--duration + --settle = {args.duration + args.settle:g} s at sample_rate='
+             f'{cfg.sample_rate:g} Hz is {samples:.3g} samples: allowed at most '
+             f'{LIMITS["samples"]:.3g} samples per run')
+    out = check_output_path(args.out, 'out')
+    if out.suffix != '.npz':
+        fail(f'out={args.out!r} must end in .npz')
+    if args.rrd:
+        check_output_path(args.rrd, 'rrd')
+    long_run = samples > 2e6
+    progress = None
+    if long_run and not args.quiet and sys.stderr.isatty():  # no \r meter in log files
+        from .simulation import stderr_progress
+        progress = stderr_progress()
     try:
-        result = simulate(cfg, args.duration, args.settle, progress=progress)
+        n = write_simulation(out, cfg, args.duration, args.settle, progress)
     except SimulationError as exc:
         fail(str(exc))
-    try:
-        np.savez_compressed(out, **result, rpm=cfg.speed_rpm, vanes=cfg.vane_count,
-                            blades=cfg.blade_count, config=cfg.to_json())
-    except OSError as exc:
-        fail(f'out={str(out)!r} cannot be written: {exc.strerror}')
     if args.rrd:
-        demo.log_simulation_file(args.rrd, result, cfg, raw_decimation=args.rrd_decimation)
+        import numpy as np
+
+        from .demo import log_simulation_file
+        with np.load(out) as record:  # the record is read back: --rrd needs it in memory
+            log_simulation_file(args.rrd, record, cfg, raw_decimation=args.rrd_decimation)
     if not args.quiet:
-        n = len(result['t'])
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '
               f'({args.duration:g} s after {args.settle:g} s settling), '
               f'N_s={cfg.vane_count} N_d={cfg.blade_count} {cfg.speed_rpm:g} rpm, '
@@ -101,7 +234,48 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Long columns of a simulate file, in file order (then ``fs``, ``rpm``, ``vanes``,
+#: ``blades``, ``config``), as :func:`.simulation.simulate` returns them.
+SIMULATE_COLUMNS = ('t', 'x', 'y', 'torsion', 'torsion_rate', 'shaft_angle', 'speed')
+
+
+def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: float,
+                     progress: Callable[[float], None] | None = None,
+                     block_s: float = 1.0) -> int:
+    """Simulate and stream the record to ``out`` (atomic); return the samples written.
+
+    The file holds what ``numpy.savez_compressed(out, **simulate(cfg, duration_s,
+    settle_s), rpm=..., vanes=..., blades=..., config=cfg.to_json())`` wrote before, byte
+    for byte in each member, without holding the record in memory.
+    """
+    import numpy as np
+
+    from .outputs import atomic_path, NpzStreamWriter
+    from .simulation import RigSimulator
+    sim = RigSimulator(cfg)
+    fs = cfg.sample_rate
+    n_settle = int(round(settle_s * fs))
+    n_total = n_settle + int(round(duration_s * fs))
+    block = max(1, int(round(block_s * fs)))
+    with atomic_path(out, 'out') as tmp, NpzStreamWriter(tmp, SIMULATE_COLUMNS) as writer:
+        while sim.sample_index < n_total:
+            b = sim.step(min(block, n_total - sim.sample_index))
+            keep = max(0, n_settle - b.start_index)
+            if keep < len(b):
+                d = b.data[keep:]
+                index = b.start_index + keep + np.arange(len(d))
+                writer.append({'t': index / fs, 'x': d[:, 0], 'y': d[:, 1],
+                               'torsion': d[:, 2], 'torsion_rate': d[:, 3],
+                               'shaft_angle': d[:, 4], 'speed': d[:, 5]})
+            if progress is not None:
+                progress(sim.sample_index / n_total)
+        writer.finish({'fs': fs, 'rpm': cfg.speed_rpm, 'vanes': cfg.vane_count,
+                       'blades': cfg.blade_count, 'config': cfg.to_json()})
+    return writer.length
+
+
 def _cmd_laws(args: argparse.Namespace) -> int:
+    from .laws import order_law
     try:
         law = order_law(args.vanes, args.blades, args.max_order)
     except ValueError as exc:
@@ -144,8 +318,13 @@ def _cmd_modes(args: argparse.Namespace) -> int:
 
 def _cmd_campbell(args: argparse.Namespace) -> int:
     from .modal import campbell
+    from .outputs import check_output_path
     from .rotor import Rotor
     cfg = config_from_args(args)
+    if args.out:
+        check_output_path(args.out, 'out')
+        if Path(args.out).suffix.lower() not in PLOT_SUFFIXES:
+            fail(f'out={args.out!r}: unsupported file type: allowed ' + ', '.join(PLOT_SUFFIXES))
     try:
         result = campbell(Rotor.from_config(cfg), cfg.vane_count, args.rpm_max, args.points,
                           args.max_order)
@@ -163,7 +342,10 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plot_campbell(result, args, cfg: RigConfig) -> None:
+def _plot_campbell(result: Any, args: argparse.Namespace, cfg: RigConfig) -> None:
+    import numpy as np
+
+    from .outputs import atomic_path
     try:
         import matplotlib
         matplotlib.use('Agg')
@@ -189,89 +371,156 @@ def _plot_campbell(result, args, cfg: RigConfig) -> None:
     ax.set_title(f'Campbell diagram, N_s = {cfg.vane_count}, N_d = {cfg.blade_count} '
                  '(blue bending, green torsion, red blades; dashed: excitation orders)')
     try:
-        fig.savefig(args.out, dpi=120)
+        with atomic_path(args.out, 'out') as tmp:
+            fig.savefig(tmp, dpi=120, format=Path(args.out).suffix.lower().lstrip('.'))
     except OSError as exc:
         fail(f'out={args.out!r} cannot be written: {exc.strerror}')
     print(f'wrote {args.out}')
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the ``bladerotor`` argument parser with all subcommands."""
-    from .recording import add_decimation_argument
-    parser = argparse.ArgumentParser(
-        prog='bladerotor', description='Bladed-disk rotor virtual rig, offline tools.')
-    sub = parser.add_subparsers(dest='command', required=True)
-
+def _add_simulate(sub: Any) -> None:
     p = sub.add_parser('simulate', help='simulate the rig and write the sensor channels (.npz)',
                        description='Simulate the rig offline and write t, x, y, torsion... to '
-                                   'an .npz file.')
-    p.add_argument('--out', required=True, metavar='FILE.npz', help='output file')
+                                   'an .npz file (streamed: memory does not grow with the '
+                                   'duration).')
+    p.add_argument('--out', required=True, metavar='FILE.npz', help='output file (.npz)')
     add_config_arguments(p)
     p.add_argument('--no-aero', action='store_true', help='switch the aerodynamic load off')
-    p.add_argument('--crack-depth', type=float, metavar='RATIO',
+    p.add_argument('--crack-depth', type=spec_type('crack_depth_ratio'), metavar='RATIO',
                    help='relative crack depth a/h (0 = no crack)')
-    p.add_argument('--crack-blade', type=int, action='append', metavar='I',
+    p.add_argument('--crack-blade', type=_crack_blade, action='append', metavar='I',
                    help='index of a cracked blade (repeat for several)')
-    p.add_argument('--crack-position', type=float, metavar='FRACTION',
+    p.add_argument('--crack-position', type=spec_type('crack_position'), metavar='FRACTION',
                    help='crack position as a fraction of the span from the root')
-    p.add_argument('--eccentricity', type=float, metavar='METRES', help='disk eccentricity')
-    p.add_argument('--mistuning', type=float, metavar='FRACTION',
+    p.add_argument('--eccentricity', type=spec_type('eccentricity'), metavar='METRES',
+                   help='disk eccentricity')
+    p.add_argument('--mistuning', type=spec_type('mistuning'), metavar='FRACTION',
                    help='blade stiffness scatter, standard deviation (0.02 = 2 %%)')
-    p.add_argument('--noise', type=float, metavar='STD',
+    p.add_argument('--noise', type=spec_type('noise_std'), metavar='STD',
                    help='white sensor noise std in each channel\'s unit (m, rad, rad/s)')
-    p.add_argument('--fs', type=float, metavar='HZ', help='sample rate')
-    p.add_argument('--duration', type=float, default=10.0, metavar='S',
-                   help='recorded duration (default 10 s)')
-    p.add_argument('--settle', type=float, default=2.0, metavar='S',
-                   help='simulated and discarded first (default 2 s)')
-    p.add_argument('--seed', type=int, metavar='N', help='random seed (mistuning, noise)')
-    p.add_argument('--rrd', metavar='FILE.rrd', help='also write a rerun recording')
-    add_decimation_argument(p)
+    p.add_argument('--fs', type=spec_type('sample_rate'), metavar='HZ', help='sample rate')
+    p.add_argument('--duration', type=bounded('duration', float, 0.0, LIMITS['duration'], 's',
+                                              low_open=True),
+                   default=10.0, metavar='S',
+                   help=f'recorded duration (default 10 s, at most {LIMITS["duration"]:g} s '
+                        f'and {LIMITS["samples"]:.0e} samples with --settle)')
+    p.add_argument('--settle', type=bounded('settle', float, 0.0, LIMITS['settle'], 's'),
+                   default=2.0, metavar='S',
+                   help=f'simulated and discarded first (default 2 s, at most '
+                        f'{LIMITS["settle"]:g} s)')
+    p.add_argument('--seed', type=spec_type('seed'), metavar='N',
+                   help='random seed (mistuning, noise)')
+    p.add_argument('--rrd', metavar='FILE.rrd',
+                   help='also write a rerun recording (reads the record back into memory)')
+    p.add_argument('--rrd-decimation', type=_rrd_decimation, default=1, metavar='K',
+                   help='record the raw channels as a min/max envelope of K samples '
+                        '(2 rows per K samples; default 1: every sample)')
     p.add_argument('--quiet', action='store_true', help='print nothing on success')
     p.set_defaults(func=_cmd_simulate)
 
+
+def _add_laws(sub: Any) -> None:
     p = sub.add_parser('laws', help="the paper's number-theory law of excited orders",
                        description='Orders excited by the aero load and added by a crack.')
-    p.add_argument('--vanes', type=int, required=True, help='stationary vane count N_s')
-    p.add_argument('--blades', type=int, required=True, help='moving blade count N_d')
-    p.add_argument('--max-order', type=int, default=60, metavar='M',
-                   help='largest order listed (default 60)')
+    p.add_argument('--vanes', type=spec_type('vane_count'), required=True,
+                   help='stationary vane count N_s')
+    p.add_argument('--blades', type=spec_type('blade_count'), required=True,
+                   help='moving blade count N_d')
+    p.add_argument('--max-order', type=bounded('max_order', int, 1, LIMITS['max_order']),
+                   default=60, metavar='M',
+                   help=f'largest order listed (default 60, at most {LIMITS["max_order"]})')
     p.add_argument('--json', action='store_true', help='print JSON')
     p.set_defaults(func=_cmd_laws)
 
+
+def _add_modes(sub: Any) -> None:
     p = sub.add_parser('modes', help='natural frequencies with labels at one speed',
                        description='Natural frequencies (Hz) of the model at one speed.')
     add_config_arguments(p)
     p.add_argument('--json', action='store_true', help='print JSON')
     p.set_defaults(func=_cmd_modes)
 
+
+def _add_campbell(sub: Any) -> None:
     p = sub.add_parser('campbell', help='Campbell / interference diagram',
                        description='Mode frequencies vs speed and their crossings with the '
                                    'excitation orders.')
     add_config_arguments(p)
-    p.add_argument('--rpm-max', type=float, required=True, metavar='R', help='top speed (rpm)')
-    p.add_argument('--points', type=int, default=61, help='speeds in the sweep (default 61)')
-    p.add_argument('--max-order', type=int, default=60, metavar='M',
-                   help='largest excitation order (default 60)')
-    p.add_argument('--out', metavar='FILE.png', help='write the diagram (needs matplotlib)')
+    rpm_top = _SPECS['speed_rpm'].maximum
+    p.add_argument('--rpm-max', type=bounded('rpm_max', float, 0.0, rpm_top, 'rpm',
+                                             low_open=True),
+                   required=True, metavar='R', help=f'top speed (rpm, at most {rpm_top:g})')
+    p.add_argument('--points', type=bounded('points', int, 2, LIMITS['points']), default=61,
+                   help=f'speeds in the sweep (default 61, at most {LIMITS["points"]})')
+    p.add_argument('--max-order', type=bounded('max_order', int, 1, LIMITS['max_order']),
+                   default=60, metavar='M',
+                   help=f'largest excitation order (default 60, at most {LIMITS["max_order"]})')
+    p.add_argument('--out', metavar='FILE.png',
+                   help='write the diagram (needs matplotlib; ' + ', '.join(PLOT_SUFFIXES) + ')')
     p.set_defaults(func=_cmd_campbell)
 
-    for module in (analyze, demo):   # subcommands that live with their part
-        module.add_subparser(sub)
+
+#: Subcommands of this module: name -> function that registers it.
+_OWN_SUBCOMMANDS = {'simulate': _add_simulate, 'laws': _add_laws, 'modes': _add_modes,
+                    'campbell': _add_campbell}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the ``bladerotor`` argument parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        Register only this subcommand in full (the others as one-line stubs, so that their
+        modules are not imported); ``''`` registers only stubs for them (``bladerotor
+        --help``); None registers every subcommand in full.
+    """
+    parser = OneLineParser(
+        prog='bladerotor', description='Bladed-disk rotor virtual rig, offline tools.')
+    sub = parser.add_subparsers(dest='command', required=True)
+    for name, add in _OWN_SUBCOMMANDS.items():
+        add(sub)
+    for name, (module, help_text) in PART_SUBCOMMANDS.items():
+        if command is None or command == name:
+            import importlib
+            importlib.import_module(module).add_subparser(sub)
+        else:
+            sub.add_parser(name, help=help_text)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """Return the subcommand named in ``argv`` (the first word that is not an option)."""
+    return next((a for a in argv if not a.startswith('-')), None)
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``bladerotor`` command line; return the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    previous = None
     try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        pass
+    try:
+        parser = build_parser(_command_of(argv) or '')
+        args = parser.parse_args(argv)
         return args.func(args)
-    except ConfigError as exc:
+    except (ConfigError, OutputError) as exc:
         fail(str(exc))
     except KeyboardInterrupt:
         print('bladerotor: interrupted', file=sys.stderr)
         return 130
+    except Terminated:
+        print('bladerotor: terminated', file=sys.stderr)
+        return 143
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

@@ -41,7 +41,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 __all__ = [
-    'ConfigError', 'ParameterSpec', 'PARAMETERS', 'RigConfig', 'load_yaml', 'parse_scenario',
+    'ConfigError', 'MAX_YAML_BYTES', 'ParameterSpec', 'PARAMETERS', 'RigConfig', 'load_yaml',
+    'parse_scenario', 'parse_yaml', 'read_yaml',
 ]
 
 
@@ -372,24 +373,106 @@ def scenario_values(frames: Iterable[tuple[float, Mapping[str, float]]],
     return out
 
 
+#: Largest YAML file read (bytes); params files are a few kB.
+MAX_YAML_BYTES = 1 << 20
+#: Longest excerpt of a YAML parser message quoted in an error line.
+_MAX_YAML_MESSAGE = 200
+
+
+def _ros_yaml_loader() -> type:
+    """Return a SafeLoader that reads scalars as ROS's params parser does, without aliases.
+
+    * ``1e-7``, ``1.0e5``, ``-2E3``: ROS's ``rcl_yaml_param_parser`` reads them as doubles
+      (``strtod``), PyYAML's YAML 1.1 resolver as strings (it wants a dot and a signed
+      exponent).  An implicit resolver for exponent floats makes one file mean the same to
+      ``rig_node --params-file``, ``bladerotor simulate --config`` and ``bladerotor_launch``.
+    * Anchors and aliases are refused (an alias "bomb" expands a few hundred bytes into
+      gigabytes); params files have no use for them.
+    """
+    import re
+
+    import yaml
+
+    class RosYamlLoader(yaml.SafeLoader):
+        """SafeLoader with ROS's exponent floats and no aliases."""
+
+        def compose_node(self, parent, index):  # noqa: D102 - PyYAML hook
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise yaml.composer.ComposerError(
+                    None, None, f'YAML aliases (*{event.anchor}) are not allowed',
+                    event.start_mark)
+            event = self.peek_event()
+            if getattr(event, 'anchor', None):
+                raise yaml.composer.ComposerError(
+                    None, None, f'YAML anchors (&{event.anchor}) are not allowed',
+                    event.start_mark)
+            return super().compose_node(parent, index)
+
+    RosYamlLoader.add_implicit_resolver(
+        'tag:yaml.org,2002:float',
+        re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+        list('-+0123456789.'))
+    return RosYamlLoader
+
+
+def parse_yaml(text: str | bytes, source: str = 'config') -> Any:
+    """Parse a YAML document as ROS's params parser reads it (see :func:`_ros_yaml_loader`).
+
+    Raises
+    ------
+    ConfigError
+        Over :data:`MAX_YAML_BYTES`, not UTF-8 text, not valid YAML, or with aliases; the
+        one-line message names ``source``.
+    """
+    import yaml
+
+    if isinstance(text, str):
+        text = text.encode('utf-8', 'surrogatepass')
+    if len(text) > MAX_YAML_BYTES:
+        raise ConfigError(f'{source}: {len(text)} bytes is too large: allowed at most '
+                          f'{MAX_YAML_BYTES} bytes of YAML')
+    try:
+        decoded = text.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f'{source} is not UTF-8 text (byte {exc.start})') from None
+    try:
+        return yaml.load(decoded, Loader=_ros_yaml_loader())  # noqa: S506 - a SafeLoader
+    except yaml.YAMLError as exc:
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
+        problem = getattr(exc, 'problem', None) or (lines[0] if lines else type(exc).__name__)
+        problem = ' '.join(str(problem).split())[:_MAX_YAML_MESSAGE]
+        raise ConfigError(f'{source} is not valid YAML: {problem}{where}') from None
+    except RecursionError:
+        raise ConfigError(f'{source} is not valid YAML: nested too deeply') from None
+
+
+def read_yaml(path: str | Path, what: str = 'config') -> Any:
+    """Read and parse the YAML file ``path`` (see :func:`parse_yaml`); ConfigError if not."""
+    path = Path(path)
+    source = f'{what}={str(path)!r}'
+    try:
+        with open(path, 'rb') as f:
+            text = f.read(MAX_YAML_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f'{source} cannot be read: {exc.strerror}') from None
+    return parse_yaml(text, source)
+
+
 def load_yaml(path: str | Path, **overrides: Any) -> RigConfig:
     """Load a :class:`RigConfig` from a YAML file (ROS params-file layout or plain mapping).
+
+    The file is read as ROS reads a params file (``1e-7`` is a float), at most
+    :data:`MAX_YAML_BYTES`, without YAML anchors or aliases.
 
     Raises
     ------
     ConfigError
         If the file cannot be read or parsed, or a value is refused.
     """
-    import yaml  # local: PyYAML is only needed for files
-
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f'config={str(path)!r} cannot be read: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'config={str(path)!r} is not valid YAML: '
-                          f'{str(exc).splitlines()[0]}') from None
+    data = read_yaml(path)
     mapping = unwrap_ros_params(data, str(path))
     mapping.update(overrides)
     return RigConfig(mapping)

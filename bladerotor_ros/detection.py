@@ -397,19 +397,30 @@ class Baseline:
         ConfigError
             If the layout is wrong.
         """
+        def refuse(reason: str) -> ConfigError:
+            return ConfigError(f'baseline_file={source!r} is not a baseline file: {reason}')
+
         try:
             amp, floor, phasor = {}, {}, {}
             for entry in data['indicators']:
                 key = (str(entry['channel']), int(entry['order']))
                 amp[key] = float(entry['amplitude'])
                 floor[key] = float(entry.get('floor', 0.0))
-                re_im = entry.get('phasor', [float('nan'), float('nan')])
-                phasor[key] = complex(float(re_im[0]), float(re_im[1]))
+                if not (math.isfinite(amp[key]) and amp[key] >= 0 and math.isfinite(
+                        floor[key]) and floor[key] >= 0):
+                    raise refuse(f'indicator {key} needs finite amplitude and floor >= 0')
+                re_im = entry.get('phasor')
+                if re_im is not None:  # absent: refused by a vector-mode detector
+                    if len(re_im) != 2:
+                        raise refuse(f'indicator {key}: phasor must be [real, imag]')
+                    phasor[key] = complex(float(re_im[0]), float(re_im[1]))
             return cls(int(data['vane_count']), int(data['blade_count']), amp, floor,
                        int(data.get('spectra', 0)),
                        float(data.get('speed_rad_s', float('nan'))), phasor)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ConfigError(f'baseline_file={source!r} is not a baseline file: {exc}') from None
+        except ConfigError:
+            raise
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
+            raise refuse(f'{type(exc).__name__}: {exc}') from None
 
     @classmethod
     def load(cls, path: str | Path) -> 'Baseline':
@@ -421,6 +432,9 @@ class Baseline:
                               f'{exc.strerror}') from None
         except json.JSONDecodeError as exc:
             raise ConfigError(f'baseline_file={str(path)!r} is not JSON: {exc.msg}') from None
+        except UnicodeDecodeError:
+            raise ConfigError(f'baseline_file={str(path)!r} is not JSON: not UTF-8 text') \
+                from None
         return cls.from_dict(data, str(path))
 
 
@@ -503,6 +517,14 @@ class CrackDetector:
         if missing:
             raise ConfigError(f'baseline_file: baseline has no entry for indicator(s) '
                               f'{missing[:4]} (channel, order)')
+        if self.config.baseline_mode == 'vector':
+            no_phasor = [(i.channel, i.order) for i in self.indicators
+                         if not np.isfinite(baseline.phasor.get((i.channel, i.order), np.nan))]
+            if no_phasor:
+                raise ConfigError(
+                    f'baseline_file: baseline has no finite phasor for indicator(s) '
+                    f'{no_phasor[:4]} (channel, order): baseline_mode=vector needs one per '
+                    "indicator (learn a new baseline, or set baseline_mode='amplitude')")
 
     @property
     def learning(self) -> bool:

@@ -139,9 +139,7 @@ def rig_wait_parameters(nodes: Sequence[str], parameters: Sequence[str],
 
 def _check_config(path: Path, parameters: Sequence[str]) -> object:
     """Validate the model settings of ``path`` plus ``-p`` overrides; return the YAML data."""
-    import yaml
-
-    from .config import ConfigError, PARAMETERS, load_yaml
+    from .config import ConfigError, load_yaml, PARAMETERS, parse_yaml, read_yaml
 
     model_names = {p.name for p in PARAMETERS}
     overrides = {}
@@ -150,12 +148,15 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
             _fail(f'-p {assignment!r} must look like name:=value')
         name, text = assignment.split(':=', 1)
         if name in model_names:
-            overrides[name] = yaml.safe_load(text) if text else ''
+            try:  # read as ROS reads a -p value (1e-7 is a float)
+                overrides[name] = parse_yaml(text, f'-p {name}') if text else ''
+            except ConfigError as exc:
+                _fail(str(exc))
     try:
         load_yaml(path, **overrides)
+        return read_yaml(path)
     except ConfigError as exc:
         _fail(str(exc))
-    return yaml.safe_load(path.read_text())
 
 
 def _stop(children: list[tuple[str, subprocess.Popen]]) -> None:

@@ -19,9 +19,9 @@ import contextlib
 import os
 from pathlib import Path
 import tempfile
-from typing import Iterator
+from typing import Any, Iterable, Iterator, Mapping
 
-__all__ = ['OutputError', 'atomic_path', 'check_output_path']
+__all__ = ['NpzStreamWriter', 'OutputError', 'atomic_path', 'check_output_path']
 
 
 class OutputError(ValueError):
@@ -89,3 +89,81 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+
+
+class NpzStreamWriter:
+    """Write an ``.npz`` whose long 1-D columns arrive block by block, in bounded memory.
+
+    The file has the layout of :func:`numpy.savez_compressed` (one deflated ``NAME.npy``
+    member per array, npy format 1.0, members in the order of ``columns`` then ``extras``),
+    so :func:`numpy.load` reads it unchanged.  Each column is spooled to a raw temporary file
+    beside ``target`` while blocks arrive (the zip format allows one member open at a time);
+    :meth:`finish` then streams the spools into the zip.  Memory therefore stays the size of
+    one block and one copy buffer, whatever the length of the record; the temporary disk use
+    is the raw size of the columns.  Use it inside :func:`atomic_path` and as a context
+    manager: the spools are removed on success, failure and interruption alike.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The (temporary) file the zip is written to.
+    columns : sequence of str
+        Names of the 1-D float64 columns, in file order.
+    """
+
+    _COPY_BYTES = 1 << 20
+
+    def __init__(self, target: Path, columns: Iterable[str]) -> None:
+        self.target = Path(target)
+        self.columns = tuple(columns)
+        self.length = 0
+        self._dir = tempfile.TemporaryDirectory(prefix=f'.{self.target.name}.',
+                                                dir=self.target.parent)
+        self._spools = {name: open(os.path.join(self._dir.name, f'{i}.raw'), 'wb')
+                        for i, name in enumerate(self.columns)}
+
+    def __enter__(self) -> 'NpzStreamWriter':
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def append(self, block: Mapping[str, Any]) -> None:
+        """Append one block: ``{column: 1-D array}``, all columns of equal length."""
+        import numpy as np
+
+        lengths = {len(block[name]) for name in self.columns}
+        if len(lengths) != 1:
+            raise ValueError(f'block columns differ in length: {sorted(lengths)}')
+        for name in self.columns:
+            np.ascontiguousarray(block[name], dtype='<f8').tofile(self._spools[name])
+        self.length += lengths.pop()
+
+    def finish(self, extras: Mapping[str, Any]) -> None:
+        """Write the zip: the spooled columns, then ``extras`` (small arrays or scalars)."""
+        import zipfile
+
+        import numpy as np
+
+        fmt = np.lib.format
+        header = {'descr': fmt.dtype_to_descr(np.dtype('<f8')), 'fortran_order': False,
+                  'shape': (self.length,)}
+        for spool in self._spools.values():
+            spool.close()
+        with zipfile.ZipFile(self.target, mode='w', compression=zipfile.ZIP_DEFLATED,
+                             allowZip64=True) as zf:
+            for i, name in enumerate(self.columns):
+                with zf.open(f'{name}.npy', 'w', force_zip64=True) as member, \
+                        open(os.path.join(self._dir.name, f'{i}.raw'), 'rb') as spool:
+                    fmt.write_array_header_1_0(member, header)
+                    while chunk := spool.read(self._COPY_BYTES):
+                        member.write(chunk)
+            for name, value in extras.items():
+                with zf.open(f'{name}.npy', 'w', force_zip64=True) as member:
+                    fmt.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+    def close(self) -> None:
+        """Remove the spools (idempotent)."""
+        for spool in self._spools.values():
+            spool.close()
+        self._dir.cleanup()
