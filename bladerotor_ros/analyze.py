@@ -235,7 +235,7 @@ def fault_in_learning_window(recording: Mapping[str, Any], config: MonitorConfig
         depth = scenario_values(frames, t).get('crack_depth_ratio', depth0)
         if depth > 0:
             return (f'crack_depth_ratio={depth:g} at t={t:g} s in the file\'s configuration, '
-                    f'inside the learning window (t={t0:g}-{t_end:g} s)')
+                    f'inside the learning window (t={t0:.4g}-{t_end:.4g} s)')
     return None
 
 

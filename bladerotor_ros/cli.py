@@ -518,6 +518,10 @@ def main(argv: list[str] | None = None) -> int:
     except Terminated:
         print('bladerotor: terminated', file=sys.stderr)
         return 143
+    except BrokenPipeError:  # stdout closed early (| head): no traceback at exit either
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

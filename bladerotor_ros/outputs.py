@@ -43,6 +43,13 @@ def check_output_path(path: str | os.PathLike, what: str = 'out') -> Path:
         raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} does not exist')
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} is not writable')
+    try:  # access() says yes to root on /proc and to read-only mounts: try it
+        handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part', dir=parent)
+    except OSError as exc:
+        raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} is not '
+                          f'writable ({exc.strerror})') from None
+    os.close(handle)
+    os.unlink(name)
     return target
 
 
@@ -73,8 +80,11 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
     ['x']
     """
     target = check_output_path(path, what)
-    handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part',
-                                    dir=target.parent if str(target.parent) else '.')
+    try:
+        handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part',
+                                        dir=target.parent if str(target.parent) else '.')
+    except OSError as exc:
+        raise OutputError(f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
     os.close(handle)
     tmp = Path(name)
     try:
