@@ -215,8 +215,8 @@ def fault_in_learning_window(recording: Mapping[str, Any], config: MonitorConfig
     """Return why the learning window of ``recording`` may hold a crack, or None.
 
     Looks at the rig configuration stored in the file (the analysis itself never does):
-    ``crack_depth_ratio`` at the first sample and at every scenario key frame up to the end
-    of learning (``baseline_duration`` plus one analysis window after the first sample).
+    ``crack_depth_ratio`` at the first sample, at every scenario key frame up to the end of
+    learning (``baseline_duration`` after the first sample) and at that end.
     """
     stored = recording.get('config')
     if not stored:
@@ -224,12 +224,10 @@ def fault_in_learning_window(recording: Mapping[str, Any], config: MonitorConfig
     try:
         frames = parse_scenario(str(stored.get('scenario', '') or ''))
         depth0 = float(stored.get('crack_depth_ratio', 0.0) or 0.0)
-        rpm = float(stored.get('speed_rpm', 0.0) or 0.0)
     except (ConfigError, TypeError, ValueError):
         return None
     t0 = recording['start_index'] / recording['fs']
-    window_s = config.window_revolutions * 60.0 / rpm if rpm > 0 else 0.0
-    t_end = t0 + config.baseline_duration + window_s
+    t_end = t0 + config.baseline_duration  # the last learned spectrum ends by then
     times = [t0] + [t for t, _ in frames if t0 < t <= t_end] + [t_end]
     for t in times:
         depth = scenario_values(frames, t).get('crack_depth_ratio', depth0)

@@ -139,3 +139,59 @@ def test_bad_input_exits_2_naming_the_parameter(files, capsys, argv, match):
     err = capsys.readouterr().err
     assert match in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_crack_in_the_learning_window_is_warned_about(files, capsys):
+    """README's own cracked run: without --baseline the crack becomes the baseline."""
+    out = analyze_json(capsys, files['cracked'])
+    assert out['crack_detected'] is False            # the crack was learned as healthy...
+    (warning,) = out['warnings']                      # ...and the user is told so
+    assert 'crack_depth_ratio=0.3' in warning and '--baseline' in warning
+    assert cli.main(['analyze', str(files['cracked'])]) == 0
+    err = capsys.readouterr().err
+    assert 'warning' in err and 'learning window' in err and len(err.splitlines()) == 1
+
+
+def test_no_warning_for_a_healthy_file_an_onset_after_learning_or_a_given_baseline(files,
+                                                                                   capsys):
+    assert analyze_json(capsys, files['healthy'])['warnings'] == []
+    # the onset file's crack starts at 6 s: after the 5 s learned from its first sample at 1 s
+    assert analyze_json(capsys, files['onset'])['warnings'] == []
+    assert analyze_json(capsys, files['cracked'], '--baseline',
+                        files['healthy'])['warnings'] == []
+    # a longer learning window reaches the onset
+    (warning,) = analyze_json(capsys, files['onset'], '--baseline-seconds', '5.5')['warnings']
+    assert 't=6.001 s' in warning
+
+
+def test_a_baseline_without_phasors_is_refused_at_load(files, capsys, tmp_path):
+    from bladerotor_ros.config import ConfigError
+    from bladerotor_ros.detection import Baseline, CrackDetector, MonitorConfig
+    saved = tmp_path / 'b.json'
+    assert cli.main(['analyze', str(files['healthy']), '--save-baseline', str(saved)]) == 0
+    capsys.readouterr()
+    data = json.loads(saved.read_text())
+    for entry in data['indicators']:
+        del entry['phasor']
+    config = MonitorConfig({'vane_count': 7, 'blade_count': 5})
+    with pytest.raises(ConfigError, match='no finite phasor'):
+        CrackDetector(config, ('x', 'y', 'torsion_angle', 'torsion_rate'),
+                      baseline=Baseline.from_dict(data))
+    # the amplitude comparison needs no phasors
+    CrackDetector(config.replace(baseline_mode='amplitude'), ('x', 'y'),
+                  baseline=Baseline.from_dict(data))
+    bad = dict(data, indicators=[dict(data['indicators'][0], amplitude=float('nan'))])
+    with pytest.raises(ConfigError, match='finite amplitude'):
+        Baseline.from_dict(bad)
+
+
+def test_save_baseline_is_checked_before_the_work_and_written_atomically(files, capsys,
+                                                                         tmp_path):
+    target = tmp_path / 'b.json'
+    target.write_text('previous')
+    with pytest.raises(SystemExit) as exc:   # a bad input file: the old baseline stays
+        cli.main(['analyze', str(tmp_path / 'missing.npz'), '--save-baseline', str(target)])
+    assert exc.value.code == 2 and target.read_text() == 'previous'
+    assert cli.main(['analyze', str(files['healthy']), '--save-baseline', str(target)]) == 0
+    assert json.loads(target.read_text())['vane_count'] == 7
+    assert [p.name for p in tmp_path.iterdir()] == ['b.json']

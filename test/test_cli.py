@@ -88,3 +88,138 @@ def test_help_for_each_subcommand():
     for sub in ('simulate', 'laws', 'modes', 'campbell'):
         proc = run(sub, '--help')
         assert proc.returncode == 0 and 'usage: bladerotor' in proc.stdout
+
+
+def test_help_and_laws_import_neither_numpy_scipy_nor_rerun():
+    """Start-up cost: ``bladerotor --help`` and ``laws`` load only what they use."""
+    code = ('import sys, contextlib, io\n'
+            'from bladerotor_ros import cli\n'
+            'for argv in (["--help"], ["laws", "--vanes", "7", "--blades", "5"]):\n'
+            '    with contextlib.redirect_stdout(io.StringIO()):\n'
+            '        try:\n'
+            '            cli.main(argv)\n'
+            '        except SystemExit:\n'
+            '            pass\n'
+            'print(sorted({m.split(".")[0] for m in sys.modules} & '
+            '{"numpy", "scipy", "rerun", "pyarrow", "rclpy", "matplotlib"}))\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == '[]'
+
+
+def test_subcommand_help_still_lists_the_lazy_ones():
+    proc = run('--help')
+    assert proc.returncode == 0
+    for sub in ('simulate', 'laws', 'modes', 'campbell', 'analyze', 'demo'):
+        assert sub in proc.stdout
+    proc = run('analyze', '--help')
+    assert proc.returncode == 0 and '--save-baseline' in proc.stdout
+
+
+def test_simulate_output_is_member_for_member_what_savez_compressed_wrote(tmp_path):
+    """The streamed file equals, byte for byte per member, the in-memory savez of before."""
+    import zipfile
+
+    from bladerotor_ros.config import RigConfig
+    from bladerotor_ros.simulation import simulate
+    out = tmp_path / 'run.npz'
+    proc = run('simulate', '--out', str(out), '--duration', '2.5', '--settle', '0.3',
+               '--crack-depth', '0.3', '--noise', '1e-7', '--seed', '4', '--quiet')
+    assert proc.returncode == 0, proc.stderr
+    cfg = RigConfig({'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'seed': 4})
+    result = simulate(cfg, 2.5, 0.3)
+    ref = tmp_path / 'ref.npz'
+    np.savez_compressed(ref, **result, rpm=cfg.speed_rpm, vanes=cfg.vane_count,
+                        blades=cfg.blade_count, config=cfg.to_json())
+    with zipfile.ZipFile(out) as a, zipfile.ZipFile(ref) as b:
+        assert a.namelist() == b.namelist()
+        for name in b.namelist():
+            assert a.read(name) == b.read(name), name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['ref.npz', 'run.npz']
+
+
+def test_no_progress_meter_when_stderr_is_not_a_terminal(tmp_path):
+    # (duration + settle) * fs > 2e6 samples is a "long run" that shows the meter on a TTY
+    proc = run('simulate', '--out', str(tmp_path / 'long.npz'), '--fs', '1e5',
+               '--duration', '20.5', '--settle', '0', '--no-aero')
+    assert proc.returncode == 0, proc.stderr
+    assert '\r' not in proc.stderr and '%' not in proc.stderr
+
+
+def _wait_for(predicate, proc):
+    """Wait until ``predicate()`` (evidence), failing if the process ends first."""
+    import time
+    while not predicate():
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.02)
+
+
+@pytest.mark.parametrize('sig, status, word', [('SIGTERM', 143, 'terminated'),
+                                               ('SIGINT', 130, 'interrupted')])
+def test_a_signal_during_simulate_leaves_the_previous_file_intact(tmp_path, sig, status, word):
+    import signal
+    out = tmp_path / 'run.npz'
+    out.write_bytes(b'previous result')
+    proc = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.cli', 'simulate', '--out',
+                             str(out), '--duration', '3000', '--settle', '0', '--quiet'],
+                            stderr=subprocess.PIPE, text=True, env=os.environ.copy())
+    try:
+        # evidence that the writer runs: its spool folder beside the target
+        _wait_for(lambda: any(p.name.startswith('.run.npz.') for p in tmp_path.iterdir()),
+                  proc)
+        proc.send_signal(getattr(signal, sig))
+        err = proc.communicate(timeout=120)[1]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip().splitlines() == [f'bladerotor: {word}']
+    assert out.read_bytes() == b'previous result'
+    assert [p.name for p in tmp_path.iterdir()] == ['run.npz']
+
+
+def test_sigint_during_start_up_gives_one_line_and_130(monkeypatch, capsys):
+    """Ctrl-C while a subcommand's modules load (scipy, rerun: most of the start-up)."""
+    import importlib
+
+    from bladerotor_ros import cli
+
+    def interrupted(name, *args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(importlib, 'import_module', interrupted)
+    assert cli.main(['analyze', 'run.npz']) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ['bladerotor: interrupted']
+
+
+def test_an_exponent_float_without_a_dot_means_the_same_to_cli_and_launcher(tmp_path):
+    """``noise_std: 1e-7`` is a double to ROS's params parser; so it is to us."""
+    config = tmp_path / 'p.yaml'
+    config.write_text('/**:\n  ros__parameters:\n    noise_std: 1e-7\n'
+                      '    eccentricity: 1.0e-6\n    sample_rate: 1e4\n')
+    out = tmp_path / 'a.npz'
+    proc = run('simulate', '--out', str(out), '--config', str(config), '--duration', '0.1',
+               '--settle', '0', '--quiet')
+    assert proc.returncode == 0, proc.stderr
+    stored = json.loads(str(np.load(out)['config']))
+    assert stored['noise_std'] == 1e-7 and stored['eccentricity'] == 1e-6
+    assert stored['sample_rate'] == 1e4
+    launch = subprocess.run([sys.executable, '-m', 'bladerotor_ros.launcher', str(config),
+                             '--dry-run', '-p', 'noise_std:=2e-7'], capture_output=True,
+                            text=True, timeout=120, env=os.environ.copy())
+    assert launch.returncode == 0, launch.stderr
+    assert 'Traceback' not in launch.stderr
+
+
+def test_yaml_alias_bomb_is_refused_at_once_with_a_short_line(tmp_path):
+    from bladerotor_ros.config import ConfigError, load_yaml
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for i in range(1, 9):
+        prev = chr(96 + i)
+        lines.append(f'{chr(97 + i)}: &{chr(97 + i)} [' + ','.join([f'*{prev}'] * 9) + ']')
+    bomb = tmp_path / 'bomb.yaml'
+    bomb.write_text('\n'.join(lines) + '\n')
+    with pytest.raises(ConfigError, match='anchors') as exc:
+        load_yaml(bomb)
+    assert len(str(exc.value)) < 300
