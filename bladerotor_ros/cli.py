@@ -140,8 +140,16 @@ def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
 
 
 def _rrd_decimation(text: str) -> int:
-    from .recording import MAX_RAW_DECIMATION  # only when the flag is given
-    return bounded('rrd_decimation', int, 1, MAX_RAW_DECIMATION)(text)
+    """``recording.add_decimation_argument``'s check, importing recording only if given."""
+    from .recording import MAX_RAW_DECIMATION
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= MAX_RAW_DECIMATION:
+        raise argparse.ArgumentTypeError(
+            f'{text!r} is out of range: allowed integers 1 to {MAX_RAW_DECIMATION}')
+    return value
 
 
 #: Model flags: (flag, dest, parameter).

@@ -125,7 +125,7 @@ CASES = [
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--duration', '3600', '--fs', '1e5'],
      ['--duration', 'samples', 'allowed at most']),
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--rrd-decimation', '0'],
-     ['--rrd-decimation', 'rrd_decimation=0', 'allowed']),
+     ['--rrd-decimation', "'0' is out of range", 'allowed integers 1 to']),
     # --- simulate: output paths ---
     ('bladerotor', ['simulate', '--out', '{out}/missing/a.npz'],
      ['out=', 'missing', 'does not exist']),
