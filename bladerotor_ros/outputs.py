@@ -80,14 +80,18 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
     ['x']
     """
     target = check_output_path(path, what)
+    tmp: Path | None = None
     try:
-        handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part',
-                                        dir=target.parent if str(target.parent) else '.')
-    except OSError as exc:
-        raise OutputError(f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
-    os.close(handle)
-    tmp = Path(name)
-    try:
+        with _signals_deferred():  # no signal between creating the file and owning it
+            try:
+                handle, name = tempfile.mkstemp(
+                    prefix=f'.{target.name}.', suffix='.part',
+                    dir=target.parent if str(target.parent) else '.')
+            except OSError as exc:
+                raise OutputError(
+                    f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
+            os.close(handle)
+            tmp = Path(name)
         yield tmp
         with open(tmp, 'rb+') as f:
             os.fsync(f.fileno())
@@ -97,8 +101,9 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
             raise OutputError(
                 f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
     finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
 
 
 class NpzStreamWriter:
@@ -127,12 +132,19 @@ class NpzStreamWriter:
         self.target = Path(target)
         self.columns = tuple(columns)
         self.length = 0
-        self._dir = tempfile.TemporaryDirectory(prefix=f'.{self.target.name}.',
-                                                dir=self.target.parent)
-        self._spools = {name: open(os.path.join(self._dir.name, f'{i}.raw'), 'wb')
-                        for i, name in enumerate(self.columns)}
+        self._dir: str | None = None
+        self._spools: dict[str, Any] = {}
 
     def __enter__(self) -> 'NpzStreamWriter':
+        try:
+            with _signals_deferred():  # a Ctrl-C inside would leave the spool folder behind
+                self._dir = tempfile.mkdtemp(prefix=f'.{self.target.name}.',
+                                             dir=self.target.parent)
+                self._spools = {name: open(os.path.join(self._dir, f'{i}.raw'), 'wb')
+                                for i, name in enumerate(self.columns)}
+        except BaseException:  # incl. a signal held above: __exit__ is not called then
+            self.close()
+            raise
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -164,7 +176,7 @@ class NpzStreamWriter:
                              allowZip64=True) as zf:
             for i, name in enumerate(self.columns):
                 with zf.open(f'{name}.npy', 'w', force_zip64=True) as member, \
-                        open(os.path.join(self._dir.name, f'{i}.raw'), 'rb') as spool:
+                        open(os.path.join(self._dir, f'{i}.raw'), 'rb') as spool:
                     fmt.write_array_header_1_0(member, header)
                     while chunk := spool.read(self._COPY_BYTES):
                         member.write(chunk)
@@ -174,6 +186,28 @@ class NpzStreamWriter:
 
     def close(self) -> None:
         """Remove the spools (idempotent)."""
-        for spool in self._spools.values():
-            spool.close()
-        self._dir.cleanup()
+        import shutil
+
+        with _signals_deferred():  # finish the clean-up even if a signal arrives now
+            for spool in self._spools.values():
+                spool.close()
+            if self._dir is not None:
+                shutil.rmtree(self._dir, ignore_errors=True)
+                self._dir = None
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends (then they are delivered)."""
+    import signal
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # no POSIX thread signal masks
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
