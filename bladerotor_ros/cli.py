@@ -59,7 +59,7 @@ LIMITS = {
     'points': 2001,              # campbell speeds
 }
 #: Longest error line printed (a YAML alias bomb once made a 522 MB one).
-MAX_ERROR_CHARS = 400
+MAX_ERROR_CHARS = 1000
 #: File types ``campbell --out`` writes (matplotlib's Agg canvas).
 PLOT_SUFFIXES = ('.png', '.pdf', '.svg', '.svgz', '.eps', '.ps', '.jpg', '.jpeg', '.tif',
                  '.tiff', '.webp')
@@ -72,9 +72,16 @@ class Terminated(BaseException):
 
 
 def one_line(text: str, limit: int = MAX_ERROR_CHARS) -> str:
-    """Return ``text`` on one line, cut to ``limit`` characters."""
+    """Return ``text`` on one line of at most ``limit`` characters (the middle cut out).
+
+    The head names the parameter and the tail states the rule; a huge echoed value between
+    them is what gets cut.
+    """
     text = ' '.join(str(text).split())
-    return text if len(text) <= limit else text[:limit - 3] + '...'
+    if len(text) <= limit:
+        return text
+    keep = (limit - 5) // 2
+    return f'{text[:keep]} ... {text[-keep:]}'
 
 
 def fail(message: str) -> None:

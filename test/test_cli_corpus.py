@@ -70,6 +70,7 @@ def inputs(tmp_path_factory):
     (root / 'list.yaml').write_text('- 1\n- 2\n')
     (root / 'range.yaml').write_text('/**:\n  ros__parameters:\n    crack_depth_ratio: 2.5\n')
     (root / 'typo.yaml').write_text('/**:\n  ros__parameters:\n    vane_cout: 7\n')
+    (root / 'long.yaml').write_text('scenario: "' + 'x' * 500_000 + '"\n')
     (root / 'dir.npz').mkdir()
     return root
 
@@ -152,7 +153,9 @@ CASES = [
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--config', '{in}/range.yaml'],
      ['crack_depth_ratio=2.5', '0 <= crack_depth_ratio <= 0.9']),
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--config', '{in}/typo.yaml'],
-     ["'vane_cout'", 'allowed names']),
+     ["'vane_cout'", 'allowed names', 'vane_count']),
+    ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--config', '{in}/long.yaml'],
+     ['scenario=', 'must look like', '...']),
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--config', '{in}'],
      ['config=', 'cannot be read']),
     # --- laws, modes, campbell ---
@@ -249,7 +252,7 @@ def test_bad_input_is_one_line_status_2_and_leaves_no_file(case, inputs, tmp_pat
     assert proc.returncode == 2, proc.stderr
     assert 'Traceback' not in proc.stderr
     assert len(lines) == 1, proc.stderr
-    assert len(lines[0]) <= 600
+    assert len(lines[0]) <= 1100
     for fragment in fragments:
         assert fragment in lines[0], lines[0]
     assert list(out.iterdir()) == [], 'a file was left behind'
