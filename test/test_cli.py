@@ -223,3 +223,30 @@ def test_yaml_alias_bomb_is_refused_at_once_with_a_short_line(tmp_path):
     with pytest.raises(ConfigError, match='anchors') as exc:
         load_yaml(bomb)
     assert len(str(exc.value)) < 300
+
+
+def test_ros_params_parser_reads_the_file_as_the_cli_does(tmp_path):
+    """The reference: rcl's own params-file parser (through rclpy) on the same file."""
+    from ros_helpers import ros_env
+
+    from bladerotor_ros.config import read_yaml
+    params = tmp_path / 'p.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    noise_std: 1e-7\n    eccentricity: 2E-6\n'
+                      '    aero_mean_load: 1.5e2\n    speed_rpm: 2900.0\n')
+    code = ('import json, rclpy\n'
+            'from rclpy.node import Node\n'
+            f'rclpy.init(args=["--ros-args", "--params-file", {str(params)!r}])\n'
+            'node = Node("rig")\n'
+            'out = {}\n'
+            'for name in ("noise_std", "eccentricity", "aero_mean_load", "speed_rpm"):\n'
+            '    out[name] = node.declare_parameter(name, 0.0).value\n'
+            'print(json.dumps(out))\n'
+            'node.destroy_node()\n'
+            'rclpy.shutdown()\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120, env=ros_env(83))
+    assert proc.returncode == 0, proc.stderr
+    ros = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert ros == {'noise_std': 1e-7, 'eccentricity': 2e-6, 'aero_mean_load': 150.0,
+                   'speed_rpm': 2900.0}
+    assert read_yaml(params)['/**']['ros__parameters'] == ros
