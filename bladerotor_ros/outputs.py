@@ -19,9 +19,9 @@ import contextlib
 import os
 from pathlib import Path
 import tempfile
-from typing import Iterator
+from typing import Any, Iterable, Iterator, Mapping
 
-__all__ = ['OutputError', 'atomic_path', 'check_output_path']
+__all__ = ['NpzStreamWriter', 'OutputError', 'atomic_path', 'check_output_path']
 
 
 class OutputError(ValueError):
@@ -43,6 +43,13 @@ def check_output_path(path: str | os.PathLike, what: str = 'out') -> Path:
         raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} does not exist')
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} is not writable')
+    try:  # access() says yes to root on /proc and to read-only mounts: try it
+        handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part', dir=parent)
+    except OSError as exc:
+        raise OutputError(f'{what}={str(target)!r}: directory {str(parent)!r} is not '
+                          f'writable ({exc.strerror})') from None
+    os.close(handle)
+    os.unlink(name)
     return target
 
 
@@ -73,11 +80,18 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
     ['x']
     """
     target = check_output_path(path, what)
-    handle, name = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.part',
-                                    dir=target.parent if str(target.parent) else '.')
-    os.close(handle)
-    tmp = Path(name)
+    tmp: Path | None = None
     try:
+        with _signals_deferred():  # no signal between creating the file and owning it
+            try:
+                handle, name = tempfile.mkstemp(
+                    prefix=f'.{target.name}.', suffix='.part',
+                    dir=target.parent if str(target.parent) else '.')
+            except OSError as exc:
+                raise OutputError(
+                    f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
+            os.close(handle)
+            tmp = Path(name)
         yield tmp
         with open(tmp, 'rb+') as f:
             os.fsync(f.fileno())
@@ -87,5 +101,113 @@ def atomic_path(path: str | os.PathLike, what: str = 'out') -> Iterator[Path]:
             raise OutputError(
                 f'{what}={str(target)!r} cannot be written: {exc.strerror}') from None
     finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+
+
+class NpzStreamWriter:
+    """Write an ``.npz`` whose long 1-D columns arrive block by block, in bounded memory.
+
+    The file has the layout of :func:`numpy.savez_compressed` (one deflated ``NAME.npy``
+    member per array, npy format 1.0, members in the order of ``columns`` then ``extras``),
+    so :func:`numpy.load` reads it unchanged.  Each column is spooled to a raw temporary file
+    beside ``target`` while blocks arrive (the zip format allows one member open at a time);
+    :meth:`finish` then streams the spools into the zip.  Memory therefore stays the size of
+    one block and one copy buffer, whatever the length of the record; the temporary disk use
+    is the raw size of the columns.  Use it inside :func:`atomic_path` and as a context
+    manager: the spools are removed on success, failure and interruption alike.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The (temporary) file the zip is written to.
+    columns : sequence of str
+        Names of the 1-D float64 columns, in file order.
+    """
+
+    _COPY_BYTES = 1 << 20
+
+    def __init__(self, target: Path, columns: Iterable[str]) -> None:
+        self.target = Path(target)
+        self.columns = tuple(columns)
+        self.length = 0
+        self._dir: str | None = None
+        self._spools: dict[str, Any] = {}
+
+    def __enter__(self) -> 'NpzStreamWriter':
+        try:
+            with _signals_deferred():  # a Ctrl-C inside would leave the spool folder behind
+                self._dir = tempfile.mkdtemp(prefix=f'.{self.target.name}.',
+                                             dir=self.target.parent)
+                self._spools = {name: open(os.path.join(self._dir, f'{i}.raw'), 'wb')
+                                for i, name in enumerate(self.columns)}
+        except BaseException:  # incl. a signal held above: __exit__ is not called then
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def append(self, block: Mapping[str, Any]) -> None:
+        """Append one block: ``{column: 1-D array}``, all columns of equal length."""
+        import numpy as np
+
+        lengths = {len(block[name]) for name in self.columns}
+        if len(lengths) != 1:
+            raise ValueError(f'block columns differ in length: {sorted(lengths)}')
+        for name in self.columns:
+            np.ascontiguousarray(block[name], dtype='<f8').tofile(self._spools[name])
+        self.length += lengths.pop()
+
+    def finish(self, extras: Mapping[str, Any]) -> None:
+        """Write the zip: the spooled columns, then ``extras`` (small arrays or scalars)."""
+        import zipfile
+
+        import numpy as np
+
+        fmt = np.lib.format
+        header = {'descr': fmt.dtype_to_descr(np.dtype('<f8')), 'fortran_order': False,
+                  'shape': (self.length,)}
+        for spool in self._spools.values():
+            spool.close()
+        with zipfile.ZipFile(self.target, mode='w', compression=zipfile.ZIP_DEFLATED,
+                             allowZip64=True) as zf:
+            for i, name in enumerate(self.columns):
+                with zf.open(f'{name}.npy', 'w', force_zip64=True) as member, \
+                        open(os.path.join(self._dir, f'{i}.raw'), 'rb') as spool:
+                    fmt.write_array_header_1_0(member, header)
+                    while chunk := spool.read(self._COPY_BYTES):
+                        member.write(chunk)
+            for name, value in extras.items():
+                with zf.open(f'{name}.npy', 'w', force_zip64=True) as member:
+                    fmt.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+    def close(self) -> None:
+        """Remove the spools (idempotent)."""
+        import shutil
+
+        with _signals_deferred():  # finish the clean-up even if a signal arrives now
+            for spool in self._spools.values():
+                spool.close()
+            if self._dir is not None:
+                shutil.rmtree(self._dir, ignore_errors=True)
+                self._dir = None
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends (then they are delivered)."""
+    import signal
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # no POSIX thread signal masks
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
