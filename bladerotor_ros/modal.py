@@ -24,6 +24,7 @@ import dataclasses
 import math
 
 import numpy as np
+import scipy.linalg
 
 from .laws import order_law
 from .rotor import Rotor
@@ -65,6 +66,7 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
     n = rotor.n_dof
     keep = lam.imag > 1e-9 * np.abs(lam).max()
     lam, vec = lam[keep], vec[:, keep]
+    vec = _circular_basis(rotor, lam, vec)
     modes: list[Mode] = []
     counts: dict[str, int] = {}
     nd_count = len(rotor.blades)
@@ -108,6 +110,43 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
             label = base if counts[base] == 1 else f'{base} ({counts[base]})'
             modes.append(Mode(label, kind, f_r, f_r, zeta, nodal_diameter=nd))
     return sorted(modes, key=lambda m: m.frequency_hz)
+
+
+def _circular_basis(rotor: Rotor, lam: np.ndarray, vec: np.ndarray,
+                    tolerance: float = 1e-6) -> np.ndarray:
+    """Return ``vec`` with each degenerate eigenspace rotated into circular whirl shapes.
+
+    At rest (and for any axisymmetric rotor at a degenerate point) a forward/backward pair
+    shares one eigenvalue, and the solver may return any basis of its eigenspace, e.g. two
+    planar (x and y) shapes.  Within each cluster of eigenvalues closer than ``tolerance``
+    (relative), the basis is replaced by the eigenvectors of the forward-whirl content
+    ``|xi + i eta|^2`` relative to the lateral norm ``|xi|^2 + |eta|^2``: a pure forward
+    shape (ratio 2) and a pure backward one (ratio 0), whatever basis the solver chose.
+    """
+    vec = vec.copy()
+    order = np.argsort(lam.imag)
+    scale = np.abs(lam).max()
+    start = 0
+    while start < len(order):
+        stop = start + 1
+        while stop < len(order) and abs(lam[order[stop]] - lam[order[start]]) <= \
+                tolerance * max(abs(lam[order[start]]), 1e-12 * scale):
+            stop += 1
+        if stop - start > 1:
+            idx = order[start:stop]
+            block = vec[:, idx]
+            xi, eta = block[rotor.lat_x], block[rotor.lat_y]
+            fwd = xi + 1j * eta
+            lateral = np.conj(xi.T) @ xi + np.conj(eta.T) @ eta
+            norm = np.conj(block.T) @ block
+            if np.trace(lateral).real > 1e-12 * np.trace(norm).real:
+                forward = np.conj(fwd.T) @ fwd
+                # lateral may be singular (blade-only members): regularise with the full norm
+                _, rot = scipy.linalg.eigh(forward, lateral + 1e-9 * norm)
+                block = block @ rot
+                vec[:, idx] = block / np.linalg.norm(block, axis=0)
+        start = stop
+    return vec
 
 
 @dataclasses.dataclass(frozen=True)

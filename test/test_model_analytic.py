@@ -158,3 +158,27 @@ def test_unbalance_whirls_forward():
     spectrum = np.fft.fft(w - w.mean())
     forward, backward = abs(spectrum[48]), abs(spectrum[-48])    # +1x and -1x
     assert forward > 1e6 * backward
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_whirl_labels_do_not_depend_on_the_solvers_basis(rotor, monkeypatch, seed):
+    # at rest each bending pair is degenerate: any basis of its eigenspace is a valid answer
+    # of the eigen-solver; scramble it and the labels must still be one forward, one backward
+    import bladerotor_ros.modal as modal
+    real_eig = np.linalg.eig
+    rng = np.random.default_rng(seed)
+
+    def scrambled(a):
+        lam, vec = real_eig(a)
+        order = np.argsort(lam.imag)
+        for i, j in zip(order[:-1], order[1:]):
+            if abs(lam[i] - lam[j]) < 1e-7 * abs(lam[i]):
+                mix = rng.standard_normal((2, 2)) + 1j * rng.standard_normal((2, 2))
+                vec[:, [i, j]] = vec[:, [i, j]] @ mix
+        return lam, vec
+
+    monkeypatch.setattr(modal.np.linalg, 'eig', scrambled)
+    labels = [m.label for m in modal_analysis(rotor, 0.0) if m.kind == 'bending']
+    for n in (1, 2):
+        assert f'shaft bending {n} forward' in labels
+        assert f'shaft bending {n} backward' in labels
