@@ -164,8 +164,12 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     _P('damping_ratio', 0.02, float, 0.0, 0.5, '', 'Modal damping ratio zeta of every mode',
        True, 'material'),
     # --- discretisation ---
-    _P('shaft_modes', 4, int, 1, 12, '', 'Assumed modes per bending direction (Eqs. 6, 7)',
+    _P('shaft_modes', 10, int, 2, 24, '',
+       'Reduced bending coordinates per plane of the Timoshenko FE shaft: 2 static shapes at '
+       'the disk + (shaft_modes - 2) modes with the disk held (replaces Eqs. 6, 7)',
        True, 'discretisation'),
+    _P('shaft_elements', 40, int, 4, 400, '',
+       'Timoshenko finite elements along the shaft (bending)', True, 'discretisation'),
     _P('torsion_modes', 2, int, 1, 8, '', 'Assumed torsion modes of the shaft (Eq. 8)',
        True, 'discretisation'),
     _P('blade_modes', 2, int, 2, 5, '', 'Cantilever assumed modes per blade (Eq. 9)',

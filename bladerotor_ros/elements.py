@@ -27,6 +27,7 @@ import numpy as np
 
 __all__ = [
     'pinned_modes', 'torsion_modes', 'cantilever_modes', 'CANTILEVER_ROOTS',
+    'timoshenko_shape_functions', 'shear_coefficient', 'LateralBasis',
     'ShaftElement', 'DiskElement', 'BladeElement',
 ]
 
@@ -84,6 +85,94 @@ def cantilever_modes(x: np.ndarray, count: int, length: float):
     return v, dv, ddv  # this normalisation has int_0^L v^2 dx = L exactly
 
 
+def shear_coefficient(poisson_ratio: float) -> float:
+    """Return the shear coefficient of a solid circular section (Cowper 1966).
+
+    ``kappa = 6 (1 + nu) / (7 + 6 nu)``, 0.886 for steel (ROSS's default, ``'cowper'``).
+    """
+    nu = poisson_ratio
+    return 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
+
+
+def timoshenko_shape_functions(s: np.ndarray, length: float, shear_parameter: float):
+    """Return the interpolation of a two-node Timoshenko beam element (Nelson 1980).
+
+    Degrees of freedom ``(w1, psi1, w2, psi2)``: deflection and section rotation at each
+    end; ``psi = dw/dz - gamma`` with the shear strain ``gamma``.  These shapes solve the
+    static Timoshenko equations exactly.
+
+    Parameters
+    ----------
+    s : ndarray
+        Positions along the element as a fraction of its length (0 ... 1).
+    length : float
+        Element length (m).
+    shear_parameter : float
+        ``Phi = 12 E I / (kappa G A l^2)``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(N_w, dN_w, N_psi, dN_psi)``, each of shape ``(4, len(s))``; derivatives per m.
+    """
+    x = np.asarray(s, dtype=float)
+    ph, ln = shear_parameter, length
+    c = 1.0 / (1.0 + ph)
+    nw = c * np.array([1 - 3 * x**2 + 2 * x**3 + ph * (1 - x),
+                       ln * (x - 2 * x**2 + x**3 + 0.5 * ph * (x - x**2)),
+                       3 * x**2 - 2 * x**3 + ph * x,
+                       ln * (-x**2 + x**3 + 0.5 * ph * (x**2 - x))])
+    dnw = c * np.array([(-6 * x + 6 * x**2 - ph) / ln,
+                        1 - 4 * x + 3 * x**2 + 0.5 * ph * (1 - 2 * x),
+                        (6 * x - 6 * x**2 + ph) / ln,
+                        -2 * x + 3 * x**2 + 0.5 * ph * (2 * x - 1)])
+    npsi = c * np.array([6 * (x**2 - x) / ln,
+                         1 - 4 * x + 3 * x**2 + ph * (1 - x),
+                         6 * (x - x**2) / ln,
+                         -2 * x + 3 * x**2 + ph * x])
+    dnpsi = c * np.array([6 * (2 * x - 1) / ln**2,
+                          (-4 + 6 * x - ph) / ln,
+                          6 * (1 - 2 * x) / ln**2,
+                          (-2 + 6 * x + ph) / ln])
+    return nw, dnw, npsi, dnpsi
+
+
+@dataclasses.dataclass(frozen=True)
+class LateralBasis:
+    """Reduced basis of the shaft's bending in one plane (the same in x and y).
+
+    ``vectors`` (FE dofs x modes) maps the reduced coordinates to the nodal deflections and
+    section rotations of the Timoshenko finite-element shaft; columns 0 and 1 are the static
+    shapes under a unit deflection and a unit rotation of the disk section (Craig-Bampton
+    constraint modes: the static, residual-flexibility part), the others the lowest modes of
+    the shaft with the disk section held (mass-normalised).
+    """
+
+    nodes: np.ndarray
+    vectors: np.ndarray
+    stiffness: np.ndarray
+    element_shear: np.ndarray
+
+    def shapes(self, z: np.ndarray):
+        """Return deflection ``W`` and section rotation ``Psi`` of every basis vector at ``z``.
+
+        Shapes ``(modes, len(z))``; ``W`` in m per unit coordinate, ``Psi`` in rad.
+        """
+        z = np.atleast_1d(np.asarray(z, dtype=float))
+        nodes = self.nodes
+        e = np.clip(np.searchsorted(nodes, z, side='right') - 1, 0, len(nodes) - 2)
+        ln = nodes[e + 1] - nodes[e]
+        w = np.empty((self.vectors.shape[1], z.size))
+        psi = np.empty_like(w)
+        for i in range(z.size):
+            nw, _, npsi, _ = timoshenko_shape_functions(
+                np.array([(z[i] - nodes[e[i]]) / ln[i]]), ln[i], self.element_shear[e[i]])
+            dofs = self.vectors[2 * e[i]:2 * e[i] + 4]
+            w[:, i] = nw[:, 0] @ dofs
+            psi[:, i] = npsi[:, 0] @ dofs
+        return w, psi
+
+
 def _gauss(a: float, b: float, n: int):
     x, w = np.polynomial.legendre.leggauss(n)
     return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
@@ -91,7 +180,11 @@ def _gauss(a: float, b: float, n: int):
 
 @dataclasses.dataclass(frozen=True)
 class ShaftElement:
-    """Solid circular Euler-Bernoulli shaft, pinned at both ends, torsion held at z = 0.
+    """Solid circular Timoshenko shaft, pinned at both ends, torsion held at z = 0.
+
+    Bending: Timoshenko finite elements (shear, rotary inertia) with a node at the disk,
+    reduced to ``bending_modes`` coordinates per plane (:class:`LateralBasis`).  Torsion:
+    the assumed modes of Eq. 8.
 
     Parameters
     ----------
@@ -103,7 +196,11 @@ class ShaftElement:
     density : float
         kg/m^3.
     bending_modes, torsion_modes : int
-        Assumed modes per bending direction and in torsion.
+        Reduced coordinates per bending plane (>= 2) and torsion assumed modes.
+    disk_position : float
+        m from the drive end.
+    elements : int
+        Finite elements along the shaft.
     """
 
     length: float
@@ -115,6 +212,7 @@ class ShaftElement:
     torsion_modes: int
     disk_position: float
     quadrature_points: int = 48
+    elements: int = 40
 
     @property
     def area(self) -> float:
@@ -151,11 +249,89 @@ class ShaftElement:
         z2, w2 = _gauss(self.disk_position, self.length, n)
         return np.concatenate([z1, z2]), np.concatenate([w1, w2])
 
+    def mesh(self) -> np.ndarray:
+        """Return the FE node positions (m): uniform on each side of the disk node."""
+        n1 = min(max(1, round(self.elements * self.disk_position / self.length)),
+                 self.elements - 1)
+        return np.concatenate([np.linspace(0.0, self.disk_position, n1 + 1),
+                               np.linspace(self.disk_position, self.length,
+                                           self.elements - n1 + 1)[1:]])
+
+    def element_matrices(self, nodes: np.ndarray):
+        """Return the assembled FE stiffness and mass (one bending plane) and each Phi.
+
+        Stiffness ``int E I psi'^2 + kappa G A (w' - psi)^2`` (Eq. 2 with shear) and mass
+        ``int rho A w^2 + rho I psi^2`` (rotary inertia), by 4-point Gauss quadrature (exact).
+        """
+        ei = self.youngs_modulus * self.area_moment
+        kga = shear_coefficient(self.poisson_ratio) * self.shear_modulus * self.area
+        ndof = 2 * len(nodes)
+        k = np.zeros((ndof, ndof))
+        m = np.zeros((ndof, ndof))
+        gx, gw = np.polynomial.legendre.leggauss(4)
+        s, ws = 0.5 * (gx + 1.0), 0.5 * gw
+        shear = np.empty(len(nodes) - 1)
+        for e in range(len(nodes) - 1):
+            ln = nodes[e + 1] - nodes[e]
+            shear[e] = 12.0 * ei / (kga * ln * ln)
+            nw, dnw, npsi, dnpsi = timoshenko_shape_functions(s, ln, shear[e])
+            gam = dnw - npsi
+            ke = (ei * (dnpsi * ws) @ dnpsi.T + kga * (gam * ws) @ gam.T) * ln
+            me = self.density * (self.area * (nw * ws) @ nw.T
+                                 + self.area_moment * (npsi * ws) @ npsi.T) * ln
+            k[2 * e:2 * e + 4, 2 * e:2 * e + 4] += ke
+            m[2 * e:2 * e + 4, 2 * e:2 * e + 4] += me
+        return k, m, shear
+
+    def lateral_basis(self) -> LateralBasis:
+        """Return the reduced bending basis (modal truncation + static correction).
+
+        Pinned ends (``w = 0``); the disk section's deflection and rotation are the boundary
+        of a Craig-Bampton reduction: two static constraint shapes plus the lowest
+        ``bending_modes - 2`` modes of the shaft with the disk section held.  Every external
+        load acts through the disk, so the static shapes carry its quasi-static response
+        exactly and the truncated modes only lose their dynamic amplification.
+        """
+        if self.bending_modes < 2:
+            raise ValueError(f'shaft_modes={self.bending_modes} must be >= 2')
+        nodes = self.mesh()
+        k, m, shear = self.element_matrices(nodes)
+        ndof = 2 * len(nodes)
+        d = int(np.argmin(np.abs(nodes - self.disk_position)))
+        fixed = {0, ndof - 2}                           # w = 0 at both supports
+        boundary = [2 * d, 2 * d + 1]
+        interior = [i for i in range(ndof) if i not in fixed and i not in boundary]
+        kii = k[np.ix_(interior, interior)]
+        static = -np.linalg.solve(kii, k[np.ix_(interior, boundary)])
+        vectors = np.zeros((ndof, self.bending_modes))
+        vectors[boundary[0], 0] = vectors[boundary[1], 1] = 1.0
+        vectors[interior, :2] = static
+        count = self.bending_modes - 2
+        if count:
+            if count > len(interior):
+                raise ValueError(f'shaft_modes={self.bending_modes} needs more than '
+                                 f'{self.elements} shaft elements')
+            import scipy.linalg  # local: only the FE reduction needs it here
+            _, phi = scipy.linalg.eigh(kii, m[np.ix_(interior, interior)],
+                                       subset_by_index=[0, count - 1])
+            vectors[interior, 2:] = phi
+        return LateralBasis(nodes, vectors, vectors.T @ k @ vectors, shear)
+
     def bending_stiffness(self) -> np.ndarray:
-        """Return ``E I int U'' U''^T dz`` (N/m per generalised coordinate), Eq. 2."""
-        z, w = self.quadrature()
-        _, _, ddu = pinned_modes(z, self.bending_modes, self.length)
-        return self.youngs_modulus * self.area_moment * (ddu * w) @ ddu.T
+        """Return the reduced Timoshenko bending stiffness (N/m per coordinate), Eq. 2."""
+        return self.lateral_basis().stiffness
+
+    def bending_stations(self):
+        """Return Gauss stations ``z`` (m) and weights (m) for the shaft's mass points.
+
+        Four per finite element: exact for the consistent mass of the cubic shapes.
+        """
+        nodes = self.mesh()
+        gx, gw = np.polynomial.legendre.leggauss(4)
+        a, b = nodes[:-1, None], nodes[1:, None]
+        z = 0.5 * (b - a) * gx[None] + 0.5 * (a + b)
+        w = 0.5 * (b - a) * gw[None]
+        return z.ravel(), w.ravel()
 
     def torsion_stiffness(self) -> np.ndarray:
         """Return ``G I_p int Phi' Phi'^T dz`` (N m/rad), Eq. 2."""

@@ -68,6 +68,7 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
     lam, vec = lam[keep], vec[:, keep]
     vec = _circular_basis(rotor, lam, vec)
     modes: list[Mode] = []
+    bending: list[Mode] = []
     counts: dict[str, int] = {}
     nd_count = len(rotor.blades)
     for k in np.argsort(lam.imag):
@@ -83,16 +84,12 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
         f_r = w_r / (2 * math.pi)
         if kind == 'bending':
             xi, eta = q[rotor.lat_x], q[rotor.lat_y]
-            order = int(np.argmax(np.abs(xi) ** 2 + np.abs(eta) ** 2))
             fwd = np.linalg.norm(xi + 1j * eta)
             bwd = np.linalg.norm(xi - 1j * eta)
             w_fixed = (w_r if fwd >= bwd else -w_r) + omega_rad_s
             whirl = 'forward' if w_fixed >= 0 else 'backward'
-            base = f'shaft bending {order + 1} {whirl}'
-            counts[base] = counts.get(base, 0) + 1
-            label = base if counts[base] == 1 else f'{base} ({counts[base]})'
             zeta = -lam_k.real / math.hypot(lam_k.real, w_fixed)   # fixed-frame ratio
-            modes.append(Mode(label, kind, abs(w_fixed) / (2 * math.pi), f_r, zeta, whirl))
+            bending.append(Mode('', kind, abs(w_fixed) / (2 * math.pi), f_r, zeta, whirl))
         elif kind == 'torsion':
             order = int(np.argmax(np.abs(q[rotor.tors])))
             base = f'shaft torsion {order + 1}'
@@ -109,6 +106,12 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
             counts[base] = counts.get(base, 0) + 1
             label = base if counts[base] == 1 else f'{base} ({counts[base]})'
             modes.append(Mode(label, kind, f_r, f_r, zeta, nodal_diameter=nd))
+    # bending modes are numbered by frequency within their whirl direction (the reduced
+    # coordinates mix deflections and rotations, so no coordinate names a mode)
+    for whirl in ('forward', 'backward'):
+        ranked = sorted((m for m in bending if m.whirl == whirl), key=lambda m: m.frequency_hz)
+        for number, mode in enumerate(ranked, start=1):
+            modes.append(dataclasses.replace(mode, label=f'shaft bending {number} {whirl}'))
     return sorted(modes, key=lambda m: m.frequency_hz)
 
 

@@ -44,8 +44,7 @@ import numpy as np
 import scipy.linalg
 
 from .config import RigConfig
-from .elements import (BladeElement, DiskElement, ShaftElement, cantilever_modes,
-                       pinned_modes, torsion_modes)
+from .elements import BladeElement, DiskElement, ShaftElement, cantilever_modes, torsion_modes
 
 __all__ = ['Rotor', 'Matrices']
 
@@ -98,6 +97,7 @@ class Rotor:
         self.blade_slices = tuple(slice(2 * ns + nt + i * nb, 2 * ns + nt + (i + 1) * nb)
                                   for i in range(len(self.blades)))
         self.n_dof = 2 * ns + nt + nb * len(self.blades)
+        self.lateral_basis = shaft.lateral_basis()
         self._assemble()
 
     # ------------------------------------------------------------------ construction
@@ -106,7 +106,7 @@ class Rotor:
         """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed)."""
         shaft = ShaftElement(cfg.shaft_length, cfg.shaft_radius, cfg.youngs_modulus,
                              cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes,
-                             cfg.disk_position)
+                             cfg.disk_position, elements=cfg.shaft_elements)
         disk = DiskElement(cfg.disk_position, cfg.disk_inner_radius, cfg.disk_outer_radius,
                            cfg.disk_thickness, cfg.density)
         factors = mistuning_factors(cfg.blade_count, cfg.mistuning, cfg.seed)
@@ -120,16 +120,25 @@ class Rotor:
     def _disk_kinematics(self):
         """Return ``T_c`` (centre translation) and ``T_r`` (rotation vector), each (3, n)."""
         zd = np.array([self.disk.position])
-        u, du, _ = pinned_modes(zd, self.shaft.bending_modes, self.shaft.length)
         phi, _ = torsion_modes(zd, self.shaft.torsion_modes, self.shaft.length,
-                              self.disk.position)
-        t_c = np.zeros((3, self.n_dof))
-        t_c[0, self.lat_x] = u[:, 0]
-        t_c[1, self.lat_y] = u[:, 0]
-        t_r = np.zeros((3, self.n_dof))       # disk normal tilts to (x', y', 1):
-        t_r[0, self.lat_y] = -du[:, 0]        # rotation about x = -dy/dz
-        t_r[1, self.lat_x] = du[:, 0]         # rotation about y = +dx/dz
-        t_r[2, self.tors] = phi[:, 0]         # torsion angle at the disk
+                               self.disk.position)
+        t_c, t_r = self._section_kinematics(zd)
+        t_r[0, 2, self.tors] = phi[:, 0]      # torsion angle at the disk
+        return t_c[0], t_r[0]
+
+    def _section_kinematics(self, z: np.ndarray):
+        """Return ``T_c`` and ``T_r`` (each (len(z), 3, n)) of shaft sections at ``z``.
+
+        Timoshenko: the section rotates by its own angle ``psi``, not by the slope; the
+        section normal tilts to ``(psi_x, psi_y, 1)``.
+        """
+        w, psi = self.lateral_basis.shapes(z)
+        t_c = np.zeros((len(z), 3, self.n_dof))
+        t_c[:, 0, self.lat_x] = w.T
+        t_c[:, 1, self.lat_y] = w.T
+        t_r = np.zeros((len(z), 3, self.n_dof))
+        t_r[:, 0, self.lat_y] = -psi.T        # rotation about x = -psi_y
+        t_r[:, 1, self.lat_x] = psi.T         # rotation about y = +psi_x
         return t_c, t_r
 
     def _assemble(self) -> None:
@@ -137,15 +146,18 @@ class Rotor:
         t_c, t_r = self._disk_kinematics()
         masses, p1s, q2s = [], [], []
 
-        # shaft: translating mass points on the axis (Eq. 1, bending part)
-        z, wz = self.shaft.quadrature()
-        u, _, _ = pinned_modes(z, self.shaft.bending_modes, self.shaft.length)
-        p1 = np.zeros((len(z), 3, n))
-        p1[:, 0, self.lat_x] = u.T
-        p1[:, 1, self.lat_y] = u.T
-        masses.append(self.shaft.density * self.shaft.area * wz)
-        p1s.append(p1)
-        q2s.append(np.zeros((len(z), n, n)))
+        # shaft (Eq. 1, bending part, with rotary inertia): each Gauss station is a thin
+        # rigid slice, four points at r / sqrt(2) (exact polar r^2/2 and diametral r^2/4
+        # second moments); the slices translate by w and rotate by the Timoshenko psi, which
+        # gives the shaft's rotary inertia, gyroscopic and (I_p - I_d) Omega^2 terms
+        z, wz = self.shaft.bending_stations()
+        s_c, s_r = self._section_kinematics(z)
+        a = self.shaft.radius / math.sqrt(2.0)
+        ring = np.array([[a, 0.0, 0.0], [0.0, a, 0.0], [-a, 0.0, 0.0], [0.0, -a, 0.0]])
+        p1 = s_c[:, None] - np.einsum('kij,sjn->skin', _skew(ring), s_r)
+        p1s.append(p1.reshape(-1, 3, n))
+        masses.append(np.repeat(0.25 * self.shaft.density * self.shaft.area * wz, 4))
+        q2s.append(_rigid_second_order_stations(ring, s_r).reshape(-1, n, n))
 
         # rigid disk (Eq. 3): p = c + p0 + Theta x p0 + Theta x (Theta x p0) / 2
         pts, m_pts = self.disk.mass_points()
@@ -221,8 +233,7 @@ class Rotor:
 
     def _assemble_outputs(self) -> None:
         """Rows mapping q to probe displacement, disk torsion, blade tips and curvatures."""
-        zp = np.array([self.probe_position])
-        u, _, _ = pinned_modes(zp, self.shaft.bending_modes, self.shaft.length)
+        u, _ = self.lateral_basis.shapes(np.array([self.probe_position]))
         phi, _ = torsion_modes(np.array([self.disk.position]), self.shaft.torsion_modes,
                                self.shaft.length, self.disk.position)
         n = self.n_dof
@@ -232,8 +243,7 @@ class Rotor:
         self.torsion_row = np.zeros(n)
         self.torsion_row[self.tors] = phi[:, 0]
         self.disk_rows = np.zeros((2, n))
-        pu, _, _ = pinned_modes(np.array([self.disk.position]), self.shaft.bending_modes,
-                                self.shaft.length)
+        pu, _ = self.lateral_basis.shapes(np.array([self.disk.position]))
         self.disk_rows[0, self.lat_x] = pu[:, 0]
         self.disk_rows[1, self.lat_y] = pu[:, 0]
         self.tip_rows = np.zeros((len(self.blades), n))
@@ -277,6 +287,18 @@ def _rigid_second_order(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
     dot = np.einsum('mi,mi->m', pts, p_xy)
     inner = outer - dot[:, None, None] * np.eye(3)[None]
     return 0.5 * np.einsum('in,mij,jk->mnk', t_r, inner, t_r)
+
+
+def _rigid_second_order_stations(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
+    """:func:`_rigid_second_order` of the same points at stations with their own ``T_r``.
+
+    ``t_r`` has shape (S, 3, n); returns (S, len(pts), n, n).
+    """
+    p_xy = pts * np.array([1.0, 1.0, 0.0])
+    outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
+    dot = np.einsum('mi,mi->m', pts, p_xy)
+    inner = outer - dot[:, None, None] * np.eye(3)[None]
+    return 0.5 * np.einsum('sin,mij,sjk->smnk', t_r, inner, t_r)
 
 
 def mistuning_factors(blade_count: int, mistuning: float, seed: int) -> np.ndarray:

@@ -45,7 +45,8 @@
     poisson_ratio: 0.3
     damping_ratio: 0.02
     # --- discretisation ---
-    shaft_modes: 4
+    shaft_modes: 10             # reduced bending coordinates per plane (Timoshenko FE shaft)
+    shaft_elements: 40          # Timoshenko finite elements along the shaft
     torsion_modes: 2
     blade_modes: 2
     sample_rate: 10000.0        # Hz

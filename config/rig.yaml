@@ -23,7 +23,8 @@
     poisson_ratio: 0.3  # Poisson's ratio nu
     damping_ratio: 0.02  # Modal damping ratio zeta of every mode
     # --- discretisation ---
-    shaft_modes: 4  # Assumed modes per bending direction (Eqs. 6, 7)
+    shaft_modes: 10  # Reduced bending coordinates per plane of the Timoshenko FE shaft
+    shaft_elements: 40  # Timoshenko finite elements along the shaft (bending)
     torsion_modes: 2  # Assumed torsion modes of the shaft (Eq. 8)
     blade_modes: 2  # Cantilever assumed modes per blade (Eq. 9)
     sample_rate: 10000.0  # Sensor sample rate f_s [Hz]
