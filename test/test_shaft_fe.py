@@ -49,3 +49,20 @@ def test_the_disk_rocking_pair_splits_with_speed():
             if m.kind == 'bending'}
     assert fast['shaft bending 2 forward'] > sorted(rest)[2] * 1.1
     assert fast['shaft bending 2 backward'] < sorted(rest)[2] * 0.9
+
+
+@pytest.mark.parametrize('settings', [
+    {'eccentricity': 2e-6},                                   # linear: unbalance + aero
+    {'eccentricity': 2e-6, 'crack_depth_ratio': 0.3},         # with the breathing crack
+], ids=['healthy', 'cracked'])
+def test_lines_at_the_probe_within_5_percent_of_a_finer_shaft(settings):
+    # default discretisation against 16 coordinates on 120 elements, every line present up
+    # to 60x at the default speed
+    from physics_helpers import order_spectra, present
+    coarse = order_spectra(revolutions=48, **settings)
+    fine = order_spectra(revolutions=48, shaft_modes=16, shaft_elements=120, **settings)
+    orders = present(fine['x'])
+    assert {1, 15, 20} <= set(orders)
+    for k in orders:
+        change = abs(coarse['x'][k] / fine['x'][k] - 1.0)
+        assert change < 0.05, (k, change)
