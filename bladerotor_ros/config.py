@@ -183,7 +183,24 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
        False, 'aero'),
     _P('vane_count', 7, int, 1, 500, '', 'Number of stationary vanes N_s', True, 'aero'),
     _P('aero_mean_load', 100.0, float, 0.0, 1e6, 'N/m',
-       'Mean aerodynamic load per unit span on each blade, p_0 of Eq. 13', False, 'aero'),
+       'Steady aerodynamic load per unit span on each blade, p_0 of Eq. 13 (100 N/m: a '
+       '4.9 N m, 1.5 kW stage at 2900 rpm); replaced by stage_torque, stage_power or '
+       'blade_pressure when one of them is > 0', False, 'aero'),
+    _P('stage_torque', 0.0, float, 0.0, 1e7, 'N m',
+       'Steady aerodynamic torque of the blade row; > 0 sets p_0 = T / (N_d L r_m cos(beta)), '
+       'r_m = disk_outer_radius + blade_length / 2 (0 = use aero_mean_load)', False, 'aero'),
+    _P('stage_power', 0.0, float, 0.0, 1e9, 'W',
+       'Steady power of the blade row at speed_rpm; > 0 sets the torque P / Omega and so p_0 '
+       '(0 = use aero_mean_load)', False, 'aero'),
+    _P('blade_pressure', 0.0, float, 0.0, 1e8, 'Pa',
+       'Steady pressure difference across each blade; > 0 sets p_0 = pressure * blade_width '
+       '(0 = use aero_mean_load)', False, 'aero'),
+    _P('aero_wake_depth', 0.1, float, 0.0, 1.0, '',
+       'Vane-wake modulation depth: peak unsteady / steady load (0.1: real stages have '
+       'unsteady blade forces of 5-20 % of the steady one)', False, 'aero'),
+    _P('aero_paper_pulse', False, bool, None, None, '',
+       "The paper's fully modulated pulse train p_k = 2 p_0 exp(-(2 pi k w)^2 / 2) of Eq. 13 "
+       '(aero_wake_depth ignored)', False, 'aero'),
     _P('aero_pulse_width', 0.05, float, 0.005, 0.5, '',
        'Standard deviation of the Gaussian vane-wake pulse, as a fraction of the vane pitch',
        False, 'aero'),
@@ -216,7 +233,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 
 _BY_NAME = {p.name: p for p in PARAMETERS}
 SCENARIO_PARAMETERS = ('speed_rpm', 'crack_depth_ratio', 'crack_position', 'eccentricity',
-                       'noise_std', 'aero_mean_load')
+                       'noise_std', 'aero_mean_load', 'stage_torque', 'aero_wake_depth')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -280,6 +297,21 @@ class RigConfig:
         return self.speed_rpm * 2.0 * math.pi / 60.0
 
     @property
+    def steady_aero_load(self) -> float:
+        """Steady aerodynamic load per unit span p_0 (N/m) from whichever input is given."""
+        from .excitation import (steady_load_from_power, steady_load_from_pressure,
+                                 steady_load_from_torque)
+        geometry = (self.blade_count, self.disk_outer_radius, self.blade_length,
+                    self.blade_setting_angle)
+        if self.stage_torque > 0:
+            return steady_load_from_torque(self.stage_torque, *geometry)
+        if self.stage_power > 0:
+            return steady_load_from_power(self.stage_power, self.omega, *geometry)
+        if self.blade_pressure > 0:
+            return steady_load_from_pressure(self.blade_pressure, self.blade_width)
+        return self.aero_mean_load
+
+    @property
     def scenario_keyframes(self) -> list[tuple[float, dict[str, float]]]:
         """Parsed :attr:`scenario` (see :func:`parse_scenario`)."""
         return parse_scenario(self.scenario)
@@ -302,6 +334,18 @@ def _check_relations(v: Mapping[str, Any]) -> None:
                 f"0 <= index < blade_count={v['blade_count']}")
     if len(set(v['crack_blades'])) != len(v['crack_blades']):
         raise ConfigError(f"crack_blades={v['crack_blades']!r} must not repeat a blade")
+    given = [n for n in ('stage_torque', 'stage_power', 'blade_pressure') if v[n] > 0]
+    if len(given) > 1:
+        raise ConfigError(f'{given[1]}={v[given[1]]!r} conflicts with {given[0]}='
+                          f'{v[given[0]]!r}: give the steady aerodynamic load one way only')
+    if given and given[0] in ('stage_torque', 'stage_power') and \
+            math.cos(v['blade_setting_angle']) < 0.01:
+        raise ConfigError(f"{given[0]}={v[given[0]]!r} needs a blade that turns the flow: "
+                          f"blade_setting_angle={v['blade_setting_angle']!r} must be < 89.4 deg "
+                          '(1.5603 rad)')
+    if 'stage_power' in given and v['speed_rpm'] <= 0:
+        raise ConfigError(f"stage_power={v['stage_power']!r} needs speed_rpm > 0 "
+                          f"(speed_rpm={v['speed_rpm']!r}); give stage_torque instead")
     parse_scenario(v['scenario'])
 
 

@@ -132,8 +132,9 @@ class _Segment:
         c_out[3, n:] = rotor.torsion_row
         self.c_out_modal = c_out @ vec
         # loads: phasors of the generalised force, harmonic k of k*N_s*theta
-        aero = AeroLoad(cfg.vane_count, cfg.aero_mean_load if cfg.aero_enabled else 0.0,
-                        cfg.aero_pulse_width, cfg.aero_harmonics)
+        aero = AeroLoad(cfg.vane_count, cfg.steady_aero_load if cfg.aero_enabled else 0.0,
+                        cfg.aero_pulse_width, cfg.aero_harmonics, cfg.aero_wake_depth,
+                        cfg.aero_paper_pulse)
         blade_angles = np.array([b.angle for b in rotor.blades])
         forces = aero.complex_amplitudes(blade_angles, rotor.aero_shapes)     # (K+1, n)
         forces[0] += cfg.eccentricity * self.omega ** 2 * rotor.unbalance_shape

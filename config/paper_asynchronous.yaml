@@ -52,7 +52,12 @@
     sample_rate: 10000.0        # Hz
     # --- aerodynamic load (Eq. 13) ---
     aero_enabled: true
-    aero_mean_load: 100.0       # N/m
+    aero_mean_load: 100.0       # N/m, p_0 of Eq. 13 (the paper's loading)
+    stage_torque: 0.0           # N m (0: p_0 from aero_mean_load)
+    stage_power: 0.0            # W (0: p_0 from aero_mean_load)
+    blade_pressure: 0.0         # Pa (0: p_0 from aero_mean_load)
+    aero_paper_pulse: true      # Eq. 13 as in the paper: fully modulated Gaussian pulse train
+    aero_wake_depth: 0.1        # peak unsteady / steady load (ignored with aero_paper_pulse)
     aero_pulse_width: 0.05      # fraction of the vane pitch
     aero_harmonics: 8
     # --- faults: healthy at start; set crack_depth_ratio > 0 to crack crack_blades ---

@@ -34,6 +34,11 @@
     aero_enabled: true  # Aerodynamic vane-passing load on/off
     vane_count: 7  # Number of stationary vanes N_s
     aero_mean_load: 100.0  # Mean aerodynamic load per unit span on each blade, p_0 of Eq. 13 [N/m]
+    stage_torque: 0.0  # Steady aerodynamic torque of the blade row; > 0 sets p_0 = T / (N_d L r_m cos(beta)) [N m]
+    stage_power: 0.0  # Steady power of the blade row at speed_rpm; > 0 sets p_0 via T = P / Omega [W]
+    blade_pressure: 0.0  # Steady pressure difference across each blade; > 0 sets p_0 = pressure * blade_width [Pa]
+    aero_wake_depth: 0.1  # Vane-wake modulation depth: peak unsteady / steady load (real stages 5-20 %)
+    aero_paper_pulse: false  # true: the paper's fully modulated pulse train of Eq. 13
     aero_pulse_width: 0.05  # Standard deviation of the Gaussian vane-wake pulse, as a fraction of the vane pitch
     aero_harmonics: 8  # Number of Fourier harmonics K of the pulse kept in Eq. 13
     # --- crack ---

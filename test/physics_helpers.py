@@ -14,6 +14,9 @@ PRESENT = 1e-12
 #: ... and orders below this one as absent.  The numerical floor (round-off of the exactly
 #: cancelling symmetric sums) is ~1e-16 m / ~1e-18 rad; test_numerical_floor measures it.
 ABSENT = 1e-14
+#: The paper's loading (config/paper_*.yaml): Eq. 13's fully modulated pulse train on the mean
+#: load of 100 N/m; the rig's default is a 10 % deep vane wake.
+PAPER_LOADING = {'aero_paper_pulse': True, 'aero_mean_load': 100.0}
 
 
 def order_spectra(revolutions=96, settle_s=5.0, max_order=60, **settings):

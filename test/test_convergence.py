@@ -4,7 +4,7 @@
 
 import pytest
 
-from physics_helpers import order_spectra
+from physics_helpers import PAPER_LOADING, order_spectra
 
 import physics_helpers
 
@@ -12,9 +12,9 @@ import physics_helpers
 @pytest.mark.parametrize('vanes', [7, 5])
 def test_halving_the_step_changes_amplitudes_by_less_than_half_a_percent(vanes, monkeypatch):
     settings = dict(vane_count=vanes, blade_count=5, crack_depth_ratio=0.3, eccentricity=2e-6)
-    coarse = order_spectra(revolutions=48, **settings)
+    coarse = order_spectra(**PAPER_LOADING, revolutions=48, **settings)
     monkeypatch.setattr(physics_helpers, 'SAMPLES_PER_REV', 2 * physics_helpers.SAMPLES_PER_REV)
-    fine = order_spectra(revolutions=48, **settings)
+    fine = order_spectra(**PAPER_LOADING, revolutions=48, **settings)
     lines = {7: {'x': [1, 6, 8, 15, 20], 'torsion': [7, 14, 35]},
              5: {'x': [1, 4, 6, 9, 11], 'torsion': [5, 10]}}[vanes]
     for channel, orders in lines.items():

@@ -11,29 +11,29 @@ the numerical floor (round-off of the sums that cancel exactly) is measured belo
 import numpy as np
 import pytest
 
-from physics_helpers import ABSENT, PRESENT, absent, order_spectra, present
+from physics_helpers import ABSENT, PAPER_LOADING, PRESENT, absent, order_spectra, present
 
 from bladerotor_ros.laws import order_law
 
 
 @pytest.fixture(scope='module')
 def sync_aero():
-    return order_spectra(vane_count=5, blade_count=5)
+    return order_spectra(**PAPER_LOADING, vane_count=5, blade_count=5)
 
 
 @pytest.fixture(scope='module')
 def sync_crack():
-    return order_spectra(vane_count=5, blade_count=5, crack_depth_ratio=0.3)
+    return order_spectra(**PAPER_LOADING, vane_count=5, blade_count=5, crack_depth_ratio=0.3)
 
 
 @pytest.fixture(scope='module')
 def async_aero():
-    return order_spectra(vane_count=7, blade_count=5)
+    return order_spectra(**PAPER_LOADING, vane_count=7, blade_count=5)
 
 
 @pytest.fixture(scope='module')
 def async_crack():
-    return order_spectra(vane_count=7, blade_count=5, crack_depth_ratio=0.3)
+    return order_spectra(**PAPER_LOADING, vane_count=7, blade_count=5, crack_depth_ratio=0.3)
 
 
 def test_numerical_floor(sync_aero):
@@ -61,7 +61,7 @@ def test_fig6c_fig7b_synchronous_crack(sync_aero, sync_crack):
 
 
 def test_fig6d_eccentricity_dominates_1x():
-    spectra = order_spectra(vane_count=5, blade_count=5, crack_depth_ratio=0.3,
+    spectra = order_spectra(**PAPER_LOADING, vane_count=5, blade_count=5, crack_depth_ratio=0.3,
                             eccentricity=1e-5)
     lateral = spectra['x']
     others = np.delete(lateral[1:], 0)
@@ -95,7 +95,7 @@ GRID = [(5, 5), (7, 5), (4, 6), (9, 6), (11, 8), (3, 4), (8, 3)]
 @pytest.mark.parametrize('vanes, blades', GRID)
 @pytest.mark.parametrize('crack', [0.0, 0.3])
 def test_law_agrees_with_simulator(vanes, blades, crack):
-    spectra = order_spectra(revolutions=48, vane_count=vanes, blade_count=blades,
+    spectra = order_spectra(**PAPER_LOADING, revolutions=48, vane_count=vanes, blade_count=blades,
                             crack_depth_ratio=crack)
     # the load has 8 harmonics (Eq. 13, default): the linear rotor shows exactly those orders
     loaded = order_law(vanes, blades, max_order=60, harmonics=8)
