@@ -43,7 +43,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from .config import RigConfig
+from .config import ConfigError, RigConfig
 from .elements import BladeElement, DiskElement, ShaftElement, cantilever_modes, torsion_modes
 
 __all__ = ['Rotor', 'Matrices']
@@ -103,7 +103,28 @@ class Rotor:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_config(cls, cfg: RigConfig) -> 'Rotor':
-        """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed)."""
+        """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed).
+
+        Raises
+        ------
+        ConfigError
+            If the configuration gives a model that cannot be computed (numerically
+            singular mass, non-finite matrices); nothing else escapes for a bad config.
+        """
+        try:
+            with np.errstate(over='raise', divide='raise', invalid='raise'):
+                return cls._from_config(cfg)
+        except _DegenerateModel as exc:
+            raise ConfigError(f'{_geometry_text(cfg)}: {exc}') from None
+        except ConfigError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            raise ConfigError(f'{_geometry_text(cfg)}: the model cannot be computed '
+                              f'({type(exc).__name__}: {str(exc).splitlines()[0][:120]})'
+                              ) from None
+
+    @classmethod
+    def _from_config(cls, cfg: RigConfig) -> 'Rotor':
         shaft = ShaftElement(cfg.shaft_length, cfg.shaft_radius, cfg.youngs_modulus,
                              cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes,
                              cfg.disk_position, elements=cfg.shaft_elements)
@@ -211,9 +232,31 @@ class Rotor:
         for blade, sl in zip(self.blades, self.blade_slices):
             self.Ke[sl, sl] = blade.elastic_stiffness()
         self.M = 0.5 * (self.M + self.M.T)
+        self._check_numerics()
         self.unbalance_shape = t_c[0] * self.disk.mass               # per m e Omega^2 / m_d
         self._assemble_damping()
         self._assemble_outputs()
+
+    def _check_numerics(self) -> None:
+        """Refuse a model whose mass or stiffness is not numerically positive definite.
+
+        The test is scale-free: the eigenvalues of the matrix with unit diagonal (Jacobi
+        scaling) must span less than 1e11, so that the eigen-solutions keep several digits.
+        """
+        for name, mat in (('mass', self.M), ('stiffness', self.Ke)):
+            if not np.all(np.isfinite(mat)):
+                raise _DegenerateModel(f'the {name} matrix is not finite')
+            d = np.diag(mat)
+            if np.any(d <= 0):
+                raise _DegenerateModel(f'the {name} matrix is not positive definite')
+            scaled = mat / np.sqrt(np.outer(d, d))
+            w = np.linalg.eigvalsh(scaled)
+            if w[0] <= 1e-11 * w[-1]:
+                parts = (f'disk {self.disk.mass:.3g} kg and I_d {self.disk.diametral_inertia:.3g}'
+                         f' kg m^2 on a shaft of {self.shaft.mass:.3g} kg, blades of '
+                         f'{self.blades[0].mass:.3g} kg each')
+                raise _DegenerateModel(f'the {name} matrix is numerically singular (eigenvalue '
+                                       f'ratio {w[0] / w[-1]:.1e} < 1e-11; {parts})')
 
     def _assemble_damping(self) -> None:
         """Modal damping at rest, split into stationary lateral and rotating parts."""
@@ -287,6 +330,17 @@ def _rigid_second_order(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
     dot = np.einsum('mi,mi->m', pts, p_xy)
     inner = outer - dot[:, None, None] * np.eye(3)[None]
     return 0.5 * np.einsum('in,mij,jk->mnk', t_r, inner, t_r)
+
+
+class _DegenerateModel(ValueError):
+    """The assembled model is not numerically usable (turned into a ConfigError)."""
+
+
+def _geometry_text(cfg: RigConfig) -> str:
+    names = ('shaft_length', 'shaft_radius', 'disk_position', 'disk_inner_radius',
+             'disk_outer_radius', 'disk_thickness', 'blade_length', 'blade_width',
+             'blade_thickness', 'shaft_modes', 'shaft_elements')
+    return 'geometry ' + ', '.join(f'{n}={cfg.values[n]!r}' for n in names)
 
 
 def _rigid_second_order_stations(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:

@@ -115,6 +115,21 @@ class _Segment:
     """Everything that is constant while the parameters are: one LTI system and its loads."""
 
     def __init__(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
+        try:
+            self._setup(rotor, cfg, h)
+        except ConfigError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            raise ConfigError(f'speed_rpm={cfg.speed_rpm!r}, crack_depth_ratio='
+                              f'{cfg.crack_depth_ratio!r}: the system at this speed cannot be '
+                              f'computed ({type(exc).__name__}: '
+                              f'{str(exc).splitlines()[0][:120]})') from None
+        if not (np.all(np.isfinite(self.vec_inv)) and np.all(np.isfinite(self.e))
+                and np.all(np.isfinite(self.modal_particular))):
+            raise ConfigError(f'speed_rpm={cfg.speed_rpm!r}: the system at this speed is '
+                              'numerically degenerate (non-finite modal transformation)')
+
+    def _setup(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
         self.omega = cfg.omega
         n = rotor.n_dof
         cracks = [BreathingCrack(b, cfg.crack_depth_ratio, cfg.crack_position)
@@ -236,6 +251,8 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
 def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
     """Return the crack force factor ``xi^3 kappa / k_c`` and the open fraction ``xi``."""
     depth = top - tip
+    if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
+        return 0.0, 0.0
     ek = e_mod * kappa
     if ek > 0.0:
         open_len = min(max(sigma_d / ek - tip, 0.0), depth)
