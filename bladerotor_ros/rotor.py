@@ -165,7 +165,7 @@ class Rotor:
     def _assemble(self) -> None:
         n = self.n_dof
         t_c, t_r = self._disk_kinematics()
-        masses, p1s, q2s = [], [], []
+        masses, p1s, q2s, p0s = [], [], [], []
 
         # shaft (Eq. 1, bending part, with rotary inertia): each Gauss station is a thin
         # rigid slice, four points at r / sqrt(2) (exact polar r^2/2 and diametral r^2/4
@@ -177,12 +177,14 @@ class Rotor:
         ring = np.array([[a, 0.0, 0.0], [0.0, a, 0.0], [-a, 0.0, 0.0], [0.0, -a, 0.0]])
         p1 = s_c[:, None] - np.einsum('kij,sjn->skin', _skew(ring), s_r)
         p1s.append(p1.reshape(-1, 3, n))
+        p0s.append(np.tile(ring, (len(z), 1)))
         masses.append(np.repeat(0.25 * self.shaft.density * self.shaft.area * wz, 4))
         q2s.append(_rigid_second_order_stations(ring, s_r).reshape(-1, n, n))
 
         # rigid disk (Eq. 3): p = c + p0 + Theta x p0 + Theta x (Theta x p0) / 2
         pts, m_pts = self.disk.mass_points()
         p1s.append(t_c[None] - _skew(pts) @ t_r[None])
+        p0s.append(pts)
         masses.append(m_pts)
         q2s.append(_rigid_second_order(pts, t_r))
 
@@ -208,6 +210,7 @@ class Rotor:
             m_b = blade.density * blade.area * wl
             masses.append(m_b)
             p1s.append(p1)
+            p0s.append(p0)
             q2s.append(q2)
             # generalised force of a unit load per span along d (virtual work)
             self.aero_shapes.append(np.einsum('m,mij,i->j', wl, p1, d))
@@ -234,6 +237,17 @@ class Rotor:
         self.M = 0.5 * (self.M + self.M.T)
         self._check_numerics()
         self.unbalance_shape = t_c[0] * self.disk.mass               # per m e Omega^2 / m_d
+        self.unbalance_tangential_shape = t_c[1] * self.disk.mass    # per m e Omega' / m_d
+        # angular acceleration: d/dt of Omega sum m P^T (z x p0) in dT/dq' is the inertial
+        # load Omega' b on every point (torque on the torsion chain, tangential load on the
+        # blades); the shaft's own polar inertia enters through its torsion modes
+        p0 = np.concatenate(p0s)
+        self.inertial_shape = np.einsum('p,pin,pi->n', m, p1, p0 @ _JZ.T)
+        zt, wt = self.shaft.quadrature()
+        phi_t, _ = torsion_modes(zt, self.shaft.torsion_modes, self.shaft.length,
+                                 self.disk.position)
+        self.inertial_shape[self.tors] += (self.shaft.density * self.shaft.polar_moment
+                                           * phi_t @ wt)
         self._assemble_damping()
         self._assemble_outputs()
 

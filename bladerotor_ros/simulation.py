@@ -114,9 +114,13 @@ def _phi_functions(lam: np.ndarray, h: float):
 class _Segment:
     """Everything that is constant while the parameters are: one LTI system and its loads."""
 
-    def __init__(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
+    def __init__(self, rotor: Rotor, cfg: RigConfig, h: float, alpha: float = 0.0,
+                 span_s: float = 0.0) -> None:
+        # kinematics: the speed starts at cfg.omega and changes by alpha (rad/s^2) over the
+        # segment's span_s; the dynamics are taken at the mid-segment speed
+        self.omega0, self.alpha = cfg.omega, float(alpha)
         try:
-            self._setup(rotor, cfg, h)
+            self._setup(rotor, cfg, h, cfg.omega + 0.5 * self.alpha * span_s)
         except ConfigError:
             raise
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
@@ -129,8 +133,8 @@ class _Segment:
             raise ConfigError(f'speed_rpm={cfg.speed_rpm!r}: the system at this speed is '
                               'numerically degenerate (non-finite modal transformation)')
 
-    def _setup(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
-        self.omega = cfg.omega
+    def _setup(self, rotor: Rotor, cfg: RigConfig, h: float, omega: float) -> None:
+        self.omega = omega
         n = rotor.n_dof
         cracks = [BreathingCrack(b, cfg.crack_depth_ratio, cfg.crack_position)
                   for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
@@ -153,6 +157,10 @@ class _Segment:
         blade_angles = np.array([b.angle for b in rotor.blades])
         forces = aero.complex_amplitudes(blade_angles, rotor.aero_shapes)     # (K+1, n)
         forces[0] += cfg.eccentricity * self.omega ** 2 * rotor.unbalance_shape
+        # angular acceleration: inertial torque and tangential loads, and the unbalance's
+        # tangential force, constant in the rotating frame over the segment
+        forces[0] -= self.alpha * (rotor.inertial_shape
+                                   + cfg.eccentricity * rotor.unbalance_tangential_shape)
         self.vane_count = cfg.vane_count
         self.orders = np.arange(forces.shape[0]) * cfg.vane_count             # rotating frame
         b_f = np.zeros((forces.shape[0], 2 * n), dtype=complex)
@@ -389,7 +397,7 @@ class RigSimulator:
         self._theta0, self._seg_index0 = 0.0, 0
         self._noise_rng = np.random.default_rng(np.random.SeedSequence([self._base.seed, 2]))
         self._effective = self._scheduled(self._base, 0.0)
-        self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
+        self._segment = self._new_segment(self._effective, 0)
         self._z = np.zeros(len(self._segment.e), dtype=complex)
         self._reset_crack_state()
 
@@ -406,7 +414,7 @@ class RigSimulator:
             self._build(config)
             self._effective = effective
             self._start_segment_at(self._index, self._theta_at(self._index))
-            self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
+            self._segment = self._new_segment(effective, self._index)
             self._z = np.zeros(len(self._segment.e), dtype=complex)
             self._reset_crack_state()
         else:
@@ -504,8 +512,37 @@ class RigSimulator:
             self._schedule_cache = (config, values, scheduled)
         return scheduled
 
-    def _theta_at(self, index: int) -> float:
-        return self._theta0 + self._segment.omega * (index - self._seg_index0) / self._fs
+    def _theta_at(self, index):
+        """Return the shaft angle (rad) at sample ``index`` (may be fractional or an array).
+
+        Within a segment the speed is linear in time (smooth ramps), the angle quadratic.
+        """
+        seg = self._segment
+        tau = (index - self._seg_index0) / self._fs
+        return self._theta0 + (seg.omega0 + 0.5 * seg.alpha * tau) * tau
+
+    def _speed_at(self, index):
+        """Return the shaft speed (rad/s) at sample ``index`` (scalar or array)."""
+        seg = self._segment
+        return seg.omega0 + seg.alpha * (index - self._seg_index0) / self._fs
+
+    def _ramp_rate(self, effective: RigConfig, index: int) -> float:
+        """Return the scheduled angular acceleration (rad/s^2) from ``index`` to the next tick.
+
+        The scenario's speed at the next grid point is looked ahead, so that the speed is
+        continuous and piecewise linear (no staircase) and the Omega' loads are known.
+        """
+        if not self._frames:
+            return 0.0
+        nxt = (index // self._tick + 1) * self._tick
+        rpm = scenario_values(self._frames, nxt / self._fs).get('speed_rpm',
+                                                                self._base.speed_rpm)
+        return (rpm - effective.speed_rpm) * TWO_PI / 60.0 / ((nxt - index) / self._fs)
+
+    def _new_segment(self, effective: RigConfig, index: int) -> _Segment:
+        nxt = (index // self._tick + 1) * self._tick
+        return _Segment(self._rotor, effective, 1.0 / self._fs,
+                        self._ramp_rate(effective, index), (nxt - index) / self._fs)
 
     def _start_segment_at(self, index: int, theta: float) -> None:
         self._theta0, self._seg_index0 = theta % TWO_PI, index
@@ -520,7 +557,7 @@ class RigSimulator:
         x = self._physical_state()
         theta = self._theta_at(self._index)
         self._start_segment_at(self._index, theta)
-        seg = _Segment(self._rotor, effective, 1.0 / self._fs)
+        seg = self._new_segment(effective, self._index)
         self._z = seg.vec_inv @ (x - seg.particular_state(theta))
         self._segment, self._effective = seg, effective
         self._reset_crack_state()
@@ -531,7 +568,8 @@ class RigSimulator:
         Both happen at fixed sample indices, so the stream stays independent of block cuts.
         """
         effective = self._scheduled(self._base, self.time)
-        if effective != self._effective:
+        if effective != self._effective or self._segment.alpha or \
+                self._ramp_rate(effective, self._index):
             self._switch(effective)
         else:
             self._start_segment_at(self._index, self._theta_at(self._index))
@@ -550,13 +588,13 @@ class RigSimulator:
         if seg.cracks:
             sub = CRACK_SUBSTEPS
             idx = self._index + np.arange(count * sub + 1) / sub
-            theta_all = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            theta_all = self._theta_at(idx)
             rows = seg.particular_rows(theta_all)
             theta = theta_all[:count * sub:sub]
             y_p = rows[:4, :count * sub:sub]
         else:
             idx = np.arange(self._index, self._index + count)
-            theta = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            theta = self._theta_at(idx)
             rows = seg.particular_rows(theta)
             y_p = rows[:4]
         rot = np.empty((count, 4))
@@ -583,7 +621,7 @@ class RigSimulator:
         out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
         out[:, 2:4] = rot[:, 2:4]
         out[:, 4] = np.mod(theta, TWO_PI)
-        out[:, 5] = seg.omega
+        out[:, 5] = self._speed_at(self._index + np.arange(count))
         return open_sum
 
 
