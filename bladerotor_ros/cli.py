@@ -79,12 +79,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not out.parent.exists():
         fail(f'out={str(out)!r}: directory {str(out.parent)!r} does not exist')
+    from .checks import amplitude_warnings, configuration_warnings
+    for line in configuration_warnings(cfg):
+        print(f'bladerotor: warning: {line}', file=sys.stderr)
     long_run = (args.duration + args.settle) * cfg.sample_rate > 2e6
     progress = stderr_progress() if long_run and not args.quiet else None
     try:
         result = simulate(cfg, args.duration, args.settle, progress=progress)
     except SimulationError as exc:
         fail(str(exc))
+    for line in amplitude_warnings(cfg, float(np.max(np.hypot(result['x'], result['y'])))):
+        print(f'bladerotor: warning: {line}', file=sys.stderr)
     try:
         np.savez_compressed(out, **result, rpm=cfg.speed_rpm, vanes=cfg.vane_count,
                             blades=cfg.blade_count, config=cfg.to_json())
