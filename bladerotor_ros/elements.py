@@ -162,14 +162,11 @@ class LateralBasis:
         nodes = self.nodes
         e = np.clip(np.searchsorted(nodes, z, side='right') - 1, 0, len(nodes) - 2)
         ln = nodes[e + 1] - nodes[e]
-        w = np.empty((self.vectors.shape[1], z.size))
-        psi = np.empty_like(w)
-        for i in range(z.size):
-            nw, _, npsi, _ = timoshenko_shape_functions(
-                np.array([(z[i] - nodes[e[i]]) / ln[i]]), ln[i], self.element_shear[e[i]])
-            dofs = self.vectors[2 * e[i]:2 * e[i] + 4]
-            w[:, i] = nw[:, 0] @ dofs
-            psi[:, i] = npsi[:, 0] @ dofs
+        nw, _, npsi, _ = timoshenko_shape_functions((z - nodes[e]) / ln, ln,
+                                                    self.element_shear[e])
+        dofs = self.vectors[2 * e[:, None] + np.arange(4)[None, :]]      # (len(z), 4, modes)
+        w = np.einsum('iz,zim->mz', nw, dofs)
+        psi = np.einsum('iz,zim->mz', npsi, dofs)
         return w, psi
 
 
