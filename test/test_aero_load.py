@@ -68,3 +68,18 @@ def test_paper_pulse_is_eq13_fully_modulated():
 def test_inconsistent_steady_load_inputs_are_refused(settings, fragment):
     with pytest.raises(ConfigError, match=fragment):
         RigConfig(settings)
+
+
+@pytest.mark.parametrize('name', ['paper_synchronous.yaml', 'paper_asynchronous.yaml'])
+def test_paper_presets_set_the_papers_loading(name):
+    # test_paper_spectra reproduces Figs. 6-9 with physics_helpers.PAPER_LOADING: the presets
+    # must say the same
+    from pathlib import Path
+
+    from physics_helpers import PAPER_LOADING
+
+    from bladerotor_ros.config import load_yaml
+    cfg = load_yaml(Path(__file__).resolve().parents[1] / 'config' / name)
+    for key, value in PAPER_LOADING.items():
+        assert cfg.values[key] == value
+    assert cfg.steady_aero_load == 100.0
