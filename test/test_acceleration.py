@@ -84,3 +84,12 @@ def test_blades_bend_under_the_tangential_inertial_load():
     change = tips - steady['blade_tip_deflection']
     # the blades lag: they bend against the direction of rotation
     np.testing.assert_allclose(-change, expected, rtol=0.10)
+
+
+def test_ramp_stream_does_not_depend_on_block_cuts():
+    cfg = RigConfig({'scenario': '0.02: speed_rpm=2900; 0.2: speed_rpm=3500',
+                     'crack_depth_ratio': 0.3, 'eccentricity': 1e-5, 'sample_rate': FS})
+    whole = RigSimulator(cfg).step(600).data
+    sim = RigSimulator(cfg)
+    parts = np.concatenate([sim.step(n).data for n in (7, 193, 1, 150, 249)])
+    np.testing.assert_array_equal(whole, parts)
