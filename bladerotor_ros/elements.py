@@ -21,6 +21,7 @@ assembles them.  SI units throughout; angles in rad.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -170,8 +171,13 @@ class LateralBasis:
         return w, psi
 
 
+@functools.lru_cache(maxsize=16)
+def _leggauss(n: int):
+    return np.polynomial.legendre.leggauss(n)
+
+
 def _gauss(a: float, b: float, n: int):
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = _leggauss(n)
     return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
 
 

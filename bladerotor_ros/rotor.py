@@ -49,7 +49,6 @@ from .elements import BladeElement, DiskElement, ShaftElement, cantilever_modes,
 __all__ = ['Rotor', 'Matrices']
 
 _JZ = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # z x (.)
-_PLANE = np.diag([1.0, 1.0, 0.0])                                         # Jz^T Jz
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
@@ -219,16 +218,22 @@ class Rotor:
         m = np.concatenate(masses)
         p1 = np.concatenate(p1s)
         q2 = np.concatenate(q2s)
-        self.M = np.einsum('p,pin,pim->nm', m, p1, p1)
+        # sums over the mass points as two-operand einsums of (points x 3, n) arrays: 4x faster
+        # than a three-operand einsum, and unlike BLAS (tensordot, @) not multi-threaded,
+        # which costs 50x on a loaded machine (measured: 272 ms against 5 ms)
+        mp1 = (m[:, None, None] * p1).reshape(-1, n)
+        flat = p1.reshape(-1, n)
+        self.M = np.einsum('an,am->nm', mp1, flat)
         self.M[self.tors, self.tors] += self.shaft.torsion_mass()
         jp = np.einsum('ij,pjm->pim', _JZ, p1)
-        g_half = np.einsum('p,pin,pim->nm', m, p1, jp)
+        g_half = np.einsum('an,am->nm', mp1, jp.reshape(-1, n))
         self.G = g_half - g_half.T                                   # Coriolis, per rad/s
-        self.Kc = -(np.einsum('p,pin,ij,pjm->nm', m, p1, _PLANE, p1)
+        in_plane = (m[:, None, None] * p1[:, :2]).reshape(-1, n)              # Jz^T Jz
+        self.Kc = -(np.einsum('an,am->nm', in_plane, p1[:, :2].reshape(-1, n))
                     + 2.0 * np.einsum('p,pnm->nm', m, q2))           # per (rad/s)^2
         self.Kc = 0.5 * (self.Kc + self.Kc.T)
         self.Ke = np.zeros((n, n))
-        kb = self.shaft.bending_stiffness()
+        kb = self.lateral_basis.stiffness
         self.Ke[self.lat_x, self.lat_x] = kb
         self.Ke[self.lat_y, self.lat_y] = kb
         self.Ke[self.tors, self.tors] = self.shaft.torsion_stiffness()
@@ -343,7 +348,7 @@ def _rigid_second_order(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
     outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
     dot = np.einsum('mi,mi->m', pts, p_xy)
     inner = outer - dot[:, None, None] * np.eye(3)[None]
-    return 0.5 * np.einsum('in,mij,jk->mnk', t_r, inner, t_r)
+    return 0.5 * (t_r.T[None] @ (inner @ t_r[None]))
 
 
 class _DegenerateModel(ValueError):
@@ -366,7 +371,8 @@ def _rigid_second_order_stations(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray
     outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
     dot = np.einsum('mi,mi->m', pts, p_xy)
     inner = outer - dot[:, None, None] * np.eye(3)[None]
-    return 0.5 * np.einsum('sin,mij,sjk->smnk', t_r, inner, t_r)
+    t_rt = np.swapaxes(t_r, 1, 2)[:, None]                    # (S, 1, n, 3)
+    return 0.5 * (t_rt @ (inner[None] @ t_r[:, None]))
 
 
 def mistuning_factors(blade_count: int, mistuning: float, seed: int) -> np.ndarray:

@@ -216,7 +216,10 @@ class _Segment:
     def particular_state(self, theta: float) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
         ph = np.exp(1j * self.orders * theta)
-        return np.real(self._vec_full @ (ph @ self.modal_particular))
+        # einsum, not BLAS: OpenBLAS threads these small products, which is 100x slower on a
+        # loaded machine (36 ms per snapshot with 64 states, measured)
+        modal = np.einsum('k,kn->n', ph, self.modal_particular)
+        return np.real(np.einsum('mn,n->m', self._vec_full, modal))
 
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
@@ -550,7 +553,7 @@ class RigSimulator:
     def _physical_state(self) -> np.ndarray:
         theta = self._theta_at(self._index)
         seg = self._segment
-        return seg.particular_state(theta) + np.real(seg.vec @ self._z)
+        return seg.particular_state(theta) + np.real(np.einsum('mn,n->m', seg.vec, self._z))
 
     def _switch(self, effective: RigConfig) -> None:
         """Re-express the current physical state on the system of ``effective``."""
@@ -558,7 +561,7 @@ class RigSimulator:
         theta = self._theta_at(self._index)
         self._start_segment_at(self._index, theta)
         seg = self._new_segment(effective, self._index)
-        self._z = seg.vec_inv @ (x - seg.particular_state(theta))
+        self._z = np.einsum('mn,n->m', seg.vec_inv, x - seg.particular_state(theta))
         self._segment, self._effective = seg, effective
         self._reset_crack_state()
 
