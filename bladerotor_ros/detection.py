@@ -56,6 +56,7 @@ from typing import Any, get_args, Literal, Mapping, Sequence
 
 import numpy as np
 
+from . import diagnostic_keys as status_keys
 from .config import ConfigError, ParameterSpec
 from .laws import order_law, OrderLaw
 from .spectral import (amplitude_db, main_lobe_bins, noise_floor_bins, OrderSpectrum,
@@ -333,22 +334,24 @@ class CrackAssessment:
     message: str
 
     def key_values(self) -> list[tuple[str, str]]:
-        """Return ``(key, value)`` pairs for a DiagnosticStatus."""
-        kv = [('crack_detected', str(self.crack_detected).lower()),
-              ('learning_baseline', str(self.learning).lower()),
-              ('time_s', f'{self.time_s:.3f}'),
-              ('active_orders', ','.join(f'{k}:{o}' for k, o in self.active_keys))]
+        """Return ``(key, value)`` pairs for a DiagnosticStatus (see :mod:`.diagnostic_keys`)."""
+        sk = status_keys
+        kv = [(sk.CRACK_DETECTED_KEY, str(self.crack_detected).lower()),
+              (sk.LEARNING_BASELINE_KEY, str(self.learning).lower()),
+              (sk.TIME_KEY, f'{self.time_s:.3f}'),
+              (sk.ACTIVE_ORDERS_KEY, ','.join(f'{k}:{o}' for k, o in self.active_keys))]
         for ch, amp in self.one_x.items():
-            kv.append((f'{ch}.1x.amplitude', f'{amp:.4g}'))
+            kv.append((sk.indicator_key(ch, 1, 'amplitude'), f'{amp:.4g}'))
         for r in self.readings:
-            p = f'{r.indicator.channel}.{r.indicator.order}x'
-            kv.append((f'{p}.amplitude', f'{r.amplitude:.4g}'))
-            kv.append((f'{p}.snr_db', f'{r.snr_db:.1f}'))
+            ch, order = r.indicator.channel, r.indicator.order
+            kv.append((sk.indicator_key(ch, order, 'amplitude'), f'{r.amplitude:.4g}'))
+            kv.append((sk.indicator_key(ch, order, 'snr_db'), f'{r.snr_db:.1f}'))
             if r.change_snr_db is not None:
-                kv.append((f'{p}.change_snr_db', f'{r.change_snr_db:.1f}'))
-            kv.append((f'{p}.over_baseline_db',
+                kv.append((sk.indicator_key(ch, order, 'change_snr_db'),
+                           f'{r.change_snr_db:.1f}'))
+            kv.append((sk.indicator_key(ch, order, 'over_baseline_db'),
                        '' if r.over_baseline_db is None else f'{r.over_baseline_db:.1f}'))
-            kv.append((f'{p}.active', str(r.active).lower()))
+            kv.append((sk.indicator_key(ch, order, 'active'), str(r.active).lower()))
         return kv
 
 

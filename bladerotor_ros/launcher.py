@@ -24,9 +24,10 @@ every one with ``--ros-args --params-file CONFIG.yaml`` (one file for all; ROS a
 Which nodes: ``--nodes``; by default the rig, the monitor (once it is installed), and any
 other known node that has its own section in the file.  The model settings are checked
 before anything starts (a refused value exits 2 with one line, as ``bladerotor`` does).
-Ctrl-C or SIGTERM stops every child with SIGINT (SIGTERM, then SIGKILL if one hangs); when
-one child ends, the others are stopped too.  The exit status is the first non-zero child
-status, else 0.  This module does not import rclpy.
+Ctrl-C, SIGTERM or SIGHUP stops every child with SIGINT (SIGTERM, then SIGKILL if one
+hangs); when one child ends, the others are stopped too.  Each child also stops by itself
+(SIGTERM, ``prctl(PR_SET_PDEATHSIG)``) when the launcher vanishes, even by SIGKILL.  The
+exit status is the first non-zero child status, else 0.  This module does not import rclpy.
 
 The rig is started with ``-p wait_for_subscribers:=K``, K = the number of started nodes that
 subscribe to its sensor topics (monitor, recorder), so that they get the data from t = 0
@@ -36,6 +37,8 @@ whatever order they come up in; a ``wait_for_subscribers`` in the file or in ``-
 from __future__ import annotations
 
 import argparse
+import contextlib
+import ctypes
 import importlib.util
 import os
 from pathlib import Path
@@ -43,9 +46,10 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
-__all__ = ['NODES', 'build_commands', 'main']
+__all__ = ['NODES', 'STOP_SIGNALS', 'build_commands', 'main', 'start_child', 'stop_children',
+           'stop_signals']
 
 #: Known nodes: name -> python module with a ``main`` (console scripts rig_node, ...).
 NODES = {
@@ -58,6 +62,11 @@ DEFAULT_NODES = ('rig', 'monitor')
 #: Nodes that subscribe to the rig's sensor topics (the rig waits for them before stepping).
 SENSOR_SUBSCRIBERS = ('monitor', 'recorder')
 STOP_TIMEOUT_S = 10.0
+#: Signals on which the launcher (and the demo) stop their children.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: Signal a child gets from the kernel when its parent process ends (Linux prctl).
+PARENT_DEATH_SIGNAL = signal.SIGTERM
+_PR_SET_PDEATHSIG = 1
 
 
 def _fail(message: str) -> None:
@@ -158,24 +167,105 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
     return yaml.safe_load(path.read_text())
 
 
-def _stop(children: list[tuple[str, subprocess.Popen]]) -> None:
-    """Stop the running children: SIGINT, then SIGTERM, then SIGKILL."""
-    for sig, timeout in ((signal.SIGINT, STOP_TIMEOUT_S), (signal.SIGTERM, 5.0),
+def _parent_death_hook() -> Callable[[], None] | None:
+    """Return a ``preexec_fn`` that makes the child get SIGTERM when this process ends.
+
+    The libc function is looked up here, in the parent, so that the child only makes one
+    system call between fork and exec.  None where ``prctl`` does not exist (not Linux).
+    """
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    parent = os.getpid()
+
+    def hook() -> None:
+        prctl(_PR_SET_PDEATHSIG, int(PARENT_DEATH_SIGNAL), 0, 0, 0)
+        if os.getppid() != parent:  # the parent ended before prctl took effect
+            os.kill(os.getpid(), PARENT_DEATH_SIGNAL)
+    return hook
+
+
+def start_child(argv: Sequence[str], env: Mapping[str, str] | None = None,
+                stdout: Any = None, stderr: Any = None) -> subprocess.Popen:
+    """Start a node process that stops with its parent.
+
+    The child runs in its own session (a Ctrl-C in the terminal reaches the parent only,
+    which forwards exactly one SIGINT) and gets SIGTERM from the kernel if the parent
+    ends, whatever the cause (``prctl(PR_SET_PDEATHSIG)``; the nodes stop cleanly on it).
+    """
+    return subprocess.Popen(list(argv), stdin=subprocess.DEVNULL, stdout=stdout,
+                            stderr=stderr, start_new_session=True,
+                            preexec_fn=_parent_death_hook(),
+                            env=dict(os.environ if env is None else env))
+
+
+def stop_children(processes: Sequence[subprocess.Popen],
+                  interrupt_timeout_s: float = STOP_TIMEOUT_S) -> dict[int, float]:
+    """Stop the running processes: SIGINT, then SIGTERM, then SIGKILL; reap them all.
+
+    Returns
+    -------
+    dict
+        pid -> CPU time (user + system, s) of each process reaped here.
+    """
+    cpu: dict[int, float] = {}
+    for sig, timeout in ((signal.SIGINT, interrupt_timeout_s), (signal.SIGTERM, 5.0),
                          (signal.SIGKILL, 5.0)):
-        running = [(n, p) for n, p in children if p.poll() is None]
+        running = [p for p in processes if p.returncode is None and p.poll() is None]
         if not running:
-            return
-        for _, process in running:
+            break
+        for process in running:
             try:
                 process.send_signal(sig)
             except ProcessLookupError:
                 pass
         deadline = time.monotonic() + timeout
-        for _, process in running:
-            try:
-                process.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
+        while running and time.monotonic() < deadline:
+            for process in list(running):
+                try:
+                    pid, status, usage = os.wait4(process.pid, os.WNOHANG)
+                except ChildProcessError:  # reaped elsewhere
+                    process.poll()
+                    running.remove(process)
+                    continue
+                if pid:
+                    process.returncode = os.waitstatus_to_exitcode(status)
+                    cpu[process.pid] = usage.ru_utime + usage.ru_stime
+                    running.remove(process)
+            time.sleep(0.02)
+    return cpu
+
+
+class StopRequested(Exception):
+    """Raised in the main thread by :func:`stop_signals` when a stop signal arrives."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f'stopped by {signal.Signals(signum).name}')
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def stop_signals(raise_on_signal: bool = True,
+                 flag: list[int] | None = None) -> Iterator[None]:
+    """Catch :data:`STOP_SIGNALS` while the block runs (previous handlers restored after).
+
+    With ``raise_on_signal`` a signal raises :class:`StopRequested` in the main thread
+    (the caller's ``finally`` stops the children); otherwise its number is appended to
+    ``flag`` for a polling loop.
+    """
+    def handler(signum: int, frame: object) -> None:
+        if flag is not None:
+            flag.append(signum)
+        if raise_on_signal:
+            raise StopRequested(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -219,37 +309,27 @@ def main(argv: list[str] | None = None) -> int:
             print(' '.join(command))
         return 0
 
-    stop_requested = False
-
-    def request_stop(signum: int, frame: object) -> None:
-        nonlocal stop_requested
-        stop_requested = True
-
-    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    stop_requested: list[int] = []
     children: list[tuple[str, subprocess.Popen]] = []
     first_ended: subprocess.Popen | None = None
-    try:
-        for name, command in commands:
-            # own session: a Ctrl-C in the terminal reaches the launcher only, which
-            # forwards exactly one SIGINT to each child
-            children.append((name, subprocess.Popen(command, stdin=subprocess.DEVNULL,
-                                                    start_new_session=True,
-                                                    env=dict(os.environ))))
-        print(f'bladerotor_launch: started {", ".join(n for n, _ in children)} '
-              f'(pids {", ".join(str(p.pid) for _, p in children)}); Ctrl-C stops',
-              file=sys.stderr, flush=True)
-        while not stop_requested:
-            ended = [(n, p) for n, p in children if p.poll() is not None]
-            if ended:
-                name, first_ended = ended[0]
-                print(f'bladerotor_launch: {name} exited with status {first_ended.returncode}'
-                      '; stopping the others', file=sys.stderr, flush=True)
-                break
-            time.sleep(0.1)
-    finally:
-        _stop(children)
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_signals(raise_on_signal=False, flag=stop_requested):
+        try:
+            for name, command in commands:
+                children.append((name, start_child(command)))
+            print(f'bladerotor_launch: started {", ".join(n for n, _ in children)} '
+                  f'(pids {", ".join(str(p.pid) for _, p in children)}); Ctrl-C stops',
+                  file=sys.stderr, flush=True)
+            while not stop_requested:
+                ended = [(n, p) for n, p in children if p.poll() is not None]
+                if ended:
+                    name, first_ended = ended[0]
+                    print(f'bladerotor_launch: {name} exited with status '
+                          f'{first_ended.returncode}; stopping the others', file=sys.stderr,
+                          flush=True)
+                    break
+                time.sleep(0.1)
+        finally:
+            stop_children([p for _, p in children])
     processes = [first_ended] if first_ended is not None else []
     processes += [p for _, p in children if p is not first_ended]
     for process in processes:

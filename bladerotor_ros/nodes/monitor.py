@@ -39,7 +39,6 @@ baseline anew, from the data that comes next.
 
 from __future__ import annotations
 
-from array import array
 import math
 import time
 from typing import Any
@@ -47,15 +46,16 @@ from typing import Any
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Bool, Float64MultiArray
 
 from ..detection import (CHANNEL_UNITS, CrackAssessment, CrackDetector, make_tracker,
                          MONITOR_PARAMETERS, MonitorConfig)
-from ..messages import (DIAGNOSTICS_TOPIC, KEYPHASOR, LATERAL, msg_to_block, sensor_qos,
-                        SensorStream, TORSION)
+from ..messages import (alarm_qos, CRACK_ALARM_TOPIC, CRACK_STATUS_SUFFIX, DIAGNOSTICS_TOPIC,
+                        KEYPHASOR, LATERAL, msg_to_block, msg_to_spectrum, sensor_qos,
+                        SensorStream, SPECTRUM_HEADER_FIELDS, SPECTRUM_STREAMS,
+                        SPECTRUM_TOPICS, spectrum_to_msg, TORSION)
 from ..spectral import OrderSpectrum, OrderTracker
 from .params import run_node, SpecParameters
 
@@ -63,11 +63,7 @@ __all__ = ['MonitorNode', 'main', 'SPECTRUM_TOPICS', 'CRACK_ALARM_TOPIC', 'spect
            'msg_to_spectrum', 'SPECTRUM_HEADER_FIELDS']
 
 #: Data streams analysed (each joined with the keyphasor stream).
-ANALYSED_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION)
-SPECTRUM_TOPICS = {s.name: f'monitor/spectrum/{s.name}' for s in ANALYSED_STREAMS}
-CRACK_ALARM_TOPIC = 'monitor/crack_alarm'
-#: Values in front of the spectrum rows (``layout.data_offset`` of them).
-SPECTRUM_HEADER_FIELDS = ('t_start_s', 't_end_s', 'mean_speed_rad_s', 'revolutions')
+ANALYSED_STREAMS: tuple[SensorStream, ...] = SPECTRUM_STREAMS
 #: Blocks waiting for their keyphasor partner (or keyphasor blocks for theirs), per stream.
 _JOIN_DEPTH = 64
 #: Samples collected before one resampling call (s of data); bounds the per-block cost.
@@ -75,59 +71,6 @@ _CHUNK_S = 0.05
 _WARN_THROTTLE_S = 5.0
 _LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
            'ERROR': DiagnosticStatus.ERROR}
-
-
-def alarm_qos() -> QoSProfile:
-    """Return the QoS of the crack-alarm topic: reliable, transient local, depth 1."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def spectrum_to_msg(spectrum: OrderSpectrum, channels: tuple[str, ...],
-                    max_order: float) -> Float64MultiArray:
-    """Return the spectrum message: rows ``(order, amplitude per channel)`` up to max_order.
-
-    Layout::
-
-        layout.dim[0] = MultiArrayDimension(label='order', size=n, stride=n * (1 + c))
-        layout.dim[1] = MultiArrayDimension(label='order[-],x[m],y[m]', size=1 + c,
-                                            stride=1 + c)
-        layout.data_offset = 4
-        data = [t_start_s, t_end_s, mean_speed_rad_s, revolutions, row 0 ..., row n-1]
-    """
-    keep = int(np.searchsorted(spectrum.orders, max_order, side='right'))
-    c = len(channels)
-    table = np.empty((keep, 1 + c))
-    table[:, 0] = spectrum.orders[:keep]
-    table[:, 1:] = spectrum.amplitudes[:, :keep].T
-    header = len(SPECTRUM_HEADER_FIELDS)
-    buffer = array('d', bytes(8 * (header + table.size)))
-    view = np.frombuffer(buffer, dtype=np.float64)
-    view[:header] = (spectrum.t_start_s, spectrum.t_end_s, spectrum.mean_speed_rad_s,
-                     spectrum.revolutions)
-    view[header:] = table.ravel()
-    label = ','.join(['order[-]'] + [f'{ch}[{CHANNEL_UNITS[ch]}]' for ch in channels])
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='order', size=keep, stride=keep * (1 + c)),
-                      MultiArrayDimension(label=label, size=1 + c, stride=1 + c)]
-    msg.layout.data_offset = header
-    msg.data = buffer
-    return msg
-
-
-def msg_to_spectrum(msg: Float64MultiArray) -> dict[str, Any]:
-    """Return ``{'orders', 'amplitudes' (c, n), 'channels', header fields}`` of a message."""
-    n, width = int(msg.layout.dim[0].size), int(msg.layout.dim[1].size)
-    offset = int(msg.layout.data_offset)
-    values = np.asarray(msg.data, dtype=float)
-    if values.size != offset + n * width:
-        raise ValueError(f'len(data)={values.size} does not match the layout')
-    table = values[offset:].reshape(n, width)
-    names = [entry.split('[', 1)[0] for entry in msg.layout.dim[1].label.split(',')]
-    out = {'orders': table[:, 0], 'amplitudes': table[:, 1:].T, 'channels': tuple(names[1:])}
-    out.update({k: float(v) for k, v in zip(SPECTRUM_HEADER_FIELDS, values[:offset])})
-    return out
 
 
 class _StreamState:
@@ -439,7 +382,7 @@ class MonitorNode(Node):
             status = DiagnosticStatus(level=_LEVELS[a.level], message=a.message,
                                       values=[KeyValue(key=k, value=v)
                                               for k, v in a.key_values()])
-        status.name = f'{self._fqn}: crack'
+        status.name = f'{self._fqn}{CRACK_STATUS_SUFFIX}'
         status.hardware_id = self._fqn
         return status
 

@@ -59,11 +59,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from std_msgs.msg import Float64MultiArray
 
+from .. import child_status
 from ..config import ConfigError, ParameterSpec, RigConfig
-from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block,
-                        msg_to_snapshot, msg_to_truth, ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS,
-                        sensor_qos)
+from ..messages import (alarm_qos, CRACK_ALARM_TOPIC, CRACK_STATUS_SUFFIX, DIAGNOSTICS_TOPIC,
+                        ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block, msg_to_snapshot,
+                        msg_to_spectrum, msg_to_truth, parse_crack_status,
+                        ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS, sensor_qos, SPECTRUM_TOPICS)
 from ..recording import MAX_RAW_DECIMATION, Recorder, RecordingError
+from ..session import SessionLog
 from .params import run_node
 
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
@@ -161,6 +164,8 @@ class RecorderNode(Node):
         if rec is None:
             return
         rec.close()  # sends the last batch: samples_logged is final after it
+        child_status.report('recording_closed', **self._counts(),
+                            samples_logged=rec.samples_logged)
         counts = ' '.join(f'{k}={v}' for k, v in self.samples.items())
         text = (f'recording closed: {rec.samples_logged} samples ({counts}) in '
                 f'{self.blocks} blocks, {self.gaps} gaps, {self.truths} ground-truth, '
@@ -169,6 +174,11 @@ class RecorderNode(Node):
             self.get_logger().info(text)
         else:  # after SIGINT/SIGTERM the context is down and /rosout cannot be published
             print(f'[INFO] [recorder]: {text}', flush=True)
+
+    def _counts(self) -> dict[str, Any]:
+        return {'blocks': self.blocks, 'samples': dict(self.samples), 'gaps': self.gaps,
+                'truths': self.truths, 'snapshots': self.snapshots,
+                'monitor_messages': self.monitor_messages}
 
     def _ensure_setup(self, vane_count: int, blade_count: int) -> None:
         key = (int(vane_count), int(blade_count))
@@ -204,6 +214,8 @@ class RecorderNode(Node):
         self._expected[stream] = view.start_index + n
         self.samples[stream] += n
         self.blocks += stream == 'keyphasor'
+        if stream == 'keyphasor' and self.blocks % child_status.PROGRESS_EVERY_BLOCKS == 1:
+            child_status.report('recording', **self._counts())
         self.last_time_s = view.t0_s + n * view.sample_period_s
         rec = self._recorder
         if rec is not None:
@@ -248,8 +260,6 @@ class _MonitorAdapter:
     def __init__(self, node: RecorderNode) -> None:
         from std_msgs.msg import Bool
 
-        from ..demo import SessionLog
-        from .monitor import alarm_qos, CRACK_ALARM_TOPIC, msg_to_spectrum, SPECTRUM_TOPICS
         self.node = node
         self._msg_to_spectrum = msg_to_spectrum
         self.log = SessionLog(node.recorder)
@@ -280,15 +290,14 @@ class _MonitorAdapter:
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
         """Record the monitor's crack status: detector state, indicators, transitions."""
         for status in msg.status:
-            if not status.name.endswith(': crack'):
+            if not status.name.endswith(CRACK_STATUS_SUFFIX):
                 continue
             crack = parse_crack_status(status)
             if crack is None:
                 continue
             self.node.monitor_messages += 1
             self.log.recorder = self.node.recorder
-            self.log.assessment(crack['time_s'], crack['level'], crack['learning'],
-                                crack['message'], crack['indicators'])
+            self.log.crack_status(crack)
 
     def alarm_callback(self, msg: Any) -> None:
         """Record each change of the latched crack-alarm topic as an event."""
@@ -300,40 +309,6 @@ class _MonitorAdapter:
         if rec is not None:
             rec.log_event(self.node.last_time_s, f'monitor/crack_alarm -> {str(on).lower()}',
                           level='ERROR' if on else 'INFO')
-
-
-def parse_crack_status(status: Any) -> dict[str, Any] | None:
-    """Return the crack status of a monitor DiagnosticStatus as plain values, or None.
-
-    Returns
-    -------
-    dict or None
-        ``time_s`` (s), ``level`` ('OK', 'WARN', 'ERROR'), ``learning`` (bool), ``message``,
-        ``crack_detected`` (bool), ``indicators`` (``'<channel>_<order>x'`` to dB over the
-        baseline); None before the monitor's first spectrum.
-    """
-    values = {kv.key: kv.value for kv in status.values}
-    if 'time_s' not in values:
-        return None
-    level_byte = status.level if isinstance(status.level, (bytes, bytearray)) \
-        else bytes([int(status.level)])
-    level = {b'\x00': 'OK', b'\x01': 'WARN', b'\x02': 'ERROR'}.get(bytes(level_byte), 'STALE')
-    indicators = {}
-    for key, value in values.items():
-        if key.endswith('.over_baseline_db') and value:
-            name = key[:-len('.over_baseline_db')].replace('.', '_')
-            try:
-                indicators[name] = float(value)
-            except ValueError:
-                continue
-    try:
-        time_s = float(values['time_s'])
-    except ValueError:
-        return None
-    return {'time_s': time_s, 'level': level,
-            'learning': values.get('learning_baseline', 'false') == 'true',
-            'crack_detected': values.get('crack_detected', 'false') == 'true',
-            'message': status.message, 'indicators': indicators}
 
 
 def main(args: list[str] | None = None) -> int:

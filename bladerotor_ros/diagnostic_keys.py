@@ -1,0 +1,88 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Key names and status names of the ``/diagnostics`` contract (plain: no message types).
+
+The monitor's crack status is a ``diagnostic_msgs/DiagnosticStatus`` named
+``'<node fqn>: crack'`` whose ``values`` are the ``KeyValue`` pairs below (all values are
+text).  :meth:`bladerotor_ros.detection.CrackAssessment.key_values` writes them (the analysis
+must not import message types, hence this module with no imports) and
+:func:`bladerotor_ros.messages.parse_crack_status` reads them back;
+:mod:`bladerotor_ros.messages` re-exports every name here, and ``doc/topics.md`` lists them.
+
+Keys of the crack status::
+
+    crack_detected      'true' / 'false'
+    learning_baseline   'true' / 'false'
+    time_s              end of the latest spectrum window (sim time, s), '%.3f'
+    active_orders       'lateral:13,torsion:7' (kind:order of each active indicator)
+    <channel>.1x.amplitude                 1x amplitude of a channel (channel unit)
+    <channel>.<order>x.amplitude           amplitude of an indicator order (channel unit)
+    <channel>.<order>x.snr_db              over the local noise floor (dB)
+    <channel>.<order>x.change_snr_db       change over the baseline, in noise units (dB)
+    <channel>.<order>x.over_baseline_db    over the baseline (dB; '' while unknown)
+    <channel>.<order>x.active              'true' / 'false'
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    'ACTIVE_ORDERS_KEY', 'CRACK_DETECTED_KEY', 'CRACK_STATUS_SUFFIX', 'INDICATOR_FIELDS',
+    'LEARNING_BASELINE_KEY', 'LEVEL_NAMES', 'SIMULATION_STATUS_SUFFIX', 'TIME_KEY',
+    'channel_status_suffix', 'indicator_key', 'split_indicator_key',
+]
+
+#: Name of the monitor's crack status: ``f'{node_fqn}{CRACK_STATUS_SUFFIX}'``.
+CRACK_STATUS_SUFFIX = ': crack'
+#: Name of the rig's pacing/model status: ``f'{node_fqn}{SIMULATION_STATUS_SUFFIX}'``.
+SIMULATION_STATUS_SUFFIX = ': simulation'
+
+CRACK_DETECTED_KEY = 'crack_detected'
+LEARNING_BASELINE_KEY = 'learning_baseline'
+TIME_KEY = 'time_s'
+ACTIVE_ORDERS_KEY = 'active_orders'
+#: Per-indicator fields, keyed ``'<channel>.<order>x.<field>'`` (see :func:`indicator_key`).
+INDICATOR_FIELDS = ('amplitude', 'snr_db', 'change_snr_db', 'over_baseline_db', 'active')
+
+#: ``DiagnosticStatus.level`` (a byte) -> level name.
+LEVEL_NAMES = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
+
+
+def channel_status_suffix(channel: str) -> str:
+    """Return the name suffix of the monitor's status of one channel (``': channel x'``)."""
+    return f': channel {channel}'
+
+
+def indicator_key(channel: str, order: int, field: str) -> str:
+    """Return the key of one indicator field, e.g. ``'x.13x.over_baseline_db'``.
+
+    Raises
+    ------
+    ValueError
+        If ``field`` is not one of :data:`INDICATOR_FIELDS`.
+    """
+    if field not in INDICATOR_FIELDS:
+        raise ValueError(f'field={field!r} is not one of {", ".join(INDICATOR_FIELDS)}')
+    return f'{channel}.{int(order)}x.{field}'
+
+
+def split_indicator_key(key: str) -> tuple[str, int, str] | None:
+    """Return ``(channel, order, field)`` of an indicator key, or None for another key."""
+    head, _, field = key.rpartition('.')
+    channel, _, order = head.rpartition('.')
+    if field not in INDICATOR_FIELDS or not channel or not order.endswith('x'):
+        return None
+    try:
+        return channel, int(order[:-1]), field
+    except ValueError:
+        return None

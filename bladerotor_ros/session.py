@@ -1,0 +1,338 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The session pipeline: sensor blocks -> order tracking -> crack detection -> recording.
+
+One pipeline for every place a session is analysed or recorded, so that the ROS nodes, the
+demo and the ``bladerotor`` CLI share it (and a node never imports the demo or the CLI):
+
+* :class:`MonitorFeed`: the monitor's analysis in-process (order tracker + law-aware crack
+  detector), as the monitor node runs it; used by the offline demo and ``analyze --rrd``.
+* :class:`SessionLog`: turns simulator blocks, spectra and crack assessments into
+  :class:`~bladerotor_ros.recording.Recorder` calls and tracks the detector transitions
+  (state names, first alarm); used by the recorder node, the demo and the offline hooks.
+* :func:`log_simulation_file`, :func:`log_analysis_file`: the offline ``--rrd`` hooks of
+  ``bladerotor simulate`` and ``bladerotor analyze``.
+* :func:`open_recorder`: a Recorder, or None with a one-line warning when rerun is missing
+  or the sink fails (a session never fails for its recording).
+
+No rclpy, no message types: this is the adapter layer between the analysis and the
+recording (see doc/architecture.md).  rerun is only imported by :func:`open_recorder`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .config import RigConfig, scenario_values
+
+__all__ = [
+    'ANALYSIS_CHANNELS', 'MonitorFeed', 'SessionLog', 'Transition', 'log_analysis_file',
+    'log_simulation_file', 'open_recorder', 'state_of',
+]
+
+#: Detector level -> state name shown in the recording.
+_STATES = {'OK': 'healthy', 'WARN': 'warning', 'ERROR': 'alarm'}
+_HEADLINES = {'learning': 'learning the healthy baseline', 'healthy': 'healthy',
+              'warning': 'crack indicator active (below the alarm count)',
+              'alarm': 'CRACK SUSPECTED'}
+#: Channels the monitor analyses, in the column order :class:`MonitorFeed` takes.
+ANALYSIS_CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate')
+
+
+def state_of(level: str, learning: bool) -> str:
+    """Return the recording's detector state name for a level (``OK``/``WARN``/``ERROR``)."""
+    return 'learning' if learning else _STATES.get(str(level).upper(), str(level).lower())
+
+
+@dataclasses.dataclass
+class Transition:
+    """One change of the detector state."""
+
+    time_s: float
+    state: str
+    explanation: str
+
+
+class MonitorFeed:
+    """The monitor's analysis in-process: order tracker + law-aware crack detector.
+
+    Parameters
+    ----------
+    monitor_settings : mapping
+        MonitorConfig values (vane/blade counts, thresholds, baseline settings).
+    fs_hz : float
+        Sample rate (Hz).
+    channels : sequence of str
+        Analysed channels, in the column order of the data pushed.
+    baseline : Baseline, optional
+        A healthy baseline instead of learning one.
+    """
+
+    def __init__(self, monitor_settings: Mapping[str, Any], fs_hz: float,
+                 channels: Sequence[str] = ANALYSIS_CHANNELS, baseline: Any = None) -> None:
+        from .detection import CrackDetector, make_tracker, MonitorConfig
+        self.config = MonitorConfig(dict(monitor_settings))
+        self.channels = tuple(channels)
+        self.tracker = make_tracker(self.config, len(self.channels), fs_hz)
+        self.detector = CrackDetector(self.config, self.channels, baseline=baseline)
+
+    def push(self, start_index: int, data: np.ndarray,
+             shaft_angle_rad: np.ndarray) -> list[tuple[Any, Any]]:
+        """Return ``(spectrum, assessment)`` for each spectrum the block completes."""
+        out = []
+        for spectrum in self.tracker.push(start_index, data, np.mod(shaft_angle_rad, 2 * math.pi)):
+            out.append((spectrum, self.detector.update(spectrum, self.channels)))
+        return out
+
+
+class SessionLog:
+    """Turn simulator blocks, spectra and crack assessments into Recorder calls.
+
+    Parameters
+    ----------
+    recorder : Recorder or None
+        Where to log (None: only track the transitions, e.g. without rerun).
+    echo : callable or None
+        Called with a line for each detector transition (the demo prints them).
+    """
+
+    def __init__(self, recorder: Any, echo: Callable[[str], None] | None = None) -> None:
+        self.recorder = recorder
+        self.echo = echo
+        self.state: str | None = None
+        self.transitions: list[Transition] = []
+        self.first_alarm_s: float | None = None
+
+    def sensor_block(self, start_index: int, fs_hz: float,
+                     channels: Mapping[str, np.ndarray] | np.ndarray,
+                     snapshot: Mapping[str, Any] | None = None,
+                     truth: Mapping[str, Any] | None = None) -> None:
+        """Log a block of samples, optionally with the rig's snapshot and ground truth.
+
+        ``channels`` maps channel names to samples, or is a ``SensorBlock.data`` array
+        (columns :data:`.simulation.CHANNELS`).  Without a snapshot the rotor pose comes
+        from the samples.
+        """
+        rec = self.recorder
+        if rec is None:
+            return
+        t0 = start_index / fs_hz
+        if isinstance(channels, np.ndarray):  # (n, len(CHANNELS)), e.g. SensorBlock.data
+            from .simulation import CHANNELS
+            rec.log_sensor_array(t0, fs_hz, channels, CHANNELS, start_index=start_index)
+            n = channels.shape[0]
+        else:
+            rec.log_sensor_block(t0, fs_hz, channels, start_index=start_index)
+            n = len(next(iter(channels.values())))
+        t_end = (start_index + n - 1) / fs_hz
+        depth = float(truth.get('crack_depth_ratio', 0.0)) if truth else 0.0
+        blades = list(truth.get('crack_blades', [])) if truth else []
+        if truth is not None:
+            rec.log_truth(t_end, speed_rpm=float(truth.get('speed_rpm', 0.0)),
+                          crack_depth_ratio=depth, crack_blades=blades,
+                          crack_open_fraction=truth.get('crack_open_fraction'),
+                          eccentricity=truth.get('eccentricity'))
+        if snapshot is not None:
+            rec.log_rotor_snapshot(t_end, snapshot, crack_depth_ratio=depth,
+                                   crack_open_fraction=truth.get('crack_open_fraction')
+                                   if truth else None)
+        else:  # the pose from the buffered shaft angle, torsion and x, y
+            rec.rotor_from_samples = True
+
+    def spectrum(self, time_s: float, channels: Sequence[str], orders: np.ndarray,
+                 amplitudes: np.ndarray) -> None:
+        """Log one spectrum frame per channel (rows of ``amplitudes``)."""
+        if self.recorder is None:
+            return
+        for row, name in enumerate(channels):
+            self.recorder.log_spectrum(time_s, name, orders, amplitudes[row])
+
+    def assessment(self, time_s: float, level: str, learning: bool, message: str,
+                   indicators: Mapping[str, float] | None = None) -> Transition | None:
+        """Log the detector state; return the transition if the state changed."""
+        state = state_of(level, learning)
+        if self.recorder is not None:
+            self.recorder.log_detector(time_s, state, indicators or {})
+        if state == self.state:
+            return None
+        self.state = state
+        tr = Transition(time_s, state, message)
+        self.transitions.append(tr)
+        if state == 'alarm' and self.first_alarm_s is None:
+            self.first_alarm_s = time_s
+        if self.recorder is not None:
+            self.recorder.log_alarm(time_s, state, _HEADLINES.get(state, state), message)
+        if self.echo is not None:
+            self.echo(f't={time_s:7.2f} s  {state.upper():8s} {message}')
+        return tr
+
+    def crack_status(self, status: Any) -> Transition | None:
+        """Log a :class:`.messages.CrackStatus` (the monitor's status read from ROS)."""
+        return self.assessment(status.time_s, status.level, status.learning, status.message,
+                               status.indicators_db)
+
+    def crack_assessment(self, assessment: Any) -> Transition | None:
+        """Log a :class:`.detection.CrackAssessment` (indicators in dB over the baseline)."""
+        indicators = {}
+        for r in assessment.readings:
+            value = r.over_baseline_db if r.over_baseline_db is not None else None
+            if value is not None and math.isfinite(value):
+                indicators[f'{r.indicator.channel}_{r.indicator.order}x'] = value
+        return self.assessment(assessment.time_s, assessment.level, assessment.learning,
+                               assessment.message, indicators)
+
+
+def open_recorder(rrd_path: str | None, warn: Callable[[str], None] | None = None,
+                   **sink: Any) -> Any:
+    """Return a Recorder, or None (with a warning) when rerun is missing or the sink fails."""
+    if not rrd_path and not any(sink.get(k) for k in ('spawn', 'connect_url', 'serve_web')):
+        return None
+    warn = warn or (lambda m: print(f'bladerotor: warning: {m}', file=sys.stderr, flush=True))
+    try:
+        from .recording import Recorder, RecordingError
+    except ImportError as exc:  # pragma: no cover
+        warn(f'no recording: {exc}')
+        return None
+    try:
+        return Recorder(rrd_path=rrd_path, warn=warn, **sink)
+    except RecordingError as exc:
+        warn(f'no recording: {exc}')
+        return None
+
+
+def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig, *,
+                        spectra: bool = True, warn: Callable[[str], None] | None = None,
+                        **sink: Any) -> bool:
+    """Write the recording of a finished ``simulate`` run (``bladerotor simulate --rrd``).
+
+    Parameters
+    ----------
+    path : str
+        The .rrd file.
+    result : mapping
+        What :func:`.simulation.simulate` returned (``t``, ``x``, ``y``, ``torsion``,
+        ``torsion_rate``, ``shaft_angle``, ``speed``, ``fs``).
+    config : RigConfig
+        The configuration simulated (ground truth: speed and crack over time, from its
+        scenario).
+    spectra : bool
+        Also compute and record the rolling order spectra (the monitor's order tracking).
+    warn : callable, optional
+        Called with a one-line warning if the recording cannot be written.
+
+    Returns
+    -------
+    bool
+        True if the recording was written; False (after a warning) otherwise.  A failure
+        never raises: the simulation output is already on disk.
+    """
+    rec = open_recorder(path, warn, **sink)
+    if rec is None:
+        return False
+    try:
+        fs = float(result['fs'])
+        t = np.asarray(result['t'], float)
+        start = int(round(t[0] * fs)) if t.size else 0
+        channels = {'x': result['x'], 'y': result['y'], 'torsion_angle': result['torsion'],
+                    'torsion_rate': result['torsion_rate'], 'speed': result['speed'],
+                    'shaft_angle': result['shaft_angle']}
+        rec.rotor_from_samples = True  # no snapshots: the pose comes from the samples
+        rec.log_setup(config)
+        block = max(1, int(round(fs)))  # one second a batch
+        frames = config.scenario_keyframes
+        blades = list(config.crack_blades)
+        # ground truth on the scenario tick (10 ms), as the rig holds it; first, so that the
+        # 3D view knows the crack at each time
+        tick = np.arange(t[0], t[-1] + 1e-9, 0.01) if t.size else np.empty(0)
+        speed = np.full(tick.shape, config.speed_rpm)
+        depth = np.full(tick.shape, config.crack_depth_ratio)
+        if frames:
+            for k, tk in enumerate(tick):
+                values = scenario_values(frames, float(tk))
+                speed[k] = values.get('speed_rpm', speed[k])
+                depth[k] = values.get('crack_depth_ratio', depth[k])
+        rec.log_truth_columns(tick, speed_rpm=speed, crack_depth_ratio=depth,
+                              crack_blades=blades)
+        for i in range(0, len(t), block):
+            part = {k: np.asarray(v[i:i + block]) for k, v in channels.items()}
+            rec.log_sensor_block(t[i], fs, part, start_index=start + i)
+        if spectra and t.size:
+            from .spectral import order_spectra
+            data = np.column_stack([channels[c] for c in ANALYSIS_CHANNELS[:3]])
+            for s in order_spectra(data, result['shaft_angle'], fs, start_index=start,
+                                   block_size=block):
+                for row, name in enumerate(ANALYSIS_CHANNELS[:3]):
+                    rec.log_spectrum(s.t_end_s, name, s.orders, s.amplitudes[row])
+        return rec.active
+    finally:
+        rec.close()
+
+
+def log_analysis_file(path: str, recording: Mapping[str, Any], monitor_config: Any, *,
+                      baseline: Any = None, warn: Callable[[str], None] | None = None,
+                      **sink: Any) -> bool:
+    """Write the recording of an offline analysis (``bladerotor analyze FILE.npz --rrd``).
+
+    Parameters
+    ----------
+    path : str
+        The .rrd file.
+    recording : mapping
+        What :func:`.analyze.load_recording` returned (``data`` (n, 4) in x, y,
+        torsion_angle, torsion_rate order, ``shaft_angle``, ``fs``, ``start_index``).
+    monitor_config : MonitorConfig
+        The monitor settings of the analysis.
+    baseline : Baseline, optional
+        The baseline the analysis used (learned from the file when None).
+
+    Returns
+    -------
+    bool
+        True if the recording was written; False (after a warning) otherwise.
+    """
+    rec = open_recorder(path, warn, **sink)
+    if rec is None:
+        return False
+    try:
+        data = np.asarray(recording['data'], float)
+        angle = np.asarray(recording['shaft_angle'], float)
+        fs = float(recording['fs'])
+        start = int(recording.get('start_index', 0))
+        rec.log_setup({'vane_count': monitor_config.vane_count,
+                       'blade_count': monitor_config.blade_count},
+                      law=monitor_config.law)
+        feed = MonitorFeed(monitor_config.to_dict(), fs, baseline=baseline)
+        log = SessionLog(rec)
+        rec.rotor_from_samples = True  # the pose from the shaft angle, torsion and x, y
+        block = max(1, int(round(fs)))
+        for i in range(0, data.shape[0], block):
+            part = {name: data[i:i + block, j] for j, name in enumerate(ANALYSIS_CHANNELS)}
+            part['shaft_angle'] = angle[i:i + block]
+            rec.log_sensor_block((start + i) / fs, fs, part, start_index=start + i)
+            ok = np.isfinite(data[i:i + block]).all(axis=1) & np.isfinite(angle[i:i + block])
+            if not ok.all():
+                continue  # the analysis splits at bad samples; keep the recording simple
+            for spectrum, assessment in feed.push(start + i, data[i:i + block],
+                                                  angle[i:i + block]):
+                log.spectrum(spectrum.t_end_s, ANALYSIS_CHANNELS[:3], spectrum.orders,
+                             spectrum.amplitudes[:3])
+                log.crack_assessment(assessment)
+        return rec.active
+    finally:
+        rec.close()
