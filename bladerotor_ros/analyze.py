@@ -281,7 +281,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     result = analyze_arrays(recording['data'], recording['shaft_angle'], recording['fs'],
                             config, baseline=baseline, start_index=recording['start_index'])
     if args.rrd:
-        from .demo import log_analysis_file
+        from .session import log_analysis_file
         log_analysis_file(args.rrd, recording, config, baseline=baseline,
                           raw_decimation=args.rrd_decimation)
     if args.save_baseline:

@@ -91,7 +91,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except OSError as exc:
         fail(f'out={str(out)!r} cannot be written: {exc.strerror}')
     if args.rrd:
-        demo.log_simulation_file(args.rrd, result, cfg, raw_decimation=args.rrd_decimation)
+        from .session import log_simulation_file
+        log_simulation_file(args.rrd, result, cfg, raw_decimation=args.rrd_decimation)
     if not args.quiet:
         n = len(result['t'])
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '

@@ -42,17 +42,22 @@ order spectra and crack assessments into the plain arrays and values it takes.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import json
 import math
 import os
 from pathlib import Path
+import subprocess
 import sys
 import time
 from typing import Any, Callable, Mapping, Sequence
 
-import numpy as np
 
-from .config import ConfigError, RigConfig, scenario_values
+from .config import ConfigError, RigConfig
+# the pipeline lives in .session; these names stay importable from here for old callers
+from .session import (ANALYSIS_CHANNELS, log_analysis_file, log_simulation_file,  # noqa: F401
+                      MonitorFeed, open_recorder, SessionLog, state_of, Transition)
 
 __all__ = [
     'DEMO_RIG_SETTINGS', 'DemoReport', 'MonitorFeed', 'SessionLog', 'add_subparser',
@@ -75,13 +80,6 @@ DEMO_CRACK_DEPTH = 0.3
 #: Samples per block: 50 ms at 10 kHz, the rig node's default block rate of 20 Hz.
 _BLOCK_S = 0.05
 
-#: Detector level -> state name shown in the recording.
-_STATES = {'OK': 'healthy', 'WARN': 'warning', 'ERROR': 'alarm'}
-_HEADLINES = {'learning': 'learning the healthy baseline', 'healthy': 'healthy',
-              'warning': 'crack indicator active (below the alarm count)',
-              'alarm': 'CRACK SUSPECTED'}
-_ANALYSIS_CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate')
-_SIM_COLUMNS = {'x': 0, 'y': 1, 'torsion_angle': 2, 'torsion_rate': 3}
 
 
 def demo_config(crack_at_s: float = DEMO_CRACK_AT_S,
@@ -99,20 +97,6 @@ def demo_config(crack_at_s: float = DEMO_CRACK_AT_S,
     return RigConfig(values)
 
 
-def state_of(level: str, learning: bool) -> str:
-    """Return the recording's detector state name for a level (``OK``/``WARN``/``ERROR``)."""
-    return 'learning' if learning else _STATES.get(str(level).upper(), str(level).lower())
-
-
-@dataclasses.dataclass
-class Transition:
-    """One change of the detector state."""
-
-    time_s: float
-    state: str
-    explanation: str
-
-
 @dataclasses.dataclass
 class DemoReport:
     """What a demo run did: the alarm transitions, latency and the recording."""
@@ -126,6 +110,8 @@ class DemoReport:
     wall_s: float = 0.0
     cpu_s: dict[str, float] = dataclasses.field(default_factory=dict)
     run_wall_s: float = 0.0
+    domain_id: int | None = None
+    web_url: str | None = None
 
     @property
     def latency_s(self) -> float | None:
@@ -133,148 +119,6 @@ class DemoReport:
         if self.first_alarm_s is None or self.crack_at_s is None:
             return None
         return self.first_alarm_s - self.crack_at_s
-
-
-class MonitorFeed:
-    """The monitor's analysis in-process: order tracker + law-aware crack detector.
-
-    Parameters
-    ----------
-    monitor_settings : mapping
-        MonitorConfig values (vane/blade counts, thresholds, baseline settings).
-    fs_hz : float
-        Sample rate (Hz).
-    channels : sequence of str
-        Analysed channels, in the column order of the data pushed.
-    baseline : Baseline, optional
-        A healthy baseline instead of learning one.
-    """
-
-    def __init__(self, monitor_settings: Mapping[str, Any], fs_hz: float,
-                 channels: Sequence[str] = _ANALYSIS_CHANNELS, baseline: Any = None) -> None:
-        from .detection import CrackDetector, make_tracker, MonitorConfig
-        self.config = MonitorConfig(dict(monitor_settings))
-        self.channels = tuple(channels)
-        self.tracker = make_tracker(self.config, len(self.channels), fs_hz)
-        self.detector = CrackDetector(self.config, self.channels, baseline=baseline)
-
-    def push(self, start_index: int, data: np.ndarray,
-             shaft_angle_rad: np.ndarray) -> list[tuple[Any, Any]]:
-        """Return ``(spectrum, assessment)`` for each spectrum the block completes."""
-        out = []
-        for spectrum in self.tracker.push(start_index, data, np.mod(shaft_angle_rad, 2 * math.pi)):
-            out.append((spectrum, self.detector.update(spectrum, self.channels)))
-        return out
-
-
-class SessionLog:
-    """Turn simulator blocks, spectra and crack assessments into Recorder calls.
-
-    Parameters
-    ----------
-    recorder : Recorder or None
-        Where to log (None: only track the transitions, e.g. without rerun).
-    echo : callable or None
-        Called with a line for each detector transition (the demo prints them).
-    """
-
-    def __init__(self, recorder: Any, echo: Callable[[str], None] | None = None) -> None:
-        self.recorder = recorder
-        self.echo = echo
-        self.state: str | None = None
-        self.transitions: list[Transition] = []
-        self.first_alarm_s: float | None = None
-
-    def sensor_block(self, start_index: int, fs_hz: float,
-                     channels: Mapping[str, np.ndarray] | np.ndarray,
-                     snapshot: Mapping[str, Any] | None = None,
-                     truth: Mapping[str, Any] | None = None) -> None:
-        """Log a block of samples, optionally with the rig's snapshot and ground truth.
-
-        ``channels`` maps channel names to samples, or is a ``SensorBlock.data`` array
-        (columns :data:`.simulation.CHANNELS`).  Without a snapshot the rotor pose comes
-        from the samples.
-        """
-        rec = self.recorder
-        if rec is None:
-            return
-        t0 = start_index / fs_hz
-        if isinstance(channels, np.ndarray):  # (n, len(CHANNELS)), e.g. SensorBlock.data
-            from .simulation import CHANNELS
-            rec.log_sensor_array(t0, fs_hz, channels, CHANNELS, start_index=start_index)
-            n = channels.shape[0]
-        else:
-            rec.log_sensor_block(t0, fs_hz, channels, start_index=start_index)
-            n = len(next(iter(channels.values())))
-        t_end = (start_index + n - 1) / fs_hz
-        depth = float(truth.get('crack_depth_ratio', 0.0)) if truth else 0.0
-        blades = list(truth.get('crack_blades', [])) if truth else []
-        if truth is not None:
-            rec.log_truth(t_end, speed_rpm=float(truth.get('speed_rpm', 0.0)),
-                          crack_depth_ratio=depth, crack_blades=blades,
-                          crack_open_fraction=truth.get('crack_open_fraction'),
-                          eccentricity=truth.get('eccentricity'))
-        if snapshot is not None:
-            rec.log_rotor_snapshot(t_end, snapshot, crack_depth_ratio=depth,
-                                   crack_open_fraction=truth.get('crack_open_fraction')
-                                   if truth else None)
-        else:  # the pose from the buffered shaft angle, torsion and x, y
-            rec.rotor_from_samples = True
-
-    def spectrum(self, time_s: float, channels: Sequence[str], orders: np.ndarray,
-                 amplitudes: np.ndarray) -> None:
-        """Log one spectrum frame per channel (rows of ``amplitudes``)."""
-        if self.recorder is None:
-            return
-        for row, name in enumerate(channels):
-            self.recorder.log_spectrum(time_s, name, orders, amplitudes[row])
-
-    def assessment(self, time_s: float, level: str, learning: bool, message: str,
-                   indicators: Mapping[str, float] | None = None) -> Transition | None:
-        """Log the detector state; return the transition if the state changed."""
-        state = state_of(level, learning)
-        if self.recorder is not None:
-            self.recorder.log_detector(time_s, state, indicators or {})
-        if state == self.state:
-            return None
-        self.state = state
-        tr = Transition(time_s, state, message)
-        self.transitions.append(tr)
-        if state == 'alarm' and self.first_alarm_s is None:
-            self.first_alarm_s = time_s
-        if self.recorder is not None:
-            self.recorder.log_alarm(time_s, state, _HEADLINES.get(state, state), message)
-        if self.echo is not None:
-            self.echo(f't={time_s:7.2f} s  {state.upper():8s} {message}')
-        return tr
-
-    def crack_assessment(self, assessment: Any) -> Transition | None:
-        """Log a :class:`.detection.CrackAssessment` (indicators in dB over the baseline)."""
-        indicators = {}
-        for r in assessment.readings:
-            value = r.over_baseline_db if r.over_baseline_db is not None else None
-            if value is not None and math.isfinite(value):
-                indicators[f'{r.indicator.channel}_{r.indicator.order}x'] = value
-        return self.assessment(assessment.time_s, assessment.level, assessment.learning,
-                               assessment.message, indicators)
-
-
-def _open_recorder(rrd_path: str | None, warn: Callable[[str], None] | None = None,
-                   **sink: Any) -> Any:
-    """Return a Recorder, or None (with a warning) when rerun is missing or the sink fails."""
-    if not rrd_path and not any(sink.get(k) for k in ('spawn', 'connect_url', 'serve_web')):
-        return None
-    warn = warn or (lambda m: print(f'bladerotor: warning: {m}', file=sys.stderr, flush=True))
-    try:
-        from .recording import Recorder, RecordingError
-    except ImportError as exc:  # pragma: no cover
-        warn(f'no recording: {exc}')
-        return None
-    try:
-        return Recorder(rrd_path=rrd_path, warn=warn, **sink)
-    except RecordingError as exc:
-        warn(f'no recording: {exc}')
-        return None
 
 
 def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 'demo.rrd',
@@ -315,7 +159,7 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
     settings.update({'vane_count': config.vane_count, 'blade_count': config.blade_count})
     settings.update(monitor_settings or {})
     own = recorder is None
-    rec = _open_recorder(rrd_path, warn, **sink) if own else recorder
+    rec = open_recorder(rrd_path, warn, **sink) if own else recorder
     log = SessionLog(rec, echo)
     try:
         if rec is not None:
@@ -325,7 +169,7 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
         feed = MonitorFeed(settings, fs)
         n_total = int(round(duration_s * fs))
         block = max(1, int(round(block_s * fs)))
-        cols = [CHANNELS.index(c) for c in _ANALYSIS_CHANNELS]
+        cols = [CHANNELS.index(c) for c in ANALYSIS_CHANNELS]
         angle_col = CHANNELS.index('shaft_angle')
         while sim.sample_index < n_total:
             b = sim.step(min(block, n_total - sim.sample_index))
@@ -333,7 +177,7 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
                              truth=sim.truth())
             for spectrum, assessment in feed.push(b.start_index, b.data[:, cols],
                                                   b.data[:, angle_col]):
-                log.spectrum(spectrum.t_end_s, _ANALYSIS_CHANNELS[:3], spectrum.orders,
+                log.spectrum(spectrum.t_end_s, ANALYSIS_CHANNELS[:3], spectrum.orders,
                              spectrum.amplitudes[:3])
                 log.crack_assessment(assessment)
     finally:
@@ -344,133 +188,10 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
                       time.perf_counter() - wall0)
 
 
-# ---------------------------------------------------------------------- offline --rrd hooks
-def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig, *,
-                        spectra: bool = True, warn: Callable[[str], None] | None = None,
-                        **sink: Any) -> bool:
-    """Write the recording of a finished ``simulate`` run (``bladerotor simulate --rrd``).
-
-    Parameters
-    ----------
-    path : str
-        The .rrd file.
-    result : mapping
-        What :func:`.simulation.simulate` returned (``t``, ``x``, ``y``, ``torsion``,
-        ``torsion_rate``, ``shaft_angle``, ``speed``, ``fs``).
-    config : RigConfig
-        The configuration simulated (ground truth: speed and crack over time, from its
-        scenario).
-    spectra : bool
-        Also compute and record the rolling order spectra (the monitor's order tracking).
-    warn : callable, optional
-        Called with a one-line warning if the recording cannot be written.
-
-    Returns
-    -------
-    bool
-        True if the recording was written; False (after a warning) otherwise.  A failure
-        never raises: the simulation output is already on disk.
-    """
-    rec = _open_recorder(path, warn, **sink)
-    if rec is None:
-        return False
-    try:
-        fs = float(result['fs'])
-        t = np.asarray(result['t'], float)
-        start = int(round(t[0] * fs)) if t.size else 0
-        channels = {'x': result['x'], 'y': result['y'], 'torsion_angle': result['torsion'],
-                    'torsion_rate': result['torsion_rate'], 'speed': result['speed'],
-                    'shaft_angle': result['shaft_angle']}
-        rec.rotor_from_samples = True  # no snapshots: the pose comes from the samples
-        rec.log_setup(config)
-        block = max(1, int(round(fs)))  # one second a batch
-        frames = config.scenario_keyframes
-        blades = list(config.crack_blades)
-        # ground truth on the scenario tick (10 ms), as the rig holds it; first, so that the
-        # 3D view knows the crack at each time
-        tick = np.arange(t[0], t[-1] + 1e-9, 0.01) if t.size else np.empty(0)
-        speed = np.full(tick.shape, config.speed_rpm)
-        depth = np.full(tick.shape, config.crack_depth_ratio)
-        if frames:
-            for k, tk in enumerate(tick):
-                values = scenario_values(frames, float(tk))
-                speed[k] = values.get('speed_rpm', speed[k])
-                depth[k] = values.get('crack_depth_ratio', depth[k])
-        rec.log_truth_columns(tick, speed_rpm=speed, crack_depth_ratio=depth,
-                              crack_blades=blades)
-        for i in range(0, len(t), block):
-            part = {k: np.asarray(v[i:i + block]) for k, v in channels.items()}
-            rec.log_sensor_block(t[i], fs, part, start_index=start + i)
-        if spectra and t.size:
-            from .spectral import order_spectra
-            data = np.column_stack([channels[c] for c in _ANALYSIS_CHANNELS[:3]])
-            for s in order_spectra(data, result['shaft_angle'], fs, start_index=start,
-                                   block_size=block):
-                for row, name in enumerate(_ANALYSIS_CHANNELS[:3]):
-                    rec.log_spectrum(s.t_end_s, name, s.orders, s.amplitudes[row])
-        return rec.active
-    finally:
-        rec.close()
-
-
-def log_analysis_file(path: str, recording: Mapping[str, Any], monitor_config: Any, *,
-                      baseline: Any = None, warn: Callable[[str], None] | None = None,
-                      **sink: Any) -> bool:
-    """Write the recording of an offline analysis (``bladerotor analyze FILE.npz --rrd``).
-
-    Parameters
-    ----------
-    path : str
-        The .rrd file.
-    recording : mapping
-        What :func:`.analyze.load_recording` returned (``data`` (n, 4) in x, y,
-        torsion_angle, torsion_rate order, ``shaft_angle``, ``fs``, ``start_index``).
-    monitor_config : MonitorConfig
-        The monitor settings of the analysis.
-    baseline : Baseline, optional
-        The baseline the analysis used (learned from the file when None).
-
-    Returns
-    -------
-    bool
-        True if the recording was written; False (after a warning) otherwise.
-    """
-    rec = _open_recorder(path, warn, **sink)
-    if rec is None:
-        return False
-    try:
-        data = np.asarray(recording['data'], float)
-        angle = np.asarray(recording['shaft_angle'], float)
-        fs = float(recording['fs'])
-        start = int(recording.get('start_index', 0))
-        rec.log_setup({'vane_count': monitor_config.vane_count,
-                       'blade_count': monitor_config.blade_count},
-                      law=monitor_config.law)
-        feed = MonitorFeed(monitor_config.to_dict(), fs, baseline=baseline)
-        log = SessionLog(rec)
-        rec.rotor_from_samples = True  # the pose from the shaft angle, torsion and x, y
-        block = max(1, int(round(fs)))
-        for i in range(0, data.shape[0], block):
-            part = {name: data[i:i + block, j] for j, name in enumerate(_ANALYSIS_CHANNELS)}
-            part['shaft_angle'] = angle[i:i + block]
-            rec.log_sensor_block((start + i) / fs, fs, part, start_index=start + i)
-            ok = np.isfinite(data[i:i + block]).all(axis=1) & np.isfinite(angle[i:i + block])
-            if not ok.all():
-                continue  # the analysis splits at bad samples; keep the recording simple
-            for spectrum, assessment in feed.push(start + i, data[i:i + block],
-                                                  angle[i:i + block]):
-                log.spectrum(spectrum.t_end_s, _ANALYSIS_CHANNELS[:3], spectrum.orders,
-                             spectrum.amplitudes[:3])
-                log.crack_assessment(assessment)
-        return rec.active
-    finally:
-        rec.close()
-
-
 # ---------------------------------------------------------------------- ROS graph
-def _yaml_value(value: Any) -> str:
-    import json
-    return json.dumps(value)
+#: Topics only the demo's own rig publishes: another publisher there is a foreign process.
+_RIG_OUTPUTS = ('/clock', '/sensors/lateral', '/sensors/torsion', '/sensors/keyphasor',
+                '/ground_truth/state', '/ground_truth/rotor')
 
 
 def _params_file(sections: Mapping[str, Mapping[str, Any]], directory: str) -> str:
@@ -478,20 +199,46 @@ def _params_file(sections: Mapping[str, Mapping[str, Any]], directory: str) -> s
     lines = []
     for node, values in sections.items():
         lines += [f'{node}:', '  ros__parameters:']
-        lines += [f'    {k}: {_yaml_value(v)}' for k, v in values.items()]
+        lines += [f'    {k}: {json.dumps(v)}' for k, v in values.items()]
     path = os.path.join(directory, 'demo_params.yaml')
     Path(path).write_text('\n'.join(lines) + '\n')
     return path
 
 
+def foreign_publishers(node: Any, topics: Sequence[str] = _RIG_OUTPUTS,
+                       allowed: int = 0) -> list[str]:
+    """Return ``'<node> on <topic>'`` for each topic with more than ``allowed`` publishers.
+
+    Call it before the demo's rig starts (``allowed=0``: any publisher is foreign) and while
+    it runs (``allowed=1``).  A stray rig on the same domain would otherwise drive the
+    monitor's clock and feed it samples.
+    """
+    found = []
+    for topic in topics:
+        infos = node.get_publishers_info_by_topic(topic)
+        if len(infos) > allowed:
+            names = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos})
+            found.append(f'{", ".join(names)} on {topic}')
+    return found
+
+
+def viewer_url(time_s: float, web_url: str | None = None, rrd_path: str | None = None) -> str:
+    """Return a rerun viewer URL with a ``#when=`` fragment at ``time_s`` (sim time, s).
+
+    The web viewer's URL when one is served (``--serve-web``), else the recording file's.
+    """
+    from .recording import TIMELINE
+    base = web_url or (Path(rrd_path).resolve().as_uri() if rrd_path else '')
+    return f'{base}#when={TIMELINE}@{time_s:.3f}s'
+
+
 class _CrackInjector:
     """Set ``crack_depth_ratio`` on the rig node through its parameter service."""
 
-    def __init__(self, node: Any, depth: float, earliest_s: float) -> None:
+    def __init__(self, node: Any, depth: float) -> None:
         from rcl_interfaces.srv import SetParameters
         self.client = node.create_client(SetParameters, '/rig/set_parameters')
         self.depth = float(depth)
-        self.earliest_s = earliest_s
         self.sent = False
         self.sent_at: float | None = None
         self.error: str | None = None
@@ -516,49 +263,72 @@ class _CrackInjector:
 
 
 class _Child:
-    """A node in a child process with its output in a file."""
+    """A node in a child process (:func:`.launcher.start_child`): log and status files."""
 
     def __init__(self, module: str, params_file: str, env: Mapping[str, str],
                  directory: str) -> None:
-        import subprocess
+        from .child_status import STATUS_FILE_ENV
+        from .launcher import start_child
         self.name = module.rsplit('.', 1)[-1]
         self.log_path = os.path.join(directory, f'{self.name}.log')
+        self.status_path = os.path.join(directory, f'{self.name}.status.jsonl')
         self._log = open(self.log_path, 'wb')
-        self.popen = subprocess.Popen(
+        self.popen = start_child(
             [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
-            stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=dict(env))
+            dict(env, **{STATUS_FILE_ENV: self.status_path}), stdout=self._log,
+            stderr=subprocess.STDOUT)
 
     def alive(self) -> bool:
         return self.popen.poll() is None
 
-    def stop(self, timeout_s: float = 20.0) -> int:
-        import signal
-        import subprocess
-        self.cpu_s = None
-        if self.popen.poll() is None:
-            self.popen.send_signal(signal.SIGINT)
-            deadline = time.monotonic() + timeout_s
-            while time.monotonic() < deadline:
-                pid, status, usage = os.wait4(self.popen.pid, os.WNOHANG)
-                if pid:
-                    self.popen.returncode = os.waitstatus_to_exitcode(status)
-                    self.cpu_s = usage.ru_utime + usage.ru_stime
-                    break
-                time.sleep(0.02)
-            else:
-                self.popen.kill()
-                try:
-                    self.popen.wait(5.0)
-                except subprocess.TimeoutExpired:
-                    pass
-        self._log.close()
-        return self.popen.returncode
+    def status(self, event: str) -> dict[str, Any] | None:
+        """Return the child's latest structured status line of ``event`` (or None)."""
+        from .child_status import last_status
+        return last_status(self.status_path, event)
 
     def log(self) -> str:
         try:
             return Path(self.log_path).read_text(errors='replace')
         except OSError:
             return ''
+
+    def close_log(self) -> None:
+        self._log.close()
+
+
+def _ros_environment(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update({'ROS_DOMAIN_ID': str(domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    root = str(Path(__file__).resolve().parents[1])
+    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '')
+                                                  .split(os.pathsep) if p])
+    return env
+
+
+def _node_sections(config: RigConfig, rrd_path: str | None, real_time_factor: float,
+                   block_rate_hz: float, sink: Mapping[str, Any],
+                   monitor_settings: Mapping[str, Any] | None) -> dict[str, dict[str, Any]]:
+    """Return the params-file sections of the rig, the monitor and the recorder."""
+    rig = dict(config.to_dict())
+    rig.update({'scenario': '', 'crack_depth_ratio': 0.0,  # the crack comes by parameter
+                'real_time_factor': float(real_time_factor), 'block_rate': float(block_rate_hz),
+                'use_sim_time': False,
+                'wait_for_subscribers': 2})  # the monitor and the recorder get t = 0 on
+    mon = dict(DEMO_MONITOR_SETTINGS)
+    mon.update({'vane_count': config.vane_count, 'blade_count': config.blade_count,
+                'diagnostics_period': 0.5, 'use_sim_time': True})
+    mon.update(monitor_settings or {})
+    rec = {'rrd_path': os.path.abspath(rrd_path) if rrd_path else '',
+           'spawn_viewer': bool(sink.get('spawn', False)),
+           'connect_url': sink.get('connect_url') or '',
+           'serve_web': bool(sink.get('serve_web', False)),
+           'web_port': int(sink.get('web_port', 9090)),
+           'grpc_port': int(sink.get('grpc_port', 9876)),
+           'raw_decimation': int(sink.get('raw_decimation', 1)),
+           'recording_name': 'bladerotor demo', 'use_sim_time': True}
+    return {'rig': rig, 'monitor': mon, 'recorder': rec}
 
 
 def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None = 'demo.rrd',
@@ -571,18 +341,21 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                  echo: Callable[[str], None] | None = print) -> DemoReport:
     """Run the rig, monitor and recorder nodes as three processes; return what happened.
 
+    The graph runs on a DDS domain of its own: ``domain_id`` if given, else a free one
+    claimed with :func:`.domains.claim_domain` (held until the run ends), so that other ROS
+    processes on the machine neither disturb the demo nor see it.  A foreign publisher on
+    the rig's topics (a stray rig's ``/clock``, say) is named and ends the run.
+
     The recorder and the monitor start first; the rig starts once both subscribe to its
     sensor topics.  This process watches the monitor's crack status on ``/diagnostics``
     (transitions are echoed), the rig's ground truth and ``/clock``.  Once the monitor has
     learned its baseline and the sim time has reached ``crack_at_s``, it injects the crack
     with a parameter set on the rig (``crack_depth_ratio``); the injection time for the
     latency is the one the rig's ground truth reports.  At ``duration_s`` of sim time (at
-    least 4 s after the injection) the three nodes get SIGINT; the recorder flushes and
-    closes the .rrd.
-
-    The data a subscriber receives starts when DDS has matched it with the rig, typically
-    0.5-1.5 s of wall time after the rig starts (1.5-4.5 s of sim time at RTF 3): the
-    recording of a ROS session starts there, the monitor learns from its first data.
+    least 4 s after the injection), on SIGINT, SIGTERM or SIGHUP, or on an error, the
+    three nodes get SIGINT (:func:`.launcher.stop_children`); the recorder flushes and
+    closes the .rrd and reports its counts as a JSON status line (:mod:`.child_status`).
+    The children also stop by themselves if this process is killed.
 
     Parameters
     ----------
@@ -599,7 +372,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     real_time_factor : float
         Pacing of the rig (sim seconds per wall second).
     domain_id : int, optional
-        ROS_DOMAIN_ID of the graph (default: the environment's, else 0).
+        ROS_DOMAIN_ID of the graph (default: a free one, claimed).
     timeout_s : float
         Wall time after which the run is abandoned (s).
     sink : mapping, optional
@@ -615,8 +388,10 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     Raises
     ------
     RuntimeError
-        If ROS 2 (rclpy) cannot be imported, a node exits early or the graph does not come
-        up; the message says what to do.
+        If ROS 2 (rclpy) cannot be imported, a node exits early, a foreign publisher is on
+        the domain or the graph does not come up; the message says what to do.
+    StopRequested
+        On SIGINT, SIGTERM or SIGHUP (after the children are stopped).
     """
     import tempfile
     try:
@@ -631,44 +406,31 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
             f'ROS 2 is not available ({exc}): source a ROS 2 install or '
             'pip install -r requirements-ros.txt, or run: bladerotor demo --mode offline') \
             from None
-    from .messages import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, LATERAL
-    from .nodes.recorder import parse_crack_status
+    from .domains import claim_domain
+    from .launcher import stop_children, stop_signals
+    from .messages import (CLOCK_TOPIC, CRACK_STATUS_SUFFIX, DIAGNOSTICS_TOPIC,
+                           ground_truth_qos, GROUND_TRUTH_TOPIC, LATERAL, msg_to_truth,
+                           parse_crack_status)
 
     wall0 = time.perf_counter()
     sink = dict(sink or {})
-    domain = int(domain_id if domain_id is not None else os.environ.get('ROS_DOMAIN_ID', 0))
-    env = dict(os.environ)
-    env.update({'ROS_DOMAIN_ID': str(domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    root = str(Path(__file__).resolve().parents[1])
-    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '')
-                                                  .split(os.pathsep) if p])
-    rig_values = {k: v for k, v in config.to_dict().items()}
-    rig_values.update({'scenario': '', 'crack_depth_ratio': 0.0})  # the crack comes by param
-    rig_values.update({'real_time_factor': float(real_time_factor),
-                       'block_rate': float(block_rate_hz), 'use_sim_time': False,
-                       # the monitor and the recorder get the blocks from t = 0
-                       'wait_for_subscribers': 2})
-    mon = dict(DEMO_MONITOR_SETTINGS)
-    mon.update({'vane_count': config.vane_count, 'blade_count': config.blade_count,
-                'diagnostics_period': 0.5, 'use_sim_time': True})
-    mon.update(monitor_settings or {})
-    rec_values = {'rrd_path': os.path.abspath(rrd_path) if rrd_path else '',
-                  'spawn_viewer': bool(sink.get('spawn', False)),
-                  'connect_url': sink.get('connect_url') or '',
-                  'serve_web': bool(sink.get('serve_web', False)),
-                  'web_port': int(sink.get('web_port', 9090)),
-                  'grpc_port': int(sink.get('grpc_port', 9876)),
-                  'raw_decimation': int(sink.get('raw_decimation', 1)),
-                  'recording_name': 'bladerotor demo', 'use_sim_time': True}
+    claim = claim_domain() if domain_id is None else None
+    domain = int(domain_id) if claim is None else claim.domain_id
+    env = _ros_environment(domain)
     log = SessionLog(None, echo)
     crack_seen: list[float] = []
     sim_time = [0.0]
     children: list[_Child] = []
-    status = {'samples': None}
-    with tempfile.TemporaryDirectory(prefix='bladerotor_demo_') as tmp:
-        params = _params_file({'rig': rig_values, 'monitor': mon, 'recorder': rec_values}, tmp)
+    cpu: dict[str, float] = {}
+    run_wall = 0.0
+    closed = None
+    with contextlib.ExitStack() as stack:
+        if claim is not None:
+            stack.callback(claim.release)
+        stopping = stack.enter_context(stop_signals())
+        tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix='bladerotor_demo_'))
+        params = _params_file(_node_sections(config, rrd_path, real_time_factor,
+                                             block_rate_hz, sink, monitor_settings), tmp)
         context = Context()
         rclpy.init(context=context, domain_id=domain)
         node = None
@@ -679,17 +441,15 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
 
             def on_diagnostics(msg: Any) -> None:
                 for st in msg.status:
-                    if st.name.endswith(': crack'):
+                    if st.name.endswith(CRACK_STATUS_SUFFIX):
                         crack = parse_crack_status(st)
                         if crack is not None:
-                            log.assessment(crack['time_s'], crack['level'], crack['learning'],
-                                           crack['message'])
+                            log.crack_status(crack)
 
             def on_clock(msg: Any) -> None:
                 sim_time[0] = msg.clock.sec + 1e-9 * msg.clock.nanosec
 
             def on_truth(msg: Any) -> None:
-                from .messages import msg_to_truth
                 try:
                     truth = msg_to_truth(msg)
                 except ValueError:
@@ -697,7 +457,6 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                 if truth.get('crack_depth_ratio', 0) > 0 and not crack_seen:
                     crack_seen.append(float(truth.get('time', math.nan)))
 
-            from .messages import ground_truth_qos, GROUND_TRUTH_TOPIC
             node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, 50)
             node.create_subscription(Clock, CLOCK_TOPIC, on_clock, 10)
             node.create_subscription(DiagnosticArray, GROUND_TRUTH_TOPIC, on_truth,
@@ -706,7 +465,8 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
             for module in ('bladerotor_ros.nodes.recorder', 'bladerotor_ros.nodes.monitor'):
                 children.append(_Child(module, params, env, tmp))
 
-            def wait_for(predicate: Callable[[], bool], what: str, limit_s: float) -> None:
+            def wait_for(predicate: Callable[[], bool], what: str, limit_s: float,
+                         own_rig: bool) -> None:
                 deadline = time.monotonic() + limit_s
                 while not predicate():
                     for child in children:
@@ -714,57 +474,63 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                             raise RuntimeError(f'the {child.name} node exited with '
                                                f'{child.popen.returncode} while waiting for '
                                                f'{what}:\n{child.log()[-2000:]}')
+                    foreign = foreign_publishers(node, allowed=int(own_rig))
+                    if foreign:
+                        raise RuntimeError(
+                            f'a foreign ROS process publishes on ROS_DOMAIN_ID={domain}: '
+                            f'{"; ".join(foreign)}; stop it or run the demo on another '
+                            'domain (--domain-id N, or leave it out to get a free one)')
                     if time.monotonic() > deadline:
                         raise RuntimeError(f'timed out after {limit_s:g} s waiting for {what}')
                     executor.spin_once(timeout_sec=0.05)
 
             wait_for(lambda: node.count_subscribers(lateral) >= 2,
-                     'the monitor and the recorder to subscribe to ' + lateral, 45.0)
+                     'the monitor and the recorder to subscribe to ' + lateral, 45.0, False)
             children.append(_Child('bladerotor_ros.nodes.rig', params, env, tmp))
             remaining = max(1.0, timeout_s - (time.perf_counter() - wall0))
-            injector = _CrackInjector(node, crack_depth_ratio, crack_at_s or 0.0)
+            injector = _CrackInjector(node, crack_depth_ratio)
 
             def done() -> bool:
                 now = sim_time[0]
                 if crack_depth_ratio > 0 and not injector.sent and now >= (crack_at_s or 0.0) \
                         and log.state in ('healthy', 'warning'):
                     injector.send(now)  # after the baseline is learned, never before
-                    if echo is not None:
+                    if echo is not None and injector.sent:
                         echo(f't={now:7.2f} s  injecting a crack: ros2 param set /rig '
                              f'crack_depth_ratio {crack_depth_ratio:g}')
                 injected = crack_seen[0] if crack_seen else injector.sent_at
                 end = duration_s if injected is None else max(duration_s, injected + 4.0)
                 return now >= end
-            wait_for(done, f'{duration_s:g} s of sim time', remaining)
+            wait_for(done, f'{duration_s:g} s of sim time', remaining, True)
             if injector.error:
                 raise RuntimeError(injector.error)
         finally:
-            codes = {}
+            stopping.raise_on_signal = False  # a second Ctrl-C must not cut the clean-up
             run_wall = time.perf_counter() - wall0
-            for child in reversed(children):  # rig first, the recorder last
-                codes[child.name] = child.stop()
-            cpu = {c.name: c.cpu_s for c in children if getattr(c, 'cpu_s', None) is not None}
+            # the rig first, the recorder last (it records until the end)
+            by_pid = {c.popen.pid: c for c in children}
+            for child in reversed(children):
+                used = stop_children([child.popen], interrupt_timeout_s=20.0)
+                cpu.update({by_pid[pid].name: sec for pid, sec in used.items()})
             for child in children:
-                text = child.log()
-                if codes[child.name] not in (0, None):
-                    print(f'--- {child.name} node exited with {codes[child.name]}:\n'
-                          f'{text[-3000:]}', file=sys.stderr)
+                child.close_log()
+                code = child.popen.returncode
+                if code not in (0, None):
+                    print(f'--- {child.name} node exited with {code}:\n{child.log()[-3000:]}',
+                          file=sys.stderr)
                 if child.name == 'recorder':
-                    for line in text.splitlines():
-                        if 'recording closed:' in line:
-                            status['samples'] = int(line.split('recording closed:')[1].split()[0])
-                        elif 'no recording' in line or 'WARN' in line:
-                            print(line, file=sys.stderr)
+                    closed = child.status('recording_closed')
+                    if closed is None:
+                        print('bladerotor: warning: the recorder reported no closed '
+                              'recording', file=sys.stderr)
             if node is not None:
                 node.destroy_node()
             context.try_shutdown()
-    n = status['samples'] if status['samples'] is not None else int(duration_s
-                                                                     * config.sample_rate)
+    n = int(closed['samples_logged']) if closed else int(duration_s * config.sample_rate)
     report = DemoReport(log.transitions, crack_seen[0] if crack_seen else None,
                         log.first_alarm_s, duration_s, n, rrd_path,
-                        time.perf_counter() - wall0)
-    report.cpu_s = cpu
-    report.run_wall_s = run_wall
+                        time.perf_counter() - wall0, cpu_s=cpu, run_wall_s=run_wall,
+                        domain_id=domain, web_url=closed.get('web_url') if closed else None)
     return report
 
 
@@ -775,6 +541,9 @@ def _print_report(report: DemoReport, config: RigConfig) -> None:
     else:
         alarm = next(t for t in report.transitions if t.state == 'alarm')
         print(f'ALARM at t={alarm.time_s:.2f} s: {alarm.explanation}')
+        if report.rrd_path or report.web_url:
+            url = viewer_url(alarm.time_s, report.web_url, report.rrd_path)
+            print(f'viewer at the alarm: {url}')
         if report.latency_s is not None:
             print(f'detection latency: {report.latency_s:.2f} s of sim time after the crack '
                   f'(a/h={_depth(config):g} on blade(s) {list(config.crack_blades)}) was '
@@ -803,6 +572,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         args._parser.error(f'crack-at={args.crack_at!r} is out of range: allowed '
                            f'baseline ({DEMO_MONITOR_SETTINGS["baseline_duration"]:g} s) < '
                            f'crack-at < duration={args.duration:g} (s)')
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        args._parser.error(f'domain-id={args.domain_id!r} is out of range: allowed '
+                           '0 <= domain-id <= 232')
     if not 0 < args.crack_depth <= 0.9:
         args._parser.error(f'crack-depth={args.crack_depth!r} is out of range: allowed '
                            '0 < crack-depth <= 0.9')
@@ -819,10 +591,20 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         report = run_offline(config, args.duration, rrd_path=rrd, crack_at_s=args.crack_at,
                              **sink)
     else:
-        report = run_ros_demo(config, args.duration, rrd_path=rrd, crack_at_s=args.crack_at,
-                              crack_depth_ratio=args.crack_depth, real_time_factor=args.rtf,
-                              domain_id=args.domain_id,
-                              timeout_s=args.timeout, sink=sink)
+        from .launcher import StopRequested
+        try:
+            report = run_ros_demo(config, args.duration, rrd_path=rrd,
+                                  crack_at_s=args.crack_at, crack_depth_ratio=args.crack_depth,
+                                  real_time_factor=args.rtf, domain_id=args.domain_id,
+                                  timeout_s=args.timeout, sink=sink)
+        except StopRequested as exc:
+            print(f'bladerotor demo: {exc}; the nodes are stopped', file=sys.stderr)
+            return 128 + exc.signum
+        except RuntimeError as exc:
+            print(f'bladerotor demo: error: {exc}', file=sys.stderr)
+            return 1
+        print(f'ROS_DOMAIN_ID={report.domain_id}'
+              + (' (claimed, free)' if args.domain_id is None else ''))
     _print_report(report, config)
     return 0 if report.first_alarm_s is not None else 1
 
@@ -848,7 +630,8 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument('--rtf', type=float, default=3.0, metavar='X',
                    help='real-time factor of the rig in ros mode (default 3)')
     p.add_argument('--domain-id', type=int, default=None, metavar='N',
-                   help='ROS_DOMAIN_ID for the demo graph (default: the environment\'s, or 0)')
+                   help='ROS_DOMAIN_ID for the demo graph (default: claim a free one, so '
+                        'that other ROS processes on the machine are not disturbed)')
     p.add_argument('--timeout', type=float, default=90.0, metavar='S',
                    help='give up after this wall time in ros mode (default 90 s)')
     add_sink_arguments(p, rrd_default='demo.rrd')

@@ -48,8 +48,8 @@ import sys
 import time
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-__all__ = ['NODES', 'STOP_SIGNALS', 'build_commands', 'main', 'start_child', 'stop_children',
-           'stop_signals']
+__all__ = ['NODES', 'STOP_SIGNALS', 'StopRequested', 'StopState', 'build_commands', 'main',
+           'start_child', 'stop_children', 'stop_signals']
 
 #: Known nodes: name -> python module with a ``main`` (console scripts rig_node, ...).
 NODES = {
@@ -245,24 +245,37 @@ class StopRequested(Exception):
         self.signum = signum
 
 
+class StopState:
+    """What :func:`stop_signals` caught: ``signals`` (numbers, in order) and whether it raises."""
+
+    def __init__(self, raise_on_signal: bool) -> None:
+        self.raise_on_signal = raise_on_signal
+        self.signals: list[int] = []
+
+    def __bool__(self) -> bool:
+        return bool(self.signals)
+
+
 @contextlib.contextmanager
-def stop_signals(raise_on_signal: bool = True,
-                 flag: list[int] | None = None) -> Iterator[None]:
+def stop_signals(raise_on_signal: bool = True) -> Iterator[StopState]:
     """Catch :data:`STOP_SIGNALS` while the block runs (previous handlers restored after).
 
-    With ``raise_on_signal`` a signal raises :class:`StopRequested` in the main thread
-    (the caller's ``finally`` stops the children); otherwise its number is appended to
-    ``flag`` for a polling loop.
+    Yields a :class:`StopState`.  While its ``raise_on_signal`` is true, the first signal
+    raises :class:`StopRequested` in the main thread (the caller's ``finally`` stops the
+    children; set ``raise_on_signal = False`` there so that a second Ctrl-C cannot cut the
+    clean-up short); every signal is appended to ``signals`` for a polling loop.
     """
+    state = StopState(raise_on_signal)
+
     def handler(signum: int, frame: object) -> None:
-        if flag is not None:
-            flag.append(signum)
-        if raise_on_signal:
+        state.signals.append(signum)
+        if state.raise_on_signal:
+            state.raise_on_signal = False
             raise StopRequested(signum)
 
     previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
     try:
-        yield
+        yield state
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
@@ -309,10 +322,9 @@ def main(argv: list[str] | None = None) -> int:
             print(' '.join(command))
         return 0
 
-    stop_requested: list[int] = []
     children: list[tuple[str, subprocess.Popen]] = []
     first_ended: subprocess.Popen | None = None
-    with stop_signals(raise_on_signal=False, flag=stop_requested):
+    with stop_signals(raise_on_signal=False) as stop_requested:
         try:
             for name, command in commands:
                 children.append((name, start_child(command)))

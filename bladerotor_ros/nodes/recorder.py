@@ -165,7 +165,7 @@ class RecorderNode(Node):
             return
         rec.close()  # sends the last batch: samples_logged is final after it
         child_status.report('recording_closed', **self._counts(),
-                            samples_logged=rec.samples_logged)
+                            samples_logged=rec.samples_logged, web_url=rec.web_url)
         counts = ' '.join(f'{k}={v}' for k, v in self.samples.items())
         text = (f'recording closed: {rec.samples_logged} samples ({counts}) in '
                 f'{self.blocks} blocks, {self.gaps} gaps, {self.truths} ground-truth, '
