@@ -13,8 +13,10 @@
 # limitations under the License.
 """The demo (ROS graph and offline) and the recorder node, read back from the .rrd.
 
-ROS tests run the nodes as child processes, each test in its own ROS_DOMAIN_ID (56-59),
-localhost discovery; discovery is awaited on matched publishers/subscriptions.
+ROS tests run the nodes as child processes, each test in its own ROS_DOMAIN_ID (claimed by
+ros_helpers.domain), localhost discovery; discovery is awaited on matched publishers and
+subscriptions, and the recorder's progress on its JSON status lines (child_status), never on
+wall time.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -38,6 +41,7 @@ from ros_helpers import (domain, NodeProcess, REPO_ROOT, ros_context, ros_env, r
 from test_recording import (blade_tip_heights, blueprint_views, column_values,  # noqa: E402
                             sensor_table, SENSORS, temporal_rows)
 
+from bladerotor_ros.child_status import last_status, STATUS_FILE_ENV  # noqa: E402
 from bladerotor_ros.messages import LATERAL, sensor_qos  # noqa: E402
 
 
@@ -63,8 +67,12 @@ def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     # every block the recorder received is in the file; it receives from the moment DDS
     # matched it with the rig (1-2 s of wall time after the rig starts)
     received = int(out.split('wrote ')[1].split('(')[1].split()[2])
-    assert rows[SENSORS] == received
-    assert received >= 0.3 * 14 * 10000
+    assert rows[SENSORS] == received > 0
+    # the recording covers the alarm, which came after the injection
+    alarm_s = float(out.split('ALARM at t=')[1].split()[0])
+    ns, _ = sensor_table(rrd)
+    assert ns[0] * 1e-9 < injected < alarm_s <= ns[-1] * 1e-9 + 0.05
+    assert f'viewer at the alarm: {rrd.resolve().as_uri()}#when=sim_time@{alarm_s:.2f}' in out
     alarms = [t for t in _texts(rrd, '/monitor/events') if '[ALARM]' in t]
     assert len(alarms) == 1 and 'crack suspected' in alarms[0]
     assert any('crack_alarm -> true' in t for t in _texts(rrd, '/monitor/events'))
@@ -116,30 +124,59 @@ def _wait_for_recording(domain_id: int, rig: NodeProcess, recorder: NodeProcess,
     node.destroy_node()
 
 
-@pytest.mark.parametrize('sig, domain_id', [(signal.SIGTERM, 57), (signal.SIGINT, 58)])
-def test_recorder_closes_a_readable_recording_on_signal(tmp_path, sig, domain_id):
+def _wait_for_recorder_status(status_path: Path, recorder: NodeProcess, rig: NodeProcess,
+                              blocks: int, limit_s: float = 120.0) -> dict:
+    """Wait until the recorder itself reports ``blocks`` keyphasor blocks and a snapshot.
+
+    Evidence from the recorder (its JSON status lines), not from another subscriber: under
+    load the recorder may match the rig's topics seconds after a probe does.
+    """
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        status = last_status(status_path, 'recording')
+        if (status is not None and status['blocks'] >= blocks and status['snapshots'] > 0
+                and min(status['samples'].values()) > 0):
+            return status
+        for process in (recorder, rig):
+            assert process.alive(), process.log()
+        time.sleep(0.05)
+    raise AssertionError(f'the recorder reported {last_status(status_path, "recording")} '
+                         f'after {limit_s:g} s:\n{recorder.log()[-2000:]}')
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
+def test_recorder_closes_a_readable_recording_on_signal(tmp_path, sig):
+    domain_id = 57 if sig == signal.SIGTERM else 58  # ros_helpers map it to a claimed id
     rrd = tmp_path / 'session.rrd'
-    with ros_context(domain_id) as ctx:
+    status_path = tmp_path / 'recorder.status.jsonl'
+    with ros_context(domain_id):
         rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain_id,
                                 params={'real_time_factor': 2.0, 'block_rate': 20.0})
         recorder = NodeProcess.start('bladerotor_ros.nodes.recorder', domain_id,
-                                     params={'rrd_path': str(rrd)})
+                                     params={'rrd_path': str(rrd)},
+                                     env={STATUS_FILE_ENV: str(status_path)})
         with running(rig), running(recorder):
-            _wait_for_recording(domain_id, rig, recorder, ctx)
+            _wait_for_recorder_status(status_path, recorder, rig, blocks=41)
             code, log = recorder.stop(sig)
             rig.stop()
     assert code == 0, log
     assert 'Traceback' not in log and 'recording closed:' in log, log
-    recorded = int(log.split('recording closed:')[1].split()[0])
+    closed = last_status(status_path, 'recording_closed')
+    assert closed is not None, log
+    recorded = closed['samples_logged']
+    assert recorded == int(log.split('recording closed:')[1].split()[0])
     rows = temporal_rows(rrd)  # store() needs the footer: the file was closed properly
     assert rows[SENSORS] == recorded > 0
     ns, values = sensor_table(rrd)
     assert len(np.unique(ns)) == len(ns) == recorded  # one row per sample received
-    # every channel (lateral, torsion, keyphasor topics) arrived for most samples
-    assert np.all(np.isfinite(values).mean(axis=0) > 0.9), np.isfinite(values).mean(axis=0)
+    # each topic's samples are in the file, every one the recorder received (x: lateral,
+    # torsion_angle: torsion, speed: keyphasor columns of a rig/sensors row)
+    finite = np.isfinite(values).sum(axis=0)
+    for column, stream in ((0, 'lateral'), (2, 'torsion'), (4, 'keyphasor')):
+        assert finite[column] == closed['samples'][stream] > 0, (stream, finite, closed)
     assert rows['/rig/truth/speed_rpm'] > 0 and rows['/rotor'] > 0
     # blade deflection from the rig's ground_truth/rotor snapshots (25 Hz by default)
-    assert 'rotor snapshot' in log and rows['/rotor/blades'] > 0
+    assert closed['snapshots'] > 0 and rows['/rotor/blades'] > 0
     assert np.any(np.abs(blade_tip_heights(rrd)) > 0)
 
 
