@@ -197,3 +197,113 @@ def test_unwritable_recording_path_keeps_the_recorder_running(tmp_path):
     assert 'no recording, the session goes on without one' in log
     assert 'does not exist' in log and 'Traceback' not in log
     assert not bad.exists()
+
+
+def _children_of(pid: int) -> list[int]:
+    """Return the pids of the live (not zombie) child processes of ``pid`` (from /proc)."""
+    out = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+        except OSError:
+            continue
+        fields = stat.rsplit(')', 1)[1].split()
+        if int(fields[1]) == pid and fields[0] != 'Z':
+            out.append(int(entry.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return False
+    return stat.rsplit(')', 1)[1].split()[0] != 'Z'
+
+
+def _wait(predicate, what: str, limit_s: float = 90.0) -> None:
+    deadline = time.monotonic() + limit_s
+    while not predicate():
+        assert time.monotonic() < deadline, f'timed out after {limit_s:g} s waiting for {what}'
+        time.sleep(0.05)
+
+
+def test_demo_names_a_foreign_publisher_and_claims_a_free_domain(tmp_path):
+    """A stray rig on the environment's domain: named with --domain-id, avoided without."""
+    stray_domain = domain(60)
+    with ros_context(60) as ctx:
+        stray = NodeProcess.start('bladerotor_ros.nodes.rig', 60,
+                                  params={'real_time_factor': 1.0, 'block_rate': 20.0})
+        with running(stray):
+            node = rclpy.create_node('stray_probe', context=ctx)
+            executor = SingleThreadedExecutor(context=ctx)
+            executor.add_node(node)
+            spin_until(executor, lambda: node.count_publishers('/clock') >= 1, 60.0,
+                       'the stray rig on /clock', stray)
+            node.destroy_node()
+            refused = subprocess.run(
+                [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id',
+                 str(stray_domain), '--duration', '8', '--crack-at', '6', '--rrd',
+                 str(tmp_path / 'refused.rrd')],
+                cwd=tmp_path, env=ros_env(60), capture_output=True, text=True, timeout=120)
+            assert refused.returncode == 1, refused.stdout + refused.stderr
+            assert 'foreign ROS process' in refused.stderr, refused.stderr
+            assert '/rig on /clock' in refused.stderr, refused.stderr
+            # no --domain-id: the demo claims a free domain and the stray rig is not seen,
+            # although the environment's ROS_DOMAIN_ID is the stray rig's
+            done = subprocess.run(
+                [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--duration', '12',
+                 '--crack-at', '7', '--rrd', str(tmp_path / 'demo.rrd')],
+                cwd=tmp_path, env=ros_env(60), capture_output=True, text=True, timeout=180)
+            assert stray.alive()
+    assert done.returncode == 0, done.stdout + done.stderr
+    claimed = int(done.stdout.split('ROS_DOMAIN_ID=')[1].split()[0])
+    assert claimed != stray_domain and '(claimed, free)' in done.stdout
+    assert 'ALARM at t=' in done.stdout
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL])
+def test_demo_nodes_stop_when_the_demo_is_stopped_or_killed(tmp_path, sig):
+    rrd = tmp_path / 'demo.rrd'
+    demo = subprocess.Popen(
+        [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id', str(domain(62)),
+         '--duration', '600', '--crack-at', '500', '--rtf', '1', '--rrd', str(rrd)],
+        cwd=tmp_path, env=ros_env(62), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True)
+    try:
+        # the rig is the last of the three nodes to start
+        _wait(lambda: len(_children_of(demo.pid)) >= 3 or demo.poll() is not None,
+              'the three nodes')
+        assert demo.poll() is None, demo.stdout.read()
+        nodes = _children_of(demo.pid)
+        demo.send_signal(sig)
+        out, _ = demo.communicate(timeout=90)
+        _wait(lambda: not any(_alive(pid) for pid in nodes), 'the nodes to stop', 60.0)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    if sig != signal.SIGKILL:
+        assert demo.returncode == 128 + sig, out
+        assert f'stopped by {signal.Signals(sig).name}' in out, out
+        assert temporal_rows(rrd)[SENSORS] >= 0  # closed with its footer: store() reads it
+
+
+def test_launcher_nodes_stop_when_the_launcher_is_killed(tmp_path):
+    config = tmp_path / 'rig.yaml'
+    config.write_text('rig:\n  ros__parameters:\n    real_time_factor: 1.0\n')
+    launcher = subprocess.Popen(
+        [sys.executable, '-m', 'bladerotor_ros.launcher', str(config), '--nodes',
+         'rig,monitor'], env=ros_env(63), stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    try:
+        _wait(lambda: len(_children_of(launcher.pid)) >= 2, 'the two nodes')
+        nodes = _children_of(launcher.pid)
+        launcher.kill()
+        launcher.wait(30)
+        _wait(lambda: not any(_alive(pid) for pid in nodes), 'the nodes to stop', 60.0)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
