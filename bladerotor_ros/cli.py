@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import analyze, demo
-from .config import ConfigError, RigConfig, load_yaml
+from .config import ConfigError, RigConfig
 from .laws import order_law
 
 __all__ = ['main', 'build_parser', 'config_from_args', 'fail']
@@ -65,7 +65,8 @@ def config_from_args(args: argparse.Namespace) -> RigConfig:
     if getattr(args, 'no_aero', False):
         overrides['aero_enabled'] = False
     if args.config:
-        return load_yaml(args.config, **overrides)
+        from .node_parameters import load_rig_yaml
+        return load_rig_yaml(args.config, **overrides)
     return RigConfig(overrides)
 
 

@@ -38,7 +38,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 __all__ = [
     'ConfigError', 'ParameterSpec', 'PARAMETERS', 'RigConfig', 'load_yaml', 'parse_scenario',
@@ -372,8 +372,23 @@ def scenario_values(frames: Iterable[tuple[float, Mapping[str, float]]],
     return out
 
 
-def load_yaml(path: str | Path, **overrides: Any) -> RigConfig:
+def load_yaml(path: str | Path, *, node: str = 'rig', ignore: Iterable[str] = (),
+              check: Callable[[Any, str], None] | None = None, **overrides: Any) -> RigConfig:
     """Load a :class:`RigConfig` from a YAML file (ROS params-file layout or plain mapping).
+
+    Parameters
+    ----------
+    path : str or Path
+    node : str
+        Whose view of a params file: the ``/**`` sections and this node's sections, merged
+        (see :func:`unwrap_ros_params`).
+    ignore : iterable of str
+        Names to leave out (node settings that are not model settings; the adapter layer's
+        :func:`bladerotor_ros.node_parameters.load_rig_yaml` passes them).
+    check : callable, optional
+        ``check(data, source)`` run on the parsed document first (raises ConfigError).
+    **overrides
+        Model settings that replace the file's.
 
     Raises
     ------
@@ -390,34 +405,57 @@ def load_yaml(path: str | Path, **overrides: Any) -> RigConfig:
     except yaml.YAMLError as exc:
         raise ConfigError(f'config={str(path)!r} is not valid YAML: '
                           f'{str(exc).splitlines()[0]}') from None
-    mapping = unwrap_ros_params(data, str(path))
+    if check is not None:
+        check(data, str(path))
+    mapping = unwrap_ros_params(data, str(path), node=node, ignore=ignore)
     mapping.update(overrides)
     return RigConfig(mapping)
 
 
-def unwrap_ros_params(data: Any, source: str = 'config') -> dict[str, Any]:
-    """Return the parameter mapping of a ROS params-file document (or of a plain mapping)."""
+#: Parameters rclpy declares on every node: part of any params file, never model settings.
+ROS_BUILTIN_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
+def ros_param_sections(data: Any, source: str = 'config') -> list[tuple[str, dict[str, Any]]]:
+    """Return ``(section key, parameters)`` of every ``ros__parameters`` section, in order.
+
+    Raises
+    ------
+    ConfigError
+        If the document is not a mapping or a section's parameters are not one.
+    """
     if data is None:
-        return {}
+        return []
     if not isinstance(data, dict):
         raise ConfigError(f'config={source!r} must hold a mapping of parameter names')
-    for value in data.values():
+    out = []
+    for key, value in data.items():
         if isinstance(value, dict) and 'ros__parameters' in value:
             params = value['ros__parameters'] or {}
-            return {k: v for k, v in params.items() if k not in NODE_ONLY_PARAMETERS}
-    return {k: v for k, v in data.items() if k not in NODE_ONLY_PARAMETERS}
+            if not isinstance(params, dict):
+                raise ConfigError(f'config={source!r}: {key}.ros__parameters must be a '
+                                  'mapping of parameter names')
+            out.append((str(key), params))
+    return out
 
 
-#: Names a params file may hold for the ROS nodes that are not model settings.
-NODE_ONLY_PARAMETERS = frozenset({
-    'use_sim_time', 'start_type_description_service',
-    # rig node (bladerotor_ros.nodes.rig.RIG_NODE_PARAMETERS)
-    'real_time_factor', 'block_rate', 'publish_clock', 'diagnostics_period',
-    'snapshot_rate', 'wait_for_subscribers', 'wait_for_subscribers_timeout', 'realtime_priority',
-    # monitor node (bladerotor_ros.detection.MONITOR_PARAMETERS; vane/blade counts are shared)
-    'crack_harmonics', 'max_order', 'samples_per_revolution', 'window_revolutions',
-    'hop_revolutions', 'window', 'averages', 'min_speed', 'floor_span_orders',
-    'dynamic_range_db', 'snr_threshold_db', 'baseline_threshold_db', 'hysteresis_db',
-    'persistence', 'alarm_min_indicators', 'baseline_mode', 'baseline_duration', 'baseline_file',
-    'spectrum_max_order',
-})
+def unwrap_ros_params(data: Any, source: str = 'config', *, node: str = 'rig',
+                      ignore: Iterable[str] = ()) -> dict[str, Any]:
+    """Return the parameters ``node`` gets from a ROS params-file document.
+
+    As ROS applies a params file: every ``/**`` section and every section of the node
+    (``rig:``, ``/rig:``, ``/ns/rig:``, ``/**/rig:``), in file order, a later value replacing
+    an earlier one.  A document without ``ros__parameters`` is a plain mapping of names.
+    Names in ``ignore`` and :data:`ROS_BUILTIN_PARAMETERS` are left out.
+    """
+    ignore = frozenset(ignore) | ROS_BUILTIN_PARAMETERS
+    sections = ros_param_sections(data, source)
+    if not sections:
+        if data is None:
+            return {}
+        return {k: v for k, v in data.items() if k not in ignore}
+    merged: dict[str, Any] = {}
+    for key, params in sections:
+        if key in ('/**', '**') or key.rsplit('/', 1)[-1] == node:
+            merged.update(params)
+    return {k: v for k, v in merged.items() if k not in ignore}

@@ -150,7 +150,8 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
     """Validate the model settings of ``path`` plus ``-p`` overrides; return the YAML data."""
     import yaml
 
-    from .config import ConfigError, PARAMETERS, load_yaml
+    from .config import ConfigError, PARAMETERS
+    from .node_parameters import load_rig_yaml
 
     model_names = {p.name for p in PARAMETERS}
     overrides = {}
@@ -161,7 +162,7 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
         if name in model_names:
             overrides[name] = yaml.safe_load(text) if text else ''
     try:
-        load_yaml(path, **overrides)
+        load_rig_yaml(path, **overrides)
     except ConfigError as exc:
         _fail(str(exc))
     return yaml.safe_load(path.read_text())

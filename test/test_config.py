@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from bladerotor_ros.node_parameters import (load_rig_yaml, MAX_RAW_DECIMATION,
+                                            NODE_ONLY_PARAMETERS, NODE_PARAMETERS)
 from bladerotor_ros.config import (ConfigError, PARAMETERS, RigConfig, load_yaml,
                                    parse_scenario, scenario_values)
 
@@ -60,7 +62,75 @@ def test_every_parameter_has_a_description_and_a_default_in_range():
 
 @pytest.mark.parametrize('path', sorted(CONFIG_DIR.glob('*.yaml')), ids=lambda p: p.name)
 def test_shipped_yaml_files_load(path):
-    load_yaml(path)
+    load_rig_yaml(path)
+
+
+def test_model_loader_keeps_node_settings_out_only_when_told(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    vane_count: 5\n    block_rate: 50.0\n')
+    with pytest.raises(ConfigError, match='block_rate'):
+        load_yaml(path)  # the physics layer knows no node settings
+    assert load_yaml(path, ignore={'block_rate'}).vane_count == 5
+    assert load_rig_yaml(path).vane_count == 5
+
+
+def test_a_rig_section_is_read_after_the_wildcard_section(tmp_path):
+    """Issue 10: only the first ros__parameters section was read (vane_count 9 loaded as 7)."""
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    vane_count: 7\n    speed_rpm: 2000.0\n'
+                    'rig:\n  ros__parameters:\n    vane_count: 9\n'
+                    'monitor:\n  ros__parameters:\n    vane_count: 3\n')
+    config = load_rig_yaml(path)
+    assert config.vane_count == 9 and config.speed_rpm == 2000.0
+    assert load_yaml(path, node='monitor', ignore=NODE_ONLY_PARAMETERS).vane_count == 3
+    namespaced = tmp_path / 'ns.yaml'
+    namespaced.write_text('/rig2/rig:\n  ros__parameters:\n    blade_count: 6\n')
+    assert load_rig_yaml(namespaced).blade_count == 6
+
+
+@pytest.mark.parametrize('section, key, match', [
+    ('rig', 'vane_cuont', "unknown parameter 'vane_cuont' in section 'rig': not a parameter "
+                          "of the rig node \\(did you mean 'vane_count'\\?\\)"),
+    ('rig', 'rrd_path', "'rrd_path' in section 'rig': not a parameter of the rig node"),
+    ('monitor', 'max_ordre', "'max_ordre' in section 'monitor': not a parameter of the "
+                             'monitor node'),
+    ('/ns/recorder', 'rrd_pth', "'rrd_pth' in section '/ns/recorder'"),
+    ('/**', 'speed_rmp', "'speed_rmp' in section '/\\*\\*': not a parameter of any node"),
+])
+def test_a_misspelt_key_in_a_node_section_is_refused(tmp_path, section, key, match):
+    path = tmp_path / 'p.yaml'
+    path.write_text(f'{section}:\n  ros__parameters:\n    {key}: 1\n')
+    with pytest.raises(ConfigError, match=match):
+        load_rig_yaml(path)
+
+
+def test_sections_of_other_nodes_are_left_alone(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('other_node:\n  ros__parameters:\n    whatever: 1\n'
+                    'rig:\n  ros__parameters:\n    blade_count: 4\n')
+    assert load_rig_yaml(path).blade_count == 4
+
+
+def test_node_only_parameters_come_from_every_node_table():
+    """Issue 10: the hand-kept copy lacked the recorder's parameters (rrd_path refused)."""
+    for name in ('rrd_path', 'raw_decimation', 'serve_web', 'real_time_factor',
+                 'snapshot_rate', 'baseline_file', 'use_sim_time'):
+        assert name in NODE_ONLY_PARAMETERS
+    # vane and blade counts are model settings the monitor also declares
+    assert not NODE_ONLY_PARAMETERS & {p.name for p in PARAMETERS}
+    for table in NODE_PARAMETERS.values():
+        assert {p.name for p in table} <= NODE_ONLY_PARAMETERS | {p.name for p in PARAMETERS}
+
+
+def test_recorder_parameters_in_a_wildcard_section_are_accepted(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    rrd_path: s.rrd\n    vane_count: 5\n')
+    assert load_rig_yaml(path).vane_count == 5
+
+
+def test_recorder_decimation_bound_is_the_recordings():
+    from bladerotor_ros import recording
+    assert MAX_RAW_DECIMATION == recording.MAX_RAW_DECIMATION
 
 
 def test_ros_params_layout_and_plain_mapping(tmp_path):
@@ -90,3 +160,33 @@ def test_scenario_interpolates_between_key_frames():
     assert scenario_values(frames, 99.0) == {'crack_depth_ratio': 0.4, 'speed_rpm': 3000.0}
     with pytest.raises(ConfigError, match='not a number'):
         parse_scenario('ten: crack_depth_ratio=0')
+
+
+def _launch_dry_run(config_path, *extra):
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    return subprocess.run([sys.executable, '-m', 'bladerotor_ros.launcher', str(config_path),
+                           '--dry-run', *extra], capture_output=True, text=True, env=env,
+                          timeout=60)
+
+
+def test_launcher_accepts_recorder_settings_and_refuses_a_misspelt_rig_key(tmp_path):
+    """Issue 10: rrd_path in /** was refused; a misspelt key in rig: passed the check."""
+    good = tmp_path / 'good.yaml'
+    good.write_text('/**:\n  ros__parameters:\n    rrd_path: s.rrd\n'
+                    'rig:\n  ros__parameters:\n    vane_count: 9\n')
+    done = _launch_dry_run(good, '--nodes', 'rig,recorder')
+    assert done.returncode == 0, done.stderr
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('rig:\n  ros__parameters:\n    vane_cout: 9\n')
+    done = _launch_dry_run(bad)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"bladerotor_launch: error: config='{bad}': unknown parameter 'vane_cout' in section "
+        "'rig': not a parameter of the rig node (did you mean 'vane_count'?)"]
+    refused = tmp_path / 'refused.yaml'
+    refused.write_text('rig:\n  ros__parameters:\n    vane_count: 0\n')
+    done = _launch_dry_run(refused)
+    assert done.returncode == 2 and 'vane_count=0 is out of range' in done.stderr

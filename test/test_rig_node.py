@@ -39,7 +39,8 @@ from std_srvs.srv import Trigger
 import yaml
 
 from bladerotor_ros import cli
-from bladerotor_ros.config import ConfigError, load_yaml
+from bladerotor_ros.config import ConfigError
+from bladerotor_ros.node_parameters import load_rig_yaml as load_yaml
 from bladerotor_ros.laws import order_law
 from bladerotor_ros.messages import (ground_truth_qos, LATERAL, msg_to_block, msg_to_snapshot,
                                      msg_to_truth, SENSOR_STREAMS)

@@ -60,38 +60,17 @@ from rcl_interfaces.msg import ParameterDescriptor
 from std_msgs.msg import Float64MultiArray
 
 from .. import child_status
-from ..config import ConfigError, ParameterSpec, RigConfig
+from ..config import ConfigError, RigConfig
 from ..messages import (alarm_qos, CRACK_ALARM_TOPIC, CRACK_STATUS_SUFFIX, DIAGNOSTICS_TOPIC,
                         ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block, msg_to_snapshot,
                         msg_to_spectrum, msg_to_truth, parse_crack_status,
                         ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS, sensor_qos, SPECTRUM_TOPICS)
-from ..recording import MAX_RAW_DECIMATION, Recorder, RecordingError
+from ..node_parameters import RECORDER_PARAMETERS
+from ..recording import Recorder, RecordingError
 from ..session import SessionLog
 from .params import run_node
 
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
-
-#: Settings of the recorder node (node-level, not model settings).
-RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('rrd_path', 'session.rrd', str, None, None, '',
-                  'Rerun recording file to write (empty: no file)', False, 'node'),
-    ParameterSpec('spawn_viewer', False, bool, None, None, '',
-                  'Start a native rerun viewer and stream to it', False, 'node'),
-    ParameterSpec('connect_url', '', str, None, None, '',
-                  'Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy',
-                  False, 'node'),
-    ParameterSpec('serve_web', False, bool, None, None, '',
-                  'Serve the web viewer on localhost (web_port)', False, 'node'),
-    ParameterSpec('web_port', 9090, int, 1, 65535, '', 'Port of the web viewer', False, 'node'),
-    ParameterSpec('grpc_port', 9876, int, 1, 65535, '',
-                  'gRPC port of a spawned or served viewer', False, 'node'),
-    ParameterSpec('recording_name', '', str, None, None, '',
-                  'Name of the recording shown in the viewer', False, 'node'),
-    ParameterSpec('raw_decimation', 1, int, 1, MAX_RAW_DECIMATION, '',
-                  'Record the raw channels as a min/max envelope of this many samples '
-                  '(1: every sample)', False, 'node'),
-)
-
 
 class RecorderNode(Node):
     """Record the rig's and the monitor's topics into one rerun recording."""

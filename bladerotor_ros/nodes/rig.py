@@ -67,7 +67,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from .params import config_from_values, run_node, SpecParameters, split_values
-from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
+from ..config import ConfigError, PARAMETERS, RigConfig
+from ..node_parameters import RIG_NODE_PARAMETERS
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
                         GROUND_TRUTH_TOPIC, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC, sensor_qos,
                         SENSOR_STREAMS, snapshot_to_msg, truth_to_msg)
@@ -76,35 +77,6 @@ from ..simulation import CHANNELS, RigSimulator, SensorBlock, SimulationError
 __all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'main', 'raise_thread_priority',
            'reset_thread_priority', 'step_with_snapshots']
 
-#: Node-level settings of the rig (not model settings; listed in config.NODE_ONLY_PARAMETERS).
-RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('real_time_factor', 1.0, float, 0.0, 1000.0, '',
-                  'Pacing: simulated seconds per wall-clock second (1 = real time, '
-                  '5 = five times faster, 0 = as fast as possible)', False, 'node'),
-    ParameterSpec('block_rate', 100.0, float, 1.0, 10000.0, 'Hz',
-                  'Sensor blocks per simulated second; a block holds '
-                  'round(sample_rate / block_rate) samples', False, 'node'),
-    ParameterSpec('publish_clock', True, bool, None, None, '',
-                  'Publish /clock with the simulated time (false for a second rig in one '
-                  'ROS graph)', False, 'node'),
-    ParameterSpec('diagnostics_period', 1.0, float, 0.1, 60.0, 's',
-                  'Wall-clock period of /diagnostics and of the ground-truth heartbeat',
-                  False, 'node'),
-    ParameterSpec('snapshot_rate', 25.0, float, 0.0, 1000.0, 'Hz',
-                  'Rotor snapshots (true blade tip deflections, disk centre, angles) on '
-                  'ground_truth/rotor per simulated second, at most; 0 = off', False, 'node'),
-    ParameterSpec('wait_for_subscribers', 0, int, 0, 1000, '',
-                  'Before stepping starts and after a reset, wait until every sensor topic '
-                  'has at least this many matched subscriptions (0 = start at once)',
-                  False, 'node'),
-    ParameterSpec('wait_for_subscribers_timeout', 0.0, float, 0.0, 86400.0, 's',
-                  'Wall-clock time after which the rig starts without the subscribers of '
-                  'wait_for_subscribers (0 = wait as long as it takes)', False, 'node'),
-    ParameterSpec('realtime_priority', 1, int, 0, 99, '',
-                  'SCHED_FIFO priority of the stepping thread while real_time_factor > 0, '
-                  'if the system permits it (else nice -10, else normal); 0 = normal '
-                  'scheduling', False, 'node'),
-)
 #: Continuous ground-truth values are republished at most this often while they change (s).
 TRUTH_MIN_INTERVAL_S = 0.1
 #: Ground-truth keys whose change is published at once.

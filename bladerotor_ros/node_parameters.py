@@ -1,0 +1,168 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The parameter tables of the ROS nodes and params-file checks (plain: no rclpy).
+
+The nodes declare their ROS parameters from these tables, and ``bladerotor_launch`` and
+``bladerotor simulate --config`` read the same tables to tell a node setting from a model
+setting and a misspelt key from a real one, without importing rclpy or the nodes:
+
+* the rig: the model settings :data:`bladerotor_ros.config.PARAMETERS` plus
+  :data:`RIG_NODE_PARAMETERS` (pacing, publication);
+* the monitor: :data:`bladerotor_ros.detection.MONITOR_PARAMETERS`;
+* the recorder: :data:`RECORDER_PARAMETERS`.
+
+:data:`NODE_ONLY_PARAMETERS` (every node setting that is not a model setting, plus the
+parameters rclpy declares on every node) is derived from them.  A params file is read as ROS
+reads it: a node gets the ``/**`` section and its own section (``rig:``, ``/rig:``,
+``/ns/rig:``), later sections overriding earlier ones (:func:`check_params_file`,
+:func:`load_rig_yaml`).
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any, Mapping
+
+from .config import (ConfigError, load_yaml, PARAMETERS, ParameterSpec, ROS_BUILTIN_PARAMETERS,
+                     ros_param_sections)
+from .detection import MONITOR_PARAMETERS
+
+__all__ = [
+    'MAX_RAW_DECIMATION', 'NODE_ONLY_PARAMETERS', 'NODE_PARAMETERS', 'RECORDER_PARAMETERS',
+    'RIG_NODE_PARAMETERS', 'ROS_BUILTIN_PARAMETERS', 'check_params_file', 'load_rig_yaml',
+]
+
+#: Largest raw_decimation of the recorder (the recording's min/max envelope; the recording
+#: module checks the same bound, test_config pins the two together).
+MAX_RAW_DECIMATION = 1000
+
+#: Node-level settings of the rig (not model settings).
+RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec('real_time_factor', 1.0, float, 0.0, 1000.0, '',
+                  'Pacing: simulated seconds per wall-clock second (1 = real time, '
+                  '5 = five times faster, 0 = as fast as possible)', False, 'node'),
+    ParameterSpec('block_rate', 100.0, float, 1.0, 10000.0, 'Hz',
+                  'Sensor blocks per simulated second; a block holds '
+                  'round(sample_rate / block_rate) samples', False, 'node'),
+    ParameterSpec('publish_clock', True, bool, None, None, '',
+                  'Publish /clock with the simulated time (false for a second rig in one '
+                  'ROS graph)', False, 'node'),
+    ParameterSpec('diagnostics_period', 1.0, float, 0.1, 60.0, 's',
+                  'Wall-clock period of /diagnostics and of the ground-truth heartbeat',
+                  False, 'node'),
+    ParameterSpec('snapshot_rate', 25.0, float, 0.0, 1000.0, 'Hz',
+                  'Rotor snapshots (true blade tip deflections, disk centre, angles) on '
+                  'ground_truth/rotor per simulated second, at most; 0 = off', False, 'node'),
+    ParameterSpec('wait_for_subscribers', 0, int, 0, 1000, '',
+                  'Before stepping starts and after a reset, wait until every sensor topic '
+                  'has at least this many matched subscriptions (0 = start at once)',
+                  False, 'node'),
+    ParameterSpec('wait_for_subscribers_timeout', 0.0, float, 0.0, 86400.0, 's',
+                  'Wall-clock time after which the rig starts without the subscribers of '
+                  'wait_for_subscribers (0 = wait as long as it takes)', False, 'node'),
+    ParameterSpec('realtime_priority', 1, int, 0, 99, '',
+                  'SCHED_FIFO priority of the stepping thread while real_time_factor > 0, '
+                  'if the system permits it (else nice -10, else normal); 0 = normal '
+                  'scheduling', False, 'node'),
+)
+
+#: Settings of the recorder node (node-level, not model settings).
+RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec('rrd_path', 'session.rrd', str, None, None, '',
+                  'Rerun recording file to write (empty: no file)', False, 'node'),
+    ParameterSpec('spawn_viewer', False, bool, None, None, '',
+                  'Start a native rerun viewer and stream to it', False, 'node'),
+    ParameterSpec('connect_url', '', str, None, None, '',
+                  'Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy',
+                  False, 'node'),
+    ParameterSpec('serve_web', False, bool, None, None, '',
+                  'Serve the web viewer on localhost (web_port)', False, 'node'),
+    ParameterSpec('web_port', 9090, int, 1, 65535, '', 'Port of the web viewer', False, 'node'),
+    ParameterSpec('grpc_port', 9876, int, 1, 65535, '',
+                  'gRPC port of a spawned or served viewer', False, 'node'),
+    ParameterSpec('recording_name', '', str, None, None, '',
+                  'Name of the recording shown in the viewer', False, 'node'),
+    ParameterSpec('raw_decimation', 1, int, 1, MAX_RAW_DECIMATION, '',
+                  'Record the raw channels as a min/max envelope of this many samples '
+                  '(1: every sample)', False, 'node'),
+)
+
+#: Node name -> the parameters it declares (besides :data:`ROS_BUILTIN_PARAMETERS`).
+NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
+    'rig': PARAMETERS + RIG_NODE_PARAMETERS,
+    'monitor': MONITOR_PARAMETERS,
+    'recorder': RECORDER_PARAMETERS,
+}
+_MODEL_NAMES = frozenset(p.name for p in PARAMETERS)
+#: Names a params file may hold for the ROS nodes that are not model settings.
+NODE_ONLY_PARAMETERS = frozenset(
+    {p.name for table in NODE_PARAMETERS.values() for p in table} | ROS_BUILTIN_PARAMETERS
+) - _MODEL_NAMES
+_WILDCARDS = ('/**', '**')
+
+
+def _allowed(node: str | None) -> set[str]:
+    if node is None:  # a /** section: any node's parameter
+        return set(_MODEL_NAMES | NODE_ONLY_PARAMETERS)
+    return {p.name for p in NODE_PARAMETERS[node]} | set(ROS_BUILTIN_PARAMETERS)
+
+
+def check_params_file(data: Any, source: str = 'config') -> None:
+    """Refuse a key that no node it is meant for declares (ROS would ignore it silently).
+
+    ``/**`` sections may hold any node's parameter; a section of a known node (``rig``,
+    ``monitor``, ``recorder``, with any namespace) only that node's.  Sections of other
+    nodes are left alone.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the key, the section and the closest known name.
+    """
+    for key, params in ros_param_sections(data, source):
+        node = key.rsplit('/', 1)[-1]
+        if key in _WILDCARDS:
+            node = None
+        elif node not in NODE_PARAMETERS:
+            continue
+        allowed = _allowed(node)
+        for name in params:
+            if name in allowed:
+                continue
+            close = difflib.get_close_matches(str(name), sorted(allowed), n=1)
+            hint = f' (did you mean {close[0]!r}?)' if close else ''
+            who = 'any node' if node is None else f'the {node} node'
+            raise ConfigError(f'config={source!r}: unknown parameter {name!r} in section '
+                              f'{key!r}: not a parameter of {who}{hint}')
+
+
+def load_rig_yaml(path: str | Path, **overrides: Any) -> 'Any':
+    """Return the rig's :class:`~bladerotor_ros.config.RigConfig` of a params file.
+
+    The rig's view of the file (``/**`` and ``rig`` sections merged, node settings of
+    every node left out) after :func:`check_params_file`; ``overrides`` are model settings.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, holds a key no node declares, or a value is refused.
+    """
+    return load_yaml(path, node='rig', ignore=NODE_ONLY_PARAMETERS, check=check_params_file,
+                     **overrides)
+
+
+def model_overrides(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the model settings among ``values`` (node settings dropped)."""
+    return {k: v for k, v in values.items() if k in _MODEL_NAMES}
