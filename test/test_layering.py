@@ -1,20 +1,202 @@
 # Copyright 2026 The bladerotor_ros authors
 # Licensed under the Apache License, Version 2.0 (see package.xml).
-"""Physics and analysis import neither rclpy nor rerun (they run offline, in notebooks)."""
+"""The import graph: layers, no upward import, no cycle; physics and analysis without ROS/rerun.
 
+Layers, lowest first (doc/architecture.md); a module may import its own layer and the layers
+below, never one above, and the graph of the package's modules (every ``import``, also inside
+functions) has no cycle:
+
+0. contract  plain helpers and key names every layer may use
+1. physics   the model and its validated configuration
+2. analysis  order tracking and crack detection
+3. adapters  the session pipeline, the recording, the wire formats, the node tables
+4. nodes     the ROS nodes (thin adapters)
+5. apps      the CLI, the demo, the launcher (a node never imports them)
+"""
+
+import ast
 import os
+from pathlib import Path
 import subprocess
 import sys
 
-PURE = ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal', 'simulation',
-        'spectral', 'detection']
+PACKAGE = Path(__file__).resolve().parents[1] / 'bladerotor_ros'
+LAYERS = {
+    'contract': ['__init__', 'diagnostic_keys', 'domains', 'outputs', 'child_status'],
+    'physics': ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal',
+                'simulation'],
+    'analysis': ['spectral', 'detection'],
+    'adapters': ['session', 'recording', 'messages', 'node_parameters'],
+    'nodes': ['nodes'],
+    'apps': ['cli', 'analyze', 'demo', 'launcher'],
+}
+ORDER = list(LAYERS)
+PURE = LAYERS['physics'] + LAYERS['analysis']
+
+
+def layer_of(module: str) -> str | None:
+    """Return the layer of ``bladerotor_ros.<module>`` (a package's submodules: its layer)."""
+    for layer, names in LAYERS.items():
+        for name in names:
+            if module == name or module.startswith(name + '.'):
+                return layer
+    return None
+
+
+def package_imports(root: Path = PACKAGE) -> dict[str, set[str]]:
+    """Return module -> the package modules it imports (relative names, e.g. 'nodes.rig')."""
+    graph: dict[str, set[str]] = {}
+    for path in sorted(root.rglob('*.py')):
+        parts = path.relative_to(root).with_suffix('').parts
+        module = '.'.join(parts)
+        package = parts[:-1]  # a package's __init__ and its modules resolve alike
+        if path.name == '__init__.py':
+            module = '.'.join(parts[:-1]) or '__init__'
+        targets = graph.setdefault(module, set())
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = list(package[:len(package) - node.level + 1])
+                elif (node.module or '').split('.')[0] == root.name:
+                    base = []
+                    node_module = node.module.split('.', 1)
+                    base_module = node_module[1] if len(node_module) > 1 else None
+                    targets.update(_resolve(root, base, base_module, node.names))
+                    continue
+                else:
+                    continue
+                targets.update(_resolve(root, base, node.module, node.names))
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    head, _, rest = alias.name.partition('.')
+                    if head == root.name and rest:
+                        targets.add(rest)
+        targets.discard(module)
+    return graph
+
+
+def _resolve(root: Path, base: list[str], module: str | None, names) -> set[str]:
+    prefix = base + (module.split('.') if module else [])
+    out = set()
+    for alias in names:  # `from . import x` / `from .nodes import rig` name submodules
+        candidate = prefix + [alias.name]
+        if (root.joinpath(*candidate).with_suffix('.py').is_file()
+                or root.joinpath(*candidate, '__init__.py').is_file()):
+            out.add('.'.join(candidate))
+        elif prefix:
+            out.add('.'.join(prefix))
+    return out
+
+
+def violations(graph: dict[str, set[str]]) -> list[str]:
+    """Return every upward import and every module without a layer."""
+    out = []
+    for module, targets in sorted(graph.items()):
+        here = layer_of(module)
+        if here is None:
+            out.append(f'{module} has no layer (add it to LAYERS and doc/architecture.md)')
+            continue
+        for target in sorted(targets):
+            there = layer_of(target)
+            if there is not None and ORDER.index(there) > ORDER.index(here):
+                out.append(f'{module} ({here}) imports {target} ({there}): upward')
+    return out
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Return the import cycles (strongly connected components of more than one module)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_checks_catch_an_upward_import_and_a_cycle():
+    graph = {'config': {'messages'}, 'messages': {'diagnostic_keys'},
+             'nodes.rig': {'demo'}, 'demo': {'nodes.rig'}, 'diagnostic_keys': set(),
+             'stray': set()}
+    assert violations(graph) == [
+        'config (physics) imports messages (adapters): upward',
+        'nodes.rig (nodes) imports demo (apps): upward',
+        'stray has no layer (add it to LAYERS and doc/architecture.md)']
+    assert cycles(graph) == [['demo', 'nodes.rig']]
+
+
+def test_the_graph_reader_sees_function_level_and_relative_imports(tmp_path):
+    root = tmp_path / 'bladerotor_ros'
+    (root / 'nodes').mkdir(parents=True)
+    (root / '__init__.py').write_text('')
+    (root / 'nodes' / '__init__.py').write_text('')
+    (root / 'demo.py').write_text('from .config import X\n')
+    (root / 'config.py').write_text('X = 1\n')
+    (root / 'nodes' / 'recorder.py').write_text(
+        'def f():\n    from ..demo import SessionLog\n    from . import rig\n'
+        '    import bladerotor_ros.config\n')
+    (root / 'nodes' / 'rig.py').write_text('from bladerotor_ros.nodes import recorder\n')
+    graph = package_imports(root)
+    assert graph['nodes.recorder'] == {'demo', 'nodes.rig', 'config'}
+    assert graph['nodes.rig'] == {'nodes.recorder'}
+    assert graph['demo'] == {'config'}
+
+
+def test_no_upward_import_and_no_cycle():
+    graph = package_imports()
+    assert 'session' in graph and 'nodes.recorder' in graph
+    assert violations(graph) == []
+    assert cycles(graph) == []
+
+
+def test_nodes_never_import_the_cli_or_the_demo():
+    graph = package_imports()
+    for module, targets in graph.items():
+        if module.startswith('nodes'):
+            assert not targets & {'cli', 'demo', 'analyze', 'launcher'}, (module, targets)
 
 
 def test_physics_and_analysis_do_not_import_ros_or_rerun():
     code = ('import sys\n'
-            + ''.join(f'import bladerotor_ros.{m}\n' for m in PURE)
-            + "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rerun'))\n"
+            + ''.join(f'import bladerotor_ros.{m}\n' for m in PURE + ['diagnostic_keys'])
+            + "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rerun',\n"
+            + "    'diagnostic_msgs', 'std_msgs', 'rosgraph_msgs'))\n"
             + 'print(bad)\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          env=os.environ.copy(), timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == '[]'
+
+
+def test_the_launcher_cli_and_session_import_no_rclpy():
+    code = ('import sys\n'
+            'import bladerotor_ros.launcher, bladerotor_ros.session, bladerotor_ros.cli\n'
+            'import bladerotor_ros.node_parameters, bladerotor_ros.child_status\n'
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'rclpy'))\n")
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           env=os.environ.copy(), timeout=120)
     assert proc.returncode == 0, proc.stderr
@@ -30,14 +212,13 @@ def test_nodes_do_not_overwrite_rclpy_node_attributes():
     """
     import inspect
     import re
-    from pathlib import Path
 
     import rclpy.node
 
     assignment = re.compile(r'self\.(_\w+)\s*(?::[^=\n]+)?=(?!=)')
     rclpy_attributes = set(assignment.findall(inspect.getsource(rclpy.node)))
     assert '_subscriptions' in rclpy_attributes  # the check sees rclpy's attributes
-    nodes = Path(__file__).resolve().parents[1] / 'bladerotor_ros' / 'nodes'
+    nodes = PACKAGE / 'nodes'
     clashes = {path.name: sorted(set(assignment.findall(path.read_text())) & rclpy_attributes)
                for path in sorted(nodes.glob('*.py'))}
     assert not any(clashes.values()), clashes
