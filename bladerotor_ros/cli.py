@@ -87,7 +87,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except SimulationError as exc:
         fail(str(exc))
     try:
-        np.savez_compressed(out, **result, rpm=cfg.speed_rpm, vanes=cfg.vane_count,
+        np.savez_compressed(out, **result.to_npz(), rpm=cfg.speed_rpm, vanes=cfg.vane_count,
                             blades=cfg.blade_count, config=cfg.to_json())
     except OSError as exc:
         fail(f'out={str(out)!r} cannot be written: {exc.strerror}')
@@ -95,7 +95,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from .session import log_simulation_file
         log_simulation_file(args.rrd, result, cfg, raw_decimation=args.rrd_decimation)
     if not args.quiet:
-        n = len(result['t'])
+        n = len(result.time_s)
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '
               f'({args.duration:g} s after {args.settle:g} s settling), '
               f'N_s={cfg.vane_count} N_d={cfg.blade_count} {cfg.speed_rpm:g} rpm, '

@@ -45,6 +45,7 @@ import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from . import diagnostic_keys as status_keys
+from .results import RotorSnapshot
 from .diagnostic_keys import *  # noqa: F401,F403 - the status keys are part of this contract
 
 __all__ = [
@@ -353,11 +354,11 @@ def snapshot_to_msg(snapshot: Mapping[str, Any], sample_index: int, sample_perio
 
     Parameters
     ----------
-    snapshot : mapping
-        :meth:`bladerotor_ros.simulation.RigSimulator.snapshot` output: ``'shaft_angle'``
-        (rad, wrapped to [0, 2*pi)), ``'torsion_angle'`` (rad), ``'disk_center'`` (2,) m in
-        the fixed frame and ``'blade_tip_deflection'`` (N_d,) m, the true tip deflections.
-        Other keys are ignored.
+    snapshot : RotorSnapshot or mapping
+        :meth:`bladerotor_ros.simulation.RigSimulator.snapshot` output, or a mapping with
+        its wire keys: ``'shaft_angle'`` (rad, wrapped to [0, 2*pi)), ``'torsion_angle'``
+        (rad), ``'disk_center'`` (2,) m in the fixed frame and ``'blade_tip_deflection'``
+        (N_d,) m, the true tip deflections.  Other keys are ignored.
     sample_index : int
         Running index of the sample the snapshot holds for (the index of the next sample
         the simulator will produce), 0 <= sample_index < 2**53.
@@ -391,16 +392,17 @@ def snapshot_to_msg(snapshot: Mapping[str, Any], sample_index: int, sample_perio
     return block_to_msg(row, sample_index, sample_period_s, snapshot_label(tips.size), msg=msg)
 
 
-def msg_to_snapshot(msg: Float64MultiArray) -> dict[str, Any]:
+def msg_to_snapshot(msg: Float64MultiArray) -> RotorSnapshot:
     """Return the rotor snapshot of a message from :func:`snapshot_to_msg`.
 
     Returns
     -------
-    dict
-        ``'time'`` (s, ``sample_index * sample_period_s`` as sent in ``t0_s``),
-        ``'sample_index'`` (int), ``'shaft_angle'`` (rad), ``'torsion_angle'`` (rad),
-        ``'disk_center'`` (2,) m and ``'blade_tip_deflection'`` (N_d,) m; the arrays are
-        copies.
+    RotorSnapshot
+        ``time_s`` (``sample_index * sample_period_s`` as sent in ``t0_s``),
+        ``sample_index``, ``shaft_angle_rad``, ``torsion_angle_rad``, ``disk_center_m`` (2,)
+        and ``blade_tip_deflection_m`` (N_d,); the arrays are copies.  As a mapping it has
+        the keys ``'time'``, ``'sample_index'``, ``'shaft_angle'``, ``'torsion_angle'``,
+        ``'disk_center'`` and ``'blade_tip_deflection'``.
 
     Raises
     ------
@@ -418,9 +420,9 @@ def msg_to_snapshot(msg: Float64MultiArray) -> dict[str, Any]:
         raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} is not a rotor '
                          f'snapshot label ({snapshot_label(max(blade_count, 1))!r})')
     row = view.samples[0]
-    return {'time': view.t0_s, 'sample_index': view.start_index,
-            'shaft_angle': float(row[0]), 'torsion_angle': float(row[1]),
-            'disk_center': row[2:4].copy(), 'blade_tip_deflection': row[head:].copy()}
+    return RotorSnapshot(time_s=view.t0_s, sample_index=view.start_index,
+                         shaft_angle_rad=float(row[0]), torsion_angle_rad=float(row[1]),
+                         disk_center_m=row[2:4].copy(), blade_tip_deflection_m=row[head:].copy())
 
 
 def truth_to_msg(truth: Mapping[str, Any], stamp: Any = None,

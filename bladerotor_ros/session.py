@@ -40,6 +40,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .config import RigConfig, scenario_values
+from .results import GroundTruth, RotorSnapshot, SimulationResult
 
 __all__ = [
     'ANALYSIS_CHANNELS', 'MonitorFeed', 'SessionLog', 'Transition', 'log_analysis_file',
@@ -121,8 +122,8 @@ class SessionLog:
 
     def sensor_block(self, start_index: int, fs_hz: float,
                      channels: Mapping[str, np.ndarray] | np.ndarray,
-                     snapshot: Mapping[str, Any] | None = None,
-                     truth: Mapping[str, Any] | None = None) -> None:
+                     snapshot: RotorSnapshot | None = None,
+                     truth: GroundTruth | None = None) -> None:
         """Log a block of samples, optionally with the rig's snapshot and ground truth.
 
         ``channels`` maps channel names to samples, or is a ``SensorBlock.data`` array
@@ -141,17 +142,16 @@ class SessionLog:
             rec.log_sensor_block(t0, fs_hz, channels, start_index=start_index)
             n = len(next(iter(channels.values())))
         t_end = (start_index + n - 1) / fs_hz
-        depth = float(truth.get('crack_depth_ratio', 0.0)) if truth else 0.0
-        blades = list(truth.get('crack_blades', [])) if truth else []
+        depth = truth.crack_depth_ratio if truth is not None else 0.0
         if truth is not None:
-            rec.log_truth(t_end, speed_rpm=float(truth.get('speed_rpm', 0.0)),
-                          crack_depth_ratio=depth, crack_blades=blades,
-                          crack_open_fraction=truth.get('crack_open_fraction'),
-                          eccentricity=truth.get('eccentricity'))
-        if snapshot is not None:
+            rec.log_truth(t_end, speed_rpm=truth.speed_rpm, crack_depth_ratio=depth,
+                          crack_blades=list(truth.crack_blades),
+                          crack_open_fraction=truth.crack_open_fraction,
+                          eccentricity=truth.eccentricity_m)
+        if snapshot is not None:  # the recording reads the snapshot's wire keys
             rec.log_rotor_snapshot(t_end, snapshot, crack_depth_ratio=depth,
-                                   crack_open_fraction=truth.get('crack_open_fraction')
-                                   if truth else None)
+                                   crack_open_fraction=truth.crack_open_fraction
+                                   if truth is not None else None)
         else:  # the pose from the buffered shaft angle, torsion and x, y
             rec.rotor_from_samples = True
 
@@ -216,7 +216,7 @@ def open_recorder(rrd_path: str | None, warn: Callable[[str], None] | None = Non
         return None
 
 
-def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig, *,
+def log_simulation_file(path: str, result: SimulationResult, config: RigConfig, *,
                         spectra: bool = True, warn: Callable[[str], None] | None = None,
                         **sink: Any) -> bool:
     """Write the recording of a finished ``simulate`` run (``bladerotor simulate --rrd``).
@@ -225,9 +225,8 @@ def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig,
     ----------
     path : str
         The .rrd file.
-    result : mapping
-        What :func:`.simulation.simulate` returned (``t``, ``x``, ``y``, ``torsion``,
-        ``torsion_rate``, ``shaft_angle``, ``speed``, ``fs``).
+    result : SimulationResult
+        What :func:`.simulation.simulate` returned.
     config : RigConfig
         The configuration simulated (ground truth: speed and crack over time, from its
         scenario).
@@ -246,12 +245,11 @@ def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig,
     if rec is None:
         return False
     try:
-        fs = float(result['fs'])
-        t = np.asarray(result['t'], float)
+        fs = float(result.sample_rate_hz)
+        t = np.asarray(result.time_s, float)
         start = int(round(t[0] * fs)) if t.size else 0
-        channels = {'x': result['x'], 'y': result['y'], 'torsion_angle': result['torsion'],
-                    'torsion_rate': result['torsion_rate'], 'speed': result['speed'],
-                    'shaft_angle': result['shaft_angle']}
+        channels = {name: result.channel(name) for name in
+                    ('x', 'y', 'torsion_angle', 'torsion_rate', 'speed', 'shaft_angle')}
         rec.rotor_from_samples = True  # no snapshots: the pose comes from the samples
         rec.log_setup(config)
         block = max(1, int(round(fs)))  # one second a batch
@@ -275,7 +273,7 @@ def log_simulation_file(path: str, result: Mapping[str, Any], config: RigConfig,
         if spectra and t.size:
             from .spectral import order_spectra
             data = np.column_stack([channels[c] for c in ANALYSIS_CHANNELS[:3]])
-            for s in order_spectra(data, result['shaft_angle'], fs, start_index=start,
+            for s in order_spectra(data, result.shaft_angle_rad, fs, start_index=start,
                                    block_size=block):
                 for row, name in enumerate(ANALYSIS_CHANNELS[:3]):
                     rec.log_spectrum(s.t_end_s, name, s.orders, s.amplitudes[row])

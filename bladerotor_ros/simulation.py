@@ -40,6 +40,7 @@ import numpy as np
 from .config import ConfigError, RigConfig, scenario_values
 from .excitation import AeroLoad
 from .faults import BreathingCrack
+from .results import GroundTruth, RotorSnapshot, SimulationResult
 from .rotor import Rotor
 
 try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
@@ -427,35 +428,34 @@ class RigSimulator:
                 f'crack_depth_ratio={self._effective.crack_depth_ratio!r})')
         return SensorBlock(start, self._fs, out)
 
-    def truth(self) -> dict:
+    def truth(self) -> GroundTruth:
         """Return the rig's true state now (for scoring diagnosis software)."""
         cfg = self._effective
         cracked = cfg.crack_depth_ratio > 0
-        return {
-            'time': self.time, 'speed_rpm': cfg.speed_rpm, 'crack_present': cracked,
-            'crack_depth_ratio': cfg.crack_depth_ratio,
-            'crack_blades': list(cfg.crack_blades) if cracked else [],
-            'crack_position': cfg.crack_position, 'eccentricity': cfg.eccentricity,
-            'mistuning': cfg.mistuning, 'seed': cfg.seed, 'vane_count': cfg.vane_count,
-            'blade_count': cfg.blade_count, 'noise_std': cfg.noise_std,
-            'crack_open_fraction': float(np.mean(self._open_fraction)) if cracked else 0.0,
-        }
+        return GroundTruth(
+            time_s=self.time, sample_index=self.sample_index, speed_rpm=cfg.speed_rpm,
+            crack_present=cracked, crack_depth_ratio=cfg.crack_depth_ratio,
+            crack_blades=tuple(cfg.crack_blades) if cracked else (),
+            crack_position=cfg.crack_position, eccentricity_m=cfg.eccentricity,
+            mistuning=cfg.mistuning, seed=cfg.seed, vane_count=cfg.vane_count,
+            blade_count=cfg.blade_count, noise_std=cfg.noise_std,
+            crack_open_fraction=float(np.mean(self._open_fraction)) if cracked else 0.0,
+            scenario=self.config.scenario)
 
-    def snapshot(self) -> dict:
+    def snapshot(self) -> RotorSnapshot:
         """Return the current physical state for a 3D view (fixed frame, SI)."""
         theta = self._theta_at(self._index)
         q = self._physical_state()[:self._rotor.n_dof]
         cx, cy = self._rotor.disk_rows @ q
         c, s = math.cos(theta), math.sin(theta)
-        return {
-            'blade_tip_deflection': self._rotor.tip_rows @ q,
-            'disk_center': np.array([c * cx - s * cy, s * cx + c * cy]),
-            'shaft_angle': theta % TWO_PI,
-            'torsion_angle': float(self._rotor.torsion_row @ q),
-            'cracked_blades': list(self._effective.crack_blades)
-            if self._effective.crack_depth_ratio > 0 else [],
-            'blade_angles': (theta + np.array([b.angle for b in self._rotor.blades])) % TWO_PI,
-        }
+        return RotorSnapshot(
+            blade_tip_deflection_m=self._rotor.tip_rows @ q,
+            disk_center_m=np.array([c * cx - s * cy, s * cx + c * cy]),
+            shaft_angle_rad=theta % TWO_PI,
+            torsion_angle_rad=float(self._rotor.torsion_row @ q),
+            cracked_blades=tuple(self._effective.crack_blades)
+            if self._effective.crack_depth_ratio > 0 else (),
+            blade_angles_rad=(theta + np.array([b.angle for b in self._rotor.blades])) % TWO_PI)
 
     # ------------------------------------------------------------------ internals
     def _build(self, config: RigConfig) -> None:
@@ -566,7 +566,8 @@ class RigSimulator:
 
 
 def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
-             progress: Callable[[float], None] | None = None, block_s: float = 1.0) -> dict:
+             progress: Callable[[float], None] | None = None,
+             block_s: float = 1.0) -> SimulationResult:
     """Run the rig offline and return its channels as arrays.
 
     Parameters
@@ -583,9 +584,10 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
 
     Returns
     -------
-    dict
-        ``t`` (s, starting at ``settle_s``), ``x``, ``y`` (m), ``torsion`` (rad),
-        ``torsion_rate`` (rad/s), ``shaft_angle`` (rad), ``speed`` (rad/s), ``fs`` (Hz).
+    SimulationResult
+        ``time_s`` (from ``settle_s``), ``x_m``, ``y_m``, ``torsion_angle_rad``,
+        ``torsion_rate_rad_s``, ``shaft_angle_rad``, ``speed_rad_s``, ``sample_rate_hz``;
+        as a mapping, the .npz names (``t``, ``x``, ``y``, ``torsion``, ..., ``fs``).
     """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f'duration_s={duration_s!r} must be > 0 (s)')
@@ -606,9 +608,10 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
             progress(sim.sample_index / n_total)
     data = np.concatenate(chunks)
     t = (n_settle + np.arange(len(data))) / fs
-    return {'t': t, 'x': data[:, 0], 'y': data[:, 1], 'torsion': data[:, 2],
-            'torsion_rate': data[:, 3], 'shaft_angle': data[:, 4], 'speed': data[:, 5],
-            'fs': fs}
+    return SimulationResult(time_s=t, x_m=data[:, 0], y_m=data[:, 1],
+                            torsion_angle_rad=data[:, 2], torsion_rate_rad_s=data[:, 3],
+                            shaft_angle_rad=data[:, 4], speed_rad_s=data[:, 5],
+                            sample_rate_hz=fs)
 
 
 def stderr_progress(label: str = 'simulate') -> Callable[[float], None]:
