@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``bladerotor demo`` and the offline ``--rrd`` hooks of ``simulate`` and ``analyze``.
+"""``bladerotor demo``: the orchestration of a demo session (the pipeline is :mod:`.session`).
 
 The demo runs the rig, the monitor and the recorder on embedded defaults (N_s = 7 vanes,
 N_d = 5 blades, 2900 rpm, sensor noise and disk eccentricity on), lets the monitor learn
@@ -28,15 +28,18 @@ Two ways to run it:
   a stuck callback of one does not stop the others; on two cores the Python start-up of
   three processes costs a few seconds, far inside the minute.  The crack is injected with
   ``ros2 param set /rig crack_depth_ratio 0.3`` (through the parameter service) once the
-  monitor reports its baseline learned and ``--crack-at`` is reached.
+  monitor reports its baseline learned and ``--crack-at`` is reached.  The graph runs on a
+  DDS domain of its own (claimed, unless ``--domain-id``), a foreign publisher on the rig's
+  topics is named, the nodes are started and stopped with :mod:`.launcher`'s process
+  handling (they also stop if the demo is killed), and the recorder's final counts come
+  from its JSON status line (:mod:`.child_status`), not from its log.
 * ``bladerotor demo --mode offline``: the same simulator, order tracking, detector and
   recording in one process without ROS (no DDS, deterministic, a few seconds; the crack is
   a step in the rig's ``scenario`` at ``--crack-at``).  Its recording starts at t = 0.  Both
   hold the blade tip deflections of the 3D view (in ROS mode from the rig's
   ``ground_truth/rotor`` snapshots).
 
-Everything rerun goes through :mod:`.recording`; this module turns simulator blocks,
-order spectra and crack assessments into the plain arrays and values it takes.
+Everything rerun goes through :mod:`.recording`, through :class:`.session.SessionLog`.
 """
 
 from __future__ import annotations
@@ -44,11 +47,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import math
 import os
 from pathlib import Path
-import subprocess
 import sys
 import time
 from typing import Any, Callable, Mapping, Sequence
@@ -190,19 +191,12 @@ def run_offline(config: RigConfig, duration_s: float, *, rrd_path: str | None = 
 
 # ---------------------------------------------------------------------- ROS graph
 #: Topics only the demo's own rig publishes: another publisher there is a foreign process.
+#: What rclpy's graph reports for a node whose name discovery has not delivered yet.
+_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+#: How long a foreign publisher's unknown node name is waited for (wall s).
+_NAME_WAIT_S = 5.0
 _RIG_OUTPUTS = ('/clock', '/sensors/lateral', '/sensors/torsion', '/sensors/keyphasor',
                 '/ground_truth/state', '/ground_truth/rotor')
-
-
-def _params_file(sections: Mapping[str, Mapping[str, Any]], directory: str) -> str:
-    """Write a ROS params file with one section per node name; return its path."""
-    lines = []
-    for node, values in sections.items():
-        lines += [f'{node}:', '  ros__parameters:']
-        lines += [f'    {k}: {json.dumps(v)}' for k, v in values.items()]
-    path = os.path.join(directory, 'demo_params.yaml')
-    Path(path).write_text('\n'.join(lines) + '\n')
-    return path
 
 
 def foreign_publishers(node: Any, topics: Sequence[str] = _RIG_OUTPUTS,
@@ -260,51 +254,6 @@ class _CrackInjector:
         if result is None or not result.results or not result.results[0].successful:
             reason = result.results[0].reason if result and result.results else 'no answer'
             self.error = f'the rig refused crack_depth_ratio={self.depth:g}: {reason}'
-
-
-class _Child:
-    """A node in a child process (:func:`.launcher.start_child`): log and status files."""
-
-    def __init__(self, module: str, params_file: str, env: Mapping[str, str],
-                 directory: str) -> None:
-        from .child_status import STATUS_FILE_ENV
-        from .launcher import start_child
-        self.name = module.rsplit('.', 1)[-1]
-        self.log_path = os.path.join(directory, f'{self.name}.log')
-        self.status_path = os.path.join(directory, f'{self.name}.status.jsonl')
-        self._log = open(self.log_path, 'wb')
-        self.popen = start_child(
-            [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
-            dict(env, **{STATUS_FILE_ENV: self.status_path}), stdout=self._log,
-            stderr=subprocess.STDOUT)
-
-    def alive(self) -> bool:
-        return self.popen.poll() is None
-
-    def status(self, event: str) -> dict[str, Any] | None:
-        """Return the child's latest structured status line of ``event`` (or None)."""
-        from .child_status import last_status
-        return last_status(self.status_path, event)
-
-    def log(self) -> str:
-        try:
-            return Path(self.log_path).read_text(errors='replace')
-        except OSError:
-            return ''
-
-    def close_log(self) -> None:
-        self._log.close()
-
-
-def _ros_environment(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update({'ROS_DOMAIN_ID': str(domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    root = str(Path(__file__).resolve().parents[1])
-    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '')
-                                                  .split(os.pathsep) if p])
-    return env
 
 
 def _node_sections(config: RigConfig, rrd_path: str | None, real_time_factor: float,
@@ -407,7 +356,8 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
             'pip install -r requirements-ros.txt, or run: bladerotor demo --mode offline') \
             from None
     from .domains import claim_domain
-    from .launcher import stop_children, stop_signals
+    from .launcher import (isolated_ros_env, NodeChild, stop_children, stop_signals,
+                           write_params_file)
     from .messages import (CLOCK_TOPIC, CRACK_STATUS_SUFFIX, DIAGNOSTICS_TOPIC,
                            ground_truth_qos, GROUND_TRUTH_TOPIC, LATERAL, msg_to_truth,
                            parse_crack_status)
@@ -416,11 +366,12 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     sink = dict(sink or {})
     claim = claim_domain() if domain_id is None else None
     domain = int(domain_id) if claim is None else claim.domain_id
-    env = _ros_environment(domain)
+    env = isolated_ros_env(domain)
     log = SessionLog(None, echo)
     crack_seen: list[float] = []
+    foreign_seen: list[float] = []  # wall time a foreign publisher was first seen
     sim_time = [0.0]
-    children: list[_Child] = []
+    children: list[NodeChild] = []
     cpu: dict[str, float] = {}
     run_wall = 0.0
     closed = None
@@ -429,7 +380,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
             stack.callback(claim.release)
         stopping = stack.enter_context(stop_signals())
         tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix='bladerotor_demo_'))
-        params = _params_file(_node_sections(config, rrd_path, real_time_factor,
+        params = write_params_file(_node_sections(config, rrd_path, real_time_factor,
                                              block_rate_hz, sink, monitor_settings), tmp)
         context = Context()
         rclpy.init(context=context, domain_id=domain)
@@ -463,7 +414,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                                      ground_truth_qos())
             lateral = '/' + LATERAL.topic
             for module in ('bladerotor_ros.nodes.recorder', 'bladerotor_ros.nodes.monitor'):
-                children.append(_Child(module, params, env, tmp))
+                children.append(NodeChild(module, params, env, tmp))
 
             def wait_for(predicate: Callable[[], bool], what: str, limit_s: float,
                          own_rig: bool) -> None:
@@ -475,7 +426,12 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                                                f'{child.popen.returncode} while waiting for '
                                                f'{what}:\n{child.log()[-2000:]}')
                     foreign = foreign_publishers(node, allowed=int(own_rig))
-                    if foreign:
+                    if foreign and not foreign_seen:
+                        foreign_seen.append(time.monotonic())
+                    # discovery may report an endpoint before its node's name: give the
+                    # name a moment to arrive, so that the message can name the process
+                    if foreign and (not any(_UNKNOWN_NODE in f for f in foreign)
+                                    or time.monotonic() > foreign_seen[0] + _NAME_WAIT_S):
                         raise RuntimeError(
                             f'a foreign ROS process publishes on ROS_DOMAIN_ID={domain}: '
                             f'{"; ".join(foreign)}; stop it or run the demo on another '
@@ -486,7 +442,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
 
             wait_for(lambda: node.count_subscribers(lateral) >= 2,
                      'the monitor and the recorder to subscribe to ' + lateral, 45.0, False)
-            children.append(_Child('bladerotor_ros.nodes.rig', params, env, tmp))
+            children.append(NodeChild('bladerotor_ros.nodes.rig', params, env, tmp))
             remaining = max(1.0, timeout_s - (time.perf_counter() - wall0))
             injector = _CrackInjector(node, crack_depth_ratio)
 
@@ -507,6 +463,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
         finally:
             stopping.raise_on_signal = False  # a second Ctrl-C must not cut the clean-up
             run_wall = time.perf_counter() - wall0
+            ended_early = {c.name for c in children if not c.alive()}
             # the rig first, the recorder last (it records until the end)
             by_pid = {c.popen.pid: c for c in children}
             for child in reversed(children):
@@ -515,12 +472,12 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
             for child in children:
                 child.close_log()
                 code = child.popen.returncode
-                if code not in (0, None):
+                if child.name in ended_early and code not in (0, None):  # not stopped by us
                     print(f'--- {child.name} node exited with {code}:\n{child.log()[-3000:]}',
                           file=sys.stderr)
                 if child.name == 'recorder':
                     closed = child.status('recording_closed')
-                    if closed is None:
+                    if closed is None and child.name not in ended_early and not foreign_seen:
                         print('bladerotor: warning: the recorder reported no closed '
                               'recording', file=sys.stderr)
             if node is not None:

@@ -40,6 +40,7 @@ import argparse
 import contextlib
 import ctypes
 import importlib.util
+import json
 import os
 from pathlib import Path
 import signal
@@ -48,8 +49,9 @@ import sys
 import time
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-__all__ = ['NODES', 'STOP_SIGNALS', 'StopRequested', 'StopState', 'build_commands', 'main',
-           'start_child', 'stop_children', 'stop_signals']
+__all__ = ['NODES', 'NodeChild', 'STOP_SIGNALS', 'StopRequested', 'StopState', 'build_commands',
+           'isolated_ros_env', 'main', 'start_child', 'stop_children', 'stop_signals',
+           'write_params_file']
 
 #: Known nodes: name -> python module with a ``main`` (console scripts rig_node, ...).
 NODES = {
@@ -236,6 +238,62 @@ def stop_children(processes: Sequence[subprocess.Popen],
                     running.remove(process)
             time.sleep(0.02)
     return cpu
+
+
+def write_params_file(sections: Mapping[str, Mapping[str, Any]], directory: str) -> str:
+    """Write ``demo_params.yaml`` in ``directory``: one section per node; return its path."""
+    lines = []
+    for node, values in sections.items():
+        lines += [f'{node}:', '  ros__parameters:']
+        lines += [f'    {k}: {json.dumps(v)}' for k, v in values.items()]
+    path = os.path.join(directory, 'demo_params.yaml')
+    Path(path).write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def isolated_ros_env(domain: int) -> dict[str, str]:
+    """Return os.environ for a node on ``domain`` with localhost discovery and this package."""
+    env = dict(os.environ)
+    env.update({'ROS_DOMAIN_ID': str(domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    root = str(Path(__file__).resolve().parents[1])
+    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '')
+                                                  .split(os.pathsep) if p])
+    return env
+
+
+class NodeChild:
+    """A node in a child process (:func:`start_child`) with its log and status files."""
+
+    def __init__(self, module: str, params_file: str, env: Mapping[str, str],
+                 directory: str) -> None:
+        from .child_status import STATUS_FILE_ENV
+        self.name = module.rsplit('.', 1)[-1]
+        self.log_path = os.path.join(directory, f'{self.name}.log')
+        self.status_path = os.path.join(directory, f'{self.name}.status.jsonl')
+        self._log = open(self.log_path, 'wb')
+        self.popen = start_child(
+            [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
+            dict(env, **{STATUS_FILE_ENV: self.status_path}), stdout=self._log,
+            stderr=subprocess.STDOUT)
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def status(self, event: str) -> dict[str, Any] | None:
+        """Return the child's latest structured status line of ``event`` (or None)."""
+        from .child_status import last_status
+        return last_status(self.status_path, event)
+
+    def log(self) -> str:
+        try:
+            return Path(self.log_path).read_text(errors='replace')
+        except OSError:
+            return ''
+
+    def close_log(self) -> None:
+        self._log.close()
 
 
 class StopRequested(Exception):

@@ -50,8 +50,7 @@ from .diagnostic_keys import *  # noqa: F401,F403 - the status keys are part of 
 
 __all__ = [
     'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CLOCK_TOPIC', 'CRACK_ALARM_TOPIC',
-    'CONTRACT', 'CrackStatus', 'DIAGNOSTICS_TOPIC', 'Endpoint', 'QOS_PROFILES',
-    'describe_qos', 'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC',
+    'CrackStatus', 'DIAGNOSTICS_TOPIC', 'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC',
     'KEYPHASOR', 'LATERAL', 'RESET_SERVICE', 'ROTOR_SNAPSHOT_TOPIC', 'SENSOR_STREAMS',
     'SPECTRUM_HEADER_FIELDS', 'SPECTRUM_STREAMS', 'SPECTRUM_TOPICS', 'SensorBlockView',
     'SensorStream', 'TORSION', 'alarm_qos', 'block_to_msg', 'channel_label',
@@ -590,61 +589,6 @@ def parse_crack_status(status: Any) -> CrackStatus | None:
         learning=values.get(status_keys.LEARNING_BASELINE_KEY, 'false') == 'true',
         crack_detected=values.get(status_keys.CRACK_DETECTED_KEY, 'false') == 'true',
         message=status.message, indicators_db=indicators)
-
-
-# ---------------------------------------------------------------------- the contract
-@dataclasses.dataclass(frozen=True)
-class Endpoint:
-    """One topic or service of the contract (doc/topics.md, checked by test_wire_contract)."""
-
-    name: str        # relative unless it starts with '/' ('~/' : private to the node)
-    type: str        # ROS interface, e.g. 'std_msgs/msg/Float64MultiArray'
-    qos: str         # key of QOS_PROFILES ('' for a service)
-    publisher: str   # node that publishes or serves it
-    content: str     # layout or status name
-
-
-#: QoS profile name -> profile factory (``'default'``: reliable, volatile, keep last 10).
-QOS_PROFILES = {'sensor': sensor_qos, 'latched': latched_qos, 'default': lambda: 10}
-
-#: Every topic and service of the rig and the monitor.
-CONTRACT: tuple[Endpoint, ...] = tuple(
-    Endpoint(s.topic, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
-             f'sensor block `{s.label}`') for s in SENSOR_STREAMS) + (
-    Endpoint(ROTOR_SNAPSHOT_TOPIC, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
-             'rotor snapshot, one row `' + snapshot_label(1).replace('tip_0[m]', 'tip_0[m],...')
-             + '`'),
-    Endpoint(GROUND_TRUTH_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'latched', 'rig',
-             f'status `{GROUND_TRUTH_STATUS_NAME}`, values JSON'),
-    Endpoint(CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'default', 'rig', 'simulated time'),
-    Endpoint(DIAGNOSTICS_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'default', 'rig',
-             f'status `<node>{status_keys.SIMULATION_STATUS_SUFFIX}`'),
-    Endpoint(RESET_SERVICE, 'std_srvs/srv/Trigger', '', 'rig', 'restart from t = 0'),
-) + tuple(
-    Endpoint(topic, 'std_msgs/msg/Float64MultiArray', 'default', 'monitor',
-             'order spectrum, header `' + ','.join(SPECTRUM_HEADER_FIELDS) + '`')
-    for topic in SPECTRUM_TOPICS.values()) + (
-    Endpoint(CRACK_ALARM_TOPIC, 'std_msgs/msg/Bool', 'latched', 'monitor',
-             'true while a crack is suspected'),
-    Endpoint(DIAGNOSTICS_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'default', 'monitor',
-             f'status `<node>{status_keys.CRACK_STATUS_SUFFIX}` and '
-             f'`<node>{status_keys.channel_status_suffix("<channel>")}`'),
-)
-
-
-def describe_qos(profile: Any) -> str:
-    """Return a QoS profile as the contract writes it, e.g. ``'best effort, volatile, keep
-    last 10'`` (an int is rclpy's shorthand: reliable, volatile, keep last N)."""
-    if isinstance(profile, int):
-        return f'reliable, volatile, keep last {profile}'
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
-    reliability = {ReliabilityPolicy.RELIABLE: 'reliable',
-                   ReliabilityPolicy.BEST_EFFORT: 'best effort'}[profile.reliability]
-    durability = {DurabilityPolicy.VOLATILE: 'volatile',
-                  DurabilityPolicy.TRANSIENT_LOCAL: 'transient local'}[profile.durability]
-    history = (f'keep last {profile.depth}' if profile.history == HistoryPolicy.KEEP_LAST
-               else 'keep all')
-    return f'{reliability}, {durability}, {history}'
 
 
 def _plain(value: Any) -> Any:

@@ -26,7 +26,7 @@ LAYERS = {
     'physics': ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal',
                 'simulation', 'results'],
     'analysis': ['spectral', 'detection'],
-    'adapters': ['session', 'recording', 'messages', 'node_parameters'],
+    'adapters': ['session', 'recording', 'messages', 'contract', 'node_parameters'],
     'nodes': ['nodes'],
     'apps': ['cli', 'analyze', 'demo', 'launcher'],
 }

@@ -8,8 +8,8 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from bladerotor_ros import diagnostic_keys
-from bladerotor_ros.messages import (alarm_qos, CONTRACT, describe_qos, ground_truth_qos,
-                                     parse_crack_status, QOS_PROFILES, sensor_qos)
+from bladerotor_ros.contract import CONTRACT, describe_qos, QOS_PROFILES
+from bladerotor_ros.messages import alarm_qos, ground_truth_qos, parse_crack_status, sensor_qos
 
 DOC = Path(__file__).resolve().parents[1] / 'doc' / 'topics.md'
 

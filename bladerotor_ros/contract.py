@@ -1,0 +1,86 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The topic contract: every topic and service of the rig and the monitor, in one table.
+
+:data:`CONTRACT` lists name, interface type, QoS, publisher and content of each endpoint,
+from the definitions in :mod:`.messages`; ``doc/topics.md``'s contract table is checked
+against it (and against the QoS profiles the code builds) by ``test/test_wire_contract.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from . import diagnostic_keys as status_keys
+from .messages import (CLOCK_TOPIC, CRACK_ALARM_TOPIC, DIAGNOSTICS_TOPIC, GROUND_TRUTH_STATUS_NAME,
+                       GROUND_TRUTH_TOPIC, latched_qos, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC,
+                       SENSOR_STREAMS, sensor_qos, snapshot_label, SPECTRUM_HEADER_FIELDS,
+                       SPECTRUM_TOPICS)
+
+__all__ = ['CONTRACT', 'Endpoint', 'QOS_PROFILES', 'describe_qos']
+
+
+@dataclasses.dataclass(frozen=True)
+class Endpoint:
+    """One topic or service of the contract (doc/topics.md, checked by test_wire_contract)."""
+
+    name: str        # relative unless it starts with '/' ('~/' : private to the node)
+    type: str        # ROS interface, e.g. 'std_msgs/msg/Float64MultiArray'
+    qos: str         # key of QOS_PROFILES ('' for a service)
+    publisher: str   # node that publishes or serves it
+    content: str     # layout or status name
+
+
+#: QoS profile name -> profile factory (``'default'``: reliable, volatile, keep last 10).
+QOS_PROFILES = {'sensor': sensor_qos, 'latched': latched_qos, 'default': lambda: 10}
+
+#: Every topic and service of the rig and the monitor.
+CONTRACT: tuple[Endpoint, ...] = tuple(
+    Endpoint(s.topic, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
+             f'sensor block `{s.label}`') for s in SENSOR_STREAMS) + (
+    Endpoint(ROTOR_SNAPSHOT_TOPIC, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
+             'rotor snapshot, one row `' + snapshot_label(1).replace('tip_0[m]', 'tip_0[m],...')
+             + '`'),
+    Endpoint(GROUND_TRUTH_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'latched', 'rig',
+             f'status `{GROUND_TRUTH_STATUS_NAME}`, values JSON'),
+    Endpoint(CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'default', 'rig', 'simulated time'),
+    Endpoint(DIAGNOSTICS_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'default', 'rig',
+             f'status `<node>{status_keys.SIMULATION_STATUS_SUFFIX}`'),
+    Endpoint(RESET_SERVICE, 'std_srvs/srv/Trigger', '', 'rig', 'restart from t = 0'),
+) + tuple(
+    Endpoint(topic, 'std_msgs/msg/Float64MultiArray', 'default', 'monitor',
+             'order spectrum, header `' + ','.join(SPECTRUM_HEADER_FIELDS) + '`')
+    for topic in SPECTRUM_TOPICS.values()) + (
+    Endpoint(CRACK_ALARM_TOPIC, 'std_msgs/msg/Bool', 'latched', 'monitor',
+             'true while a crack is suspected'),
+    Endpoint(DIAGNOSTICS_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray', 'default', 'monitor',
+             f'status `<node>{status_keys.CRACK_STATUS_SUFFIX}` and '
+             f'`<node>{status_keys.channel_status_suffix("<channel>")}`'),
+)
+
+
+def describe_qos(profile: Any) -> str:
+    """Return a QoS profile as the contract writes it, e.g. ``'best effort, volatile, keep
+    last 10'`` (an int is rclpy's shorthand: reliable, volatile, keep last N)."""
+    if isinstance(profile, int):
+        return f'reliable, volatile, keep last {profile}'
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    reliability = {ReliabilityPolicy.RELIABLE: 'reliable',
+                   ReliabilityPolicy.BEST_EFFORT: 'best effort'}[profile.reliability]
+    durability = {DurabilityPolicy.VOLATILE: 'volatile',
+                  DurabilityPolicy.TRANSIENT_LOCAL: 'transient local'}[profile.durability]
+    history = (f'keep last {profile.depth}' if profile.history == HistoryPolicy.KEEP_LAST
+               else 'keep all')
+    return f'{reliability}, {durability}, {history}'
