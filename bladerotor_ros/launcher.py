@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import ctypes
 import importlib.util
 import json
 import os
@@ -47,7 +46,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 __all__ = ['NODES', 'NodeChild', 'STOP_SIGNALS', 'StopRequested', 'StopState', 'build_commands',
            'isolated_ros_env', 'main', 'start_child', 'stop_children', 'stop_signals',
@@ -66,9 +65,6 @@ SENSOR_SUBSCRIBERS = ('monitor', 'recorder')
 STOP_TIMEOUT_S = 10.0
 #: Signals on which the launcher (and the demo) stop their children.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-#: Signal a child gets from the kernel when its parent process ends (Linux prctl).
-PARENT_DEATH_SIGNAL = signal.SIGTERM
-_PR_SET_PDEATHSIG = 1
 
 
 def _fail(message: str) -> None:
@@ -170,36 +166,45 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
     return yaml.safe_load(path.read_text())
 
 
-def _parent_death_hook() -> Callable[[], None] | None:
-    """Return a ``preexec_fn`` that makes the child get SIGTERM when this process ends.
+#: Run in a child before its module (``python -c _DIE_WITH_PARENT PARENT_PID MODULE ARGS``):
+#: ask the kernel for SIGTERM when the parent ends, then run the module as ``python -m``
+#: would.  Done in the child itself, not in a ``preexec_fn`` (unsafe with the threads a
+#: running rclpy context has); the ROS wheels' re-exec at start-up keeps the setting.
+_DIE_WITH_PARENT = (
+    'import ctypes, os, runpy, signal, sys\n'
+    'parent, module = int(sys.argv[1]), sys.argv[2]\n'
+    'try:\n'
+    '    ctypes.CDLL(None).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG\n'
+    'except (OSError, AttributeError):\n'
+    '    pass\n'
+    'if os.getppid() != parent:  # the parent ended before the request took effect\n'
+    '    sys.exit(128 + signal.SIGTERM)\n'
+    'sys.argv = [module] + sys.argv[3:]\n'
+    "runpy.run_module(module, run_name='__main__', alter_sys=True)\n")
 
-    The libc function is looked up here, in the parent, so that the child only makes one
-    system call between fork and exec.  None where ``prctl`` does not exist (not Linux).
+
+def child_argv(argv: Sequence[str]) -> list[str]:
+    """Return ``argv`` so that the child stops with this process (for ``python -m M ...``).
+
+    Other commands are returned unchanged (they do not stop with the parent by themselves).
     """
-    try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-    parent = os.getpid()
-
-    def hook() -> None:
-        prctl(_PR_SET_PDEATHSIG, int(PARENT_DEATH_SIGNAL), 0, 0, 0)
-        if os.getppid() != parent:  # the parent ended before prctl took effect
-            os.kill(os.getpid(), PARENT_DEATH_SIGNAL)
-    return hook
+    argv = list(argv)
+    if len(argv) >= 3 and argv[1] == '-m' and sys.platform.startswith('linux'):
+        return [argv[0], '-c', _DIE_WITH_PARENT, str(os.getpid()), argv[2], *argv[3:]]
+    return argv
 
 
 def start_child(argv: Sequence[str], env: Mapping[str, str] | None = None,
                 stdout: Any = None, stderr: Any = None) -> subprocess.Popen:
-    """Start a node process that stops with its parent.
+    """Start a node process (``python -m MODULE ...``) that stops with its parent.
 
     The child runs in its own session (a Ctrl-C in the terminal reaches the parent only,
     which forwards exactly one SIGINT) and gets SIGTERM from the kernel if the parent
-    ends, whatever the cause (``prctl(PR_SET_PDEATHSIG)``; the nodes stop cleanly on it).
+    ends, whatever the cause (``prctl(PR_SET_PDEATHSIG)``, see :func:`child_argv`; the
+    nodes stop cleanly on it).
     """
-    return subprocess.Popen(list(argv), stdin=subprocess.DEVNULL, stdout=stdout,
+    return subprocess.Popen(child_argv(argv), stdin=subprocess.DEVNULL, stdout=stdout,
                             stderr=stderr, start_new_session=True,
-                            preexec_fn=_parent_death_hook(),
                             env=dict(os.environ if env is None else env))
 
 
