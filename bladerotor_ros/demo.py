@@ -367,6 +367,8 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     claim = claim_domain() if domain_id is None else None
     domain = int(domain_id) if claim is None else claim.domain_id
     env = isolated_ros_env(domain)
+    if echo is not None:
+        echo(f'ROS_DOMAIN_ID={domain}' + (' (claimed, free)' if claim is not None else ''))
     log = SessionLog(None, echo)
     crack_seen: list[float] = []
     foreign_seen: list[float] = []  # wall time a foreign publisher was first seen
@@ -560,8 +562,6 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         except RuntimeError as exc:
             print(f'bladerotor demo: error: {exc}', file=sys.stderr)
             return 1
-        print(f'ROS_DOMAIN_ID={report.domain_id}'
-              + (' (claimed, free)' if args.domain_id is None else ''))
     _print_report(report, config)
     return 0 if report.first_alarm_s is not None else 1
 
