@@ -192,7 +192,7 @@ def _with_flag(message: str, args: argparse.Namespace) -> str:
 
 def config_from_args(args: argparse.Namespace) -> RigConfig:
     """Return the :class:`RigConfig` of ``--config`` plus the command-line overrides."""
-    from .config import load_yaml
+    from .node_parameters import load_rig_yaml
     overrides: dict[str, Any] = {}
     for _flag, dest, name in _MODEL_FLAGS:
         value = getattr(args, dest, None)
@@ -202,7 +202,7 @@ def config_from_args(args: argparse.Namespace) -> RigConfig:
         overrides['aero_enabled'] = False
     try:
         if args.config:
-            return load_yaml(args.config, **overrides)
+            return load_rig_yaml(args.config, **overrides)
         return RigConfig(overrides)
     except ConfigError as exc:
         raise ConfigError(_with_flag(str(exc), args)) from None
@@ -243,9 +243,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.rrd:
         import numpy as np
 
-        from .demo import log_simulation_file
+        from .results import SimulationResult
+        from .session import log_simulation_file
         with np.load(out) as record:  # the record is read back: --rrd needs it in memory
-            log_simulation_file(args.rrd, record, cfg, raw_decimation=args.rrd_decimation)
+            log_simulation_file(args.rrd, SimulationResult.from_npz(record), cfg,
+                                raw_decimation=args.rrd_decimation)
     if not args.quiet:
         print(f'wrote {out}: {n} samples at {cfg.sample_rate:g} Hz '
               f'({args.duration:g} s after {args.settle:g} s settling), '

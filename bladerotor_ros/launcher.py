@@ -24,9 +24,10 @@ every one with ``--ros-args --params-file CONFIG.yaml`` (one file for all; ROS a
 Which nodes: ``--nodes``; by default the rig, the monitor (once it is installed), and any
 other known node that has its own section in the file.  The model settings are checked
 before anything starts (a refused value exits 2 with one line, as ``bladerotor`` does).
-Ctrl-C or SIGTERM stops every child with SIGINT (SIGTERM, then SIGKILL if one hangs); when
-one child ends, the others are stopped too.  The exit status is the first non-zero child
-status, else 0.  This module does not import rclpy.
+Ctrl-C, SIGTERM or SIGHUP stops every child with SIGINT (SIGTERM, then SIGKILL if one
+hangs); when one child ends, the others are stopped too.  Each child also stops by itself
+(SIGTERM, ``prctl(PR_SET_PDEATHSIG)``) when the launcher vanishes, even by SIGKILL.  The
+exit status is the first non-zero child status, else 0.  This module does not import rclpy.
 
 The rig is started with ``-p wait_for_subscribers:=K``, K = the number of started nodes that
 subscribe to its sensor topics (monitor, recorder), so that they get the data from t = 0
@@ -36,16 +37,20 @@ whatever order they come up in; a ``wait_for_subscribers`` in the file or in ``-
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
+import json
 import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from typing import Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
-__all__ = ['NODES', 'build_commands', 'main']
+__all__ = ['NODES', 'NodeChild', 'STOP_SIGNALS', 'StopRequested', 'StopState', 'build_commands',
+           'isolated_ros_env', 'main', 'start_child', 'stop_children', 'stop_signals',
+           'write_params_file']
 
 #: Known nodes: name -> python module with a ``main`` (console scripts rig_node, ...).
 NODES = {
@@ -58,6 +63,8 @@ DEFAULT_NODES = ('rig', 'monitor')
 #: Nodes that subscribe to the rig's sensor topics (the rig waits for them before stepping).
 SENSOR_SUBSCRIBERS = ('monitor', 'recorder')
 STOP_TIMEOUT_S = 10.0
+#: Signals on which the launcher (and the demo) stop their children.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def _fail(message: str) -> None:
@@ -139,7 +146,8 @@ def rig_wait_parameters(nodes: Sequence[str], parameters: Sequence[str],
 
 def _check_config(path: Path, parameters: Sequence[str]) -> object:
     """Validate the model settings of ``path`` plus ``-p`` overrides; return the YAML data."""
-    from .config import ConfigError, load_yaml, PARAMETERS, parse_yaml, read_yaml
+    from .config import ConfigError, PARAMETERS, parse_yaml, read_yaml
+    from .node_parameters import load_rig_yaml
 
     model_names = {p.name for p in PARAMETERS}
     overrides = {}
@@ -153,30 +161,189 @@ def _check_config(path: Path, parameters: Sequence[str]) -> object:
             except ConfigError as exc:
                 _fail(str(exc))
     try:
-        load_yaml(path, **overrides)
+        load_rig_yaml(path, **overrides)
         return read_yaml(path)
     except ConfigError as exc:
         _fail(str(exc))
 
 
-def _stop(children: list[tuple[str, subprocess.Popen]]) -> None:
-    """Stop the running children: SIGINT, then SIGTERM, then SIGKILL."""
-    for sig, timeout in ((signal.SIGINT, STOP_TIMEOUT_S), (signal.SIGTERM, 5.0),
+#: Run in a child before its module (``python -c _DIE_WITH_PARENT PARENT_PID MODULE ARGS``):
+#: ask the kernel for SIGTERM when the parent ends, then run the module as ``python -m``
+#: would.  Done in the child itself, not in a ``preexec_fn`` (unsafe with the threads a
+#: running rclpy context has); the ROS wheels' re-exec at start-up keeps the setting.
+_DIE_WITH_PARENT = (
+    'import ctypes, os, runpy, signal, sys\n'
+    'parent, module = int(sys.argv[1]), sys.argv[2]\n'
+    'try:\n'
+    '    ctypes.CDLL(None).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG\n'
+    'except (OSError, AttributeError):\n'
+    '    pass\n'
+    'if os.getppid() != parent:  # the parent ended before the request took effect\n'
+    '    sys.exit(128 + signal.SIGTERM)\n'
+    'sys.argv = [module] + sys.argv[3:]\n'
+    "runpy.run_module(module, run_name='__main__', alter_sys=True)\n")
+
+
+def child_argv(argv: Sequence[str]) -> list[str]:
+    """Return ``argv`` so that the child stops with this process (for ``python -m M ...``).
+
+    Other commands are returned unchanged (they do not stop with the parent by themselves).
+    """
+    argv = list(argv)
+    if len(argv) >= 3 and argv[1] == '-m' and sys.platform.startswith('linux'):
+        return [argv[0], '-c', _DIE_WITH_PARENT, str(os.getpid()), argv[2], *argv[3:]]
+    return argv
+
+
+def start_child(argv: Sequence[str], env: Mapping[str, str] | None = None,
+                stdout: Any = None, stderr: Any = None) -> subprocess.Popen:
+    """Start a node process (``python -m MODULE ...``) that stops with its parent.
+
+    The child runs in its own session (a Ctrl-C in the terminal reaches the parent only,
+    which forwards exactly one SIGINT) and gets SIGTERM from the kernel if the parent
+    ends, whatever the cause (``prctl(PR_SET_PDEATHSIG)``, see :func:`child_argv`; the
+    nodes stop cleanly on it).
+    """
+    return subprocess.Popen(child_argv(argv), stdin=subprocess.DEVNULL, stdout=stdout,
+                            stderr=stderr, start_new_session=True,
+                            env=dict(os.environ if env is None else env))
+
+
+def stop_children(processes: Sequence[subprocess.Popen],
+                  interrupt_timeout_s: float = STOP_TIMEOUT_S) -> dict[int, float]:
+    """Stop the running processes: SIGINT, then SIGTERM, then SIGKILL; reap them all.
+
+    Returns
+    -------
+    dict
+        pid -> CPU time (user + system, s) of each process reaped here.
+    """
+    cpu: dict[int, float] = {}
+    for sig, timeout in ((signal.SIGINT, interrupt_timeout_s), (signal.SIGTERM, 5.0),
                          (signal.SIGKILL, 5.0)):
-        running = [(n, p) for n, p in children if p.poll() is None]
+        running = [p for p in processes if p.returncode is None and p.poll() is None]
         if not running:
-            return
-        for _, process in running:
+            break
+        for process in running:
             try:
                 process.send_signal(sig)
             except ProcessLookupError:
                 pass
         deadline = time.monotonic() + timeout
-        for _, process in running:
-            try:
-                process.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
+        while running and time.monotonic() < deadline:
+            for process in list(running):
+                try:
+                    pid, status, usage = os.wait4(process.pid, os.WNOHANG)
+                except ChildProcessError:  # reaped elsewhere
+                    process.poll()
+                    running.remove(process)
+                    continue
+                if pid:
+                    process.returncode = os.waitstatus_to_exitcode(status)
+                    cpu[process.pid] = usage.ru_utime + usage.ru_stime
+                    running.remove(process)
+            time.sleep(0.02)
+    return cpu
+
+
+def write_params_file(sections: Mapping[str, Mapping[str, Any]], directory: str) -> str:
+    """Write ``demo_params.yaml`` in ``directory``: one section per node; return its path."""
+    lines = []
+    for node, values in sections.items():
+        lines += [f'{node}:', '  ros__parameters:']
+        lines += [f'    {k}: {json.dumps(v)}' for k, v in values.items()]
+    path = os.path.join(directory, 'demo_params.yaml')
+    Path(path).write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def isolated_ros_env(domain: int) -> dict[str, str]:
+    """Return os.environ for a node on ``domain`` with localhost discovery and this package."""
+    env = dict(os.environ)
+    env.update({'ROS_DOMAIN_ID': str(domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    root = str(Path(__file__).resolve().parents[1])
+    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '')
+                                                  .split(os.pathsep) if p])
+    return env
+
+
+class NodeChild:
+    """A node in a child process (:func:`start_child`) with its log and status files."""
+
+    def __init__(self, module: str, params_file: str, env: Mapping[str, str],
+                 directory: str) -> None:
+        from .child_status import STATUS_FILE_ENV
+        self.name = module.rsplit('.', 1)[-1]
+        self.log_path = os.path.join(directory, f'{self.name}.log')
+        self.status_path = os.path.join(directory, f'{self.name}.status.jsonl')
+        self._log = open(self.log_path, 'wb')
+        self.popen = start_child(
+            [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
+            dict(env, **{STATUS_FILE_ENV: self.status_path}), stdout=self._log,
+            stderr=subprocess.STDOUT)
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def status(self, event: str) -> dict[str, Any] | None:
+        """Return the child's latest structured status line of ``event`` (or None)."""
+        from .child_status import last_status
+        return last_status(self.status_path, event)
+
+    def log(self) -> str:
+        try:
+            return Path(self.log_path).read_text(errors='replace')
+        except OSError:
+            return ''
+
+    def close_log(self) -> None:
+        self._log.close()
+
+
+class StopRequested(Exception):
+    """Raised in the main thread by :func:`stop_signals` when a stop signal arrives."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f'stopped by {signal.Signals(signum).name}')
+        self.signum = signum
+
+
+class StopState:
+    """What :func:`stop_signals` caught: ``signals`` (numbers, in order) and whether it raises."""
+
+    def __init__(self, raise_on_signal: bool) -> None:
+        self.raise_on_signal = raise_on_signal
+        self.signals: list[int] = []
+
+    def __bool__(self) -> bool:
+        return bool(self.signals)
+
+
+@contextlib.contextmanager
+def stop_signals(raise_on_signal: bool = True) -> Iterator[StopState]:
+    """Catch :data:`STOP_SIGNALS` while the block runs (previous handlers restored after).
+
+    Yields a :class:`StopState`.  While its ``raise_on_signal`` is true, the first signal
+    raises :class:`StopRequested` in the main thread (the caller's ``finally`` stops the
+    children; set ``raise_on_signal = False`` there so that a second Ctrl-C cannot cut the
+    clean-up short); every signal is appended to ``signals`` for a polling loop.
+    """
+    state = StopState(raise_on_signal)
+
+    def handler(signum: int, frame: object) -> None:
+        state.signals.append(signum)
+        if state.raise_on_signal:
+            state.raise_on_signal = False
+            raise StopRequested(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield state
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -220,37 +387,26 @@ def main(argv: list[str] | None = None) -> int:
             print(' '.join(command))
         return 0
 
-    stop_requested = False
-
-    def request_stop(signum: int, frame: object) -> None:
-        nonlocal stop_requested
-        stop_requested = True
-
-    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     children: list[tuple[str, subprocess.Popen]] = []
     first_ended: subprocess.Popen | None = None
-    try:
-        for name, command in commands:
-            # own session: a Ctrl-C in the terminal reaches the launcher only, which
-            # forwards exactly one SIGINT to each child
-            children.append((name, subprocess.Popen(command, stdin=subprocess.DEVNULL,
-                                                    start_new_session=True,
-                                                    env=dict(os.environ))))
-        print(f'bladerotor_launch: started {", ".join(n for n, _ in children)} '
-              f'(pids {", ".join(str(p.pid) for _, p in children)}); Ctrl-C stops',
-              file=sys.stderr, flush=True)
-        while not stop_requested:
-            ended = [(n, p) for n, p in children if p.poll() is not None]
-            if ended:
-                name, first_ended = ended[0]
-                print(f'bladerotor_launch: {name} exited with status {first_ended.returncode}'
-                      '; stopping the others', file=sys.stderr, flush=True)
-                break
-            time.sleep(0.1)
-    finally:
-        _stop(children)
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_signals(raise_on_signal=False) as stop_requested:
+        try:
+            for name, command in commands:
+                children.append((name, start_child(command)))
+            print(f'bladerotor_launch: started {", ".join(n for n, _ in children)} '
+                  f'(pids {", ".join(str(p.pid) for _, p in children)}); Ctrl-C stops',
+                  file=sys.stderr, flush=True)
+            while not stop_requested:
+                ended = [(n, p) for n, p in children if p.poll() is not None]
+                if ended:
+                    name, first_ended = ended[0]
+                    print(f'bladerotor_launch: {name} exited with status '
+                          f'{first_ended.returncode}; stopping the others', file=sys.stderr,
+                          flush=True)
+                    break
+                time.sleep(0.1)
+        finally:
+            stop_children([p for _, p in children])
     processes = [first_ended] if first_ended is not None else []
     processes += [p for _, p in children if p is not first_ended]
     for process in processes:
