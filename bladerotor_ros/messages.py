@@ -46,6 +46,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 __all__ = [
     'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CLOCK_TOPIC', 'DIAGNOSTICS_TOPIC',
+    'MAX_BLOCK_CHANNELS', 'MAX_BLOCK_SAMPLES', 'MessageError',
     'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'LATERAL', 'RESET_SERVICE',
     'ROTOR_SNAPSHOT_TOPIC', 'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream', 'TORSION',
     'block_to_msg', 'channel_label', 'ground_truth_qos', 'msg_to_block', 'msg_to_snapshot',
@@ -58,6 +59,14 @@ BLOCK_HEADER_FIELDS = ('start_index', 't0_s', 'sample_period_s')
 BLOCK_HEADER_LENGTH = len(BLOCK_HEADER_FIELDS)
 #: Largest sample index that float64 carries exactly.
 MAX_EXACT_INDEX = 2 ** 53
+#: Most samples in one block message, and most channels: a larger block is refused by
+#: :func:`msg_to_block` (the rig's largest is ``sample_rate / block_rate``, which it checks).
+MAX_BLOCK_SAMPLES = 65536
+MAX_BLOCK_CHANNELS = 256
+#: Sample periods a block may carry (s): 1 ns .. 1 s; and its latest start time t0_s (s).
+MIN_SAMPLE_PERIOD_S = 1e-9
+MAX_SAMPLE_PERIOD_S = 1.0
+MAX_BLOCK_TIME_S = 1e9
 
 
 @dataclasses.dataclass(frozen=True)
@@ -269,39 +278,75 @@ def block_to_msg(samples: np.ndarray, start_index: int, sample_period_s: float,
     return msg
 
 
+class MessageError(ValueError):
+    """A message refused by a decoder; ``reason`` is a short key for drop counters.
+
+    Reasons: ``wrong_layout``, ``wrong_length``, ``too_large``, ``bad_header``,
+    ``non_finite``, ``bad_json``, ``bad_value``, ``no_status``.
+    """
+
+    def __init__(self, reason: str, text: str) -> None:
+        super().__init__(text)
+        self.reason = reason
+
+
 def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
     """Return the decoded block of a message from :func:`block_to_msg` (no copy of the data).
 
+    Every field is checked before use: at most ``MAX_BLOCK_SAMPLES`` samples and
+    ``MAX_BLOCK_CHANNELS`` channels, ``start_index`` an integer in ``[0, 2**53)``, ``t0_s``
+    in ``[0, 1e9]`` s, ``sample_period_s`` in ``[1e-9, 1]`` s, every sample finite.
+
     Raises
     ------
-    ValueError
-        If the layout is not ``[sample, channels]`` with a header of at least 3 values,
-        or the data length does not match it.
+    MessageError
+        (a ValueError) with ``reason``: ``wrong_layout`` if the layout is not ``[sample,
+        channels]`` with a header of at least 3 values, ``wrong_length`` if the data length
+        does not match it, ``too_large``, ``bad_header`` or ``non_finite``.
     """
     dims = msg.layout.dim
     if len(dims) != 2:
-        raise ValueError(f'layout.dim has {len(dims)} entries, a sensor block has 2 '
-                         '(sample, channels)')
+        raise MessageError('wrong_layout', f'layout.dim has {len(dims)} entries, a sensor '
+                           'block has 2 (sample, channels)')
     n, c = int(dims[0].size), int(dims[1].size)
+    if n > MAX_BLOCK_SAMPLES or c > MAX_BLOCK_CHANNELS:
+        raise MessageError('too_large', f'block of {n} samples x {c} channels: allowed at '
+                           f'most {MAX_BLOCK_SAMPLES} x {MAX_BLOCK_CHANNELS}')
     offset = int(msg.layout.data_offset)
-    if offset < BLOCK_HEADER_LENGTH:
-        raise ValueError(f'layout.data_offset={offset} must be >= {BLOCK_HEADER_LENGTH} '
-                         f'(header {BLOCK_HEADER_FIELDS})')
+    if not BLOCK_HEADER_LENGTH <= offset <= BLOCK_HEADER_LENGTH + 64:
+        raise MessageError('wrong_layout', f'layout.data_offset={offset} must be in '
+                           f'[{BLOCK_HEADER_LENGTH}, {BLOCK_HEADER_LENGTH + 64}] '
+                           f'(header {BLOCK_HEADER_FIELDS})')
     data = msg.data
+    if len(data) != offset + n * c:
+        raise MessageError('wrong_length', f'len(data)={len(data)} does not match layout: '
+                           f'data_offset + n * c = {offset} + {n} * {c}')
+    try:
+        names, units = parse_channel_label(dims[1].label)
+    except ValueError as exc:
+        raise MessageError('wrong_layout', str(exc)) from None
+    if len(names) != c:
+        raise MessageError('wrong_layout', f'layout.dim[1].label={dims[1].label!r} names '
+                           f'{len(names)} channels, size is {c}')
     values = (np.frombuffer(data, dtype=np.float64) if isinstance(data, array)
               else np.asarray(data, dtype=np.float64))
-    if values.size != offset + n * c:
-        raise ValueError(f'len(data)={values.size} does not match layout: data_offset + '
-                         f'n * c = {offset} + {n} * {c}')
-    names, units = parse_channel_label(dims[1].label)
-    if len(names) != c:
-        raise ValueError(f'layout.dim[1].label={dims[1].label!r} names {len(names)} '
-                         f'channels, size is {c}')
+    start, t0_s, period = (float(v) for v in values[:BLOCK_HEADER_LENGTH])
+    if not (math.isfinite(start) and start.is_integer() and 0 <= start < MAX_EXACT_INDEX):
+        raise MessageError('bad_header', f'start_index={start!r} must be an integer in '
+                           '[0, 2**53)')
+    if not 0.0 <= t0_s <= MAX_BLOCK_TIME_S:  # False for NaN
+        raise MessageError('bad_header', f't0_s={t0_s!r} is out of range: allowed 0 <= t0_s '
+                           f'<= {MAX_BLOCK_TIME_S:g} (s)')
+    if not MIN_SAMPLE_PERIOD_S <= period <= MAX_SAMPLE_PERIOD_S:  # False for NaN
+        raise MessageError('bad_header', f'sample_period_s={period!r} is out of range: '
+                           f'allowed {MIN_SAMPLE_PERIOD_S:g} <= sample_period_s <= '
+                           f'{MAX_SAMPLE_PERIOD_S:g} (s)')
     samples = values[offset:].reshape(n, c)
+    if not np.isfinite(samples).all():
+        raise MessageError('non_finite', f'block at index {int(start)} holds NaN or inf')
     samples.flags.writeable = False
-    return SensorBlockView(start_index=int(values[0]), t0_s=float(values[1]),
-                           sample_period_s=float(values[2]), channels=names, units=units,
-                           samples=samples)
+    return SensorBlockView(start_index=int(start), t0_s=t0_s, sample_period_s=period,
+                           channels=names, units=units, samples=samples)
 
 
 def snapshot_label(blade_count: int) -> str:
@@ -381,19 +426,20 @@ def msg_to_snapshot(msg: Float64MultiArray) -> dict[str, Any]:
 
     Raises
     ------
-    ValueError
+    MessageError
         If the layout is not a valid block (see :func:`msg_to_block`), it holds more or
         fewer than one row, or the channels are not the snapshot channels.
     """
     view = msg_to_block(msg)
     if view.sample_count != 1:
-        raise ValueError(f'layout.dim[0].size={view.sample_count}: a rotor snapshot message '
-                         'holds exactly 1 row')
+        raise MessageError('wrong_layout', f'layout.dim[0].size={view.sample_count}: a rotor '
+                           'snapshot message holds exactly 1 row')
     head = len(SNAPSHOT_CHANNELS)
     blade_count = len(view.channels) - head
     if blade_count < 1 or msg.layout.dim[1].label != snapshot_label(blade_count):
-        raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} is not a rotor '
-                         f'snapshot label ({snapshot_label(max(blade_count, 1))!r})')
+        raise MessageError('wrong_layout', f'layout.dim[1].label={msg.layout.dim[1].label!r} '
+                           'is not a rotor snapshot label '
+                           f'({snapshot_label(max(blade_count, 1))!r})')
     row = view.samples[0]
     return {'time': view.t0_s, 'sample_index': view.start_index,
             'shaft_angle': float(row[0]), 'torsion_angle': float(row[1]),
@@ -427,15 +473,63 @@ def truth_to_msg(truth: Mapping[str, Any], stamp: Any = None,
 def msg_to_truth(msg: DiagnosticArray) -> dict[str, Any]:
     """Return the ground-truth values of a message from :func:`truth_to_msg`.
 
+    The values the rig sends are checked by key: numbers finite (``time``, ``sample_index``
+    >= 0), counts and indices integers within limits, ``crack_present`` a bool,
+    ``crack_blades`` a list of integers, ``crack_open_fraction`` a number in [0, 1] or null,
+    ``scenario`` a string.  Other keys are passed on as parsed.  At most 256 values of at
+    most 65536 characters each.
+
     Raises
     ------
-    ValueError
-        If the message holds no ground-truth status.
+    MessageError
+        (a ValueError) with ``reason`` ``no_status`` if the message holds no ground-truth
+        status, ``too_large``, ``bad_json`` or ``bad_value``.
     """
-    for status in msg.status:
-        if status.name == GROUND_TRUTH_STATUS_NAME:
-            return {kv.key: json.loads(kv.value) for kv in status.values}
-    raise ValueError(f'message holds no status named {GROUND_TRUTH_STATUS_NAME!r}')
+    status = next((s for s in msg.status if s.name == GROUND_TRUTH_STATUS_NAME), None)
+    if status is None:
+        raise MessageError('no_status', 'message holds no status named '
+                           f'{GROUND_TRUTH_STATUS_NAME!r}')
+    if len(status.values) > 256 or any(len(kv.value) > 65536 for kv in status.values):
+        raise MessageError('too_large', 'ground truth with more than 256 values or a value '
+                           'over 65536 characters')
+    out = {}
+    for kv in status.values:
+        try:
+            out[kv.key] = json.loads(kv.value)
+        except (ValueError, RecursionError) as exc:
+            raise MessageError('bad_json', f'ground truth {kv.key}: not JSON ({exc})') from None
+
+    def number(v: Any, low: float = -math.inf, high: float = math.inf) -> bool:
+        return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                and low <= v <= high)
+
+    def integer(v: Any, low: int, high: int) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool) and low <= v <= high
+
+    checks = {
+        'time': (lambda v: number(v, 0.0), 'a finite number >= 0 (s)'),
+        'sample_index': (lambda v: integer(v, 0, MAX_EXACT_INDEX), 'an integer in [0, 2**53]'),
+        'speed_rpm': (number, 'a finite number (rpm)'),
+        'crack_depth_ratio': (lambda v: number(v, 0.0, 1.0), 'a number in [0, 1]'),
+        'crack_position': (number, 'a finite number'),
+        'eccentricity': (number, 'a finite number (m)'),
+        'mistuning': (number, 'a finite number'),
+        'noise_std': (number, 'a finite number (m)'),
+        'seed': (lambda v: integer(v, 0, 2 ** 63), 'an integer >= 0'),
+        'vane_count': (lambda v: integer(v, 1, 10000), 'an integer in [1, 10000]'),
+        'blade_count': (lambda v: integer(v, 1, 1000), 'an integer in [1, 1000]'),
+        'crack_present': (lambda v: isinstance(v, bool), 'true or false'),
+        'crack_blades': (lambda v: isinstance(v, list) and len(v) <= 1000
+                         and all(integer(b, 0, 999) for b in v),
+                         'a list of at most 1000 integers in [0, 999]'),
+        'crack_open_fraction': (lambda v: v is None or number(v, 0.0, 1.0),
+                                'a number in [0, 1] or null'),
+        'scenario': (lambda v: isinstance(v, str), 'a string'),
+    }
+    for key, (valid, rule) in checks.items():
+        if key in out and not valid(out[key]):
+            raise MessageError('bad_value', f'ground truth {key}={out[key]!r:.80} must be {rule}')
+    return out
 
 
 def _plain(value: Any) -> Any:

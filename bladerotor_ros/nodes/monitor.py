@@ -31,6 +31,12 @@ Publishes
 * ``monitor/crack_alarm`` (std_msgs/Bool, reliable, transient local, depth 1): true while
   the crack alarm is on; late subscribers get the current state.
 
+Every message is validated before use (:func:`~..messages.msg_to_block`); a refused one is
+dropped, logged (throttled) and counted per topic and reason in the ``<node>: input`` status
+on ``/diagnostics`` (``dropped.<topic>.<reason>``), keyphasor blocks included.  An exception
+of the analysis of one block is caught, counted (``analysis_error``) and logged: no message
+stops the monitor.
+
 Parameters: :data:`~..detection.MONITOR_PARAMETERS` (validated by ``MonitorConfig``; a
 refused set-request keeps the old values).  Changing a structural one (counts, window...),
 ``baseline_file`` or ``baseline_duration`` restarts the analysis and learns (or loads) the
@@ -52,12 +58,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension
 
+from ..config import PARAMETERS
 from ..detection import (CHANNEL_UNITS, CrackAssessment, CrackDetector, make_tracker,
                          MONITOR_PARAMETERS, MonitorConfig)
-from ..messages import (DIAGNOSTICS_TOPIC, KEYPHASOR, LATERAL, msg_to_block, sensor_qos,
-                        SensorStream, TORSION)
+from ..messages import (DIAGNOSTICS_TOPIC, KEYPHASOR, LATERAL, MessageError, msg_to_block,
+                        sensor_qos, SensorStream, TORSION)
 from ..spectral import OrderSpectrum, OrderTracker
-from .params import run_node, SpecParameters
+from .params import one_line, run_node, SpecParameters
 
 __all__ = ['MonitorNode', 'main', 'SPECTRUM_TOPICS', 'CRACK_ALARM_TOPIC', 'spectrum_to_msg',
            'msg_to_spectrum', 'SPECTRUM_HEADER_FIELDS']
@@ -73,6 +80,9 @@ _JOIN_DEPTH = 64
 #: Samples collected before one resampling call (s of data); bounds the per-block cost.
 _CHUNK_S = 0.05
 _WARN_THROTTLE_S = 5.0
+#: Sample rates analysed: the rig's sample_rate range (Hz).
+_MIN_FS_HZ, _MAX_FS_HZ = next((float(p.minimum), float(p.maximum)) for p in PARAMETERS
+                              if p.name == 'sample_rate')
 _LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
            'ERROR': DiagnosticStatus.ERROR}
 
@@ -171,6 +181,11 @@ class MonitorNode(Node):
         self._streams = {s.name: _StreamState(s) for s in ANALYSED_STREAMS}
         self._keyphasor: dict[int, Any] = {}
         self._keyphasor_dropped = {'non_finite': 0, 'malformed': 0, 'wrong_layout': 0}
+        # topic -> reason -> count, every drop of every topic (the ``input`` status)
+        self._drops: dict[str, dict[str, int]] = {
+            s.topic: {} for s in ANALYSED_STREAMS + (KEYPHASOR,)}
+        self._drops_reported = 0
+        self._drop_logged: dict[tuple[str, str], float] = {}
         self._last_key_index: int | None = None
         self._detector = self._make_detector(self._config)
         self._assessment: CrackAssessment | None = None
@@ -252,6 +267,11 @@ class MonitorNode(Node):
         block = self._decode(msg, KEYPHASOR, self._keyphasor_dropped)
         if block is None:
             return
+        if not np.all((block.samples[:, 0] >= 0) & (block.samples[:, 0] < 2 * math.pi + 1e-9)):
+            self._drop(KEYPHASOR.topic, 'bad_value', self._keyphasor_dropped, 'malformed',
+                       f'block at index {block.start_index} with a shaft angle outside '
+                       '[0, 2*pi) dropped')
+            return
         if self._last_key_index is not None and block.start_index < self._last_key_index:
             # the stream went back (rig reset): what is cached belongs to the old run; data
             # blocks of the new run up to this index may already be waiting
@@ -279,7 +299,7 @@ class MonitorNode(Node):
         """Publish one status per channel and the crack status on /diagnostics."""
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = self._channel_statuses() + [self._crack_status()]
+        msg.status = self._channel_statuses() + [self._crack_status(), self._input_status()]
         self._diagnostics_publisher.publish(msg)
 
     def _incompatible_qos_callback(self, event: Any) -> None:
@@ -289,35 +309,44 @@ class MonitorNode(Node):
             throttle_duration_sec=_WARN_THROTTLE_S)
 
     # ------------------------------------------------------------------ internals
+    def _drop(self, topic: str, reason: str, dropped: dict[str, int], legacy: str,
+              text: str) -> None:
+        """Count a dropped message under ``topic``/``reason`` (and ``dropped[legacy]``), log."""
+        counts = self._drops.setdefault(topic, {})
+        counts[reason] = counts.get(reason, 0) + 1
+        dropped[legacy] = dropped.get(legacy, 0) + 1
+        now = time.monotonic()
+        if now - self._drop_logged.get((topic, reason), -math.inf) >= _WARN_THROTTLE_S:
+            self._drop_logged[(topic, reason)] = now  # throttled per topic and reason
+            self.get_logger().warning(f'{topic}: {text} ({reason}, {counts[reason]} so far)')
+
     def _decode(self, msg: Float64MultiArray, stream: SensorStream,
                 dropped: dict[str, int]) -> Any:
         try:
             block = msg_to_block(msg)
-        except (ValueError, IndexError, TypeError) as exc:
-            dropped['malformed'] += 1
-            self.get_logger().warning(f'{stream.topic}: malformed block dropped ({exc})',
-                                      throttle_duration_sec=_WARN_THROTTLE_S)
+        except MessageError as exc:
+            if exc.reason == 'non_finite':
+                self._drop(stream.topic, exc.reason, dropped, 'non_finite',
+                           f'block with NaN/inf dropped ({exc}); the analysis window restarts')
+            else:
+                self._drop(stream.topic, exc.reason, dropped, 'malformed',
+                           f'malformed block dropped ({exc})')
+            return None
+        except (ValueError, IndexError, TypeError, OverflowError) as exc:
+            self._drop(stream.topic, 'malformed', dropped, 'malformed',
+                       f'malformed block dropped ({one_line(exc)})')
             return None
         if block.channels != stream.channels:
-            dropped['wrong_layout'] += 1
-            self.get_logger().warning(
-                f'{stream.topic}: block with channels {block.channels} dropped, expected '
-                f'{stream.channels}', throttle_duration_sec=_WARN_THROTTLE_S)
+            self._drop(stream.topic, 'wrong_channels', dropped, 'wrong_layout',
+                       f'block with channels {block.channels} dropped, expected '
+                       f'{stream.channels}')
             return None
-        if not (math.isfinite(block.sample_period_s) and block.sample_period_s > 0):
-            dropped['malformed'] += 1
-            self.get_logger().warning(f'{stream.topic}: sample_period_s='
-                                      f'{block.sample_period_s!r} dropped',
-                                      throttle_duration_sec=_WARN_THROTTLE_S)
+        if not _MIN_FS_HZ <= block.fs_hz <= _MAX_FS_HZ:
+            self._drop(stream.topic, 'bad_sample_rate', dropped, 'malformed',
+                       f'block with sample rate {block.fs_hz:g} Hz dropped (the rig\'s range '
+                       f'is {_MIN_FS_HZ:g} .. {_MAX_FS_HZ:g} Hz)')
             return None
         if block.sample_count == 0:
-            return None
-        if not np.isfinite(block.samples).all():
-            dropped['non_finite'] += 1
-            self.get_logger().warning(
-                f'{stream.topic}: block at index {block.start_index} with NaN/inf dropped '
-                f'({dropped["non_finite"]} so far); the analysis window restarts',
-                throttle_duration_sec=_WARN_THROTTLE_S)
             return None
         return block
 
@@ -339,17 +368,33 @@ class MonitorNode(Node):
             evicted = _trim(state.pending)
             if evicted:
                 state.dropped['unmatched'] += evicted
+                counts = self._drops[state.stream.topic]
+                counts['unmatched'] = counts.get('unmatched', 0) + evicted
             return
         self._analyse(state, block, key)
 
     def _analyse(self, state: _StreamState, block: Any, key: Any) -> None:
+        """Analyse a joined block; an exception of the analysis drops it (counted)."""
         if key.sample_count != block.sample_count:
-            state.dropped['wrong_length'] += 1
-            self.get_logger().warning(
-                f'{state.stream.topic}: block at index {block.start_index} has '
-                f'{block.sample_count} samples, its keyphasor block {key.sample_count}: dropped',
-                throttle_duration_sec=_WARN_THROTTLE_S)
+            self._drop(state.stream.topic, 'keyphasor_length', state.dropped, 'wrong_length',
+                       f'block at index {block.start_index} has {block.sample_count} '
+                       f'samples, its keyphasor block {key.sample_count}: dropped')
             return
+        if abs(key.sample_period_s - block.sample_period_s) > 1e-9 * block.sample_period_s:
+            self._drop(state.stream.topic, 'keyphasor_period', state.dropped, 'malformed',
+                       f'block at index {block.start_index}: sample period '
+                       f'{block.sample_period_s!r} s, its keyphasor block '
+                       f'{key.sample_period_s!r} s: dropped')
+            return
+        try:
+            self._analyse_joined(state, block, key)
+        except Exception as exc:  # noqa: B902 - no message may stop the monitor
+            state.tracker = None  # start the analysis window afresh
+            self._drop(state.stream.topic, 'analysis_error', state.dropped, 'malformed',
+                       f'block at index {block.start_index} dropped, the analysis failed: '
+                       f'{one_line(exc)}')
+
+    def _analyse_joined(self, state: _StreamState, block: Any, key: Any) -> None:
         fs = block.fs_hz
         if state.tracker is None or state.fs_hz is None or abs(fs - state.fs_hz) > 1e-9 * fs:
             state.tracker = make_tracker(self._config, len(state.stream.channels), fs,
@@ -430,6 +475,25 @@ class MonitorNode(Node):
             state.dropped_reported = state.dropped_total
         return out
 
+    def _input_status(self) -> DiagnosticStatus:
+        """Return the ``<node>: input`` status: dropped messages per topic and reason."""
+        values = [(f'dropped.{topic}.{reason}', str(count))
+                  for topic, counts in self._drops.items()
+                  for reason, count in sorted(counts.items())]
+        total = sum(c for counts in self._drops.values() for c in counts.values())
+        new = total - self._drops_reported
+        self._drops_reported = total
+        level, message = DiagnosticStatus.OK, 'every message decoded'
+        if new:
+            level, message = DiagnosticStatus.WARN, (
+                f'{new} message(s) dropped since the last report; see dropped.* values')
+        elif total:
+            message = f'no message dropped since the last report ({total} in all)'
+        return DiagnosticStatus(level=level, name=f'{self._fqn}: input', message=message,
+                                hardware_id=self._fqn,
+                                values=[KeyValue(key='dropped_total', value=str(total))]
+                                + [KeyValue(key=k, value=v) for k, v in values])
+
     def _crack_status(self) -> DiagnosticStatus:
         a = self._assessment
         if a is None:
@@ -456,7 +520,10 @@ def _trim(buffer: dict[int, Any]) -> int:
 
 def main(args: list[str] | None = None) -> None:
     """Run the monitor node (console script ``monitor_node``)."""
-    raise SystemExit(run_node(MonitorNode, args))
+    raise SystemExit(run_node(MonitorNode, args, specs=MONITOR_PARAMETERS, prog='monitor_node',
+                              summary='Condition monitor: order spectra of the rig\'s sensor '
+                              'blocks and law-aware crack detection on /diagnostics '
+                              '(doc/monitor.md).'))
 
 
 if __name__ == '__main__':

@@ -23,6 +23,13 @@
   spin, clean exit on SIGINT/SIGTERM, exit status 2 with one line for a refused start-up
   configuration.  It spins rclpy's ``EventsExecutor`` (less CPU per message) and falls back
   to ``SingleThreadedExecutor`` where that does not exist; :func:`make_executor`.
+  ``--help`` (before ``--ros-args``) prints the usage and the node's parameter table
+  (:func:`node_help`) and exits 0 without touching ROS; a params file that does not exist
+  or does not parse is refused with one line and status 2 before rclpy starts.
+
+No exception escapes a set-parameters callback: a ConfigError is refused with its text, any
+other exception (from the model build, say) is refused with its type and one-line reason,
+and the node keeps its old values.
 
 rclpy checks a descriptor's numeric range before any callback, so for a plain out-of-range
 number the reason is rclpy's (``Parameter crack_depth_ratio out of range Min: 0.0, Max: 0.9,
@@ -49,7 +56,8 @@ from rclpy.parameter import Parameter
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 
 __all__ = ['EXECUTOR_ENV', 'SpecParameters', 'config_from_values', 'descriptor_for',
-           'make_executor', 'normalise_value', 'run_node', 'split_values']
+           'make_executor', 'node_help', 'normalise_value', 'one_line', 'run_node',
+           'split_values']
 
 #: Environment variable that picks the executor of :func:`run_node`: ``events`` (default) or
 #: ``single`` (rclpy's SingleThreadedExecutor).
@@ -58,6 +66,70 @@ EXECUTOR_CHOICES = ('events', 'single')
 #: :func:`run_node` returns to Python at least this often (s): rclpy's EventsExecutor.spin()
 #: does not return on SIGINT/SIGTERM (Kilted wheels), a loop of spin_once() does.
 SPIN_POLL_S = 0.1
+
+
+def one_line(exc: BaseException) -> str:
+    """Return ``'<ExceptionType>: <first line of the message>'`` (the type alone if empty)."""
+    text = str(exc).strip().splitlines()
+    return f'{type(exc).__name__}: {text[0]}' if text else type(exc).__name__
+
+
+def node_help(prog: str, summary: str, specs: Sequence[ParameterSpec]) -> str:
+    """Return the ``--help`` text of a node: usage and one line per parameter.
+
+    Each parameter line gives the name, the type, the default, the allowed range and the
+    unit, then the description, all from the specs (the same table the node declares).
+    """
+    lines = [f'usage: {prog} [--help] [--ros-args [-p NAME:=VALUE]... '
+             '[--params-file FILE] [-r __ns:=/NAMESPACE]]', '', summary.strip(), '',
+             'parameters (name, type, default, allowed range, unit):']
+    width = max((len(spec.name) for spec in specs), default=0)
+    for spec in specs:
+        default = spec.default
+        if isinstance(default, bool):
+            default = str(default).lower()
+        elif isinstance(default, str):
+            default = repr(default)
+        unit = f' [{spec.unit}]' if spec.unit else ''
+        lines.append(f'  {spec.name:<{width}}  {spec.kind.__name__}, default {default}, '
+                     f'{spec.describe_range()}{unit}')
+        lines.append(f'  {"":<{width}}  {spec.description}')
+    return '\n'.join(lines) + '\n'
+
+
+def _wants_help(argv: Sequence[str]) -> bool:
+    """Return True if ``-h``/``--help`` comes before any ``--ros-args`` section."""
+    for arg in argv:
+        if arg == '--ros-args':
+            return False
+        if arg in ('-h', '--help'):
+            return True
+    return False
+
+
+def _params_file_problem(argv: Sequence[str]) -> str | None:
+    """Return one line on the first ``--params-file`` of ``argv`` that cannot be read, or None.
+
+    Checks existence, readability and YAML syntax (rcl would raise a 20-line RCLError).
+    """
+    import yaml
+
+    for flag, path in zip(argv, argv[1:]):
+        if flag != '--params-file':
+            continue
+        if not os.path.isfile(path):
+            return f'--params-file {path}: no such file'
+        try:
+            with open(path, 'rb') as handle:
+                yaml.safe_load(handle)
+        except OSError as exc:
+            return f'--params-file {path}: cannot be read ({exc.strerror or exc})'
+        except yaml.YAMLError as exc:
+            where = getattr(exc, 'problem_mark', None)
+            at = f' at line {where.line + 1}' if where is not None else ''
+            return (f'--params-file {path}: not valid YAML{at} '
+                    f'({getattr(exc, "problem", None) or type(exc).__name__})')
+    return None
 
 
 def descriptor_for(spec: ParameterSpec, enforce_range: bool = True) -> ParameterDescriptor:
@@ -159,6 +231,10 @@ class SpecParameters:
         self._specs = {spec.name: spec for spec in specs}
         self._validate = validate if validate is not None else dict
         self._apply = apply
+        overrides = getattr(node, '_parameter_overrides', {})
+        for spec in specs:  # the spec's one line, rather than rclpy's range exception
+            if spec.name in overrides:
+                spec.validate(normalise_value(overrides[spec.name].value))
         declared = node.declare_parameters('', [
             (spec.name, _declared_default(spec), descriptor_for(spec, enforce_range))
             for spec in specs])
@@ -196,7 +272,7 @@ class SpecParameters:
             if spec is not None and p.type_ != Parameter.Type.NOT_SET:
                 try:
                     value = spec.validate(normalise_value(p.value))
-                except ConfigError:
+                except Exception:  # noqa: B902 - refused by the on-set callback, with reason
                     value = None  # refused later by the on-set callback, with the reason
                 if value is not None and _retype_needed(p.value, value):
                     p = Parameter(p.name, value=value)
@@ -226,6 +302,10 @@ class SpecParameters:
                 self._apply(self._state, state, changed)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # noqa: B902 - no exception may escape into rclpy
+            shown = ', '.join(f'{k}={v!r}' for k, v in raw.items())
+            return SetParametersResult(successful=False,
+                                       reason=f'{shown} refused: {one_line(exc)}')
         self._values, self._state = candidate, state
         return SetParametersResult(successful=True)
 
@@ -280,8 +360,13 @@ def make_executor(choice: str | None = None) -> tuple[Executor, str]:
     return SingleThreadedExecutor(), 'single'
 
 
-def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
+def run_node(node_factory: Callable[[], Node], args: list[str] | None = None,
+             specs: Sequence[ParameterSpec] = (), prog: str = '', summary: str = '') -> int:
     """Create and spin a node; return the process exit status.
+
+    ``--help`` (before ``--ros-args``) prints :func:`node_help` of ``prog``, ``summary`` and
+    ``specs`` and returns 0 without touching ROS.  A params file that does not exist or does
+    not parse, and any error of rclpy's argument parsing, is one line and status 2.
 
     SIGINT and SIGTERM (rclpy's signal handlers shut the context down) end the node
     cleanly with status 0, also when they arrive while the node is being built.  A refused
@@ -291,12 +376,26 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     spun with ``spin_once(SPIN_POLL_S)`` in a loop, because the EventsExecutor's ``spin()``
     would not return on a signal.
     """
+    argv = list(sys.argv[1:] if args is None else args)
+    if _wants_help(argv):
+        print(node_help(prog or os.path.basename(sys.argv[0]), summary, specs), end='',
+              flush=True)
+        return 0
     try:
         choice = _executor_choice()
     except ValueError as exc:
         print(f'[ERROR] refused configuration: {exc}', file=sys.stderr, flush=True)
         return 2
-    context = rclpy.init(args=args)  # an InitContextManager on Jazzy and newer, None on Humble
+    problem = _params_file_problem(argv)
+    if problem is None:
+        try:
+            # an InitContextManager on Jazzy and newer, None on Humble
+            context = rclpy.init(args=args)
+        except Exception as exc:  # noqa: B902 - RCLError on bad --ros-args
+            problem = str(exc).split(', at /')[0].strip() or type(exc).__name__
+    if problem is not None:
+        print(f'[ERROR] refused configuration: {problem}', file=sys.stderr, flush=True)
+        return 2
     node = None
     executor = None
     status = 0

@@ -45,26 +45,34 @@ stays small at the rig's default 100 blocks a second.  The recording is
 closed (flushed, footer written) when the node shuts down, on SIGINT or SIGTERM.  If rerun
 is missing or the file cannot be written the node logs one error and keeps running without
 a recording, so the rig and the monitor are never held up.
+
+Every message is validated before use (:mod:`bladerotor_ros.messages`); a refused one, or
+one whose recording raised, is dropped, logged (throttled) and counted per topic and
+reason.  The recorder publishes ``/diagnostics`` (status ``<node>: recorder``) every
+``DIAGNOSTICS_PERIOD_S`` s: message counts, gaps and the ``dropped.<topic>.<reason>``
+counters; WARN while messages are being dropped or without a recording.
 """
 
 from __future__ import annotations
 
-import json
+import functools
 import math
+import time
 from typing import Any, Callable
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 from std_msgs.msg import Float64MultiArray
 
-from ..config import ConfigError, ParameterSpec, RigConfig
-from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, msg_to_block,
-                        msg_to_snapshot, msg_to_truth, ROTOR_SNAPSHOT_TOPIC, SENSOR_STREAMS,
-                        sensor_qos)
+from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
+from ..messages import (DIAGNOSTICS_TOPIC, ground_truth_qos, GROUND_TRUTH_TOPIC, MessageError,
+                        msg_to_block, msg_to_snapshot, msg_to_truth, ROTOR_SNAPSHOT_TOPIC,
+                        SENSOR_STREAMS, sensor_qos)
 from ..recording import MAX_RAW_DECIMATION, Recorder, RecordingError
-from .params import run_node
+from .params import one_line, run_node
 
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
 
@@ -89,6 +97,30 @@ RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   '(1: every sample)', False, 'node'),
 )
 
+#: Wall-clock period of the recorder's /diagnostics (s).
+DIAGNOSTICS_PERIOD_S = 1.0
+#: Sample rates recorded: the rig's sample_rate range (Hz).
+_MIN_FS_HZ, _MAX_FS_HZ = next((float(p.minimum), float(p.maximum)) for p in PARAMETERS
+                              if p.name == 'sample_rate')
+
+
+def _guarded(topic: str) -> Callable:
+    """Decorate a callback: any exception drops the message, counted under ``topic``."""
+    def wrap(callback: Callable) -> Callable:
+        @functools.wraps(callback)
+        def guarded(self: Any, *args: Any) -> None:
+            node = getattr(self, 'node', self)
+            try:
+                callback(self, *args)
+            except MessageError as exc:
+                node.drop(topic if '{' not in topic else topic.format(*args), exc.reason,
+                          str(exc))
+            except Exception as exc:  # noqa: B902 - no message may stop the recorder
+                node.drop(topic if '{' not in topic else topic.format(*args), 'record_error',
+                          one_line(exc))
+        return guarded
+    return wrap
+
 
 class RecorderNode(Node):
     """Record the rig's and the monitor's topics into one rerun recording."""
@@ -106,6 +138,14 @@ class RecorderNode(Node):
         self.snapshots = 0
         self.monitor_messages = 0
         self.last_time_s = 0.0
+        self.drops: dict[str, dict[str, int]] = {}
+        self._drops_reported = 0
+        self._drop_logged: dict[tuple[str, str], float] = {}
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                            10)
+        self._diagnostics_timer = self.create_timer(
+            DIAGNOSTICS_PERIOD_S, self.diagnostics_callback,
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._monitor = _MonitorAdapter(self)
         self._truth_subscription = self.create_subscription(
             DiagnosticArray, GROUND_TRUTH_TOPIC, self.truth_callback, ground_truth_qos())
@@ -189,14 +229,53 @@ class RecorderNode(Node):
             self.sensor_callback(name, msg)
         return callback
 
+    def drop(self, topic: str, reason: str, text: str) -> None:
+        """Count a dropped message of ``topic`` under ``reason`` and log it (throttled)."""
+        counts = self.drops.setdefault(topic, {})
+        counts[reason] = counts.get(reason, 0) + 1
+        now = time.monotonic()
+        if now - self._drop_logged.get((topic, reason), -math.inf) >= 5.0:
+            self._drop_logged[(topic, reason)] = now  # throttled per topic and reason
+            self.get_logger().warning(f'{topic}: message dropped ({reason}, {counts[reason]} '
+                                      f'so far): {text}')
+
+    def diagnostics_callback(self) -> None:
+        """Publish the recorder's status: counts, gaps, dropped messages per topic/reason."""
+        total = sum(c for counts in self.drops.values() for c in counts.values())
+        new, self._drops_reported = total - self._drops_reported, total
+        level, message = DiagnosticStatus.OK, 'recording'
+        if self._recorder is None:
+            level, message = DiagnosticStatus.WARN, 'no recording (see the log)'
+        elif new:
+            level, message = DiagnosticStatus.WARN, (
+                f'{new} message(s) dropped since the last report; see dropped.* values')
+        values = [('blocks', str(self.blocks)), ('gaps', str(self.gaps)),
+                  ('truths', str(self.truths)), ('snapshots', str(self.snapshots)),
+                  ('monitor_messages', str(self.monitor_messages)),
+                  ('sim_time_s', f'{self.last_time_s:.6f}'), ('dropped_total', str(total))]
+        values += [(f'samples.{k}', str(v)) for k, v in self.samples.items()]
+        values += [(f'dropped.{topic}.{reason}', str(count))
+                   for topic, counts in self.drops.items()
+                   for reason, count in sorted(counts.items())]
+        fqn = self.get_fully_qualified_name()
+        status = DiagnosticStatus(level=level, name=f'{fqn}: recorder', message=message,
+                                  hardware_id=fqn,
+                                  values=[KeyValue(key=k, value=v) for k, v in values])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_publisher.publish(array)
+
+    @_guarded('sensors/{0}')
     def sensor_callback(self, stream: str, msg: Float64MultiArray) -> None:
         """Record one sample block of ``stream`` (lateral, torsion or keyphasor)."""
-        try:
-            view = msg_to_block(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'{stream}: block refused: {exc}',
-                                      throttle_duration_sec=5.0)
-            return
+        view = msg_to_block(msg)
+        if not _MIN_FS_HZ <= view.fs_hz <= _MAX_FS_HZ:
+            raise MessageError('bad_sample_rate', f'sample rate {view.fs_hz:g} Hz outside the '
+                               f"rig's range {_MIN_FS_HZ:g} .. {_MAX_FS_HZ:g} Hz")
+        expected_channels = next(s.channels for s in SENSOR_STREAMS if s.name == stream)
+        if view.channels != expected_channels:
+            raise MessageError('wrong_channels', f'channels {view.channels}, expected '
+                               f'{expected_channels}')
         n = view.sample_count
         expected = self._expected.get(stream)
         if expected is not None and view.start_index != expected:
@@ -210,25 +289,18 @@ class RecorderNode(Node):
             rec.log_sensor_array(view.t0_s, view.fs_hz, view.samples, view.channels,
                                  start_index=view.start_index)
 
+    @_guarded(ROTOR_SNAPSHOT_TOPIC)
     def snapshot_callback(self, msg: Float64MultiArray) -> None:
         """Record a rotor snapshot of the rig (pose and blade tip deflections, 3D view)."""
-        try:
-            snapshot = msg_to_snapshot(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'rotor snapshot refused: {exc}',
-                                      throttle_duration_sec=5.0)
-            return
+        snapshot = msg_to_snapshot(msg)
         self.snapshots += 1
         if self._recorder is not None:
             self._recorder.log_rotor_snapshot(snapshot['time'], snapshot)
 
+    @_guarded(GROUND_TRUTH_TOPIC)
     def truth_callback(self, msg: DiagnosticArray) -> None:
         """Record the rig's ground truth (speed, crack) and set up the law and the 3D view."""
-        try:
-            truth = msg_to_truth(msg)
-        except (ValueError, json.JSONDecodeError) as exc:
-            self.get_logger().warning(f'ground truth refused: {exc}', throttle_duration_sec=5.0)
-            return
+        truth = msg_to_truth(msg)  # validated: numbers finite, counts integers
         self.truths += 1
         if 'vane_count' in truth and 'blade_count' in truth:
             self._ensure_setup(truth['vane_count'], truth['blade_count'])
@@ -262,13 +334,10 @@ class _MonitorAdapter:
         self.subscriptions.append(node.create_subscription(
             Bool, CRACK_ALARM_TOPIC, self.alarm_callback, alarm_qos()))
 
+    @_guarded('monitor/spectrum')
     def spectrum_callback(self, msg: Float64MultiArray) -> None:
         """Record a rolling order spectrum (every channel of the message)."""
-        try:
-            spectrum = self._msg_to_spectrum(msg)
-        except (ValueError, IndexError) as exc:
-            self.node.get_logger().warning(f'spectrum refused: {exc}', throttle_duration_sec=5.0)
-            return
+        spectrum = self._msg_to_spectrum(msg)
         self.node.monitor_messages += 1
         rec = self.node.recorder
         if rec is None:
@@ -277,6 +346,7 @@ class _MonitorAdapter:
             rec.log_spectrum(spectrum['t_end_s'], channel, spectrum['orders'],
                              spectrum['amplitudes'][row])
 
+    @_guarded(DIAGNOSTICS_TOPIC)
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
         """Record the monitor's crack status: detector state, indicators, transitions."""
         for status in msg.status:
@@ -290,6 +360,7 @@ class _MonitorAdapter:
             self.log.assessment(crack['time_s'], crack['level'], crack['learning'],
                                 crack['message'], crack['indicators'])
 
+    @_guarded('monitor/crack_alarm')
     def alarm_callback(self, msg: Any) -> None:
         """Record each change of the latched crack-alarm topic as an event."""
         on = bool(msg.data)
@@ -338,7 +409,9 @@ def parse_crack_status(status: Any) -> dict[str, Any] | None:
 
 def main(args: list[str] | None = None) -> int:
     """Run the recorder node (console script ``recorder_node``)."""
-    return run_node(RecorderNode, args)
+    return run_node(RecorderNode, args, specs=RECORDER_PARAMETERS, prog='recorder_node',
+                    summary="Records the rig's and the monitor's topics into one rerun "
+                    'recording (.rrd); see doc/recording.md.')
 
 
 if __name__ == '__main__':

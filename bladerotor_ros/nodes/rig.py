@@ -39,17 +39,28 @@ With ``wait_for_subscribers`` = k > 0 the rig does not step (at start and after 
 until every sensor publisher has k matched subscriptions, so that nodes started with it get
 the data from t = 0.
 
-Stepping runs in its own thread, scheduled on the monotonic clock: block ``k`` is published
-at ``anchor + (end index of k - anchor index) / fs / real_time_factor``, so the schedule does
-not drift.  If the rig falls behind by more than ``max(0.5 s, 5 blocks)`` it re-anchors the
-schedule (counted as a resync) and reports WARN on ``/diagnostics``.  While pacing
-(``real_time_factor`` > 0) the thread asks for ``SCHED_FIFO`` priority ``realtime_priority``
-(else nice -10, else nothing, whatever the system permits; see :func:`raise_thread_priority`),
-because a normal thread on a loaded machine wakes up several ms late.
+Stepping runs in its own thread, paced on the monotonic clock by :class:`.pacing.Pacer`
+(schedule without drift, catch-up after a stall at most twice real time, resync when far
+behind, ``SCHED_FIFO`` priority ``realtime_priority`` while pacing if the system permits it,
+given up while the thread is busy or late and taken back after 10 s without overruns).
+Each turn of the thread is one call, :meth:`RigNode._step_block`, which returns a
+:class:`StepRecord`; a fault anywhere in a turn (an exception, a non-finite sample) stops the
+stepping and is reported as ERROR on ``/diagnostics`` with its one-line reason until a
+``~/reset`` or an accepted parameter change has produced a good block again.  Nothing
+non-finite is published.  A parameter change is tried on a copy of the simulator first
+(:data:`TRIAL_SAMPLES` samples): a model that cannot be built or stepped is refused with
+the reason.  ``/diagnostics`` is published by a thread of its own on the monotonic clock
+(not an executor timer), so a busy or misbehaving executor cannot silence it.
+
+At start-up the rig warms the crack kernel up (numba compiles it, or loads it from its
+cache, on a copy of the model with a crack) before it publishes anything, and measures how
+fast the cracked model steps: if that cannot keep ``real_time_factor`` (numba missing, say)
+it logs a warning and ``/diagnostics`` says WARN with the reason.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -60,21 +71,24 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from .params import config_from_values, run_node, SpecParameters, split_values
+from .pacing import Pacer, PacingStats, raise_thread_priority, reset_thread_priority
+from .params import config_from_values, one_line, run_node, SpecParameters, split_values
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
-                        GROUND_TRUTH_TOPIC, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC, sensor_qos,
-                        SENSOR_STREAMS, snapshot_to_msg, truth_to_msg)
-from ..simulation import CHANNELS, RigSimulator, SensorBlock, SimulationError
+                        GROUND_TRUTH_TOPIC, MAX_BLOCK_SAMPLES, RESET_SERVICE,
+                        ROTOR_SNAPSHOT_TOPIC, sensor_qos, SENSOR_STREAMS, snapshot_to_msg,
+                        truth_to_msg)
+from ..simulation import (CHANNELS, CRACK_SUBSTEPS, HAVE_NUMBA, RigSimulator, SensorBlock,
+                          SimulationError)
 
-__all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'main', 'raise_thread_priority',
-           'reset_thread_priority', 'step_with_snapshots']
+__all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'StepRecord', 'check_finite', 'main',
+           'raise_thread_priority', 'reset_thread_priority', 'rig_status',
+           'step_with_snapshots']
 
 #: Node-level settings of the rig (not model settings; listed in config.NODE_ONLY_PARAMETERS).
 RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
@@ -119,13 +133,17 @@ WAIT_LOG_PERIOD_S = 5.0
 #: stepping: discovery is not symmetric, and a best-effort reader drops data from a writer it
 #: has not matched yet.
 WAIT_SETTLE_S = 0.1
-#: Nice value asked for when SCHED_FIFO is not permitted.
-FALLBACK_NICE = -10
-#: The stepping thread gives up its raised priority when it is busy more than this fraction
-#: of the wall-clock time (measured over BUSY_WINDOW_S): at a high real_time_factor a
-#: real-time thread would take the CPU from the subscribers.
-REALTIME_MAX_BUSY = 0.25
-BUSY_WINDOW_S = 1.0
+#: Samples a changed model is stepped on a copy before the change is accepted.
+TRIAL_SAMPLES = 64
+#: Smallest real_time_factor and snapshot_rate other than 0 (below, timestamps overflow).
+MIN_REAL_TIME_FACTOR = 1e-3
+MIN_SNAPSHOT_RATE = 1e-3
+#: Crack depth of the start-up warm-up (when the configured model has no crack), and the
+#: simulated time it steps to measure the cracked model's speed (s).
+WARM_UP_CRACK_DEPTH = 0.2
+WARM_UP_SECONDS = 0.05
+#: Warn when the cracked model steps less than this many times faster than the target.
+REALTIME_MARGIN = 1.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,8 +179,27 @@ class RigSettings:
     def from_values(cls, values: dict[str, Any]) -> 'RigSettings':
         """Return settings from converted parameter values (raises ConfigError)."""
         _, node_values = split_values(values)
-        return cls(config=config_from_values(values), **{
+        settings = cls(config=config_from_values(values), **{
             spec.name: node_values.get(spec.name, spec.default) for spec in RIG_NODE_PARAMETERS})
+        settings.check()
+        return settings
+
+    def check(self) -> None:
+        """Refuse node settings that the range alone does not exclude (raises ConfigError)."""
+        rtf = self.real_time_factor
+        if 0 < rtf < MIN_REAL_TIME_FACTOR:
+            raise ConfigError(f'real_time_factor={rtf!r} is out of range: allowed 0 (as fast '
+                              f'as possible) or {MIN_REAL_TIME_FACTOR:g} <= real_time_factor '
+                              '<= 1000')
+        if 0 < self.snapshot_rate < MIN_SNAPSHOT_RATE:
+            raise ConfigError(f'snapshot_rate={self.snapshot_rate!r} is out of range: allowed '
+                              f'0 (off) or {MIN_SNAPSHOT_RATE:g} <= snapshot_rate <= 1000 (Hz)')
+        if self.block_length > MAX_BLOCK_SAMPLES:
+            raise ConfigError(
+                f'block_rate={self.block_rate!r} is out of range for sample_rate='
+                f'{self.config.sample_rate:g}: a block would hold {self.block_length} '
+                f'samples, allowed at most {MAX_BLOCK_SAMPLES} (block_rate >= '
+                f'{self.config.sample_rate / MAX_BLOCK_SAMPLES:g} Hz)')
 
 
 def step_with_snapshots(sim: RigSimulator, sample_count: int, snapshot_interval: int
@@ -209,97 +246,108 @@ def step_with_snapshots(sim: RigSimulator, sample_count: int, snapshot_interval:
     return SensorBlock(start, sim.config.sample_rate, np.concatenate(pieces)), snapshots
 
 
-def raise_thread_priority(realtime_priority: int) -> str:
-    """Raise the calling thread's scheduling priority as far as the system permits.
-
-    Tries ``SCHED_FIFO`` with ``realtime_priority`` (1..99), then nice ``FALLBACK_NICE`` for
-    this thread only; a refusal (no CAP_SYS_NICE / RLIMIT_RTPRIO, not Linux) is not an error.
-
-    Parameters
-    ----------
-    realtime_priority : int
-        SCHED_FIFO priority, 0 = leave the scheduling alone.
-
-    Returns
-    -------
-    str
-        What the thread got: ``'SCHED_FIFO 1'``, ``'nice -10'`` or ``'normal'`` (with the
-        reason when the system refused).
-    """
-    if realtime_priority <= 0:
-        return 'normal'
-    refused = []
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
-        return f'SCHED_FIFO {realtime_priority}'
-    except (AttributeError, OSError) as exc:
-        refused.append(f'SCHED_FIFO: {getattr(exc, "strerror", None) or exc}')
-    try:
-        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), FALLBACK_NICE)
-        return f'nice {FALLBACK_NICE}'
-    except (AttributeError, OSError) as exc:
-        refused.append(f'nice: {getattr(exc, "strerror", None) or exc}')
-    return 'normal (refused ' + '; '.join(refused) + ')'
-
-
-def reset_thread_priority() -> str:
-    """Return the calling thread to ``SCHED_OTHER``, nice 0 (always permitted when lowering)."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 0)
-    except (AttributeError, OSError):
-        pass  # raising a nice value back to 0 from below needs no privilege; other systems
-    return 'normal'
-
-
 def _time_msg(sample_index: int, fs_hz: float) -> Time:
     nanoseconds = int(round(sample_index * 1e9 / fs_hz))
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
-class _Stats:
-    """Counters shared by the stepping thread and the diagnostics timer (under a lock)."""
+def check_finite(block: SensorBlock, snapshots: list[tuple[int, dict[str, Any]]]) -> None:
+    """Raise SimulationError if a sample or a snapshot value is NaN or infinite."""
+    if not np.isfinite(block.data).all():
+        bad = int(np.flatnonzero(~np.isfinite(block.data).all(axis=1))[0])
+        raise SimulationError(f'non-finite sample at index {block.start_index + bad} '
+                              f'(t={(block.start_index + bad) / block.sample_rate:.6f} s)')
+    for index, snapshot in snapshots:
+        for key in ('blade_tip_deflection', 'disk_center', 'shaft_angle', 'torsion_angle'):
+            if not np.isfinite(np.asarray(snapshot[key], dtype=float)).all():
+                raise SimulationError(f'non-finite {key} in the snapshot at index {index}')
 
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.blocks = 0
-        self.overruns = 0
-        self.resyncs = 0
-        self.sim_seconds = 0.0
-        self.step_seconds = 0.0
-        self.last_lag_s = 0.0
-        self.max_lag_s = 0.0
-        self.window_blocks = 0
-        self.window_overruns = 0
-        self.window_resyncs = 0
 
-    def take_window(self) -> dict[str, float]:
-        with self.lock:
-            window = {'blocks': self.window_blocks, 'overruns': self.window_overruns,
-                      'resyncs': self.window_resyncs, 'sim_seconds': self.sim_seconds,
-                      'step_seconds': self.step_seconds, 'max_lag_s': self.max_lag_s,
-                      'last_lag_s': self.last_lag_s, 'total_blocks': self.blocks,
-                      'total_overruns': self.overruns, 'total_resyncs': self.resyncs}
-            self.window_blocks = self.window_overruns = self.window_resyncs = 0
-            self.sim_seconds = self.step_seconds = self.max_lag_s = 0.0
-        return window
+@dataclasses.dataclass(frozen=True)
+class StepRecord:
+    """One turn of the stepping thread: the block stepped, with what it needs to go out.
+
+    Attributes
+    ----------
+    block : SensorBlock
+    snapshots : list of (int, dict)
+        Rotor snapshots inside the block (:func:`step_with_snapshots`).
+    settings : RigSettings
+        The settings the block was stepped with.
+    generation : int
+        The reset count when it was stepped (a reset since then drops the block).
+    step_s : float
+        Wall-clock time the stepping took (s).
+    """
+
+    block: SensorBlock
+    snapshots: list
+    settings: RigSettings
+    generation: int
+    step_s: float
+
+    @property
+    def end_index(self) -> int:
+        """Return the index of the first sample after the block."""
+        return self.block.start_index + len(self.block.data)
+
+
+def rig_status(window: dict[str, float], achieved: float, target: float, fault: str | None,
+               waiting: str | None, capacity_warning: str | None) -> tuple[bytes, str]:
+    """Return the (level, message) of the rig's /diagnostics status, naming the cause.
+
+    Parameters
+    ----------
+    window : dict
+        :meth:`PacingStats.take_window` of the last period.
+    achieved, target : float
+        Achieved and target real-time factor (-).
+    fault, waiting, capacity_warning : str or None
+        Why the rig stopped, what it waits for, why it cannot keep real time.
+    """
+    if fault:
+        return DiagnosticStatus.ERROR, (f'simulation stopped: {fault}; ~/reset or a parameter '
+                                        'change restarts it')
+    if waiting:
+        return DiagnosticStatus.OK, f'not stepping yet: {waiting}'
+    if target > 0 and (window['overruns'] or window['resyncs']):
+        text = (f'cannot keep up: {window["overruns"]} overrun(s) in the last period (blocks '
+                f'published more than one block period late, max lag '
+                f'{1e3 * window["max_lag_s"]:.1f} ms)')
+        if window['resyncs']:
+            text += f', {window["resyncs"]} resync(s) (schedule re-anchored)'
+        return DiagnosticStatus.WARN, text + f'; achieved RTF {achieved:.2f}, target {target:g}'
+    if target > 0 and window['blocks'] >= 3 and achieved < 0.9 * target:
+        return DiagnosticStatus.WARN, (f'cannot keep up: achieved RTF {achieved:.2f} < target '
+                                       f'{target:g} without overruns (stepping too slow)')
+    if capacity_warning:
+        return DiagnosticStatus.WARN, capacity_warning
+    if target > 0:
+        return DiagnosticStatus.OK, f'running: achieved RTF {achieved:.2f} (target {target:g})'
+    return DiagnosticStatus.OK, f'running as fast as possible: achieved RTF {achieved:.2f}'
 
 
 class RigNode(Node):
-    """Virtual test rig: publishes sensor blocks, ground truth, /clock and /diagnostics."""
+    """Virtual test rig: publishes sensor blocks, ground truth, /clock and /diagnostics.
+
+    Topics and parameters: see the module docstring.  Threads: the executor's (parameters,
+    ``~/reset``), ``rig_stepper`` (:meth:`_run`) and ``rig_diagnostics``
+    (:meth:`_diagnostics_loop`); the simulator, the schedule flags and the fault are shared
+    under ``_lock``.
+    """
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('rig', **kwargs)
-        self._lock = threading.RLock()      # guards the simulator and the schedule
+        self._lock = threading.RLock()      # guards the simulator, flags and the fault
         self._stop = threading.Event()
-        self._stats = _Stats()
+        self._stats = PacingStats()
         self._generation = 0                # bumped by reset: drops a block stepped before it
         self._reanchor = True
         self._wait_pending = True           # wait for subscribers before the next block
         self._waiting: str | None = None    # what the stepping thread is waiting for
-        self._priority_demoted = False      # set on a resync: the thread runs flat out
-        self._scheduling = 'normal'         # what the stepping thread got
-        self._fault: str | None = None
+        self._fault: str | None = None      # why the stepping stopped
+        self._revive = False                # try stepping again although faulted
+        self._open_fraction_known = False   # a block was stepped since the last change
         self._force_truth = True
         self._last_truth: dict[str, Any] | None = None
         self._last_truth_time = -math.inf
@@ -307,7 +355,15 @@ class RigNode(Node):
                                       validate=RigSettings.from_values,
                                       apply=self._apply_settings)
         self._settings: RigSettings = self._params.state
-        self._sim = RigSimulator(self._settings.config)
+        try:
+            self._sim = RigSimulator(self._settings.config)
+        except (ConfigError, SimulationError):
+            raise
+        except Exception as exc:  # noqa: B902 - e.g. LinAlgError of a geometry: one line
+            raise ConfigError('the model cannot be built from these parameters: '
+                              f'{one_line(exc)}') from None
+        self._capacity_rtf, self._capacity_warning = self._warm_up()
+        self._pacer = Pacer(self.get_logger().info)
         self._columns = {s.name: [CHANNELS.index(c) for c in s.channels]
                          for s in SENSOR_STREAMS}
         self._sensor_publishers = {s.name: self.create_publisher(
@@ -321,13 +377,14 @@ class RigNode(Node):
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
                                                             DIAGNOSTICS_TOPIC, 10)
         self._reset_service = self.create_service(Trigger, RESET_SERVICE, self.reset_callback)
-        self._steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
-        self._diagnostics_timer = self._make_diagnostics_timer()
         self._window_start = (time.monotonic(), time.process_time())
         with self._lock:
             self._publish_truth_locked()
         self._thread = threading.Thread(target=self._run, name='rig_stepper', daemon=True)
+        self._diagnostics_thread = threading.Thread(target=self._diagnostics_loop,
+                                                    name='rig_diagnostics', daemon=True)
         self._thread.start()
+        self._diagnostics_thread.start()
         cfg = self._settings.config
         self.get_logger().info(
             f'rig started: N_s={cfg.vane_count} vanes, N_d={cfg.blade_count} blades, '
@@ -341,25 +398,35 @@ class RigNode(Node):
         """Return the settings in force."""
         return self._settings
 
+    @property
+    def fault(self) -> str | None:
+        """Return why the stepping stopped (None while it runs)."""
+        return self._fault
+
     def shutdown(self) -> None:
-        """Stop the stepping thread (called before the node is destroyed)."""
+        """Stop the stepping and diagnostics threads (called before the node is destroyed)."""
         self._stop.set()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(timeout=5.0)
+        for thread in (self._thread, self._diagnostics_thread):
+            if thread.is_alive() and thread is not threading.current_thread():
+                thread.join(timeout=5.0)
 
     def reset_callback(self, request: Trigger.Request,
                        response: Trigger.Response) -> Trigger.Response:
-        """Restart the simulation from t = 0 (same settings, same seed)."""
+        """Restart the simulation from t = 0 (same settings, same seed); revive a fault."""
         with self._lock:
+            fault = self._fault
             self._sim.reset()
             self._generation += 1
             self._reanchor = True
             self._wait_pending = True
-            self._priority_demoted = False
-            self._fault = None
+            self._revive = fault is not None
+            self._open_fraction_known = False
             self._publish_truth_locked()
+        self._pacer.clear_demotion()
         response.success = True
         response.message = 'rig reset: t = 0 s, sample index 0'
+        if fault is not None:
+            response.message += f'; stepping restarts (it had stopped: {fault})'
         self.get_logger().info(response.message)
         return response
 
@@ -379,21 +446,8 @@ class RigNode(Node):
         achieved = window['sim_seconds'] / wall
         block_wall_s = (settings.block_length / settings.config.sample_rate / target
                         if target > 0 else 0.0)
-        level, message = DiagnosticStatus.OK, ''
-        if fault:
-            level, message = DiagnosticStatus.ERROR, f'simulation stopped: {fault}'
-        elif waiting:
-            message = f'not stepping yet: {waiting}'
-        elif target > 0 and (window['overruns'] or window['resyncs']
-                             or (window['blocks'] >= 3 and achieved < 0.9 * target)):
-            level = DiagnosticStatus.WARN
-            message = (f'cannot keep up: achieved RTF {achieved:.2f} < target {target:g}, '
-                       f'max lag {1e3 * window["max_lag_s"]:.1f} ms, '
-                       f'{window["overruns"]} overruns, {window["resyncs"]} resyncs')
-        elif target > 0:
-            message = f'running: achieved RTF {achieved:.2f} (target {target:g})'
-        else:
-            message = f'running as fast as possible: achieved RTF {achieved:.2f}'
+        level, message = rig_status(window, achieved, target, fault, waiting,
+                                    self._capacity_warning)
         values = {
             'target_rtf': f'{target:g}',
             'achieved_rtf': f'{achieved:.4f}',
@@ -418,7 +472,8 @@ class RigNode(Node):
             'vane_count': str(truth['vane_count']),
             'fault': fault or '',
             'waiting_for_subscribers': 'true' if waiting else 'false',
-            'scheduling': self._scheduling,
+            'scheduling': self._pacer.scheduling,
+            'cracked_model_rtf': f'{self._capacity_rtf:.3g}',
         }
         fqn = self.get_fully_qualified_name()
         status = DiagnosticStatus(level=level, name=f'{fqn}: simulation', message=message,
@@ -433,32 +488,46 @@ class RigNode(Node):
     # ------------------------------------------------------------------ parameters
     def _apply_settings(self, old: RigSettings, new: RigSettings,
                         changed: frozenset[str]) -> None:
-        """Take accepted settings into use at the next block (raises ConfigError to refuse)."""
+        """Take accepted settings into use at the next block (raises ConfigError to refuse).
+
+        A model change is made on a copy of the simulator and stepped there for
+        ``TRIAL_SAMPLES`` samples first; the copy replaces the simulator if that works.
+        """
         with self._lock:
             if new.config != old.config:
-                try:
-                    self._sim.apply(new.config)
-                except ConfigError:
-                    self._sim.apply(old.config)
-                    raise
-                self._fault = None
+                self._sim = self._tried(new.config, changed)
+                self._open_fraction_known = False
                 if new.config.sample_rate != old.config.sample_rate:
                     self._reanchor = True
             if new.real_time_factor != old.real_time_factor:
                 self._reanchor = True
-            if (new.real_time_factor, new.realtime_priority) != (old.real_time_factor,
-                                                                 old.realtime_priority):
-                self._priority_demoted = False
             if new.publish_clock != old.publish_clock:
                 self._set_clock_publishing(new.publish_clock)
             self._settings = new
             self._force_truth = True
-        if new.diagnostics_period != old.diagnostics_period:
-            self._diagnostics_timer.cancel()
-            self.destroy_timer(self._diagnostics_timer)
-            self._diagnostics_timer = self._make_diagnostics_timer()
+            self._revive = self._fault is not None
+        if (new.real_time_factor, new.realtime_priority) != (old.real_time_factor,
+                                                             old.realtime_priority):
+            self._pacer.clear_demotion()
         self.get_logger().info('parameters applied: ' + ', '.join(
             f'{name}={_value_of(new, name)!r}' for name in sorted(changed)))
+
+    def _tried(self, config: RigConfig, changed: frozenset[str]) -> RigSimulator:
+        """Return a copy of the simulator with ``config``, once a trial step of it worked."""
+        candidate = copy.deepcopy(self._sim)
+        try:
+            candidate.apply(config)
+            trial = copy.deepcopy(candidate)
+            check_finite(trial.step(TRIAL_SAMPLES), [])
+        except ConfigError:
+            raise
+        except Exception as exc:  # noqa: B902 - whatever the model raises is a refusal
+            shown = ', '.join(f'{name}={config.values[name]!r}' for name in sorted(changed)
+                              if name in config.values)
+            hint = '; the rig is stopped by a fault: ~/reset restarts it' if self._fault else ''
+            raise ConfigError(f'{shown}: the model cannot be simulated with this value '
+                              f'({one_line(exc)}){hint}') from None
+        return candidate
 
     def _set_clock_publishing(self, enabled: bool) -> None:
         """Create or destroy the /clock publisher (a second rig must not publish /clock)."""
@@ -469,15 +538,50 @@ class RigNode(Node):
                 self.destroy_publisher(self._clock_publisher)
                 self._clock_publisher = None
 
-    def _make_diagnostics_timer(self) -> Any:
-        return self.create_timer(self._settings.diagnostics_period, self.diagnostics_callback,
-                                 clock=self._steady_clock)
+    def _warm_up(self) -> tuple[float, str | None]:
+        """Compile (or load) the crack kernel and measure the cracked model's speed.
+
+        Steps a copy of the model with a crack (the configured one, else depth
+        ``WARM_UP_CRACK_DEPTH``) before anything is published, so that the first cracked
+        block does not stall the rig.  Returns ``(capacity, warning)``: simulated seconds
+        per CPU second of the cracked model, and the reason it cannot keep
+        ``real_time_factor`` (None if it can).
+        """
+        config = self._settings.config
+        sim = copy.deepcopy(self._sim)
+        try:
+            if config.crack_depth_ratio <= 0:
+                sim.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
+            sim.step(2 * CRACK_SUBSTEPS)                  # compiles or loads the kernel
+            count = max(1, int(round(WARM_UP_SECONDS * config.sample_rate)))
+            start = time.thread_time()
+            sim.step(count)
+            cpu = max(time.thread_time() - start, 1e-6)
+        except Exception as exc:  # noqa: B902 - a failed warm-up must not stop the rig
+            self.get_logger().warning(f'kernel warm-up failed: {one_line(exc)}')
+            return math.nan, None
+        capacity = count / config.sample_rate / cpu
+        target = self._settings.real_time_factor
+        if target <= 0 or capacity >= REALTIME_MARGIN * target:
+            return capacity, None
+        if not HAVE_NUMBA:
+            cause = 'numba is not installed (pip install numba)'
+        elif os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0'):
+            cause = 'numba is disabled (NUMBA_DISABLE_JIT)'
+        else:
+            cause = 'this machine is too slow for the configuration'
+        warning = (f'cannot keep real time with a crack: the cracked model steps at about '
+                   f'{capacity:.2g}x real time ({cause}), real_time_factor={target:g}')
+        self.get_logger().warning(warning)
+        return capacity, warning
 
     # ------------------------------------------------------------------ ground truth
     def _truth_now(self) -> dict[str, Any]:
         truth = dict(self._sim.truth())
         truth['sample_index'] = self._sim.sample_index
         truth['scenario'] = self._sim.config.scenario
+        if truth.get('crack_present') and not self._open_fraction_known:
+            truth['crack_open_fraction'] = None  # no cracked sample simulated yet
         return truth
 
     def _publish_truth_locked(self, truth: dict[str, Any] | None = None) -> None:
@@ -501,7 +605,18 @@ class RigNode(Node):
                                   or truth['time'] < self._last_truth_time):
             self._publish_truth_locked(truth)
 
-    # ------------------------------------------------------------------ stepping thread
+    # ------------------------------------------------------------------ threads
+    def _diagnostics_loop(self) -> None:
+        """Publish /diagnostics every ``diagnostics_period`` s of monotonic time."""
+        while not self._stop.wait(self._settings.diagnostics_period):
+            try:
+                self.diagnostics_callback()
+            except Exception as exc:  # noqa: B902 - the report must go on
+                if self._stop.is_set() or not self.context.ok():
+                    return  # shutting down: publishers are gone
+                self.get_logger().error(f'diagnostics failed: {one_line(exc)}',
+                                        throttle_duration_sec=5.0)
+
     def _wait_for_subscribers(self) -> bool:
         """Wait until each sensor publisher has ``wait_for_subscribers`` matches.
 
@@ -540,133 +655,89 @@ class RigNode(Node):
             self._stop.wait(WAIT_POLL_S)
         return False
 
-    def _update_priority(self, wanted: int, current: int) -> int:
-        """Give the stepping thread the scheduling ``wanted`` (0 = normal); return it."""
-        if wanted == current:
-            return current
-        if wanted > 0:
-            self._scheduling = raise_thread_priority(wanted)
-        else:
-            self._scheduling = reset_thread_priority()
-        self.get_logger().info(f'stepping thread scheduling: {self._scheduling}')
-        return wanted
-
-    def _demote_priority(self, reason: str) -> None:
-        """Run the stepping thread at normal priority until the next RTF change or reset."""
-        with self._lock:
-            if self._priority_demoted:
-                return
-            self._priority_demoted = True
-            rtf = self._settings.real_time_factor
-        self.get_logger().info(f'{reason} at real_time_factor={rtf:g}: back to normal '
-                               'scheduling (until real_time_factor changes or a reset), so '
-                               'that the subscribers get the CPU')
-
     def _run(self) -> None:
-        anchor_wall, anchor_index = time.monotonic(), 0
-        priority = 0
-        busy_start = (time.monotonic(), time.thread_time())
-        try:
-            while not self._stop.is_set():
-                with self._lock:
-                    wait = self._wait_pending
-                    self._wait_pending = False
-                if wait:
-                    if not self._wait_for_subscribers():
-                        break
-                    with self._lock:
-                        self._reanchor = True
-                now = (time.monotonic(), time.thread_time())
-                if now[0] - busy_start[0] >= BUSY_WINDOW_S:
-                    busy = (now[1] - busy_start[1]) / (now[0] - busy_start[0])
-                    busy_start = now
-                    if priority > 0 and busy > REALTIME_MAX_BUSY:
-                        self._demote_priority(
-                            f'stepping thread busy {100 * busy:.0f} % of the time')
-                with self._lock:
-                    settings = self._settings
-                    demoted = self._priority_demoted
-                priority = self._update_priority(
-                    0 if demoted or settings.real_time_factor <= 0
-                    else settings.realtime_priority, priority)
-                with self._lock:
-                    settings = self._settings
-                    snapshots = []
-                    if self._fault is not None or self._wait_pending:
-                        block = None
-                    else:
-                        generation = self._generation
-                        start_step = time.perf_counter()
-                        try:
-                            block, snapshots = step_with_snapshots(
-                                self._sim, settings.block_length, settings.snapshot_interval)
-                        except SimulationError as exc:
-                            self._fault = str(exc)
-                            self.get_logger().error(f'simulation stopped: {exc}')
-                            block = None
-                        step_s = time.perf_counter() - start_step
-                    if block is not None:
-                        rtf = settings.real_time_factor
-                        fs = block.sample_rate
-                        end_index = block.start_index + len(block.data)
-                        if self._reanchor:
-                            anchor_wall, anchor_index = time.monotonic(), block.start_index
-                            self._reanchor = False
-                if block is None:
-                    if not self._wait_pending:
-                        self._stop.wait(0.05)
-                    continue
-                messages = [(self._sensor_publishers[name], block_to_msg(
-                    block.data[:, columns], block.start_index, 1.0 / fs,
-                    stream.label, t0_s=block.t0))
-                    for stream, (name, columns) in zip(SENSOR_STREAMS, self._columns.items())]
-                messages += [(self._snapshot_publisher,
-                              snapshot_to_msg(snapshot, index, 1.0 / fs))
-                             for index, snapshot in snapshots]
-                lag = 0.0
-                if rtf > 0:
-                    deadline = anchor_wall + (end_index - anchor_index) / fs / rtf
-                    delay = deadline - time.monotonic()
-                    if delay > 0 and self._stop.wait(delay):
-                        break
-                    lag = max(0.0, time.monotonic() - deadline)
-                with self._lock:
-                    if generation != self._generation:
-                        continue  # stepped before a reset: drop it
-                    for publisher, msg in messages:
-                        publisher.publish(msg)
-                    if self._clock_publisher is not None:
-                        self._clock_publisher.publish(ClockMsg(clock=_time_msg(end_index, fs)))
-                    self._maybe_publish_truth_locked()
-                    block_wall_s = len(block.data) / fs / rtf if rtf > 0 else math.inf
-                    resync = rtf > 0 and lag > max(0.5, 5 * block_wall_s)
-                    if resync:
-                        self._reanchor = True
-                        if priority > 0:
-                            self._demote_priority('the rig cannot keep up')
-                self._record(len(block.data) / fs, step_s, lag, lag > block_wall_s, resync)
-        except Exception as exc:  # noqa: B902 - the thread must not die silently
-            if self._stop.is_set() or not self.context.ok():
-                return  # shutting down: publishers are gone
-            self._fault = f'{type(exc).__name__}: {exc}'
-            self.get_logger().error(f'stepping thread stopped: {self._fault}')
+        """Stepping thread: one :meth:`_turn` after the other; a fault stops the stepping."""
+        while not self._stop.is_set():
+            try:
+                if not self._turn():
+                    return
+            except Exception as exc:  # noqa: B902 - the thread must never die
+                if self._stop.is_set() or not self.context.ok():
+                    return  # shutting down: publishers are gone
+                self._set_fault(one_line(exc))
 
-    def _record(self, sim_s: float, step_s: float, lag_s: float, overrun: bool,
-                resync: bool) -> None:
-        stats = self._stats
-        with stats.lock:
-            stats.blocks += 1
-            stats.window_blocks += 1
-            stats.sim_seconds += sim_s
-            stats.step_seconds += step_s
-            stats.last_lag_s = lag_s
-            stats.max_lag_s = max(stats.max_lag_s, lag_s)
-            if overrun:
-                stats.overruns += 1
-                stats.window_overruns += 1
-            if resync:
-                stats.resyncs += 1
-                stats.window_resyncs += 1
+    def _set_fault(self, reason: str) -> None:
+        with self._lock:
+            self._fault = reason
+            self._revive = False
+        self.get_logger().error(f'simulation stopped: {reason}')
+
+    def _turn(self) -> bool:
+        """Wait, step, pace and publish one block; return False when the node stops."""
+        with self._lock:
+            wait, self._wait_pending = self._wait_pending, False
+        if wait:
+            if not self._wait_for_subscribers():
+                return False
+            with self._lock:
+                self._reanchor = True
+        settings = self._settings
+        self._pacer.update_priority(settings.real_time_factor, settings.realtime_priority)
+        record = self._step_block()
+        if record is None:
+            if not self._wait_pending:
+                self._stop.wait(0.05)  # faulted: wait for a reset or a parameter change
+            return True
+        block, fs = record.block, record.block.sample_rate
+        messages = [(self._sensor_publishers[name], block_to_msg(
+            block.data[:, columns], block.start_index, 1.0 / fs, stream.label, t0_s=block.t0))
+            for stream, (name, columns) in zip(SENSOR_STREAMS, self._columns.items())]
+        messages += [(self._snapshot_publisher, snapshot_to_msg(snapshot, index, 1.0 / fs))
+                     for index, snapshot in record.snapshots]
+        pace = self._pacer.wait(self._stop, record.end_index, len(block.data), fs,
+                                record.settings.real_time_factor)
+        if pace is None:
+            return False
+        with self._lock:
+            if record.generation != self._generation:
+                return True  # stepped before a reset: drop it
+            for publisher, msg in messages:
+                publisher.publish(msg)
+            if self._clock_publisher is not None:
+                self._clock_publisher.publish(ClockMsg(clock=_time_msg(record.end_index, fs)))
+            self._maybe_publish_truth_locked()
+        self._stats.record(len(block.data) / fs, record.step_s, pace.lag_s, pace.overrun,
+                           pace.resync)
+        return True
+
+    def _step_block(self) -> StepRecord | None:
+        """Step the next block under the lock; None while faulted or a wait is pending.
+
+        Raises whatever the model raises, and SimulationError on a non-finite value: the
+        caller reports it as the fault.  A block stepped after a fault (a reset or a
+        parameter change asked to revive) clears the fault.
+        """
+        with self._lock:
+            if (self._fault is not None and not self._revive) or self._wait_pending:
+                return None
+            settings = self._settings
+            start = time.perf_counter()
+            block, snapshots = step_with_snapshots(self._sim, settings.block_length,
+                                                   settings.snapshot_interval)
+            check_finite(block, snapshots)
+            step_s = time.perf_counter() - start
+            self._open_fraction_known = True
+            if self._reanchor:
+                self._pacer.reanchor(block.start_index)
+                self._reanchor = False
+            if self._fault is not None:
+                self.get_logger().info(f'stepping restarted (it had stopped: {self._fault})')
+                self._fault, self._revive = None, False
+            return StepRecord(block, snapshots, settings, self._generation, step_s)
+
+
+_SUMMARY = ('The virtual test rig: steps the rotor model and publishes its sensor blocks, '
+            'ground truth, /clock and /diagnostics (topics: doc/topics.md).')
 
 
 def _value_of(settings: RigSettings, name: str) -> Any:
@@ -677,7 +748,8 @@ def _value_of(settings: RigSettings, name: str) -> Any:
 
 def main(args: list[str] | None = None) -> None:
     """Run the rig node (console script ``rig_node``)."""
-    raise SystemExit(run_node(RigNode, args))
+    raise SystemExit(run_node(RigNode, args, specs=PARAMETERS + RIG_NODE_PARAMETERS,
+                              prog='rig_node', summary=_SUMMARY))
 
 
 if __name__ == '__main__':
