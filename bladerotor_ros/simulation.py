@@ -519,7 +519,7 @@ class RigSimulator:
         nc = len(self._segment.cracks)
         self._u = np.zeros(nc)
         self._u_valid = False
-        self._open_fraction = np.ones(nc)
+        self._open_fraction = np.full(nc, np.nan)  # unknown until a cracked step
 
     def _run(self, out: np.ndarray, open_sum: np.ndarray) -> np.ndarray:
         """Fill ``out`` (count, 6) from the current segment, advancing the state."""

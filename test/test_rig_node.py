@@ -650,3 +650,236 @@ def test_thread_priority_is_raised_if_permitted_and_never_fails():
     if got['on'] == 'SCHED_FIFO 1':
         assert got['policy'] == os.SCHED_FIFO
     assert got['after'] == os.SCHED_OTHER
+
+
+# ---------------------------------------------------------------------- robustness (issue 11)
+@pytest.mark.parametrize('module, names', [
+    ('bladerotor_ros.nodes.rig', ['real_time_factor', 'crack_depth_ratio', '0 <= '
+                                  'crack_depth_ratio <= 0.9']),
+    ('bladerotor_ros.nodes.monitor', ['baseline_duration', 'diagnostics_period']),
+    ('bladerotor_ros.nodes.recorder', ['rrd_path', '1 <= web_port <= 65535']),
+])
+def test_help_prints_the_parameter_table_and_exits_without_ros(tmp_path, module, names):
+    """--help answers and exits 0 at once: no node, no ROS log, no session.rrd."""
+    import subprocess
+    import sys
+    from ros_helpers import ros_env
+    done = subprocess.run([sys.executable, '-m', module, '--help'], cwd=tmp_path,
+                          env=ros_env(21), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith('usage: '), done.stdout
+    for name in names:
+        assert name in done.stdout, done.stdout
+    assert '[INFO]' not in done.stdout + done.stderr, done.stderr
+    assert list(tmp_path.iterdir()) == []                   # recorder: no session.rrd
+
+
+@pytest.mark.parametrize('content, expected', [
+    (None, 'no such file'),
+    ('a: [\n', 'not valid YAML'),
+])
+def test_missing_or_broken_params_file_exits_2_with_one_line(tmp_path, content, expected):
+    path = tmp_path / 'params.yaml'
+    if content is not None:
+        path.write_text(content)
+    rig = NodeProcess.start(RIG_MODULE, 21, params_file=path)
+    code, log = rig.wait(START_TIMEOUT)
+    assert code == 2, log
+    assert log.strip().count('\n') == 0, log                # one line
+    assert f'--params-file {path}: {expected}' in log, log
+
+
+@pytest.mark.parametrize('name, value, expected', [
+    ('real_time_factor', 1e-300, 'real_time_factor=1e-300 is out of range: allowed 0'),
+    ('snapshot_rate', 1e-300, 'snapshot_rate=1e-300 is out of range: allowed 0'),
+    ('block_rate', 1.0, 'block_rate=1.0 is out of range for sample_rate=1e+06'),
+    ('crack_depth_ratio', 1.5, 'crack_depth_ratio=1.5 is out of range: allowed 0 <= '
+                               'crack_depth_ratio <= 0.9'),
+])
+def test_bad_start_up_value_is_one_line_naming_it_with_status_2(name, value, expected):
+    # rcl reads 1e-300 (no dot) and any subnormal as a string: write 1.0e-300
+    ros_args = ['-p', f'{name}:={value:.1e}' if value < 1e-200 else f'{name}:={value!r}']
+    if name == 'block_rate':
+        ros_args += ['-p', 'sample_rate:=1000000.0']   # 1e6 samples per block: over the limit
+    rig = NodeProcess.start(RIG_MODULE, 21, ros_args=ros_args)
+    code, log = rig.wait(START_TIMEOUT)
+    assert code == 2, log
+    assert 'Traceback' not in log, log
+    assert [line for line in log.splitlines() if line.strip()] == [
+        line for line in log.splitlines() if expected in line], log
+
+
+def test_in_range_values_that_break_the_model_are_refused_and_the_rig_runs_on():
+    """Values inside the documented ranges either work or are refused; nothing kills the rig."""
+    diagnostics: list = []
+    blocks: list = []
+    with rig_session(22, params={'real_time_factor': 5.0, 'diagnostics_period': 0.2}) as (
+            rig, node, executor):
+        sub = node.create_subscription(Float64MultiArray, '/sensors/lateral',
+                                       lambda m: blocks.append(msg_to_block(m)),
+                                       QoSProfile(depth=100,
+                                                  reliability=ReliabilityPolicy.BEST_EFFORT))
+        subs = [sub, rig_diagnostics(node, diagnostics)]
+        wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig)
+        for name, value in (('crack_depth_ratio', 5e-324), ('real_time_factor', 5e-324),
+                            ('snapshot_rate', 5e-324), ('disk_position', 5e-324),
+                            ('crack_depth_ratio', 1e-20)):
+            (result,) = set_parameters(executor, node, '/rig', {name: value}, process=rig)
+            if result.successful:
+                continue                    # accepted: then it must run, checked below
+            assert result.reason.startswith(f'{name}={value!r}'), result.reason
+        seen = len(blocks)
+        spin_until(executor, lambda: len(blocks) > seen + 5, 30.0, 'blocks after the values',
+                   rig)
+        count = len(diagnostics)
+        spin_until(executor, lambda: len(diagnostics) > count + 1, 30.0, 'diagnostics', rig)
+        assert diagnostics[-1]['level'] != b'\x02', diagnostics[-1]
+        assert all(np.isfinite(b.samples).all() for b in blocks)
+        code, log = rig.stop()
+    assert_clean_exit(code, log)
+
+
+class _FaultySteps:
+    """Patch RigSimulator.step: ``mode`` None (normal), 'raise' or 'nan'."""
+
+    def __init__(self, monkeypatch: Any) -> None:
+        self.mode: str | None = None
+        original = RigSimulator.step
+
+        def step(sim: RigSimulator, n: int) -> Any:
+            if self.mode == 'raise':
+                raise RuntimeError('injected fault')
+            block = original(sim, n)
+            if self.mode == 'nan' and n > 0:
+                block.data[n // 2, 0] = math.nan
+            return block
+        monkeypatch.setattr(RigSimulator, 'step', step)
+
+
+def test_a_fault_stops_the_stepping_as_error_until_reset_or_a_change_revives_it(monkeypatch):
+    """Faults in the stepping thread: ERROR with the reason, no data, revived for real."""
+    from bladerotor_ros.nodes.rig import RigNode
+    faults = _FaultySteps(monkeypatch)
+    diagnostics: list = []
+    blocks: list = []
+    with ros_context(23) as context:
+        rig = RigNode(context=context, parameter_overrides=[
+            Parameter('real_time_factor', value=5.0),
+            Parameter('diagnostics_period', value=0.2)])
+        node = rclpy.create_node('probe', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(rig)
+        executor.add_node(node)
+        try:
+            subs = [node.create_subscription(Float64MultiArray, '/sensors/lateral',
+                                             lambda m: blocks.append(msg_to_block(m)),
+                                             QoSProfile(depth=500,
+                                                        reliability=ReliabilityPolicy.BEST_EFFORT)),
+                    rig_diagnostics(node, diagnostics)]
+            wait_for_subscriptions_matched(executor, subs, START_TIMEOUT)
+            spin_until(executor, lambda: len(blocks) > 3, 30.0, 'blocks')
+
+            def level() -> bytes | None:
+                return diagnostics[-1]['level'] if diagnostics else None
+
+            def reports(count: int) -> None:
+                start = len(diagnostics)
+                spin_until(executor, lambda: len(diagnostics) >= start + count, 30.0,
+                           f'{count} more /diagnostics')
+
+            # an exception: ERROR with its one-line reason, and no more blocks
+            faults.mode = 'raise'
+            spin_until(executor, lambda: level() == b'\x02', 30.0, 'ERROR on /diagnostics')
+            assert 'RuntimeError: injected fault' in diagnostics[-1]['message']
+            assert diagnostics[-1]['fault'] == 'RuntimeError: injected fault'
+            reports(2)
+            stopped_at = len(blocks)
+            reports(2)
+            assert len(blocks) == stopped_at and level() == b'\x02'
+            # a parameter change that cannot revive it is refused; still ERROR
+            (result,) = set_parameters(executor, node, '/rig', {'speed_rpm': 3000.0})
+            assert not result.successful and 'injected fault' in result.reason, result.reason
+            reports(2)
+            assert level() == b'\x02' and len(blocks) == stopped_at
+            # a reset with the cause gone: stepping restarts from index 0, OK again
+            faults.mode = None
+            assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
+                                Trigger.Request(), 20.0).success
+            spin_until(executor, lambda: any(b.start_index == 0 for b in blocks[stopped_at:]),
+                       30.0, 'a block at index 0 after the reset')
+            spin_until(executor, lambda: level() == b'\x00', 30.0, 'OK after the reset')
+            # a non-finite sample is a fault and is never published
+            faults.mode = 'nan'
+            spin_until(executor, lambda: level() == b'\x02', 30.0, 'ERROR on a NaN block')
+            assert 'non-finite sample' in diagnostics[-1]['message'], diagnostics[-1]
+            faults.mode = None
+            reports(2)
+            stopped_at = len(blocks)
+            # an accepted parameter change revives the stepping (time goes on)
+            (result,) = set_parameters(executor, node, '/rig', {'speed_rpm': 3000.0})
+            assert result.successful, result.reason
+            spin_until(executor, lambda: len(blocks) > stopped_at + 3, 30.0,
+                       'blocks after the change')
+            spin_until(executor, lambda: level() == b'\x00', 30.0, 'OK after the change')
+            assert blocks[-1].start_index > 0
+            assert all(np.isfinite(b.samples).all() for b in blocks)
+        finally:
+            rig.shutdown()
+            executor.shutdown()
+            node.destroy_node()
+            rig.destroy_node()
+
+
+def test_onset_truth_has_no_open_fraction_before_a_cracked_sample_and_kernel_is_warm():
+    from bladerotor_ros.nodes.rig import RigNode
+    truths: list = []
+    with ros_context(24) as context:
+        rig = RigNode(context=context, parameter_overrides=[
+            Parameter('real_time_factor', value=0.0)])
+        try:
+            # warmed up before publishing: the cracked model was stepped once already
+            assert rig._capacity_rtf > 0, rig._capacity_rtf
+            config = rig.settings.config.replace(crack_depth_ratio=0.3)
+            with rig._lock:
+                rig._sim.apply(config)
+                rig._open_fraction_known = False
+                truth = rig._truth_now()
+            assert truth['crack_present'] and truth['crack_open_fraction'] is None, truth
+            truths.append(truth)
+        finally:
+            rig.shutdown()
+            rig.destroy_node()
+    sim = RigSimulator(config)
+    assert sim.truth()['crack_open_fraction'] is None or math.isnan(
+        sim.truth()['crack_open_fraction'])                 # simulator: unknown, not 1.0
+    sim.step(100)
+    assert 0.0 <= sim.truth()['crack_open_fraction'] < 1.0
+
+
+def test_rig_status_names_the_cause():
+    from bladerotor_ros.nodes.rig import rig_status
+    window = {'overruns': 3, 'resyncs': 0, 'max_lag_s': 0.025, 'blocks': 50}
+    level, message = rig_status(window, 1.0, 1.0, None, None, None)
+    assert level == b'\x01' and '3 overrun(s)' in message and 'RTF 1.00' in message, message
+    assert '< target' not in message
+    level, message = rig_status(dict(window, overruns=0), 0.5, 1.0, None, None, None)
+    assert level == b'\x01' and 'achieved RTF 0.50 < target 1' in message
+    level, message = rig_status(dict(window, overruns=0), 1.0, 1.0, None, None, 'no numba')
+    assert (level, message) == (b'\x01', 'no numba')
+    level, message = rig_status(window, 1.0, 1.0, 'ZeroDivisionError: x', None, None)
+    assert level == b'\x02' and 'ZeroDivisionError: x' in message
+
+
+def test_without_numba_the_rig_warns_at_start_up_that_it_cannot_keep_real_time():
+    """NUMBA_DISABLE_JIT runs the crack kernel as plain Python, as without numba."""
+    diagnostics: list = []
+    with rig_session(24, env={'NUMBA_DISABLE_JIT': '1'}, params={
+            'real_time_factor': 20.0, 'diagnostics_period': 0.2}) as (rig, node, executor):
+        sub = rig_diagnostics(node, diagnostics)
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+        spin_until(executor, lambda: len(diagnostics) >= 2, 30.0, 'diagnostics', rig)
+        assert all(d['level'] == b'\x01' for d in diagnostics), diagnostics
+        assert any('numba is disabled' in d['message'] for d in diagnostics), diagnostics
+        code, log = rig.stop()
+    assert code == 0, log
+    assert '[WARN]' in log and 'cannot keep real time with a crack' in log, log

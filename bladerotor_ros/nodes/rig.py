@@ -68,9 +68,7 @@ import threading
 import time
 from typing import Any
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-import numpy as np
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
@@ -78,13 +76,13 @@ from std_srvs.srv import Trigger
 
 from .pacing import Pacer, PacingStats, raise_thread_priority, reset_thread_priority
 from .params import config_from_values, one_line, run_node, SpecParameters, split_values
+from .rig_step import check_finite, rig_status, step_with_snapshots, StepRecord, time_msg
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
                         GROUND_TRUTH_TOPIC, MAX_BLOCK_SAMPLES, RESET_SERVICE,
                         ROTOR_SNAPSHOT_TOPIC, sensor_qos, SENSOR_STREAMS, snapshot_to_msg,
                         truth_to_msg)
-from ..simulation import (CHANNELS, CRACK_SUBSTEPS, HAVE_NUMBA, RigSimulator, SensorBlock,
-                          SimulationError)
+from ..simulation import (CHANNELS, CRACK_SUBSTEPS, HAVE_NUMBA, RigSimulator, SimulationError)
 
 __all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'StepRecord', 'check_finite', 'main',
            'raise_thread_priority', 'reset_thread_priority', 'rig_status',
@@ -200,131 +198,6 @@ class RigSettings:
                 f'{self.config.sample_rate:g}: a block would hold {self.block_length} '
                 f'samples, allowed at most {MAX_BLOCK_SAMPLES} (block_rate >= '
                 f'{self.config.sample_rate / MAX_BLOCK_SAMPLES:g} Hz)')
-
-
-def step_with_snapshots(sim: RigSimulator, sample_count: int, snapshot_interval: int
-                        ) -> tuple[SensorBlock, list[tuple[int, dict[str, Any]]]]:
-    """Step ``sample_count`` samples and take the snapshots that fall inside the block.
-
-    A snapshot is taken at every sample index ``i`` with ``i % snapshot_interval == 0`` and
-    ``start <= i < start + sample_count``: the simulator is stepped up to ``i`` and
-    :meth:`RigSimulator.snapshot` gives the state at the time of sample ``i``.  The sensor
-    stream does not depend on where the block is cut, so the block equals
-    ``sim.step(sample_count)``.  (Only the ground truth's ``crack_open_fraction``, a mean
-    over the last ``step``, then covers the last piece of a cut block.)
-
-    Parameters
-    ----------
-    sim : RigSimulator
-    sample_count : int
-        Samples in the block, >= 1.
-    snapshot_interval : int
-        Samples between snapshots; 0 = no snapshots.
-
-    Returns
-    -------
-    block : SensorBlock
-        The ``sample_count`` samples.
-    snapshots : list of (int, dict)
-        ``(sample_index, snapshot)`` in increasing index order.
-    """
-    start = sim.sample_index
-    if snapshot_interval <= 0:
-        return sim.step(sample_count), []
-    end = start + sample_count
-    first = -(-start // snapshot_interval) * snapshot_interval
-    snapshots = []
-    pieces = []
-    for index in range(first, end, snapshot_interval):
-        if index > sim.sample_index:
-            pieces.append(sim.step(index - sim.sample_index).data)
-        snapshots.append((index, sim.snapshot()))
-    if not pieces:
-        return sim.step(end - sim.sample_index), snapshots
-    if end > sim.sample_index:
-        pieces.append(sim.step(end - sim.sample_index).data)
-    return SensorBlock(start, sim.config.sample_rate, np.concatenate(pieces)), snapshots
-
-
-def _time_msg(sample_index: int, fs_hz: float) -> Time:
-    nanoseconds = int(round(sample_index * 1e9 / fs_hz))
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
-def check_finite(block: SensorBlock, snapshots: list[tuple[int, dict[str, Any]]]) -> None:
-    """Raise SimulationError if a sample or a snapshot value is NaN or infinite."""
-    if not np.isfinite(block.data).all():
-        bad = int(np.flatnonzero(~np.isfinite(block.data).all(axis=1))[0])
-        raise SimulationError(f'non-finite sample at index {block.start_index + bad} '
-                              f'(t={(block.start_index + bad) / block.sample_rate:.6f} s)')
-    for index, snapshot in snapshots:
-        for key in ('blade_tip_deflection', 'disk_center', 'shaft_angle', 'torsion_angle'):
-            if not np.isfinite(np.asarray(snapshot[key], dtype=float)).all():
-                raise SimulationError(f'non-finite {key} in the snapshot at index {index}')
-
-
-@dataclasses.dataclass(frozen=True)
-class StepRecord:
-    """One turn of the stepping thread: the block stepped, with what it needs to go out.
-
-    Attributes
-    ----------
-    block : SensorBlock
-    snapshots : list of (int, dict)
-        Rotor snapshots inside the block (:func:`step_with_snapshots`).
-    settings : RigSettings
-        The settings the block was stepped with.
-    generation : int
-        The reset count when it was stepped (a reset since then drops the block).
-    step_s : float
-        Wall-clock time the stepping took (s).
-    """
-
-    block: SensorBlock
-    snapshots: list
-    settings: RigSettings
-    generation: int
-    step_s: float
-
-    @property
-    def end_index(self) -> int:
-        """Return the index of the first sample after the block."""
-        return self.block.start_index + len(self.block.data)
-
-
-def rig_status(window: dict[str, float], achieved: float, target: float, fault: str | None,
-               waiting: str | None, capacity_warning: str | None) -> tuple[bytes, str]:
-    """Return the (level, message) of the rig's /diagnostics status, naming the cause.
-
-    Parameters
-    ----------
-    window : dict
-        :meth:`PacingStats.take_window` of the last period.
-    achieved, target : float
-        Achieved and target real-time factor (-).
-    fault, waiting, capacity_warning : str or None
-        Why the rig stopped, what it waits for, why it cannot keep real time.
-    """
-    if fault:
-        return DiagnosticStatus.ERROR, (f'simulation stopped: {fault}; ~/reset or a parameter '
-                                        'change restarts it')
-    if waiting:
-        return DiagnosticStatus.OK, f'not stepping yet: {waiting}'
-    if target > 0 and (window['overruns'] or window['resyncs']):
-        text = (f'cannot keep up: {window["overruns"]} overrun(s) in the last period (blocks '
-                f'published more than one block period late, max lag '
-                f'{1e3 * window["max_lag_s"]:.1f} ms)')
-        if window['resyncs']:
-            text += f', {window["resyncs"]} resync(s) (schedule re-anchored)'
-        return DiagnosticStatus.WARN, text + f'; achieved RTF {achieved:.2f}, target {target:g}'
-    if target > 0 and window['blocks'] >= 3 and achieved < 0.9 * target:
-        return DiagnosticStatus.WARN, (f'cannot keep up: achieved RTF {achieved:.2f} < target '
-                                       f'{target:g} without overruns (stepping too slow)')
-    if capacity_warning:
-        return DiagnosticStatus.WARN, capacity_warning
-    if target > 0:
-        return DiagnosticStatus.OK, f'running: achieved RTF {achieved:.2f} (target {target:g})'
-    return DiagnosticStatus.OK, f'running as fast as possible: achieved RTF {achieved:.2f}'
 
 
 class RigNode(Node):
@@ -580,14 +453,16 @@ class RigNode(Node):
         truth = dict(self._sim.truth())
         truth['sample_index'] = self._sim.sample_index
         truth['scenario'] = self._sim.config.scenario
-        if truth.get('crack_present') and not self._open_fraction_known:
+        fraction = truth.get('crack_open_fraction')
+        if truth.get('crack_present') and (not self._open_fraction_known or fraction is None
+                                           or not math.isfinite(fraction)):
             truth['crack_open_fraction'] = None  # no cracked sample simulated yet
         return truth
 
     def _publish_truth_locked(self, truth: dict[str, Any] | None = None) -> None:
         if truth is None:
             truth = self._truth_now()
-        stamp = _time_msg(truth['sample_index'], self._sim.config.sample_rate)
+        stamp = time_msg(truth['sample_index'], self._sim.config.sample_rate)
         self._truth_publisher.publish(truth_to_msg(truth, stamp,
                                                    self.get_fully_qualified_name()))
         self._last_truth = {k: v for k, v in truth.items() if k not in _RUNNING_TRUTH_KEYS}
@@ -704,7 +579,7 @@ class RigNode(Node):
             for publisher, msg in messages:
                 publisher.publish(msg)
             if self._clock_publisher is not None:
-                self._clock_publisher.publish(ClockMsg(clock=_time_msg(record.end_index, fs)))
+                self._clock_publisher.publish(ClockMsg(clock=time_msg(record.end_index, fs)))
             self._maybe_publish_truth_locked()
         self._stats.record(len(block.data) / fs, record.step_s, pace.lag_s, pace.overrun,
                            pace.resync)
