@@ -19,7 +19,6 @@ on matched publishers/subscriptions, never on plain sleeps for discovery.
 
 import math
 import signal
-import time
 
 import numpy as np
 import pytest
@@ -117,8 +116,11 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
                     lambda: probe.crack and 'learning' not in probe.crack[-1].message
                     and _values(probe.crack[-1]).get('learning_baseline') == 'false',
                     40.0, 'end of baseline learning', monitor)
-                t_end = time.monotonic() + 2.0
-                probe.spin_until(lambda: time.monotonic() > t_end, 5.0, 'healthy period')
+                # 2 s of healthy data analysed (simulated time of the assessments, not wall)
+                learned_at = float(_values(probe.crack[-1])['time_s'])
+                probe.spin_until(
+                    lambda: float(_values(probe.crack[-1]).get('time_s', 0)) > learned_at + 2.0,
+                    60.0, '2 s of healthy data analysed', monitor)
                 assert all(s.level != DiagnosticStatus.ERROR for s in probe.crack), \
                     [s.message for s in probe.crack if s.level == DiagnosticStatus.ERROR]
                 assert True not in probe.alarms
@@ -308,12 +310,49 @@ def test_monitor_on_sim_time_follows_the_rigs_clock():
     stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
                        for m in probe.diagnostics])
     assert np.all(stamps < 600.0), stamps  # simulated seconds since the rig started
-    # the timer runs on simulated time: a status every 0.5 s of it (at RTF 5 a wall-clock
-    # timer would give 2.5 s steps), plus one at once on a change of state (a short step);
-    # on a loaded machine the monitor may see /clock late, so a step is not exact
     steps = np.diff(stamps)
     assert stamps[-1] > stamps[0] and np.all(steps >= 0), stamps
-    assert 0.4 < np.median(steps[steps > 0.1]) < 0.75, steps
+    # the cadence on simulated time is checked without load dependence by the next test
+
+
+def test_monitor_diagnostics_timer_runs_on_simulated_time():
+    """Simulated time driven by the test: one status per 60 s of it, whatever the wall time.
+
+    The test publishes /clock itself, 600 s of simulated time in steps of 5 s, each step
+    once the monitor's clock shows it.  A timer on simulated time fires 10 times; a
+    wall-clock timer of 60 s would not fire at all in the few seconds this takes.
+    """
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from bladerotor_ros.nodes.monitor import MonitorNode
+    with ros_context(35) as ctx:
+        monitor = MonitorNode(context=ctx, parameter_overrides=[
+            Parameter('use_sim_time', value=True), Parameter('diagnostics_period', value=60.0)])
+        stamps: list = []
+        monitor.diagnostics_callback = lambda: stamps.append(
+            monitor.get_clock().now().nanoseconds * 1e-9)
+        probe = _Probe(ctx)
+        probe.executor.add_node(monitor)
+        try:
+            clock = probe.node.create_publisher(Clock, '/clock', 10)
+            probe.spin_until(lambda: clock.get_subscription_count() > 0, 30.0,
+                             'the monitor subscribed to /clock')
+            for step in range(1, 121):
+                t_ns = step * 5 * 10 ** 9
+                msg = Clock()
+                msg.clock.sec = t_ns // 10 ** 9
+
+                def seen() -> bool:
+                    clock.publish(msg)            # best effort, depth 1: send until it is seen
+                    return monitor.get_clock().now().nanoseconds == t_ns
+                probe.spin_until(seen, 30.0, f'the monitor at t={t_ns * 1e-9:g} s')
+                for _ in range(5):                # let a due timer run
+                    probe.executor.spin_once(timeout_sec=0.0)
+        finally:
+            probe.executor.remove_node(monitor)
+            probe.close()
+            monitor.destroy_node()
+    np.testing.assert_allclose(stamps, 60.0 * np.arange(1, 11))
 
 
 def test_parameters_are_validated_at_start_and_at_runtime():

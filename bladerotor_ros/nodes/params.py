@@ -135,9 +135,11 @@ def _params_file_problem(argv: Sequence[str]) -> str | None:
 def descriptor_for(spec: ParameterSpec, enforce_range: bool = True) -> ParameterDescriptor:
     """Return the ROS ParameterDescriptor of one spec.
 
-    Float settings use ``dynamic_typing`` so that ``ros2 param set /rig speed_rpm 3000`` (an
-    integer on the command line) and ``speed_rpm: 3000`` in YAML are accepted and converted
-    by the validator; a list setting accepts a single integer the same way.
+    Every setting uses ``dynamic_typing``: rclpy's own type check would refuse a wrong type
+    with a reason that does not name the parameter, so the spec's validator does it (one
+    line naming the parameter, the value and the rule).  So ``ros2 param set /rig speed_rpm
+    3000`` (an integer on the command line) and ``speed_rpm: 3000`` in YAML are accepted
+    and converted; a list setting accepts a single integer the same way.
 
     Parameters
     ----------
@@ -160,13 +162,16 @@ def descriptor_for(spec: ParameterSpec, enforce_range: bool = True) -> Parameter
                 from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
     elif spec.kind is int:
         descriptor.type = ParameterType.PARAMETER_INTEGER
+        descriptor.dynamic_typing = True
         if enforce_range and spec.minimum is not None and spec.maximum is not None:
             descriptor.integer_range = [IntegerRange(
                 from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)]
     elif spec.kind is bool:
         descriptor.type = ParameterType.PARAMETER_BOOL
+        descriptor.dynamic_typing = True
     elif spec.kind is str:
         descriptor.type = ParameterType.PARAMETER_STRING
+        descriptor.dynamic_typing = True
     elif spec.kind is list:
         descriptor.type = ParameterType.PARAMETER_INTEGER_ARRAY
         descriptor.dynamic_typing = True
@@ -314,6 +319,8 @@ def _retype_needed(raw: Any, converted: Any) -> bool:
     """Return True when ``converted`` has another ROS type than ``raw`` (3000 -> 3000.0)."""
     if isinstance(converted, float):
         return not isinstance(raw, float)
+    if isinstance(converted, int) and not isinstance(converted, bool):
+        return isinstance(raw, bool) or not isinstance(raw, int)
     if isinstance(converted, list):
         return not isinstance(raw, (list, array, tuple))
     return False
