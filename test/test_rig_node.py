@@ -354,9 +354,16 @@ def test_two_rigs_in_namespaces_side_by_side(tmp_path):
                 Float64MultiArray, f'{ns}/sensors/keyphasor',
                 lambda m, ns=ns: speeds[ns].append(msg_to_block(m).channel('speed')[0]), qos)
                 for ns in speeds]
+            names: dict[str, int] = {}
+            subs.append(node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: [
+                names.__setitem__(s.name, names.get(s.name, 0) + 1) for s in m.status], 50))
             wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig2)
             spin_until(executor, lambda: all(len(v) > 3 for v in speeds.values()), 30.0,
                        'blocks of both rigs', rig1)
+            # each rig reports under its full name, as doc/topics.md says
+            spin_until(executor, lambda: all(names.get(f'{ns}/rig: simulation', 0) >= 2
+                                             for ns in speeds), 30.0,
+                       '/diagnostics of both rigs', rig2)
             for ns in speeds:
                 reset = node.create_client(Trigger, f'{ns}/rig/reset')
                 assert call_service(executor, reset, Trigger.Request(), 20.0, rig1).success
@@ -521,7 +528,12 @@ def test_wait_for_subscribers_gives_data_from_t0_and_snapshots_are_ground_truth(
         spin_until(executor, lambda: all(len(b) >= 5 for b in blocks.values()), 30.0,
                    'blocks after the second reset', rig)
         for name, received in blocks.items():
-            assert received[0].start_index == 0, (name, [b.start_index for b in received])
+            # blocks of the run before the reset may still wait in the probe's queue (a
+            # loaded machine): the new run is what follows them, and it starts at 0
+            starts = [b.start_index for b in received]
+            assert 0 in starts, (name, starts)
+            new_run = starts[starts.index(0):]
+            assert new_run == [100 * k for k in range(len(new_run))], (name, starts)
         code, log = rig.stop()
     assert_clean_exit(code, log)
     assert 'waiting for 1 subscription(s) on every sensor topic' in log, log

@@ -32,9 +32,11 @@ other exception (from the model build, say) is refused with its type and one-lin
 and the node keeps its old values.
 
 rclpy checks a descriptor's numeric range before any callback, so for a plain out-of-range
-number the reason is rclpy's (``Parameter crack_depth_ratio out of range Min: 0.0, Max: 0.9,
-value: 1.2``); wrong types, integer values for float settings, list entries, relations between
-settings and the scenario syntax are refused with the ConfigError text.
+number in a set-request the reason is rclpy's (``Parameter crack_depth_ratio out of range
+Min: 0.0, Max: 0.9, value: 1.2``); at start-up the overrides are checked against the specs
+first, so the one line is the spec's.  Every descriptor is dynamically typed, so wrong types,
+integer values for float settings, list entries, relations between settings and the
+scenario syntax are refused with the ConfigError text (naming the parameter).
 """
 
 from __future__ import annotations

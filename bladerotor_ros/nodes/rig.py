@@ -92,7 +92,8 @@ __all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'StepRecord', 'check
 RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('real_time_factor', 1.0, float, 0.0, 1000.0, '',
                   'Pacing: simulated seconds per wall-clock second (1 = real time, '
-                  '5 = five times faster, 0 = as fast as possible)', False, 'node'),
+                  '5 = five times faster, 0 = as fast as possible; else >= 0.001)', False,
+                  'node'),
     ParameterSpec('block_rate', 100.0, float, 1.0, 10000.0, 'Hz',
                   'Sensor blocks per simulated second; a block holds '
                   'round(sample_rate / block_rate) samples', False, 'node'),
@@ -104,7 +105,8 @@ RIG_NODE_PARAMETERS: tuple[ParameterSpec, ...] = (
                   False, 'node'),
     ParameterSpec('snapshot_rate', 25.0, float, 0.0, 1000.0, 'Hz',
                   'Rotor snapshots (true blade tip deflections, disk centre, angles) on '
-                  'ground_truth/rotor per simulated second, at most; 0 = off', False, 'node'),
+                  'ground_truth/rotor per simulated second, at most; 0 = off, else >= 0.001',
+                  False, 'node'),
     ParameterSpec('wait_for_subscribers', 0, int, 0, 1000, '',
                   'Before stepping starts and after a reset, wait until every sensor topic '
                   'has at least this many matched subscriptions (0 = start at once)',
