@@ -525,15 +525,19 @@ def test_wait_for_subscribers_gives_data_from_t0_and_snapshots_are_ground_truth(
                                            lambda m: None, best_effort)
                   for s in SENSOR_STREAMS]
         wait_for_subscriptions_matched(executor, second, 20.0, rig)
-        spin_until(executor, lambda: all(len(b) >= 5 for b in blocks.values()), 30.0,
-                   'blocks after the second reset', rig)
+
+        def new_run(b: list) -> list:
+            starts = [x.start_index for x in b]
+            return starts[starts.index(0):] if 0 in starts else []
+        spin_until(executor, lambda: all(len(new_run(b)) >= 5 for b in blocks.values()) or any(
+            len(b) >= 100 for b in blocks.values()), 30.0, 'blocks after the second reset', rig)
         for name, received in blocks.items():
             # blocks of the run before the reset may still wait in the probe's queue (a
             # loaded machine): the new run is what follows them, and it starts at 0
             starts = [b.start_index for b in received]
             assert 0 in starts, (name, starts)
-            new_run = starts[starts.index(0):]
-            assert new_run == [100 * k for k in range(len(new_run))], (name, starts)
+            run = starts[starts.index(0):]
+            assert run == [100 * k for k in range(len(run))], (name, starts)
         code, log = rig.stop()
     assert_clean_exit(code, log)
     assert 'waiting for 1 subscription(s) on every sensor topic' in log, log
@@ -895,3 +899,28 @@ def test_without_numba_the_rig_warns_at_start_up_that_it_cannot_keep_real_time()
         code, log = rig.stop()
     assert code == 0, log
     assert '[WARN]' in log and 'cannot keep real time with a crack' in log, log
+
+
+def test_pacer_catches_up_at_most_twice_real_time_and_resyncs_far_behind():
+    """After a stall the blocks go out one half block period apart, not as one burst."""
+    import threading
+    from bladerotor_ros.nodes.pacing import CATCH_UP_SPEED, Pacer
+    pacer = Pacer(lambda text: None)
+    pacer.reanchor(0)
+    fs, n = 10000.0, 100                                  # 10 ms blocks at RTF 1
+    deadline, due = pacer.due(n, n, fs, 1.0)
+    assert due == deadline                                # on schedule: the schedule's time
+    # 0.2 s behind (20 blocks): each block is due half a block period after the last one
+    pacer._anchor_wall -= 0.2
+    stop = threading.Event()
+    pace = pacer.wait(stop, n, n, fs, 1.0)
+    assert pace.overrun and not pace.resync
+    deadline, due = pacer.due(2 * n, n, fs, 1.0)
+    assert deadline < pacer._last_publish
+    assert due == pytest.approx(pacer._last_publish + 0.01 / CATCH_UP_SPEED)
+    # more than max(0.5 s, 5 blocks) behind: re-anchored, the next block on a new schedule
+    pacer._anchor_wall -= 1.0
+    pace = pacer.wait(stop, 3 * n, n, fs, 1.0)
+    assert pace.resync
+    deadline, _ = pacer.due(4 * n, n, fs, 1.0)
+    assert deadline == pytest.approx(pacer._anchor_wall + 0.01)

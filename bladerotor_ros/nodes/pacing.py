@@ -218,6 +218,17 @@ class Pacer:
                   f'scheduling for at least {PRIORITY_RECOVERY_S:g} s, so that the '
                   'subscribers get the CPU')
 
+    def due(self, end_index: int, sample_count: int, fs_hz: float,
+            real_time_factor: float) -> tuple[float, float]:
+        """Return ``(deadline, due)`` of the block ending at ``end_index`` (monotonic s).
+
+        ``deadline`` is the schedule's; ``due``, when it goes out, is not earlier than one
+        block period / ``CATCH_UP_SPEED`` after the last publication (catch-up pace).
+        """
+        block_wall_s = sample_count / fs_hz / real_time_factor
+        deadline = self._anchor_wall + (end_index - self._anchor_index) / fs_hz / real_time_factor
+        return deadline, max(deadline, self._last_publish + block_wall_s / CATCH_UP_SPEED)
+
     def wait(self, stop: threading.Event, end_index: int, sample_count: int, fs_hz: float,
              real_time_factor: float) -> Pace | None:
         """Wait until the block ending at ``end_index`` is due; None if ``stop`` is set.
@@ -228,8 +239,7 @@ class Pacer:
         if real_time_factor <= 0:
             return Pace(0.0, False, False)
         block_wall_s = sample_count / fs_hz / real_time_factor
-        deadline = self._anchor_wall + (end_index - self._anchor_index) / fs_hz / real_time_factor
-        due = max(deadline, self._last_publish + block_wall_s / CATCH_UP_SPEED)
+        deadline, due = self.due(end_index, sample_count, fs_hz, real_time_factor)
         delay = due - time.monotonic()
         if delay > 0 and stop.wait(delay):
             return None
