@@ -28,11 +28,15 @@
    ``Event.wait``/``time.sleep``/``select``/``clock_nanosleep(TIMER_ABSTIME)`` (ctypes)/
    ``setitimer`` call, sleep to the deadline minus a margin then ``time.sleep(0)`` or a busy
    wait, each optionally with SCHED_FIFO 1 or nice -10.
-5. ``gaps``: a busy loop pinned to each core records every gap > 2 ms between two clock
+5. ``onset``: a crack switched on at RTF 1 (``--rounds`` times, each after a reset with the
+   crack off): the largest lag, overruns, WARN periods and blocks lost by the subscriber in
+   the 3 s after the change, against the 3 s before (the first cracked block stalled the
+   rig 150-460 ms before the start-up warm-up of the crack kernel).
+6. ``gaps``: a busy loop pinned to each core records every gap > 2 ms between two clock
    reads.  Gaps that a busy thread sees are time the virtual CPU did not run (the host), a
    floor that no sleeping strategy can beat.
 
-    python benchmarks/bench_rig_node.py [--phases realtime,ladder] [--duration 60]
+    python benchmarks/bench_rig_node.py [--phases realtime,ladder,onset] [--duration 60]
         [--step-s 4] [--rounds 3] [--domain 30]
 """
 
@@ -341,28 +345,54 @@ def ladder(probe: Probe, executor, node, rig, step_s: float) -> None:
     print(f'highest sustainable RTF with a subscriber attached: {best:g}', flush=True)
 
 
+def onset(probe: Probe, executor, node, rig, rounds: int) -> None:
+    """Switch a crack on at RTF 1 and compare the 3 s after with the 3 s before."""
+    from std_srvs.srv import Trigger
+    from ros_helpers import call_service
+    rows = []
+    for _ in range(rounds):
+        set_parameters(executor, node, '/rig', {'crack_depth_ratio': 0.0}, process=rig)
+        call_service(executor, node.create_client(Trigger, '/rig/reset'), Trigger.Request(),
+                     20.0, rig)
+        spin_for(executor, 2.0)
+        before = window(probe, executor, rig, 3.0)
+        set_parameters(executor, node, '/rig', {'crack_depth_ratio': 0.3}, process=rig)
+        after = window(probe, executor, rig, 3.0)
+        rows.append((before, after))
+        print(f'  onset: max lag {before["max_lag_ms"]:.1f} -> {after["max_lag_ms"]:.1f} ms, '
+              f'overruns {before["overruns"]} -> {after["overruns"]}, WARN periods '
+              f'{before["warn_periods"]} -> {after["warn_periods"]}, blocks lost '
+              f'{sum(before["lost"].values())} -> {sum(after["lost"].values())}', flush=True)
+    print('onset, medians over rounds (3 s before -> 3 s after the crack): max lag '
+          f'{statistics.median(b["max_lag_ms"] for b, _ in rows):.1f} -> '
+          f'{statistics.median(a["max_lag_ms"] for _, a in rows):.1f} ms, overruns '
+          f'{statistics.median(b["overruns"] for b, _ in rows):g} -> '
+          f'{statistics.median(a["overruns"] for _, a in rows):g}')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--phases', default='realtime,ladder',
-                        help='comma-separated: realtime, ladder, priority, survey, gaps')
+                        help='comma-separated: realtime, ladder, priority, onset, survey, gaps')
     parser.add_argument('--duration', type=float, default=60.0,
                         help='real-time window (s), also per survey round')
     parser.add_argument('--step-s', type=float, default=4.0,
                         help='wall time per RTF target of the ladder (s)')
     parser.add_argument('--rounds', type=int, default=3,
                         help='windows per setting (priority) or rounds (survey)')
-    parser.add_argument('--domain', type=int, default=30, help='ROS_DOMAIN_ID')
+    parser.add_argument('--domain', type=int, default=30,
+                        help='requested ROS_DOMAIN_ID (a free one is claimed if it is taken)')
     args = parser.parse_args()
     phases = [p.strip() for p in args.phases.split(',') if p.strip()]
-    unknown = set(phases) - {'realtime', 'ladder', 'priority', 'survey', 'gaps'}
+    unknown = set(phases) - {'realtime', 'ladder', 'priority', 'onset', 'survey', 'gaps'}
     if unknown:
         parser.error(f'--phases={args.phases!r}: {sorted(unknown)} not in realtime, ladder, '
-                     'priority, survey, gaps')
+                     'priority, onset, survey, gaps')
     if 'gaps' in phases:
         gaps(min(args.duration, 30.0))
     if 'survey' in phases:
         survey(args.duration, args.rounds)
-    if not {'realtime', 'ladder', 'priority'} & set(phases):
+    if not {'realtime', 'ladder', 'priority', 'onset'} & set(phases):
         return
     config = REPO / 'config' / 'paper_asynchronous.yaml'
     with ros_context(args.domain) as context:
@@ -403,6 +433,8 @@ def main() -> None:
                           f'{[round(r["reference_max_ms"], 1) for r in runs]}, CPU '
                           f'{statistics.median(r["cpu_percent"] for r in runs):.2f} %',
                           flush=True)
+            if 'onset' in phases:
+                onset(probe, executor, node, rig, args.rounds)
             if 'ladder' in phases:
                 ladder(probe, executor, node, rig, args.step_s)
             executor.shutdown()

@@ -13,18 +13,19 @@
 # limitations under the License.
 """Soak benchmark: rig + monitor + recorder + an outside subscriber, healthy rig, RTF 1.
 
-Runs ``--duration`` s (default 600) of wall-clock time on a DDS domain of its own
-(:func:`bladerotor_ros.domains.claim_domain`).  The rig waits for the three subscribers of
-every sensor topic (``wait_for_subscribers=3``), so all of them get the data from t = 0.
-The outside subscriber uses the depth doc/topics.md recommends (``--depth``, 50).  The
-rig is healthy the whole time, so every crack alarm is false, and so is every WARN of the
-monitor's crack status after its baseline.  Prints (figures, asserts nothing):
+Runs ``--duration`` s (default 600) of wall-clock time on a DDS domain of its own (claimed
+through ``test/ros_helpers.domain``, i.e. ``bladerotor_ros.domains.claim_domain``).  The
+rig waits for the three subscribers of every sensor topic (``wait_for_subscribers=3``), so
+all of them get the data from t = 0.  The outside subscriber uses the depth doc/topics.md
+recommends (``--depth``, 50).  The rig is healthy the whole time, so every crack alarm is
+false, and so is every WARN after the warm-up and the monitor's baseline.  Prints (figures,
+asserts nothing):
 
 * blocks lost at the monitor, the recorder and the outside subscriber (samples the rig
   published minus samples each one took in, in blocks; after the rig has stopped and the
   counters have settled);
 * false alarms (``monitor/crack_alarm`` true, crack status ERROR) and false WARN episodes
-  (crack status WARN after the baseline; rig status WARN);
+  (any status entering WARN/ERROR after the warm-up, the crack status after its baseline);
 * RSS of every node at ``--early`` s (default 120, minute 2) and at the end, with the
   growth in % (target < 5 %), and the CPU of every node in % of one core over the run.
 
@@ -50,6 +51,7 @@ sys.path[:0] = [str(REPO), str(REPO / 'test')]
 
 from bladerotor_ros.messages import msg_to_block, SENSOR_STREAMS  # noqa: E402
 from bladerotor_ros.nodes.monitor import alarm_qos, CRACK_ALARM_TOPIC  # noqa: E402
+from ros_helpers import domain as ros_domain  # noqa: E402
 from ros_helpers import NodeProcess, ros_context, running  # noqa: E402
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
@@ -167,13 +169,10 @@ def main() -> None:
     parser.add_argument('--depth', type=int, default=50, help="outside subscriber's depth")
     args = parser.parse_args()
     early = min(args.early, 0.5 * args.duration)
-    from bladerotor_ros.domains import claim_domain
-    claim = claim_domain()
-    domain = claim.domain_id
-    print(f'soak: {args.duration:g} s at RTF {args.rtf:g}, domain {domain}, outside '
-          f'subscriber depth {args.depth}', flush=True)
+    domain = 90     # requested; ros_helpers.domain() claims a free id if it is taken
+    print(f'soak: {args.duration:g} s at RTF {args.rtf:g}, domain {ros_domain(domain)}, '
+          f'outside subscriber depth {args.depth}', flush=True)
     with tempfile.TemporaryDirectory() as tmp, ros_context(domain) as context:
-        os.environ['ROS_DOMAIN_ID'] = str(domain)
         watcher = Watcher(context, args.depth)
         rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain, params={
             'real_time_factor': args.rtf, 'wait_for_subscribers': 3,
@@ -223,7 +222,6 @@ def main() -> None:
                 nodes[name].stop(signal.SIGINT)
         watcher.executor.shutdown()
         watcher.node.destroy_node()
-    claim.release()
     crack = '/monitor: crack'
     print(f'\nsimulated: {published} samples per topic ({published / block:.0f} blocks of '
           f'{block}) in {wall:.0f} s wall; rig exit {code}')
