@@ -17,7 +17,7 @@ Runs ``--duration`` s (default 600) of wall-clock time on a DDS domain of its ow
 through ``test/ros_helpers.domain``, i.e. ``bladerotor_ros.domains.claim_domain``).  The
 rig waits for the three subscribers of every sensor topic (``wait_for_subscribers=3``), so
 all of them get the data from t = 0.  The outside subscriber uses the depth doc/topics.md
-recommends (``--depth``, 50).  The rig is healthy the whole time, so every crack alarm is
+recommends (``--depth``, 100).  The rig is healthy the whole time, so every crack alarm is
 false, and so is every WARN after the warm-up and the monitor's baseline.  Prints (figures,
 asserts nothing):
 
@@ -29,7 +29,7 @@ asserts nothing):
 * RSS of every node at ``--early`` s (default 120, minute 2) and at the end, with the
   growth in % (target < 5 %), and the CPU of every node in % of one core over the run.
 
-    python benchmarks/bench_soak.py [--duration 600] [--early 120] [--rtf 1] [--depth 50]
+    python benchmarks/bench_soak.py [--duration 600] [--early 120] [--rtf 1] [--depth 100]
 """
 
 import argparse
@@ -166,7 +166,7 @@ def main() -> None:
     parser.add_argument('--early', type=float, default=120.0,
                         help='s at which the first RSS is taken (minute 2)')
     parser.add_argument('--rtf', type=float, default=1.0)
-    parser.add_argument('--depth', type=int, default=50, help="outside subscriber's depth")
+    parser.add_argument('--depth', type=int, default=100, help="outside subscriber's depth")
     args = parser.parse_args()
     early = min(args.early, 0.5 * args.duration)
     domain = 90     # requested; ros_helpers.domain() claims a free id if it is taken

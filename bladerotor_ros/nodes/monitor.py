@@ -192,7 +192,7 @@ class MonitorNode(Node):
         self._alarm_state: bool | None = None
         self._last_level = 'OK'
         self._fqn = self.get_fully_qualified_name()
-        qos = sensor_qos(depth=50)
+        qos = sensor_qos(depth=100)  # 1 s of blocks: a loaded machine stalls a process
         # Each QoS event handler is one more entity in every executor wait (300 sensor
         # messages/s): keep only the incompatible-QoS warning of the subscriptions.
         sub_events = SubscriptionEventCallbacks(incompatible_qos=self._incompatible_qos_callback,
