@@ -142,6 +142,7 @@ MIN_SNAPSHOT_RATE = 1e-3
 #: simulated time it steps to measure the cracked model's speed (s).
 WARM_UP_CRACK_DEPTH = 0.2
 WARM_UP_SECONDS = 0.05
+WARM_UP_MAX_SAMPLES = 2000   # bounds the start-up cost without numba at a high sample rate
 #: Warn when the cracked model steps less than this many times faster than the target.
 REALTIME_MARGIN = 1.5
 
@@ -428,7 +429,8 @@ class RigNode(Node):
             if config.crack_depth_ratio <= 0:
                 sim.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
             sim.step(2 * CRACK_SUBSTEPS)                  # compiles or loads the kernel
-            count = max(1, int(round(WARM_UP_SECONDS * config.sample_rate)))
+            count = min(WARM_UP_MAX_SAMPLES,
+                        max(1, int(round(WARM_UP_SECONDS * config.sample_rate))))
             start = time.thread_time()
             sim.step(count)
             cpu = max(time.thread_time() - start, 1e-6)
