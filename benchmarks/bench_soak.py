@@ -228,7 +228,12 @@ def main() -> None:
     print('lost blocks (published - received, in blocks):')
     print(f'  monitor  {(published - monitor_samples) / block:8.1f}  (lateral samples '
           f'{monitor_samples})')
-    print(f'  recorder {(published - recorder_samples) / block:8.1f}')
+    drops = {k: v for k, v in watcher.statuses.get('/monitor: input', {}).items()
+             if k.startswith('dropped.')}
+    print(f'           monitor drops by reason: {drops or "none"}; tracker gaps '
+          f'{watcher.value("/monitor: channel x", "gaps")}')
+    print(f'  recorder {(published - recorder_samples) / block:8.1f}  (gaps '
+          f'{watcher.value("/recorder: recorder", "gaps")})')
     for name, samples in watcher.samples.items():
         print(f'  outside {name:<9} {(published - samples) / block:8.1f}')
     errors = watcher.episodes.get((crack, 'ERROR'), 0)

@@ -63,7 +63,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import os
 import threading
 import time
 from typing import Any
@@ -76,13 +75,14 @@ from std_srvs.srv import Trigger
 
 from .pacing import Pacer, PacingStats, raise_thread_priority, reset_thread_priority
 from .params import config_from_values, one_line, run_node, SpecParameters, split_values
-from .rig_step import check_finite, rig_status, step_with_snapshots, StepRecord, time_msg
+from .rig_step import (check_finite, rig_status, step_with_snapshots, StepRecord, time_msg,
+                       warm_up)
 from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
                         GROUND_TRUTH_TOPIC, MAX_BLOCK_SAMPLES, RESET_SERVICE,
                         ROTOR_SNAPSHOT_TOPIC, sensor_qos, SENSOR_STREAMS, snapshot_to_msg,
                         truth_to_msg)
-from ..simulation import (CHANNELS, CRACK_SUBSTEPS, HAVE_NUMBA, RigSimulator, SimulationError)
+from ..simulation import CHANNELS, RigSimulator, SimulationError
 
 __all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'StepRecord', 'check_finite', 'main',
            'raise_thread_priority', 'reset_thread_priority', 'rig_status',
@@ -138,13 +138,6 @@ TRIAL_SAMPLES = 64
 #: Smallest real_time_factor and snapshot_rate other than 0 (below, timestamps overflow).
 MIN_REAL_TIME_FACTOR = 1e-3
 MIN_SNAPSHOT_RATE = 1e-3
-#: Crack depth of the start-up warm-up (when the configured model has no crack), and the
-#: simulated time it steps to measure the cracked model's speed (s).
-WARM_UP_CRACK_DEPTH = 0.2
-WARM_UP_SECONDS = 0.05
-WARM_UP_MAX_SAMPLES = 2000   # bounds the start-up cost without numba at a high sample rate
-#: Warn when the cracked model steps less than this many times faster than the target.
-REALTIME_MARGIN = 1.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,8 +201,10 @@ class RigNode(Node):
 
     Topics and parameters: see the module docstring.  Threads: the executor's (parameters,
     ``~/reset``), ``rig_stepper`` (:meth:`_run`) and ``rig_diagnostics``
-    (:meth:`_diagnostics_loop`); the simulator, the schedule flags and the fault are shared
-    under ``_lock``.
+    (:meth:`_diagnostics_loop`); they share the simulator, the schedule flags and the fault
+    under ``_lock``.  That shared state is why the class is over 300 lines; what does not
+    need it lives in :mod:`.rig_step` (a turn's step, checks, status, warm-up) and
+    :mod:`.pacing` (schedule, priority).
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -238,7 +233,10 @@ class RigNode(Node):
         except Exception as exc:  # noqa: B902 - e.g. LinAlgError of a geometry: one line
             raise ConfigError('the model cannot be built from these parameters: '
                               f'{one_line(exc)}') from None
-        self._capacity_rtf, self._capacity_warning = self._warm_up()
+        self._capacity_rtf, self._capacity_warning = warm_up(
+            self._sim, self._settings.real_time_factor)
+        if self._capacity_warning:
+            self.get_logger().warning(self._capacity_warning)
         self._pacer = Pacer(self.get_logger().info)
         self._columns = {s.name: [CHANNELS.index(c) for c in s.channels]
                          for s in SENSOR_STREAMS}
@@ -413,44 +411,6 @@ class RigNode(Node):
             elif not enabled and self._clock_publisher is not None:
                 self.destroy_publisher(self._clock_publisher)
                 self._clock_publisher = None
-
-    def _warm_up(self) -> tuple[float, str | None]:
-        """Compile (or load) the crack kernel and measure the cracked model's speed.
-
-        Steps a copy of the model with a crack (the configured one, else depth
-        ``WARM_UP_CRACK_DEPTH``) before anything is published, so that the first cracked
-        block does not stall the rig.  Returns ``(capacity, warning)``: simulated seconds
-        per CPU second of the cracked model, and the reason it cannot keep
-        ``real_time_factor`` (None if it can).
-        """
-        config = self._settings.config
-        sim = copy.deepcopy(self._sim)
-        try:
-            if config.crack_depth_ratio <= 0:
-                sim.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
-            sim.step(2 * CRACK_SUBSTEPS)                  # compiles or loads the kernel
-            count = min(WARM_UP_MAX_SAMPLES,
-                        max(1, int(round(WARM_UP_SECONDS * config.sample_rate))))
-            start = time.thread_time()
-            sim.step(count)
-            cpu = max(time.thread_time() - start, 1e-6)
-        except Exception as exc:  # noqa: B902 - a failed warm-up must not stop the rig
-            self.get_logger().warning(f'kernel warm-up failed: {one_line(exc)}')
-            return math.nan, None
-        capacity = count / config.sample_rate / cpu
-        target = self._settings.real_time_factor
-        if target <= 0 or capacity >= REALTIME_MARGIN * target:
-            return capacity, None
-        if not HAVE_NUMBA:
-            cause = 'numba is not installed (pip install numba)'
-        elif os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0'):
-            cause = 'numba is disabled (NUMBA_DISABLE_JIT)'
-        else:
-            cause = 'this machine is too slow for the configuration'
-        warning = (f'cannot keep real time with a crack: the cracked model steps at about '
-                   f'{capacity:.2g}x real time ({cause}), real_time_factor={target:g}')
-        self.get_logger().warning(warning)
-        return capacity, warning
 
     # ------------------------------------------------------------------ ground truth
     def _truth_now(self) -> dict[str, Any]:

@@ -17,22 +17,37 @@
 * :func:`check_finite` refuses a block or snapshot with NaN/inf (nothing non-finite is
   published);
 * :class:`StepRecord` is what one turn of the thread produced, ready to publish;
+* :func:`warm_up` compiles (or loads) the crack kernel on a copy of the model and
+  measures how fast the cracked model steps;
 * :func:`rig_status` is the level and message of the rig's ``/diagnostics`` status, naming
   the cause of a WARN or ERROR.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import math
+import os
+import time
 from typing import Any
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 
-from ..simulation import RigSimulator, SensorBlock, SimulationError
+from ..simulation import CRACK_SUBSTEPS, HAVE_NUMBA, RigSimulator, SensorBlock, SimulationError
 
-__all__ = ['StepRecord', 'check_finite', 'rig_status', 'step_with_snapshots', 'time_msg']
+__all__ = ['StepRecord', 'check_finite', 'rig_status', 'step_with_snapshots', 'time_msg',
+           'warm_up']
+
+#: Crack depth of the start-up warm-up (when the configured model has no crack), and the
+#: simulated time it steps to measure the cracked model's speed (s).
+WARM_UP_CRACK_DEPTH = 0.2
+WARM_UP_SECONDS = 0.05
+WARM_UP_MAX_SAMPLES = 2000   # bounds the start-up cost without numba at a high sample rate
+#: Warn when the cracked model steps less than this many times faster than the target.
+REALTIME_MARGIN = 1.5
 
 
 def step_with_snapshots(sim: RigSimulator, sample_count: int, snapshot_interval: int
@@ -150,12 +165,62 @@ def rig_status(window: dict[str, float], achieved: float, target: float, fault: 
                 f'{1e3 * window["max_lag_s"]:.1f} ms)')
         if window['resyncs']:
             text += f', {window["resyncs"]} resync(s) (schedule re-anchored)'
-        return DiagnosticStatus.WARN, text + f'; achieved RTF {achieved:.2f}, target {target:g}'
+        text += f'; achieved RTF {achieved:.2f}, target {target:g}'
+        return DiagnosticStatus.WARN, text + (f'; {capacity_warning}' if capacity_warning else '')
     if target > 0 and window['blocks'] >= 3 and achieved < 0.9 * target:
-        return DiagnosticStatus.WARN, (f'cannot keep up: achieved RTF {achieved:.2f} < target '
-                                       f'{target:g} without overruns (stepping too slow)')
+        text = (f'cannot keep up: achieved RTF {achieved:.2f} < target {target:g} without '
+                'overruns (stepping too slow)')
+        return DiagnosticStatus.WARN, text + (f'; {capacity_warning}' if capacity_warning else '')
     if capacity_warning:
         return DiagnosticStatus.WARN, capacity_warning
     if target > 0:
         return DiagnosticStatus.OK, f'running: achieved RTF {achieved:.2f} (target {target:g})'
     return DiagnosticStatus.OK, f'running as fast as possible: achieved RTF {achieved:.2f}'
+
+
+def warm_up(sim: RigSimulator, real_time_factor: float) -> tuple[float, str | None]:
+    """Compile (or load) the crack kernel and measure the cracked model's speed.
+
+    Steps a copy of ``sim`` with a crack (the configured one, else depth
+    ``WARM_UP_CRACK_DEPTH``), so that the first cracked block of the rig does not stall it
+    while numba compiles or loads the kernel.
+
+    Parameters
+    ----------
+    sim : RigSimulator
+        The rig's simulator (not changed).
+    real_time_factor : float
+        The target pace (-); 0 = as fast as possible.
+
+    Returns
+    -------
+    capacity : float
+        Simulated seconds per CPU second of the cracked model (NaN if the warm-up failed).
+    warning : str or None
+        Why the rig cannot keep ``real_time_factor`` once a crack is on, or None.
+    """
+    config = sim.config
+    trial = copy.deepcopy(sim)
+    try:
+        if config.crack_depth_ratio <= 0:
+            trial.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
+        trial.step(2 * CRACK_SUBSTEPS)                   # compiles or loads the kernel
+        count = min(WARM_UP_MAX_SAMPLES,
+                    max(1, int(round(WARM_UP_SECONDS * config.sample_rate))))
+        start = time.thread_time()
+        trial.step(count)
+        cpu = max(time.thread_time() - start, 1e-6)
+    except Exception as exc:  # noqa: B902 - a failed warm-up must not stop the rig
+        return math.nan, f'kernel warm-up failed: {type(exc).__name__}: {exc}'
+    capacity = count / config.sample_rate / cpu
+    if real_time_factor <= 0 or capacity >= REALTIME_MARGIN * real_time_factor:
+        return capacity, None
+    if not HAVE_NUMBA:
+        cause = 'numba is not installed (pip install numba)'
+    elif os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0'):
+        cause = 'numba is disabled (NUMBA_DISABLE_JIT)'
+    else:
+        cause = 'this machine is too slow for the configuration'
+    return capacity, (f'cannot keep real time with a crack: the cracked model steps at about '
+                      f'{capacity:.2g}x real time ({cause}), '
+                      f'real_time_factor={real_time_factor:g}')
