@@ -924,3 +924,46 @@ def test_pacer_catches_up_at_most_twice_real_time_and_resyncs_far_behind():
     assert pace.resync
     deadline, _ = pacer.due(4 * n, n, fs, 1.0)
     assert deadline == pytest.approx(pacer._anchor_wall + 0.01)
+
+
+def test_pacer_gives_up_the_priority_when_busy_and_takes_it_back_after_calm(monkeypatch):
+    """Busy > 25 %: normal priority; 10 s without overruns and not busy: raised again."""
+    from bladerotor_ros.nodes import pacing
+
+    class FakeTime:
+        wall = 100.0
+        cpu = 0.0
+
+        def monotonic(self) -> float:
+            return self.wall
+
+        def thread_time(self) -> float:
+            return self.cpu
+    clock = FakeTime()
+    calls: list = []
+    monkeypatch.setattr(pacing, 'time', clock)
+    monkeypatch.setattr(pacing, 'raise_thread_priority',
+                        lambda p: calls.append(('raise', p)) or f'SCHED_FIFO {p}')
+    monkeypatch.setattr(pacing, 'reset_thread_priority',
+                        lambda: calls.append(('reset',)) or 'normal')
+    pacer = pacing.Pacer(lambda text: None)
+
+    def second(busy_s: float) -> None:
+        clock.wall += 1.0
+        clock.cpu += busy_s
+        pacer.update_priority(1.0, 1)
+    pacer.update_priority(1.0, 1)
+    assert calls == [('raise', 1)] and pacer.scheduling == 'SCHED_FIFO 1'
+    second(0.5)                                       # busy 50 % of a second: demoted
+    assert calls[-1] == ('reset',) and pacer.scheduling == 'normal'
+    for _ in range(5):
+        second(0.01)
+    assert calls[-1] == ('reset',)                    # calm for 5 s only: still normal
+    for _ in range(6):
+        second(0.01)
+    assert calls[-1] == ('raise', 1)                  # 10 s calm: raised again
+    second(0.5)
+    assert calls[-1] == ('reset',)
+    pacer.clear_demotion()                            # a reset or an RTF change
+    pacer.update_priority(1.0, 1)
+    assert calls[-1] == ('raise', 1)
