@@ -258,11 +258,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     for module in (analyze, demo):   # subcommands that live with their part
         module.add_subparser(sub)
+    for name, (_, text) in LAZY_COMMANDS.items():  # listed here, parsed by their module
+        sub.add_parser(name, help=text, add_help=False)
     return parser
+
+
+#: Subcommands whose module (and its heavy imports: Dask, xarray, ROS) is imported only
+#: when the subcommand runs; the module's ``main(argv)`` parses the rest of the line.
+LAZY_COMMANDS = {
+    'dataset': ('dataset', 'generate a labelled dataset of a scenario suite on Dask'),
+    'score': ('scorecard', 'score a detector over a dataset (detection probability, false '
+                           'alarms, latency)'),
+    'bench-node': ('bench_node', 'score a ROS diagnosis node over a scenario suite'),
+}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``bladerotor`` command line; return the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in LAZY_COMMANDS:
+        import importlib
+        module = importlib.import_module(f'.{LAZY_COMMANDS[argv[0]][0]}', __package__)
+        return module.main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
