@@ -1,0 +1,546 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Scorecards: how a crack detector does over a labelled dataset.
+
+``bladerotor score DATASET --detector builtin`` runs a detector over every scenario of a
+dataset written by ``bladerotor dataset`` (or any directory holding a ``labels.parquet``
+and zarr stores with the same layout), on Dask, and reports what condition-monitoring
+users ask: probability of detection (POD) by crack depth (and by noise level), false
+alarms per machine-hour on the healthy scenarios, the detection latency distribution and
+the confusion counts.
+
+Detector interface (a user's detector plugs in as ``--detector mypkg.mod:MyDetector``)::
+
+    class MyDetector:
+        def __init__(self, info: ScenarioInfo, **params): ...
+        def update(self, times_s, data):
+            '''times_s (n,) in s; data (n, len(info.channels)) in info.units.
+            Return the alarm state after this block (bool), or a list of
+            (time_s, alarm) state changes inside it, or None (no change).'''
+
+Any callable ``factory(info, **params)`` returning such an object works.  Blocks arrive in
+time order, contiguous, from t = 0 of the scenario; ``--param NAME=VALUE`` options reach
+``params``.  An alarm state change is scored at the time the detector gives (a bool is
+taken at the block's last sample).
+
+Definitions: a scenario with a crack (onset ``t_c``) is *detected* if the alarm is on at
+some time ``t >= t_c``; its latency is the first such ``t`` minus ``t_c``; alarms raised
+before ``t_c`` count as early alarms.  A healthy scenario's every rising edge of the alarm
+is a false alarm; the false-alarm rate is their number over the healthy scenarios' total
+duration (machine-hours), with a one-sided 95 % upper bound (Poisson).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import json
+import math
+from pathlib import Path
+import sys
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .config import ConfigError
+from .outputs import atomic_path, OutputError
+
+__all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'build_scorecard',
+           'load_detector', 'main', 'run_detector', 'score_dataset']
+
+_CHANNEL_ORDER = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
+_LABEL_COLUMNS = ('scenario_id', 'store', 'healthy', 'crack_onset_s', 'true_crack_depth_ratio',
+                  'duration_s')
+
+
+@dataclasses.dataclass(frozen=True)
+class ScenarioInfo:
+    """What a detector is told about a scenario (never the ground truth)."""
+
+    scenario_id: str
+    sample_rate_hz: float
+    channels: tuple[str, ...]
+    units: tuple[str, ...]
+    vane_count: int | None
+    blade_count: int | None
+    duration_s: float
+
+
+@dataclasses.dataclass(frozen=True)
+class DetectorTrace:
+    """A detector's alarm state changes over one scenario."""
+
+    scenario_id: str
+    duration_s: float
+    changes: tuple[tuple[float, bool], ...]   # (time_s, alarm on?) in time order
+
+    def rising_edges(self) -> list[float]:
+        """Return the times (s) at which the alarm went on."""
+        state, out = False, []
+        for t, on in self.changes:
+            if on and not state:
+                out.append(t)
+            state = on
+        return out
+
+    def first_on_after(self, time_s: float) -> float | None:
+        """Return the first time >= ``time_s`` at which the alarm is on, or None."""
+        state = False
+        for t, on in self.changes:
+            if t > time_s and state:
+                return time_s  # already on at time_s
+            if t >= time_s and on:
+                return t
+            state = on
+        return time_s if state else None
+
+
+class BuiltinDetector:
+    """The monitor's crack detector (order tracking + crack orders), as a plug-in.
+
+    Runs :class:`bladerotor_ros.detection.CrackDetector` on x, y, torsion angle and rate,
+    with the shaft angle as keyphasor; ``params`` are monitor settings
+    (:data:`bladerotor_ros.detection.MONITOR_PARAMETERS`).
+    """
+
+    def __init__(self, info: ScenarioInfo, **params: Any) -> None:
+        from .detection import CrackDetector, make_tracker, MonitorConfig
+
+        law = {k: v for k, v in (('vane_count', info.vane_count),
+                                 ('blade_count', info.blade_count)) if v is not None}
+        self._config = MonitorConfig({**law, **params})
+        self._channels = ('x', 'y', 'torsion_angle', 'torsion_rate')
+        missing = [c for c in (*self._channels, 'shaft_angle') if c not in info.channels]
+        if missing:
+            raise ConfigError(f'detector=builtin needs the channels {", ".join(missing)}')
+        self._cols = [info.channels.index(c) for c in self._channels]
+        self._angle = info.channels.index('shaft_angle')
+        self._tracker = make_tracker(self._config, len(self._channels), info.sample_rate_hz)
+        self._detector = CrackDetector(self._config, self._channels)
+        self._fs = info.sample_rate_hz
+        self._state = False
+
+    def update(self, times_s: np.ndarray, data: np.ndarray) -> list[tuple[float, bool]]:
+        """Feed a block; return the alarm state changes (time_s, alarm)."""
+        start = int(round(times_s[0] * self._fs))
+        angle = np.mod(data[:, self._angle], 2.0 * math.pi)
+        changes = []
+        for spectrum in self._tracker.push(start, data[:, self._cols], angle):
+            assessment = self._detector.update(spectrum, self._channels)
+            if assessment.crack_detected != self._state:
+                self._state = assessment.crack_detected
+                changes.append((float(assessment.time_s), self._state))
+        return changes
+
+
+def load_detector(spec: str) -> Callable[..., Any]:
+    """Return the detector factory named by ``spec`` (``builtin`` or ``module:Name``).
+
+    Raises
+    ------
+    ConfigError
+        If the module or the name cannot be imported, or is not callable.
+    """
+    if spec == 'builtin':
+        return BuiltinDetector
+    if ':' not in spec:
+        raise ConfigError(f"detector={spec!r} must be 'builtin' or 'module:Name'")
+    module_name, _, attr = spec.partition(':')
+    try:
+        obj: Any = importlib.import_module(module_name)
+        for part in attr.split('.'):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as exc:
+        raise ConfigError(f'detector={spec!r} cannot be imported: {exc}') from None
+    if not callable(obj):
+        raise ConfigError(f'detector={spec!r} is not a callable or class')
+    return obj
+
+
+def _open_store(path: Path):
+    import zarr
+    return zarr.open_group(str(path), mode='r')
+
+
+def run_detector(spec: str, params: Mapping[str, Any], store: str, label: Mapping[str, Any],
+                 chunk_s: float = 5.0) -> DetectorTrace:
+    """Run the detector ``spec`` over one scenario's store (runs on a Dask worker)."""
+    group = _open_store(Path(store))
+    names = [c for c in _CHANNEL_ORDER if c in group] + sorted(
+        c for c in group.array_keys() if c not in _CHANNEL_ORDER and c != 'time')
+    arrays = [group[c] for c in names]
+    time_arr = group['time']
+    n = time_arr.shape[0]
+    fs = float(group.attrs.get('sample_rate_hz') or 0.0)
+    if not fs > 0:
+        t01 = time_arr[:2]
+        fs = 1.0 / float(t01[1] - t01[0])
+    info = ScenarioInfo(str(label['scenario_id']), fs, tuple(names),
+                        tuple(str(a.attrs.get('units', '')) for a in arrays),
+                        _opt_int(label.get('vane_count')), _opt_int(label.get('blade_count')),
+                        float(label['duration_s']))
+    detector = load_detector(spec)(info, **params)
+    step = max(1, int(round(chunk_s * fs)))
+    changes: list[tuple[float, bool]] = []
+    state = False
+    for lo in range(0, n, step):
+        hi = min(n, lo + step)
+        times = np.asarray(time_arr[lo:hi], dtype=float)
+        data = np.stack([np.asarray(a[lo:hi], dtype=float) for a in arrays], axis=1)
+        out = detector.update(times, data)
+        if out is None:
+            continue
+        if isinstance(out, (bool, np.bool_)):
+            out = [(float(times[-1]), bool(out))] if bool(out) != state else []
+        for t, on in out:
+            if bool(on) != state:
+                state = bool(on)
+                changes.append((float(t), state))
+    return DetectorTrace(info.scenario_id, info.duration_s, tuple(changes))
+
+
+def _opt_int(value: Any) -> int | None:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return None
+    return int(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scorecard:
+    """Scores of one detector over one dataset (data only; see :func:`build_scorecard`)."""
+
+    detector: str
+    scenarios: int
+    confusion: Mapping[str, int]                  # tp, fn, fp, tn
+    pod_by_depth: list[dict[str, Any]]            # depth, n, detected, pod, ci95
+    pod_by_depth_and: Mapping[str, list[dict[str, Any]]]  # column -> rows with 'value'
+    false_alarms: int
+    healthy_hours: float
+    false_alarms_per_hour: float | None
+    false_alarms_per_hour_upper95: float | None
+    early_alarms: int                             # before the onset, in cracked scenarios
+    latencies_s: list[float]
+    latency_s: Mapping[str, float | None]         # median, p90, max
+    per_scenario: list[dict[str, Any]]
+    failed: Mapping[str, str]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON object."""
+        return dataclasses.asdict(self)
+
+
+def _clopper_pearson(k: int, n: int) -> tuple[float, float]:
+    from scipy.stats import binomtest
+    ci = binomtest(k, n).proportion_ci(0.95, method='exact')
+    return float(ci.low), float(ci.high)
+
+
+def _pod_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for depth in sorted({r['depth'] for r in rows}):
+        group = [r for r in rows if r['depth'] == depth]
+        k = sum(r['detected'] for r in group)
+        out.append({'depth': depth, 'n': len(group), 'detected': k,
+                    'pod': k / len(group), 'ci95': _clopper_pearson(k, len(group))})
+    return out
+
+
+def build_scorecard(traces: Iterable[DetectorTrace], labels: Any, detector: str = 'builtin',
+                    by: Sequence[str] = (), failed: Mapping[str, str] | None = None
+                    ) -> Scorecard:
+    """Score detector traces against the labels table (pandas DataFrame).
+
+    Parameters
+    ----------
+    traces : iterable of DetectorTrace
+    labels : pandas.DataFrame
+        Columns ``scenario_id``, ``healthy``, ``crack_onset_s`` (s),
+        ``true_crack_depth_ratio``, ``duration_s`` (s), and those named in ``by``.
+    by : sequence of str
+        Label columns to break the POD down by, besides the depth (e.g. ``noise_scale``).
+    """
+    lab = {str(r['scenario_id']): r for r in labels.to_dict('records')}
+    per, cracked = [], []
+    tp = fn = fp = tn = false_alarms = early = 0
+    healthy_s = 0.0
+    latencies = []
+    for trace in sorted(traces, key=lambda t: t.scenario_id):
+        row = lab[trace.scenario_id]
+        edges = trace.rising_edges()
+        entry: dict[str, Any] = {'scenario_id': trace.scenario_id, 'alarms': len(edges),
+                                 'first_alarm_s': edges[0] if edges else None}
+        if bool(row['healthy']):
+            healthy_s += float(row['duration_s'])
+            false_alarms += len(edges)
+            fp += bool(edges)
+            tn += not edges
+            entry.update(outcome='false alarm' if edges else 'true negative')
+        else:
+            onset = float(row['crack_onset_s'])
+            hit = trace.first_on_after(onset)
+            early_here = sum(t < onset for t in edges)
+            early += early_here
+            entry.update(outcome='detected' if hit is not None else 'missed',
+                         latency_s=None if hit is None else hit - onset,
+                         early_alarms=early_here, depth=float(row['true_crack_depth_ratio']))
+            if hit is None:
+                fn += 1
+            else:
+                tp += 1
+                latencies.append(hit - onset)
+            cracked.append({'depth': float(row['true_crack_depth_ratio']),
+                            'detected': hit is not None,
+                            **{c: row.get(c) for c in by}})
+        per.append(entry)
+    hours = healthy_s / 3600.0
+    rate = false_alarms / hours if hours > 0 else None
+    upper = None
+    if hours > 0:
+        from scipy.stats import chi2
+        upper = float(0.5 * chi2.ppf(0.95, 2 * false_alarms + 2) / hours)
+    lat = np.asarray(latencies, dtype=float)
+    stats = {'median': float(np.median(lat)) if lat.size else None,
+             'p90': float(np.percentile(lat, 90)) if lat.size else None,
+             'max': float(lat.max()) if lat.size else None}
+    breakdown = {}
+    for column in by:
+        rows = []
+        for value in sorted({r[column] for r in cracked}, key=str):
+            for entry in _pod_rows([r for r in cracked if r[column] == value]):
+                rows.append({'value': value, **entry})
+        breakdown[column] = rows
+    return Scorecard(detector, len(per), {'tp': tp, 'fn': fn, 'fp': fp, 'tn': tn},
+                     _pod_rows(cracked) if cracked else [], breakdown, false_alarms, hours,
+                     rate, upper, early, latencies, stats, per, dict(failed or {}))
+
+
+def format_table(card: Scorecard) -> str:
+    """Return the scorecard as a terminal table."""
+    c = card.confusion
+    lines = [f'detector {card.detector}: {card.scenarios} scenarios'
+             + (f', {len(card.failed)} failed' if card.failed else ''),
+             f'  confusion: detected {c["tp"]}, missed {c["fn"]}, false alarm {c["fp"]}, '
+             f'true negative {c["tn"]}',
+             '  probability of detection by crack depth:',
+             f'    {"depth":>6s} {"n":>4s} {"hit":>4s} {"POD":>6s}  95 % interval']
+    for r in card.pod_by_depth:
+        lines.append(f'    {r["depth"]:6.3g} {r["n"]:4d} {r["detected"]:4d} {r["pod"]:6.2f}  '
+                     f'{r["ci95"][0]:.2f}-{r["ci95"][1]:.2f}')
+    for column, rows in card.pod_by_depth_and.items():
+        lines.append(f'  POD by depth and {column}:')
+        for r in rows:
+            lines.append(f'    {column}={r["value"]!s:8s} depth {r["depth"]:<5.3g} '
+                         f'{r["detected"]}/{r["n"]} = {r["pod"]:.2f}')
+    rate = card.false_alarms_per_hour
+    lines.append(f'  false alarms: {card.false_alarms} in {card.healthy_hours:.3g} healthy '
+                 'machine-hours = '
+                 + ('n/a' if rate is None else f'{rate:.3g}/h (95 % upper bound '
+                    f'{card.false_alarms_per_hour_upper95:.3g}/h)')
+                 + f'; early alarms before a crack onset: {card.early_alarms}')
+    s = card.latency_s
+    lines.append('  detection latency: ' + ('none detected' if s['median'] is None else
+                 f'median {s["median"]:.2f} s, p90 {s["p90"]:.2f} s, max {s["max"]:.2f} s '
+                 f'(n = {len(card.latencies_s)})'))
+    for sid, reason in card.failed.items():
+        lines.append(f'  FAILED {sid}: {reason}')
+    return '\n'.join(lines)
+
+
+def write_plots(card: Scorecard, prefix: Path) -> list[Path]:
+    """Write ``<prefix>_pod.png`` (POD vs depth) and ``<prefix>_latency.png``."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    written = []
+    fig, ax = plt.subplots(figsize=(6, 4))
+    rows = card.pod_by_depth
+    if rows:
+        d = [r['depth'] for r in rows]
+        pod = np.array([r['pod'] for r in rows])
+        lo = pod - np.array([r['ci95'][0] for r in rows])
+        hi = np.array([r['ci95'][1] for r in rows]) - pod
+        ax.errorbar(d, pod, yerr=[lo, hi], marker='o', capsize=3, label='all')
+        for column, crow in card.pod_by_depth_and.items():
+            for value in sorted({r['value'] for r in crow}, key=str):
+                sel = [r for r in crow if r['value'] == value]
+                ax.plot([r['depth'] for r in sel], [r['pod'] for r in sel], '--', marker='.',
+                        label=f'{column}={value}')
+        ax.legend(fontsize=8)
+    ax.set_xlabel('crack depth ratio a/h')
+    ax.set_ylabel('probability of detection')
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title(f'POD vs crack depth ({card.detector}), 95 % intervals')
+    written.append(_save(fig, Path(f'{prefix}_pod.png')))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    if card.latencies_s:
+        ax.hist(card.latencies_s, bins=min(20, max(5, len(card.latencies_s))))
+    ax.set_xlabel('detection latency after crack onset (s)')
+    ax.set_ylabel('scenarios')
+    ax.set_title(f'Detection latency ({card.detector})')
+    written.append(_save(fig, Path(f'{prefix}_latency.png')))
+    return written
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+    with atomic_path(path, 'plots') as tmp:
+        fig.savefig(tmp, format='png', dpi=110, bbox_inches='tight')
+        tmp.chmod(0o644)
+    plt.close(fig)
+    return path
+
+
+def read_labels(dataset: str | Path):
+    """Return the labels table of a dataset directory (pandas DataFrame).
+
+    Raises
+    ------
+    ConfigError
+        If the directory holds no readable labels table with the needed columns.
+    """
+    import pandas as pd
+    path = Path(dataset) / 'labels.parquet'
+    try:
+        labels = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f'dataset={str(dataset)!r} has no readable labels.parquet: '
+                          f'{exc}'.splitlines()[0]) from None
+    missing = [c for c in _LABEL_COLUMNS if c not in labels.columns]
+    if missing:
+        raise ConfigError(f'dataset={str(dataset)!r}: labels.parquet lacks the columns '
+                          + ', '.join(missing))
+    return labels
+
+
+def default_breakdown(labels) -> list[str]:
+    """Return the noise-related label columns that vary over the cracked scenarios."""
+    cracked = labels[~labels['healthy'].astype(bool)]
+    return [c for c in labels.columns if ('noise' in c) and c in cracked
+            and cracked[c].nunique(dropna=True) > 1]
+
+
+def score_dataset(dataset: str | Path, detector: str = 'builtin',
+                  params: Mapping[str, Any] | None = None, *, client=None,
+                  scheduler: str | None = None, workers: int | None = None,
+                  by: Sequence[str] | None = None) -> Scorecard:
+    """Run ``detector`` over every scenario of ``dataset`` on Dask and score it.
+
+    A scenario whose detector run fails is listed in ``Scorecard.failed`` with the reason
+    and left out of the scores.
+    """
+    from dask.distributed import as_completed
+
+    from .dataset import _close_client, open_client
+
+    dataset = Path(dataset).resolve()
+    labels = read_labels(dataset)
+    load_detector(detector)  # fail early here, not on every worker
+    params = dict(params or {})
+    own = client is None
+    client = open_client(scheduler, workers) if own else client
+    traces, failed = [], {}
+    try:
+        futures, ids = [], {}
+        for row in labels.to_dict('records'):
+            label = {k: (v.item() if hasattr(v, 'item') else v) for k, v in row.items()}
+            f = client.submit(run_detector, detector, params, str(dataset / row['store']),
+                              label, key=f'score-{row["scenario_id"]}', pure=False)
+            futures.append(f)
+            ids[f.key] = str(row['scenario_id'])
+        for future in as_completed(futures):
+            sid = ids[future.key]
+            if future.status == 'finished':
+                traces.append(future.result())
+            else:
+                exc = future.exception()
+                failed[sid] = f'{type(exc).__name__}: {exc}'.splitlines()[0]
+    finally:
+        if own:
+            _close_client(client)
+    if by is None:
+        by = default_breakdown(labels)
+    return build_scorecard(traces, labels, detector, by, failed)
+
+
+def _parse_param(text: str) -> tuple[str, Any]:
+    import yaml
+    if '=' not in text:
+        raise ConfigError(f'--param {text!r} must be NAME=VALUE')
+    name, value = text.split('=', 1)
+    return name.strip(), yaml.safe_load(value)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of ``bladerotor score``."""
+    p = argparse.ArgumentParser(
+        prog='bladerotor score',
+        description='Score a crack detector over a labelled dataset: probability of '
+                    'detection by depth, false alarms per machine-hour, latency.')
+    p.add_argument('dataset', metavar='DATASET', help='directory written by bladerotor dataset')
+    p.add_argument('--detector', default='builtin', metavar='SPEC',
+                   help="'builtin' (the monitor's detector) or module:Name of a detector "
+                        'class/callable (see the scorecard module docstring)')
+    p.add_argument('--param', action='append', default=[], metavar='NAME=VALUE',
+                   help='detector setting (builtin: a monitor parameter), repeatable')
+    p.add_argument('--by', action='append', metavar='COLUMN',
+                   help='label column to break the POD down by (default: the noise columns '
+                        'that vary)')
+    p.add_argument('--json', metavar='FILE.json', help='write the scorecard as JSON')
+    p.add_argument('--plots', metavar='PREFIX',
+                   help='write PREFIX_pod.png and PREFIX_latency.png')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='existing Dask scheduler, e.g. tcp://host:8786 (default: LocalCluster)')
+    p.add_argument('--workers', type=int, metavar='N',
+                   help='LocalCluster worker processes (default: one per core)')
+    return p
+
+
+def emit(card: Scorecard, json_path: str | None, plots: str | None) -> None:
+    """Print the table and write the JSON file and the plots asked for."""
+    print(format_table(card))
+    if json_path:
+        with atomic_path(json_path, 'json') as tmp:
+            tmp.write_text(json.dumps(card.to_dict(), indent=1))
+            tmp.chmod(0o644)
+        print(f'wrote {json_path}')
+    if plots:
+        for path in write_plots(card, Path(plots)):
+            print(f'wrote {path}')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``bladerotor score``; return the exit status."""
+    from .dataset import fail
+
+    args = build_parser().parse_args(argv)
+    try:
+        params = dict(_parse_param(t) for t in args.param)
+        if args.json:
+            from .outputs import check_output_path
+            check_output_path(args.json, 'json')
+        if args.detector == 'builtin' and params:
+            from .detection import MonitorConfig
+            MonitorConfig(params)  # refuse a bad monitor setting here, with its range
+        card = score_dataset(args.dataset, args.detector, params, scheduler=args.scheduler,
+                             workers=args.workers, by=args.by)
+        emit(card, args.json, args.plots)
+    except (ConfigError, OutputError) as exc:
+        fail(str(exc))
+    return 1 if card.failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
