@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import os
 from pathlib import Path
 import resource
@@ -49,7 +50,7 @@ import numpy as np
 
 from .config import ConfigError
 from .outputs import atomic_path, check_output_path, OutputError
-from .simulation import CHANNEL_UNITS, CHANNELS, RigSimulator
+from .simulation import CHANNEL_UNITS, CHANNELS, RigSimulator, SCENARIO_TICK_S
 from .suite import load_suite, Scenario, Suite
 
 __all__ = ['DATASET_FORMAT', 'GenerationReport', 'LONG_NAMES', 'ScenarioResult',
@@ -154,7 +155,7 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
         shutil.rmtree(stale, ignore_errors=True)
     fs = float(scenario.config.sample_rate)
     n = scenario.samples
-    chunk = max(1, min(n, int(round(chunk_s * fs))))
+    chunk = min(n, chunk_samples(fs, chunk_s))
     compressor = numcodecs.Blosc(cname='zstd', clevel=3, shuffle=numcodecs.Blosc.SHUFFLE)
     group = zarr.open_group(str(part), mode='w', zarr_format=2)
     arrays = {}
@@ -179,6 +180,18 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
     with atomic_path(marker, 'marker') as tmp:
         tmp.write_text(json.dumps(dataclasses.asdict(result)))
     return result
+
+
+def chunk_samples(fs_hz: float, chunk_s: float) -> int:
+    """Return the streaming chunk (samples): ``chunk_s`` rounded to whole scheduling ticks.
+
+    The stepper's stream is bit-for-bit the same however it is cut as long as the cuts fall
+    on its scheduling ticks (0.01 s with a schedule, 1 s without; other cuts differ at
+    round-off, ~1e-16 relative), so the chunk is a multiple of both and a scenario's samples
+    do not depend on ``chunk_s``.
+    """
+    unit = math.lcm(*(max(1, int(round(t * fs_hz))) for t in (SCENARIO_TICK_S, 1.0)))
+    return unit * max(1, int(round(chunk_s * fs_hz / unit)))
 
 
 def _peak_rss() -> int:

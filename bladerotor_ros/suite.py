@@ -119,7 +119,7 @@ class Scenario:
                                                  else self.crack_onset_s),
                                'true_crack_depth_ratio': self.crack_depth_ratio,
                                'true_crack_blades': json.dumps(list(self.crack_blades))}
-        for key in SPECIAL_KEYS:
+        for key in ('speed_ramp', 'noise_scale'):  # crack_onset_s: the truth above
             value = self.settings.get(key)
             row[key] = json.dumps(value) if key == 'speed_ramp' else value
         for name, value in self.config.to_dict().items():

@@ -1,0 +1,167 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""Scenario suites: expansion, ids, seeds, validation, bit-for-bit reproducibility."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bladerotor_ros.dataset import chunk_samples
+from bladerotor_ros.config import ConfigError, PARAMETERS
+from bladerotor_ros.simulation import RigSimulator
+from bladerotor_ros.suite import load_suite, noise_parameters, parse_suite
+
+SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
+
+
+def _stream(config, samples, chunk):
+    sim = RigSimulator(config)
+    blocks = []
+    while sim.sample_index < samples:
+        blocks.append(sim.step(min(chunk, samples - sim.sample_index)).data)
+    return np.concatenate(blocks)
+
+
+def test_smoke_suite_expands_into_ids_and_seeds():
+    suite = load_suite(SUITES / 'smoke.yaml')
+    scenarios = suite.scenarios()
+    # sweep crack_depth_ratio [0, 0.4] x crack_onset_s [5] x seeds 2 = 4, in file order
+    assert len(scenarios) == 4
+    assert [s.seed for s in scenarios] == [0, 1, 0, 1]
+    assert [s.healthy for s in scenarios] == [True, True, False, False]
+    ids = [s.scenario_id for s in scenarios]
+    assert len(set(ids)) == 4
+    for i, sid in enumerate(ids):
+        assert sid.startswith(f'smoke-{i:04d}-') and len(sid.rsplit('-', 1)[1]) == 8
+    cracked = scenarios[2]
+    assert cracked.crack_onset_s == 5.0 and cracked.crack_depth_ratio == 0.4
+    assert cracked.crack_blades == (0,)
+    # the crack is scheduled, absent before the onset
+    assert cracked.config.crack_depth_ratio == 0.0
+    assert cracked.config.scenario == '5.0: crack_depth_ratio=0.4'
+    assert cracked.config.mistuning == 0.01 and cracked.config.eccentricity == 5e-6
+    assert cracked.samples == 80000
+    labels = cracked.labels()
+    assert labels['scenario_id'] == ids[2] and labels['seed'] == 0
+    assert labels['true_crack_depth_ratio'] == 0.4 and labels['crack_onset_s'] == 5.0
+    assert labels['true_crack_blades'] == '[0]'
+    assert np.isnan(scenarios[0].labels()['crack_onset_s'])
+    # every rig parameter is a column
+    assert {p.name for p in PARAMETERS} <= set(labels)
+
+
+def test_ids_are_stable_and_name_the_content(tmp_path):
+    text = (SUITES / 'smoke.yaml').read_text()
+    (tmp_path / 'copy.yaml').write_text(text)
+    a = [s.scenario_id for s in load_suite(SUITES / 'smoke.yaml').scenarios()]
+    b = [s.scenario_id for s in load_suite(tmp_path / 'copy.yaml').scenarios()]
+    assert a == b
+    data = yaml.safe_load(text)
+    data['base']['mistuning'] = 0.02
+    c = [s.scenario_id for s in parse_suite(data).scenarios()]
+    assert not set(a) & set(c)  # other samples, other ids (resume never mixes them up)
+    suite = load_suite(SUITES / 'smoke.yaml')
+    assert suite.scenario(a[3]).config == suite.scenarios()[3].config
+    with pytest.raises(ConfigError, match='scenario_id'):
+        suite.scenario('smoke-9999-00000000')
+
+
+def test_duplicates_of_a_healthy_rotor_run_once():
+    data = {'suite': 'dup', 'duration_s': 1.0, 'seeds': 1,
+            'sweep': {'crack_depth_ratio': [0.0, 0.2], 'crack_blades': [[0], [1], [2]]}}
+    scenarios = parse_suite(data).scenarios()
+    # healthy once (the cracked blade does not matter), cracked on each of three blades
+    assert [s.crack_blades for s in scenarios] == [(), (0,), (1,), (2,)]
+    assert [s.index for s in scenarios] == [0, 1, 2, 3]
+
+
+def test_same_id_gives_the_same_samples_bit_for_bit():
+    noise = noise_parameters()
+    base = {'mistuning': 0.02, 'eccentricity': 2e-6}
+    base.update({name: 1e-7 for name in noise})
+    data = {'suite': 'repro', 'duration_s': 0.6, 'seeds': 2, 'base': base,
+            'sweep': {'crack_depth_ratio': [0.3], 'crack_onset_s': [0.2],
+                      'speed_ramp': [[[0.0, 2800.0], [0.6, 3000.0]]]}}
+    first = parse_suite(data).scenarios()
+    again = parse_suite(data)
+    n = first[0].samples
+    assert n == 6000
+    ref = _stream(first[0].config, n, 1000)
+    rebuilt = again.scenario(first[0].scenario_id)
+    # rebuilt from the id, cut into other chunks (on the stepper's 0.01 s scheduling ticks,
+    # as the dataset writer cuts): the same bytes
+    same = _stream(rebuilt.config, n, 700)
+    assert ref.tobytes() == same.tobytes()
+    # the seed matters (mistuning, noise): the other seed's samples differ
+    other = _stream(first[1].config, n, 1000)
+    assert first[1].seed == 1 and not np.array_equal(ref, other)
+    # the schedule acts: speed ramps 2800 -> 3000 rpm, the crack is on after 0.2 s
+    speed_rpm = ref[:, 5] * 60 / (2 * np.pi)
+    assert speed_rpm[0] == pytest.approx(2800, abs=1) and speed_rpm[-1] > 2990
+    sim = RigSimulator(rebuilt.config)
+    sim.step(1000)
+    assert sim.effective_config.crack_depth_ratio == 0.0
+    sim.step(2000)
+    assert sim.effective_config.crack_depth_ratio == 0.3
+
+
+def test_chunks_fall_on_whole_ticks():
+    # 5 s at 10 kHz: a multiple of the 1 s and 0.01 s ticks; 0.3 s rounds to 1 s
+    assert chunk_samples(10000.0, 5.0) == 50000
+    assert chunk_samples(10000.0, 0.3) == 10000
+    # 12345 Hz: ticks of 123 and 12345 samples, lcm 123 * 12345 / 3
+    assert chunk_samples(12345.0, 1.0) == 123 * 12345 // 3
+
+
+def test_noise_scale_multiplies_the_noise_defaults():
+    data = {'suite': 'n', 'duration_s': 1.0, 'sweep': {'noise_scale': [2.0]}}
+    cfg = parse_suite(data).scenarios()[0].config
+    for name in noise_parameters():
+        spec = next(p for p in PARAMETERS if p.name == name)
+        assert getattr(cfg, name) == spec.default * 2.0
+
+
+def test_shipped_suites_load():
+    for name in ('smoke', 'sensitivity', 'false_alarm'):
+        scenarios = load_suite(SUITES / f'{name}.yaml').scenarios()
+        assert scenarios and all(s.scenario_id.startswith(name) for s in scenarios)
+    fa = load_suite(SUITES / 'false_alarm.yaml').scenarios()
+    assert all(s.healthy for s in fa)
+
+
+@pytest.mark.parametrize('change, fragment', [
+    ({'duration_s': 0}, 'duration_s=0 is out of range: allowed 0 < duration_s'),
+    ({'seeds': 0}, 'seeds=0 is out of range'),
+    ({'sweep': {'crack_depth_ratio': [0.1, 1.5]}},
+     'sweep.crack_depth_ratio: crack_depth_ratio=1.5 is out of range: allowed 0 <= '
+     'crack_depth_ratio <= 0.9'),
+    ({'sweep': {'blade_cout': [5]}}, "unknown key 'blade_cout'"),
+    ({'base': {'speed_rpm': -3.0}}, 'speed_rpm=-3.0 is out of range'),
+    ({'sweep': {'crack_onset_s': [-1.0]}}, 'crack_onset_s=-1.0 is out of range'),
+    ({'sweep': {'crack_depth_ratio': [0.2], 'crack_onset_s': [9.0]}},
+     'crack_onset_s=9.0 is out of range: allowed 0 <= crack_onset_s < duration_s=2'),
+    ({'sweep': {'speed_ramp': [[[1.0, 2900.0], [0.5, 3000.0]]]}}, 'speed_ramp'),
+    ({'sweep': {'speed_ramp': [[[0.0, 99999.0]]]}}, 'speed_rpm=99999.0 is out of range'),
+    ({'sweep': {'crack_blades': [[7]]}, 'base': {'crack_depth_ratio': 0.2}},
+     'crack_blades=[7] is out of range: allowed 0 <= index < blade_count=5'),
+    ({'sweep': {'crack_depth_ratio': 0.2}}, 'sweep.crack_depth_ratio=0.2 must be a non-empty'),
+    ({'sweep': {'seed': [1, 2]}}, 'seed is set by'),
+    ({'colour': 'red'}, "unknown key 'colour'"),
+])
+def test_bad_suite_is_refused_with_one_line(change, fragment):
+    data = {'suite': 'bad', 'duration_s': 2.0, 'seeds': 1}
+    data.update(change)
+    with pytest.raises(ConfigError) as info:
+        parse_suite(data, 'bad.yaml')
+    message = str(info.value)
+    assert fragment in message and '\n' not in message, message
+
+
+def test_unreadable_suite_file(tmp_path):
+    with pytest.raises(ConfigError, match="suite='.*missing.yaml' cannot be read"):
+        load_suite(tmp_path / 'missing.yaml')
+    (tmp_path / 'bad.yaml').write_text('sweep: [\n')
+    with pytest.raises(ConfigError, match='is not valid YAML'):
+        load_suite(tmp_path / 'bad.yaml')
