@@ -1,0 +1,150 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""``bladerotor dataset``: generation on a Dask LocalCluster, read back without our code,
+resume after a kill, a failing scenario reported while the others complete."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+import yaml
+
+from bladerotor_ros.suite import load_suite, parse_suite
+
+SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
+UNITS = {'x': 'm', 'y': 'm', 'torsion_angle': 'rad', 'torsion_rate': 'rad/s',
+         'shaft_angle': 'rad', 'speed': 'rad/s', 'time': 's'}
+
+
+def run(*args, timeout=300):
+    return subprocess.run([sys.executable, '-m', 'bladerotor_ros.cli', *args],
+                          capture_output=True, text=True, env=os.environ.copy(),
+                          timeout=timeout)
+
+
+def test_smoke_dataset_on_two_workers_reads_back_with_xarray_and_pandas(tmp_path):
+    out = tmp_path / 'smoke'
+    proc = run('dataset', str(SUITES / 'smoke.yaml'), '--out', str(out), '--workers', '2')
+    assert proc.returncode == 0, proc.stderr
+    assert 'wrote' in proc.stdout and '4/4 scenarios' in proc.stdout
+    expected = load_suite(SUITES / 'smoke.yaml').scenarios()
+    labels = pd.read_parquet(out / 'labels.parquet')
+    assert list(labels['scenario_id']) == [s.scenario_id for s in expected]
+    assert list(labels['seed']) == [0, 1, 0, 1]
+    assert list(labels['healthy']) == [True, True, False, False]
+    assert labels['crack_onset_s'].isna().tolist() == [True, True, False, False]
+    assert list(labels['crack_onset_s'][2:]) == [5.0, 5.0]
+    assert list(labels['true_crack_depth_ratio']) == [0.0, 0.0, 0.4, 0.4]
+    assert list(labels['true_crack_blades']) == ['[]', '[]', '[0]', '[0]']
+    assert (labels['mistuning'] == 0.01).all() and (labels['vane_count'] == 7).all()
+    for row in labels.itertuples():
+        ds = xr.open_zarr(out / row.store)
+        assert ds.sizes['time'] == 80000
+        for name, unit in UNITS.items():
+            assert ds[name].attrs['units'] == unit, name
+        assert ds.attrs['scenario_id'] == row.scenario_id
+        assert ds.attrs['sample_rate_hz'] == 10000.0
+        assert ds.attrs['true_crack_depth_ratio'] == row.true_crack_depth_ratio
+        np.testing.assert_allclose(ds['time'].values[[0, -1]], [0.0, 7.9999], rtol=1e-12)
+    # the stored samples are the scenario's, bit for bit (rebuilt from its id)
+    from bladerotor_ros.simulation import CHANNELS, RigSimulator
+    scenario = load_suite(SUITES / 'smoke.yaml').scenario(labels['scenario_id'][3])
+    sim = RigSimulator(scenario.config)
+    direct = np.concatenate([sim.step(10000).data for _ in range(8)])
+    ds = xr.open_zarr(out / labels['store'][3])
+    stored = np.stack([ds[c].values for c in CHANNELS], axis=1)
+    assert stored.tobytes() == direct.tobytes()
+    manifest = json.loads((out / 'dataset.json').read_text())
+    assert manifest['suite'] == 'smoke' and manifest['units']['torsion_rate'] == 'rad/s'
+    assert not (out / 'failures.json').exists()
+
+
+def _suite_file(tmp_path, name, sweep, duration_s=2.0, seeds=1):
+    path = tmp_path / f'{name}.yaml'
+    path.write_text(yaml.safe_dump({'suite': name, 'duration_s': duration_s, 'seeds': seeds,
+                                    'sweep': sweep}))
+    return path
+
+
+def _wait_for(predicate, proc, what, timeout=240.0):
+    deadline = time.monotonic() + timeout  # a guard against a hang, not a timing assertion
+    while not predicate():
+        if proc.poll() is not None:
+            raise AssertionError(f'{what}: the run ended first ({proc.returncode})')
+        if time.monotonic() > deadline:
+            raise AssertionError(f'{what}: not seen')
+        time.sleep(0.05)
+
+
+def test_resume_after_a_kill_redoes_only_unfinished_scenarios(tmp_path):
+    suite = _suite_file(tmp_path, 'resume', {'speed_rpm': [2700.0, 2800.0, 2900.0, 3000.0,
+                                                           3100.0, 3200.0]}, duration_s=3.0)
+    out = tmp_path / 'ds'
+    proc = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.cli', 'dataset',
+                             str(suite), '--out', str(out), '--workers', '1', '--chunk', '1'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True, env=os.environ.copy())
+    markers = lambda: sorted((out / 'scenarios').glob('*.done.json'))  # noqa: E731
+    try:
+        _wait_for(lambda: (out / 'scenarios').is_dir() and markers(), proc, 'a first marker')
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the run, its scheduler and its workers
+        proc.communicate()
+    before = {m.name: m.stat().st_mtime_ns for m in markers()}
+    assert before and not (out / 'labels.parquet').exists()
+    proc2 = run('dataset', str(suite), '--out', str(out), '--workers', '1', '--chunk', '1')
+    assert proc2.returncode == 0, proc2.stderr
+    assert f'6/6 scenarios ({len(before)} already done)' in proc2.stdout, proc2.stdout
+    after = {m.name: m.stat().st_mtime_ns for m in markers()}
+    assert len(after) == 6
+    assert all(after[name] == mtime for name, mtime in before.items())  # not redone
+    assert not list((out / 'scenarios').glob('.*.part'))  # no partial store left
+    labels = pd.read_parquet(out / 'labels.parquet')
+    assert sorted(labels['speed_rpm']) == [2700.0, 2800.0, 2900.0, 3000.0, 3100.0, 3200.0]
+    for store in labels['store']:
+        assert xr.open_zarr(out / store).sizes['time'] == 30000
+
+
+def test_a_failing_scenario_is_reported_and_the_others_complete(tmp_path):
+    # depth 0.9 at position 0.1 passes the parameter ranges but the stepper refuses the
+    # open crack when it appears at 1 s (more than 95 % of the blade's stiffness)
+    sweep = {'crack_depth_ratio': [0.2, 0.9, 0.3], 'crack_onset_s': [1.0]}
+    suite = _suite_file(tmp_path, 'failing', sweep)
+    bad = parse_suite(yaml.safe_load(suite.read_text())).scenarios()[1]
+    out = tmp_path / 'ds'
+    proc = run('dataset', str(suite), '--out', str(out), '--workers', '2')
+    assert proc.returncode == 1
+    assert f'scenario {bad.scenario_id} failed: ConfigError: crack_depth_ratio=0.9' in \
+        proc.stderr, proc.stderr
+    assert '2/3 scenarios' in proc.stdout and '1 failed' in proc.stdout
+    failures = json.loads((out / 'failures.json').read_text())
+    assert list(failures) == [bad.scenario_id]
+    labels = pd.read_parquet(out / 'labels.parquet')
+    assert list(labels['true_crack_depth_ratio']) == [0.2, 0.3]
+    assert not (out / 'scenarios' / f'{bad.scenario_id}.done.json').exists()
+
+
+@pytest.mark.parametrize('args, fragment', [
+    (['--workers', '0'], 'workers=0 is out of range'),
+    (['--chunk', '-1'], 'chunk_s=-1.0 is out of range'),
+])
+def test_bad_options_exit_2_with_one_line(tmp_path, args, fragment):
+    proc = run('dataset', str(SUITES / 'smoke.yaml'), '--out', str(tmp_path / 'd'), *args)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count('\n') == 0 and fragment in proc.stderr, proc.stderr
+
+
+def test_refuses_a_directory_of_another_suite(tmp_path):
+    out = tmp_path / 'd'
+    out.mkdir()
+    (out / 'dataset.json').write_text(json.dumps({'suite': 'other'}))
+    proc = run('dataset', str(SUITES / 'smoke.yaml'), '--out', str(out))
+    assert proc.returncode == 2 and "holds a dataset of suite 'other'" in proc.stderr
