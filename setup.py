@@ -16,6 +16,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/suites', glob('config/suites/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.py')),
     ],
     package_data={package_name: ['data/*.yaml']},
@@ -28,6 +29,9 @@ setup(
         'fast': ['numba>=0.59'],
         'record': ['rerun-sdk==0.41.*'],
         'plot': ['matplotlib>=3.7'],
+        # test bench: suites -> datasets (Dask, zarr via xarray, Parquet labels), scorecards
+        'bench': ['dask[distributed]>=2024.1', 'xarray>=2024.1', 'zarr>=3', 'numcodecs',
+                  'pandas>=2', 'pyarrow>=14', 'tqdm', 'matplotlib>=3.7'],
         'test': ['pytest>=7', 'colcon-common-extensions', 'ruff'],
     },
     zip_safe=True,

@@ -65,6 +65,15 @@ def test_smoke_dataset_on_two_workers_reads_back_with_xarray_and_pandas(tmp_path
     manifest = json.loads((out / 'dataset.json').read_text())
     assert manifest['suite'] == 'smoke' and manifest['units']['torsion_rate'] == 'rad/s'
     assert not (out / 'failures.json').exists()
+    # the built-in detector over it: the 0.4 crack at 5 s is flagged on both seeds, the
+    # healthy rotors never (the same verdict as monitor_node's in test_bench_node)
+    card_path = out.parent / 'card.json'
+    proc = run('score', str(out), '--detector', 'builtin', '--workers', '2', '--json',
+               str(card_path))
+    assert proc.returncode == 0, proc.stderr
+    card = json.loads(card_path.read_text())
+    assert card['confusion'] == {'tp': 2, 'fn': 0, 'fp': 0, 'tn': 2}
+    assert 'detected 2, missed 0, false alarm 0, true negative 2' in proc.stdout
 
 
 def _suite_file(tmp_path, name, sweep, duration_s=2.0, seeds=1):

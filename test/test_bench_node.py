@@ -1,0 +1,78 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""``bladerotor bench-node``: our monitor_node scored over the smoke suite through ROS."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import yaml
+
+from bladerotor_ros.suite import load_suite
+
+SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args, timeout=600):
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO_ROOT)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    return subprocess.run([sys.executable, '-m', 'bladerotor_ros.cli', 'bench-node', *args],
+                          capture_output=True, text=True, env=env, timeout=timeout)
+
+
+def test_monitor_node_scored_on_the_smoke_suite(tmp_path):
+    out = tmp_path / 'card.json'
+    proc = run(str(SUITES / 'smoke.yaml'), '--node',
+               f'{sys.executable} -m bladerotor_ros.nodes.monitor', '--parallel', '2',
+               '--json', str(out), '--plots', str(tmp_path / 'card'), '--logs',
+               str(tmp_path / 'logs'))
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    card = json.loads(out.read_text())
+    scenarios = load_suite(SUITES / 'smoke.yaml').scenarios()
+    assert card['scenarios'] == 4 and card['failed'] == {}
+    # the 0.4 crack appearing at 5 s is flagged on both seeds, the healthy rotors never
+    assert card['confusion'] == {'tp': 2, 'fn': 0, 'fp': 0, 'tn': 2}
+    assert card['pod_by_depth'] == [{'depth': 0.4, 'n': 2, 'detected': 2, 'pod': 1.0,
+                                     'ci95': card['pod_by_depth'][0]['ci95']}]
+    by_id = {row['scenario_id']: row for row in card['per_scenario']}
+    assert set(by_id) == {s.scenario_id for s in scenarios}
+    for s in scenarios[2:]:
+        row = by_id[s.scenario_id]
+        assert row['outcome'] == 'detected' and row['first_alarm_s'] >= 5.0
+        assert 0.0 <= row['latency_s'] <= s.duration_s - s.crack_onset_s
+    assert card['false_alarms'] == 0
+    assert card['healthy_hours'] == 2 * 8.0 / 3600.0
+    assert (tmp_path / 'card_pod.png').stat().st_size > 0
+    # the node got the machine's counts and sim time, the rig the scenario's settings
+    node = yaml.safe_load((tmp_path / 'logs' / f'{scenarios[2].scenario_id}.node.yaml')
+                          .read_text())['/**']['ros__parameters']
+    assert node == {'use_sim_time': True, 'vane_count': 7, 'blade_count': 5}
+    rig = yaml.safe_load((tmp_path / 'logs' / f'{scenarios[2].scenario_id}.rig.yaml')
+                         .read_text())['/**']['ros__parameters']
+    assert rig['scenario'] == '5.0: crack_depth_ratio=0.4' and rig['seed'] == 0
+    assert rig['wait_for_subscribers'] == 1
+
+
+def test_a_node_that_dies_fails_its_scenario_with_the_reason(tmp_path):
+    suite = tmp_path / 'one.yaml'
+    suite.write_text(yaml.safe_dump({'suite': 'one', 'duration_s': 2.0}))
+    proc = run(str(suite), '--node', f'{sys.executable} -c "import sys; sys.exit(3)"')
+    assert proc.returncode == 1
+    sid = load_suite(suite).scenarios()[0].scenario_id
+    assert f'scenario {sid} failed: RuntimeError: node: no publisher of monitor/crack_alarm:' \
+        in proc.stderr and 'exited with status 3' in proc.stderr, proc.stderr
+    assert 'FAILED' in proc.stdout
+
+
+def test_bad_options_exit_2_with_one_line(tmp_path):
+    for args, fragment in ((['--node', 'no_such_command_xyz'], "'no_such_command_xyz' is not "
+                            'an executable'),
+                           (['--node', 'monitor_node', '--real-time-factor', '-1'],
+                            'real_time_factor=-1.0 is out of range')):
+        proc = run(str(SUITES / 'smoke.yaml'), *args)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.strip().count('\n') == 0 and fragment in proc.stderr, proc.stderr
