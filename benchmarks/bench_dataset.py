@@ -1,0 +1,115 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""Test bench figures: dataset throughput on 1 and 2 Dask workers, memory, scorecards.
+
+Targets (issue 13): >= 100x real time per worker with the breathing crack, all included
+(simulate + write the zarr stores); >= 1.8x speed-up from 1 to 2 workers; memory per
+worker bounded by one chunk (peak RSS printed for a 600 s scenario); the scorecard of the
+built-in detector on config/suites/sensitivity.yaml and false_alarm.yaml.
+
+Printed per run: wall-clock throughput (simulated s per wall s, cluster start excluded and
+included), and the CPU-time figure per worker (simulated s per CPU s of the worker's task),
+which is what a loaded, shared machine still measures fairly.
+
+    python benchmarks/bench_dataset.py [--scenarios 4] [--duration 30] [--no-scorecards]
+"""
+
+import argparse
+import os
+from pathlib import Path
+import statistics
+import tempfile
+import time
+
+from bladerotor_ros.dataset import _close_client, generate, open_client
+from bladerotor_ros.scorecard import format_table, score_dataset
+from bladerotor_ros.suite import load_suite, parse_suite
+
+SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
+
+
+def throughput(workers: int, scenarios: int, duration_s: float, root: Path) -> dict:
+    suite = parse_suite({'suite': f'tp{workers}', 'duration_s': duration_s, 'seeds': scenarios,
+                         'base': {'crack_depth_ratio': 0.3, 'mistuning': 0.01,
+                                  'eccentricity': 8e-6}})
+    t0 = time.perf_counter()
+    client = open_client(workers=workers)
+    started = time.perf_counter()
+    # warm the workers (imports, numba compilation) on a 0.1 s scenario, outside the figure
+    warm = parse_suite({'suite': f'warm{workers}', 'duration_s': 0.1, 'seeds': workers,
+                        'base': {'crack_depth_ratio': 0.3}})
+    generate(warm, root / f'warm{workers}', client=client)
+    w0 = time.perf_counter()
+    report = generate(suite, root / f'tp{workers}', client=client)
+    wall = time.perf_counter() - w0
+    _close_client(client)
+    sim = sum(r.simulated_s for r in report.done)
+    cpu_rtf = [r.simulated_s / r.cpu_s for r in report.done]
+    return {'workers': workers, 'simulated_s': sim, 'wall_s': wall,
+            'start_s': started - t0, 'warm_s': w0 - started,
+            'rtf_wall': sim / wall, 'rtf_wall_incl_start': sim / (wall + w0 - t0),
+            'rtf_cpu_per_worker': statistics.median(cpu_rtf), 'failed': report.failed}
+
+
+def peak_rss(root: Path, duration_s: float) -> tuple[int, int, float]:
+    client = open_client(workers=1)
+    try:
+        small = generate(parse_suite({'suite': 'rss0', 'duration_s': 0.5,
+                                      'base': {'crack_depth_ratio': 0.3}}),
+                         root / 'rss0', client=client)
+        big = generate(parse_suite({'suite': 'rss600', 'duration_s': duration_s,
+                                    'base': {'crack_depth_ratio': 0.3}}),
+                       root / 'rss600', client=client)
+    finally:
+        _close_client(client)
+    r = big.done[0]
+    return small.done[0].peak_rss_bytes, r.peak_rss_bytes, r.simulated_s / r.cpu_s
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--scenarios', type=int, default=4)
+    parser.add_argument('--duration', type=float, default=30.0, help='s per scenario')
+    parser.add_argument('--rss-duration', type=float, default=600.0)
+    parser.add_argument('--no-scorecards', action='store_true')
+    args = parser.parse_args()
+    print(f'bench_dataset: {os.cpu_count()} cores, load average '
+          f'{os.getloadavg()[0]:.1f} (figures on a shared machine are provisional)')
+    with tempfile.TemporaryDirectory(prefix='bench_dataset_') as tmp:
+        root = Path(tmp)
+        runs = [throughput(w, args.scenarios, args.duration, root) for w in (1, 2)]
+        print(f'throughput, breathing crack 0.3, {args.scenarios} x {args.duration:g} s, '
+              'fs 10 kHz, zarr written:')
+        print(f'  {"workers":>7s} {"sim s":>7s} {"wall s":>7s} {"RTF wall":>9s} '
+              f'{"RTF incl. start":>15s} {"RTF CPU/worker":>15s}')
+        for r in runs:
+            print(f'  {r["workers"]:7d} {r["simulated_s"]:7.0f} {r["wall_s"]:7.1f} '
+                  f'{r["rtf_wall"]:8.0f}x {r["rtf_wall_incl_start"]:14.0f}x '
+                  f'{r["rtf_cpu_per_worker"]:14.0f}x' + ('  FAILED' if r['failed'] else ''))
+        print(f'  speed-up 1 -> 2 workers (wall): {runs[1]["rtf_wall"] / runs[0]["rtf_wall"]:.2f}x'
+              ' (target >= 1.8x); per-worker target >= 100x')
+        base, peak, rtf = peak_rss(root, args.rss_duration)
+        print(f'peak RSS of the worker: {base / 2**20:.0f} MB after a 0.5 s scenario, '
+              f'{peak / 2**20:.0f} MB after a {args.rss_duration:g} s one '
+              f'(+{(peak - base) / 2**20:.0f} MB; {rtf:.0f}x real time on CPU)')
+        if args.no_scorecards:
+            return
+        client = open_client()
+        try:
+            for name in ('sensitivity', 'false_alarm'):
+                suite = load_suite(SUITES / f'{name}.yaml')
+                t0 = time.perf_counter()
+                report = generate(suite, root / name, client=client)
+                t1 = time.perf_counter()
+                card = score_dataset(root / name, 'builtin', client=client)
+                t2 = time.perf_counter()
+                sim = sum(s.duration_s for s in suite.scenarios())
+                print(f'\n{name}: {len(report.done)} scenarios, {sim:g} s simulated in '
+                      f'{t1 - t0:.0f} s, scored in {t2 - t1:.0f} s')
+                print(format_table(card))
+        finally:
+            _close_client(client)
+
+
+if __name__ == '__main__':
+    main()
