@@ -16,6 +16,8 @@ which is what a loaded, shared machine still measures fairly.
 
 import argparse
 import os
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')  # as on the Dask workers
 from pathlib import Path
 import statistics
 import tempfile
@@ -49,6 +51,19 @@ def throughput(workers: int, scenarios: int, duration_s: float, root: Path) -> d
             'start_s': started - t0, 'warm_s': w0 - started,
             'rtf_wall': sim / wall, 'rtf_wall_incl_start': sim / (wall + w0 - t0),
             'rtf_cpu_per_worker': statistics.median(cpu_rtf), 'failed': report.failed}
+
+
+def stepper_alone(duration_s: float) -> float:
+    """Return the CPU real-time factor of the bare stepper (same case, same moment)."""
+    from bladerotor_ros.config import RigConfig
+    from bladerotor_ros.simulation import RigSimulator
+    sim = RigSimulator(RigConfig({'crack_depth_ratio': 0.3, 'mistuning': 0.01,
+                                  'eccentricity': 8e-6}))
+    sim.step(1000)
+    c0 = time.process_time()
+    for _ in range(int(duration_s)):
+        sim.step(int(sim.config.sample_rate))
+    return int(duration_s) / (time.process_time() - c0)
 
 
 def peak_rss(root: Path, duration_s: float) -> tuple[int, int, float]:
@@ -86,6 +101,8 @@ def main() -> None:
             print(f'  {r["workers"]:7d} {r["simulated_s"]:7.0f} {r["wall_s"]:7.1f} '
                   f'{r["rtf_wall"]:8.0f}x {r["rtf_wall_incl_start"]:14.0f}x '
                   f'{r["rtf_cpu_per_worker"]:14.0f}x' + ('  FAILED' if r['failed'] else ''))
+        print(f'  bare stepper, this process, same case: {stepper_alone(args.duration):.0f}x '
+              'real time on CPU (the ceiling of the per-worker figure)')
         print(f'  speed-up 1 -> 2 workers (wall): {runs[1]["rtf_wall"] / runs[0]["rtf_wall"]:.2f}x'
               ' (target >= 1.8x); per-worker target >= 100x')
         base, peak, rtf = peak_rss(root, args.rss_duration)

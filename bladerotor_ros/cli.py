@@ -279,7 +279,11 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] in LAZY_COMMANDS:
         import importlib
         module = importlib.import_module(f'.{LAZY_COMMANDS[argv[0]][0]}', __package__)
-        return module.main(argv[1:])
+        try:
+            return module.main(argv[1:])
+        except KeyboardInterrupt:
+            print('bladerotor: interrupted', file=sys.stderr)
+            return 130
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

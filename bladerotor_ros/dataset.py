@@ -156,7 +156,7 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
     fs = float(scenario.config.sample_rate)
     n = scenario.samples
     chunk = min(n, chunk_samples(fs, chunk_s))
-    compressor = numcodecs.Blosc(cname='zstd', clevel=3, shuffle=numcodecs.Blosc.SHUFFLE)
+    compressor = numcodecs.Blosc(cname='lz4', clevel=5, shuffle=numcodecs.Blosc.SHUFFLE)
     group = zarr.open_group(str(part), mode='w', zarr_format=2)
     arrays = {}
     for name, unit, long_name in [('time', 's', 'simulated time')] + [
@@ -166,14 +166,18 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
             fill_value=None, attributes={'_ARRAY_DIMENSIONS': ['time'], 'units': unit,
                                          'long_name': long_name})
     group.attrs.update(_attrs(scenario))
-    sim = RigSimulator(scenario.config)
-    while sim.sample_index < n:
-        block = sim.step(min(chunk, n - sim.sample_index))
-        lo, hi = block.start_index, block.start_index + len(block)
-        arrays['time'][lo:hi] = block.times
-        for j, ch in enumerate(CHANNELS):
-            arrays[ch][lo:hi] = block.data[:, j]
-    zarr.consolidate_metadata(str(part))
+    try:
+        sim = RigSimulator(scenario.config)
+        while sim.sample_index < n:
+            block = sim.step(min(chunk, n - sim.sample_index))
+            lo, hi = block.start_index, block.start_index + len(block)
+            arrays['time'][lo:hi] = block.times
+            for j, ch in enumerate(CHANNELS):
+                arrays[ch][lo:hi] = block.data[:, j]
+        zarr.consolidate_metadata(str(part))
+    except BaseException:
+        shutil.rmtree(part, ignore_errors=True)  # a failed scenario leaves no partial store
+        raise
     os.replace(part, store)
     result = ScenarioResult(scenario.scenario_id, n, n / fs, time.perf_counter() - wall0,
                             time.process_time() - cpu0, _peak_rss())
@@ -214,7 +218,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
         return Client(scheduler)
     count = workers or len(os.sched_getaffinity(0))
     cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+                           dashboard_address=':0', silence_logs=40)  # any free port
     return Client(cluster)
 
 

@@ -139,6 +139,8 @@ def test_a_failing_scenario_is_reported_and_the_others_complete(tmp_path):
     labels = pd.read_parquet(out / 'labels.parquet')
     assert list(labels['true_crack_depth_ratio']) == [0.2, 0.3]
     assert not (out / 'scenarios' / f'{bad.scenario_id}.done.json').exists()
+    for left in (f'{bad.scenario_id}.zarr', f'.{bad.scenario_id}.zarr.part'):
+        assert not (out / 'scenarios' / left).exists()  # no partial store
 
 
 @pytest.mark.parametrize('args, fragment', [

@@ -97,7 +97,7 @@ def client():
     from dask.distributed import Client, LocalCluster
     # in-process workers: they import the plug-in from this test's sys.path
     with LocalCluster(processes=False, n_workers=2, threads_per_worker=1,
-                      dashboard_address=None) as cluster, Client(cluster) as c:
+                      dashboard_address=':0') as cluster, Client(cluster) as c:
         yield c
 
 
