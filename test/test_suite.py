@@ -165,3 +165,17 @@ def test_unreadable_suite_file(tmp_path):
     (tmp_path / 'bad.yaml').write_text('sweep: [\n')
     with pytest.raises(ConfigError, match='is not valid YAML'):
         load_suite(tmp_path / 'bad.yaml')
+
+
+def test_cases_times_sweep_times_seeds():
+    data = {'suite': 'c', 'duration_s': 1.0, 'seeds': [4, 7],
+            'cases': [{'blade_count': 5, 'vane_count': 7}, {'blade_count': 12, 'vane_count': 9}],
+            'sweep': {'speed_rpm': [2000.0, 3000.0]}}
+    scenarios = parse_suite(data).scenarios()
+    got = [(s.config.blade_count, s.config.vane_count, s.config.speed_rpm, s.seed)
+           for s in scenarios]
+    assert got == [(5, 7, 2000.0, 4), (5, 7, 2000.0, 7), (5, 7, 3000.0, 4), (5, 7, 3000.0, 7),
+                   (12, 9, 2000.0, 4), (12, 9, 2000.0, 7), (12, 9, 3000.0, 4),
+                   (12, 9, 3000.0, 7)]
+    assert scenarios[0].labels()['blade_count'] == 5
+    assert scenarios[0].settings == {'speed_rpm': 2000.0, 'seed': 4}
