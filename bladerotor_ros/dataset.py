@@ -216,9 +216,14 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
 
     if scheduler:
         return Client(scheduler)
+    import dask
+
     count = workers or len(os.sched_getaffinity(0))
-    cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                           dashboard_address=':0', silence_logs=40)  # any free port
+    # The workers' statistical profiler samples every task's stack each 10 ms: measurable CPU
+    # beside a compute-bound task (benchmarks/bench_dataset.py), and nobody reads it here.
+    with dask.config.set({'distributed.worker.profile.enabled': False}):
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
+                               dashboard_address=':0', silence_logs=40)  # any free port
     return Client(cluster)
 
 
