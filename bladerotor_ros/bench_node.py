@@ -59,7 +59,8 @@ from .outputs import OutputError
 from .scorecard import build_scorecard, DetectorTrace, emit
 from .suite import load_suite, Scenario
 
-__all__ = ['ALARM_TOPIC', 'BenchSettings', 'build_parser', 'main', 'run_scenario']
+__all__ = ['ALARM_TOPIC', 'BenchSettings', 'add_subparser', 'build_parser', 'main', 'run',
+           'run_scenario']
 
 #: The documented verdict topic (std_msgs/Bool, reliable, transient local, depth 1).
 ALARM_TOPIC = 'monitor/crack_alarm'
@@ -273,12 +274,12 @@ def run_scenario(scenario: Scenario, settings: BenchSettings, work_dir: Path) ->
     return DetectorTrace(sid, scenario.duration_s, tuple(changes))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of ``bladerotor bench-node``."""
-    p = argparse.ArgumentParser(
-        prog='bladerotor bench-node',
-        description='Score a ROS 2 diagnosis node over a scenario suite: rig + node in one '
-                    'DDS domain per scenario, verdict from std_msgs/Bool monitor/crack_alarm.')
+_DESCRIPTION = ('Score a ROS 2 diagnosis node over a scenario suite: rig + node in one DDS '
+                'domain per scenario, verdict from std_msgs/Bool monitor/crack_alarm.')
+_HELP = 'score a ROS diagnosis node over a scenario suite'
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('suite', metavar='SUITE.yaml', help='scenario suite file')
     p.add_argument('--node', required=True, metavar='COMMAND',
                    help="the node's command line, e.g. 'monitor_node' or "
@@ -298,6 +299,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--json', metavar='FILE.json', help='write the scorecard as JSON')
     p.add_argument('--plots', metavar='PREFIX', help='write PREFIX_pod.png, PREFIX_latency.png')
     p.add_argument('--logs', metavar='DIR', help='keep the rig and node logs here')
+    p.set_defaults(func=run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of ``bladerotor bench-node`` (standalone: ``python -m``)."""
+    p = argparse.ArgumentParser(prog='bladerotor bench-node', description=_DESCRIPTION)
+    _add_arguments(p)
+    return p
+
+
+def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``bench-node`` on the ``bladerotor`` subcommand parsers."""
+    p = subparsers.add_parser('bench-node', help=_HELP, description=_DESCRIPTION)
+    _add_arguments(p)
     return p
 
 
@@ -332,25 +347,38 @@ def bench(suite_path: str, settings: BenchSettings, parallel: int,
     return build_scorecard(traces, labels, f'node {name}', [], failed)
 
 
+def run(args: argparse.Namespace) -> int:
+    """Run ``bladerotor bench-node`` on parsed arguments; return the exit status.
+
+    Raises
+    ------
+    ConfigError, OutputError
+        For a refused option, suite or output path (one line).
+    """
+    parallel = args.parallel or max(1, len(os.sched_getaffinity(0)) // 2)
+    if not 1 <= parallel <= 64:
+        raise ConfigError(f'parallel={parallel!r} is out of range: allowed '
+                          '1 <= parallel <= 64')
+    settings = BenchSettings(args.node, args.real_time_factor, args.block_rate,
+                             args.alarm_topic, args.timeout)
+    if args.json:
+        from .outputs import check_output_path
+        check_output_path(args.json, 'json')
+    card = bench(args.suite, settings, parallel, args.logs)
+    emit(card, args.json, args.plots)
+    return 1 if card.failed else 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``bladerotor bench-node``; return the exit status (1 if a scenario failed)."""
+    """Run ``python -m bladerotor_ros.bench_node``; return the exit status."""
     from .dataset import fail
 
     args = build_parser().parse_args(argv)
-    parallel = args.parallel or max(1, len(os.sched_getaffinity(0)) // 2)
-    if not 1 <= parallel <= 64:
-        fail(f'parallel={parallel!r} is out of range: allowed 1 <= parallel <= 64')
     try:
-        settings = BenchSettings(args.node, args.real_time_factor, args.block_rate,
-                                 args.alarm_topic, args.timeout)
-        if args.json:
-            from .outputs import check_output_path
-            check_output_path(args.json, 'json')
-        card = bench(args.suite, settings, parallel, args.logs)
-        emit(card, args.json, args.plots)
+        return args.func(args)
     except (ConfigError, OutputError) as exc:
         fail(str(exc))
-    return 1 if card.failed else 0
+    return 2
 
 
 if __name__ == '__main__':

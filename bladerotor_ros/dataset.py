@@ -54,7 +54,7 @@ from .simulation import CHANNEL_UNITS, CHANNELS, RigSimulator, SCENARIO_TICK_S
 from .suite import load_suite, Scenario, Suite
 
 __all__ = ['DATASET_FORMAT', 'GenerationReport', 'LONG_NAMES', 'ScenarioResult',
-           'generate', 'main', 'open_client', 'write_scenario']
+           'add_subparser', 'generate', 'main', 'open_client', 'run', 'write_scenario']
 
 DATASET_FORMAT = 'bladerotor-dataset/1'
 LONG_NAMES = {
@@ -364,12 +364,12 @@ def generate(suite: Suite, out_dir: str | Path, *, client=None, scheduler: str |
     return GenerationReport(out_dir, done, failed, time.perf_counter() - wall0)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of ``bladerotor dataset``."""
-    p = argparse.ArgumentParser(
-        prog='bladerotor dataset',
-        description='Simulate every scenario of a suite on Dask and write a labelled dataset '
-                    '(zarr stores per scenario + labels.parquet).')
+_DESCRIPTION = ('Simulate every scenario of a suite on Dask and write a labelled dataset '
+                '(zarr stores per scenario + labels.parquet).')
+_HELP = 'generate a labelled dataset of a scenario suite on Dask'
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('suite', metavar='SUITE.yaml', help='scenario suite file')
     p.add_argument('--out', required=True, metavar='DIR',
                    help='dataset directory (new, or an interrupted run to resume)')
@@ -381,6 +381,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--chunk', type=float, default=DEFAULT_CHUNK_S, metavar='S',
                    help=f'streaming and store chunk in seconds (default {DEFAULT_CHUNK_S:g})')
     p.add_argument('--quiet', action='store_true', help='print only errors')
+    p.set_defaults(func=run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of ``bladerotor dataset`` (standalone: ``python -m``)."""
+    p = argparse.ArgumentParser(prog='bladerotor dataset', description=_DESCRIPTION)
+    _add_arguments(p)
+    return p
+
+
+def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``dataset`` on the ``bladerotor`` subcommand parsers."""
+    p = subparsers.add_parser('dataset', help=_HELP, description=_DESCRIPTION)
+    _add_arguments(p)
     return p
 
 
@@ -414,23 +428,26 @@ class _Progress:
             self._bar.close()
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``bladerotor dataset``; return the exit status (1 if a scenario failed)."""
-    args = build_parser().parse_args(argv)
+def run(args: argparse.Namespace) -> int:
+    """Run ``bladerotor dataset`` on parsed arguments; return the exit status.
+
+    Raises
+    ------
+    ConfigError, OutputError
+        For a refused suite, option or output directory (one line).
+    """
     if args.workers is not None and not 1 <= args.workers <= 1024:
-        fail(f'workers={args.workers!r} is out of range: allowed 1 <= workers <= 1024')
+        raise ConfigError(f'workers={args.workers!r} is out of range: allowed '
+                          '1 <= workers <= 1024')
+    suite = load_suite(args.suite)
+    count = len(suite.scenarios())
+    progress = _Progress(count, not args.quiet)
     try:
-        suite = load_suite(args.suite)
-        count = len(suite.scenarios())
-        progress = _Progress(count, not args.quiet)
-        try:
-            report = generate(suite, args.out, scheduler=args.scheduler, workers=args.workers,
-                              chunk_s=args.chunk, suite_text=Path(args.suite).read_text(),
-                              on_result=progress)
-        finally:
-            progress.close()
-    except (ConfigError, OutputError) as exc:
-        fail(str(exc))
+        report = generate(suite, args.out, scheduler=args.scheduler, workers=args.workers,
+                          chunk_s=args.chunk, suite_text=Path(args.suite).read_text(),
+                          on_result=progress)
+    finally:
+        progress.close()
     if not args.quiet:
         new = [r for r in report.done if not r.skipped]
         sim_s = sum(r.simulated_s for r in new)
@@ -439,6 +456,16 @@ def main(argv: Sequence[str] | None = None) -> int:
               f'{report.wall_s:.1f} s ({sim_s / max(report.wall_s, 1e-9):.0f}x real time)'
               + (f', {len(report.failed)} failed (failures.json)' if report.failed else ''))
     return 1 if report.failed else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``python -m bladerotor_ros.dataset``; return the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, OutputError) as exc:
+        fail(str(exc))
+    return 2
 
 
 if __name__ == '__main__':

@@ -58,7 +58,7 @@ from .config import ConfigError
 from .outputs import atomic_path, OutputError
 
 __all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'build_scorecard',
-           'load_detector', 'main', 'run_detector', 'score_dataset']
+           'add_subparser', 'load_detector', 'main', 'run', 'run_detector', 'score_dataset']
 
 _CHANNEL_ORDER = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
 _LABEL_COLUMNS = ('scenario_id', 'store', 'healthy', 'crack_onset_s', 'true_crack_depth_ratio',
@@ -483,12 +483,12 @@ def _parse_param(text: str) -> tuple[str, Any]:
     return name.strip(), yaml.safe_load(value)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of ``bladerotor score``."""
-    p = argparse.ArgumentParser(
-        prog='bladerotor score',
-        description='Score a crack detector over a labelled dataset: probability of '
-                    'detection by depth, false alarms per machine-hour, latency.')
+_DESCRIPTION = ('Score a crack detector over a labelled dataset: probability of detection by '
+                'depth, false alarms per machine-hour, latency.')
+_HELP = 'score a detector over a dataset (detection probability, false alarms, latency)'
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('dataset', metavar='DATASET', help='directory written by bladerotor dataset')
     p.add_argument('--detector', default='builtin', metavar='SPEC',
                    help="'builtin' (the monitor's detector) or module:Name of a detector "
@@ -505,6 +505,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help='existing Dask scheduler, e.g. tcp://host:8786 (default: LocalCluster)')
     p.add_argument('--workers', type=int, metavar='N',
                    help='LocalCluster worker processes (default: one per core)')
+    p.set_defaults(func=run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of ``bladerotor score`` (standalone: ``python -m``)."""
+    p = argparse.ArgumentParser(prog='bladerotor score', description=_DESCRIPTION)
+    _add_arguments(p)
+    return p
+
+
+def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``score`` on the ``bladerotor`` subcommand parsers."""
+    p = subparsers.add_parser('score', help=_HELP, description=_DESCRIPTION)
+    _add_arguments(p)
     return p
 
 
@@ -521,25 +535,40 @@ def emit(card: Scorecard, json_path: str | None, plots: str | None) -> None:
             print(f'wrote {path}')
 
 
+def run(args: argparse.Namespace) -> int:
+    """Run ``bladerotor score`` on parsed arguments; return the exit status.
+
+    Raises
+    ------
+    ConfigError, OutputError
+        For a refused option, dataset or output path (one line).
+    """
+    params = dict(_parse_param(t) for t in args.param)
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise ConfigError(f'workers={args.workers!r} is out of range: allowed '
+                          '1 <= workers <= 1024')
+    if args.json:
+        from .outputs import check_output_path
+        check_output_path(args.json, 'json')
+    if args.detector == 'builtin' and params:
+        from .detection import MonitorConfig
+        MonitorConfig(params)  # refuse a bad monitor setting here, with its range
+    card = score_dataset(args.dataset, args.detector, params, scheduler=args.scheduler,
+                         workers=args.workers, by=args.by)
+    emit(card, args.json, args.plots)
+    return 1 if card.failed else 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``bladerotor score``; return the exit status."""
+    """Run ``python -m bladerotor_ros.scorecard``; return the exit status."""
     from .dataset import fail
 
     args = build_parser().parse_args(argv)
     try:
-        params = dict(_parse_param(t) for t in args.param)
-        if args.json:
-            from .outputs import check_output_path
-            check_output_path(args.json, 'json')
-        if args.detector == 'builtin' and params:
-            from .detection import MonitorConfig
-            MonitorConfig(params)  # refuse a bad monitor setting here, with its range
-        card = score_dataset(args.dataset, args.detector, params, scheduler=args.scheduler,
-                             workers=args.workers, by=args.by)
-        emit(card, args.json, args.plots)
+        return args.func(args)
     except (ConfigError, OutputError) as exc:
         fail(str(exc))
-    return 1 if card.failed else 0
+    return 2
 
 
 if __name__ == '__main__':
