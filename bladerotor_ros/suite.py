@@ -50,7 +50,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from .config import ConfigError, PARAMETERS, RigConfig, unwrap_ros_params
+from .config import ConfigError, PARAMETERS, read_yaml, RigConfig, unwrap_ros_params
 
 __all__ = ['SPECIAL_KEYS', 'Scenario', 'Suite', 'load_suite', 'noise_parameters',
            'parse_suite']
@@ -350,16 +350,8 @@ def load_suite(path: str | Path) -> Suite:
     ConfigError
         If the file cannot be read or parsed, or an entry is refused.
     """
-    import yaml  # local: PyYAML is only needed for files
-
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f'suite={str(path)!r} cannot be read: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'suite={str(path)!r} is not valid YAML: '
-                          f'{str(exc).splitlines()[0]}') from None
+    data = read_yaml(path, 'suite')  # as ROS reads YAML: 8e-6 is a float, no aliases
     return parse_suite(data, str(path))
 
 

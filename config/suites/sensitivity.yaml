@@ -7,7 +7,7 @@ duration_s: 60.0
 seeds: 2
 base:
   mistuning: 0.01
-  eccentricity: 8.0e-6   # m, ISO 21940 G2.5 at 2900 rpm
+  eccentricity: 8e-6     # m, ISO 21940 G2.5 at 2900 rpm
 sweep:
   crack_depth_ratio: [0.0, 0.1, 0.2, 0.3, 0.4]
   crack_blades: [[0], [2]]
