@@ -159,3 +159,15 @@ def test_refuses_a_directory_of_another_suite(tmp_path):
     (out / 'dataset.json').write_text(json.dumps({'suite': 'other'}))
     proc = run('dataset', str(SUITES / 'smoke.yaml'), '--out', str(out))
     assert proc.returncode == 2 and "holds a dataset of suite 'other'" in proc.stderr
+
+
+def test_bench_subcommands_are_listed_and_have_help():
+    proc = run('--help')
+    assert proc.returncode == 0
+    for sub in ('dataset', 'score', 'bench-node'):
+        assert sub in proc.stdout
+    for sub, flag in (('dataset', '--scheduler'), ('score', '--detector'),
+                      ('bench-node', '--real-time-factor')):
+        proc = run(sub, '--help')
+        assert proc.returncode == 0 and flag in proc.stdout and f'bladerotor {sub}' in \
+            proc.stdout, proc.stderr
