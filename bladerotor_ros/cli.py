@@ -232,15 +232,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         fail(f'out={args.out!r} must end in .npz')
     if args.rrd:
         check_output_path(args.rrd, 'rrd')
+    from .checks import amplitude_warnings, configuration_warnings
+    for line in configuration_warnings(cfg):
+        print(f'bladerotor: warning: {line}', file=sys.stderr)
     long_run = samples > 2e6
     progress = None
     if long_run and not args.quiet and sys.stderr.isatty():  # no \r meter in log files
         from .simulation import stderr_progress
         progress = stderr_progress()
     try:
-        n = write_simulation(out, cfg, args.duration, args.settle, progress)
+        n, peak_orbit_m = write_simulation(out, cfg, args.duration, args.settle, progress)
     except SimulationError as exc:
         fail(str(exc))
+    for line in amplitude_warnings(cfg, peak_orbit_m):
+        print(f'bladerotor: warning: {line}', file=sys.stderr)
     if args.rrd:
         import numpy as np
 
@@ -262,8 +267,10 @@ SIMULATE_COLUMNS = ('t', 'x', 'y', 'torsion', 'torsion_rate', 'shaft_angle', 'sp
 
 def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: float,
                      progress: Callable[[float], None] | None = None,
-                     block_s: float = 1.0) -> int:
-    """Simulate and stream the record to ``out`` (atomic); return the samples written.
+                     block_s: float = 1.0) -> tuple[int, float]:
+    """Simulate and stream the record to ``out`` (atomic).
+
+    Returns the number of samples written and the largest orbit radius among them (m).
 
     The file holds what ``numpy.savez_compressed(out, **simulate(cfg, duration_s,
     settle_s), rpm=..., vanes=..., blades=..., config=cfg.to_json())`` wrote before, byte
@@ -278,12 +285,14 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     n_settle = int(round(settle_s * fs))
     n_total = n_settle + int(round(duration_s * fs))
     block = max(1, int(round(block_s * fs)))
+    peak_orbit_m = 0.0
     with atomic_path(out, 'out') as tmp, NpzStreamWriter(tmp, SIMULATE_COLUMNS) as writer:
         while sim.sample_index < n_total:
             b = sim.step(min(block, n_total - sim.sample_index))
             keep = max(0, n_settle - b.start_index)
             if keep < len(b):
                 d = b.data[keep:]
+                peak_orbit_m = max(peak_orbit_m, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
                 index = b.start_index + keep + np.arange(len(d))
                 writer.append({'t': index / fs, 'x': d[:, 0], 'y': d[:, 1],
                                'torsion': d[:, 2], 'torsion_rate': d[:, 3],
@@ -292,7 +301,7 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
                 progress(sim.sample_index / n_total)
         writer.finish({'fs': fs, 'rpm': cfg.speed_rpm, 'vanes': cfg.vane_count,
                        'blades': cfg.blade_count, 'config': cfg.to_json()})
-    return writer.length
+    return writer.length, peak_orbit_m
 
 
 def _cmd_laws(args: argparse.Namespace) -> int:

@@ -43,14 +43,12 @@ import math
 import numpy as np
 import scipy.linalg
 
-from .config import RigConfig
-from .elements import (BladeElement, DiskElement, ShaftElement, cantilever_modes,
-                       pinned_modes, torsion_modes)
+from .config import ConfigError, RigConfig
+from .elements import BladeElement, DiskElement, ShaftElement, cantilever_modes, torsion_modes
 
 __all__ = ['Rotor', 'Matrices']
 
 _JZ = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # z x (.)
-_PLANE = np.diag([1.0, 1.0, 0.0])                                         # Jz^T Jz
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
@@ -98,15 +96,37 @@ class Rotor:
         self.blade_slices = tuple(slice(2 * ns + nt + i * nb, 2 * ns + nt + (i + 1) * nb)
                                   for i in range(len(self.blades)))
         self.n_dof = 2 * ns + nt + nb * len(self.blades)
+        self.lateral_basis = shaft.lateral_basis()
         self._assemble()
 
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_config(cls, cfg: RigConfig) -> 'Rotor':
-        """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed)."""
+        """Build the rotor described by a :class:`RigConfig` (mistuning drawn from its seed).
+
+        Raises
+        ------
+        ConfigError
+            If the configuration gives a model that cannot be computed (numerically
+            singular mass, non-finite matrices); nothing else escapes for a bad config.
+        """
+        try:
+            with np.errstate(over='raise', divide='raise', invalid='raise'):
+                return cls._from_config(cfg)
+        except _DegenerateModel as exc:
+            raise ConfigError(f'{_geometry_text(cfg)}: {exc}') from None
+        except ConfigError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            raise ConfigError(f'{_geometry_text(cfg)}: the model cannot be computed '
+                              f'({type(exc).__name__}: {str(exc).splitlines()[0][:120]})'
+                              ) from None
+
+    @classmethod
+    def _from_config(cls, cfg: RigConfig) -> 'Rotor':
         shaft = ShaftElement(cfg.shaft_length, cfg.shaft_radius, cfg.youngs_modulus,
                              cfg.poisson_ratio, cfg.density, cfg.shaft_modes, cfg.torsion_modes,
-                             cfg.disk_position)
+                             cfg.disk_position, elements=cfg.shaft_elements)
         disk = DiskElement(cfg.disk_position, cfg.disk_inner_radius, cfg.disk_outer_radius,
                            cfg.disk_thickness, cfg.density)
         factors = mistuning_factors(cfg.blade_count, cfg.mistuning, cfg.seed)
@@ -120,36 +140,50 @@ class Rotor:
     def _disk_kinematics(self):
         """Return ``T_c`` (centre translation) and ``T_r`` (rotation vector), each (3, n)."""
         zd = np.array([self.disk.position])
-        u, du, _ = pinned_modes(zd, self.shaft.bending_modes, self.shaft.length)
         phi, _ = torsion_modes(zd, self.shaft.torsion_modes, self.shaft.length,
-                              self.disk.position)
-        t_c = np.zeros((3, self.n_dof))
-        t_c[0, self.lat_x] = u[:, 0]
-        t_c[1, self.lat_y] = u[:, 0]
-        t_r = np.zeros((3, self.n_dof))       # disk normal tilts to (x', y', 1):
-        t_r[0, self.lat_y] = -du[:, 0]        # rotation about x = -dy/dz
-        t_r[1, self.lat_x] = du[:, 0]         # rotation about y = +dx/dz
-        t_r[2, self.tors] = phi[:, 0]         # torsion angle at the disk
+                               self.disk.position)
+        t_c, t_r = self._section_kinematics(zd)
+        t_r[0, 2, self.tors] = phi[:, 0]      # torsion angle at the disk
+        return t_c[0], t_r[0]
+
+    def _section_kinematics(self, z: np.ndarray):
+        """Return ``T_c`` and ``T_r`` (each (len(z), 3, n)) of shaft sections at ``z``.
+
+        Timoshenko: the section rotates by its own angle ``psi``, not by the slope; the
+        section normal tilts to ``(psi_x, psi_y, 1)``.
+        """
+        w, psi = self.lateral_basis.shapes(z)
+        t_c = np.zeros((len(z), 3, self.n_dof))
+        t_c[:, 0, self.lat_x] = w.T
+        t_c[:, 1, self.lat_y] = w.T
+        t_r = np.zeros((len(z), 3, self.n_dof))
+        t_r[:, 0, self.lat_y] = -psi.T        # rotation about x = -psi_y
+        t_r[:, 1, self.lat_x] = psi.T         # rotation about y = +psi_x
         return t_c, t_r
 
     def _assemble(self) -> None:
         n = self.n_dof
         t_c, t_r = self._disk_kinematics()
-        masses, p1s, q2s = [], [], []
+        masses, p1s, q2s, p0s = [], [], [], []
 
-        # shaft: translating mass points on the axis (Eq. 1, bending part)
-        z, wz = self.shaft.quadrature()
-        u, _, _ = pinned_modes(z, self.shaft.bending_modes, self.shaft.length)
-        p1 = np.zeros((len(z), 3, n))
-        p1[:, 0, self.lat_x] = u.T
-        p1[:, 1, self.lat_y] = u.T
-        masses.append(self.shaft.density * self.shaft.area * wz)
-        p1s.append(p1)
-        q2s.append(np.zeros((len(z), n, n)))
+        # shaft (Eq. 1, bending part, with rotary inertia): each Gauss station is a thin
+        # rigid slice, four points at r / sqrt(2) (exact polar r^2/2 and diametral r^2/4
+        # second moments); the slices translate by w and rotate by the Timoshenko psi, which
+        # gives the shaft's rotary inertia, gyroscopic and (I_p - I_d) Omega^2 terms
+        z, wz = self.shaft.bending_stations()
+        s_c, s_r = self._section_kinematics(z)
+        a = self.shaft.radius / math.sqrt(2.0)
+        ring = np.array([[a, 0.0, 0.0], [0.0, a, 0.0], [-a, 0.0, 0.0], [0.0, -a, 0.0]])
+        p1 = s_c[:, None] - np.einsum('kij,sjn->skin', _skew(ring), s_r)
+        p1s.append(p1.reshape(-1, 3, n))
+        p0s.append(np.tile(ring, (len(z), 1)))
+        masses.append(np.repeat(0.25 * self.shaft.density * self.shaft.area * wz, 4))
+        q2s.append(_rigid_second_order_stations(ring, s_r).reshape(-1, n, n))
 
         # rigid disk (Eq. 3): p = c + p0 + Theta x p0 + Theta x (Theta x p0) / 2
         pts, m_pts = self.disk.mass_points()
         p1s.append(t_c[None] - _skew(pts) @ t_r[None])
+        p0s.append(pts)
         masses.append(m_pts)
         q2s.append(_rigid_second_order(pts, t_r))
 
@@ -175,6 +209,7 @@ class Rotor:
             m_b = blade.density * blade.area * wl
             masses.append(m_b)
             p1s.append(p1)
+            p0s.append(p0)
             q2s.append(q2)
             # generalised force of a unit load per span along d (virtual work)
             self.aero_shapes.append(np.einsum('m,mij,i->j', wl, p1, d))
@@ -183,25 +218,64 @@ class Rotor:
         m = np.concatenate(masses)
         p1 = np.concatenate(p1s)
         q2 = np.concatenate(q2s)
-        self.M = np.einsum('p,pin,pim->nm', m, p1, p1)
+        # sums over the mass points as two-operand einsums of (points x 3, n) arrays: 4x faster
+        # than a three-operand einsum, and unlike BLAS (tensordot, @) not multi-threaded,
+        # which costs 50x on a loaded machine (measured: 272 ms against 5 ms)
+        mp1 = (m[:, None, None] * p1).reshape(-1, n)
+        flat = p1.reshape(-1, n)
+        self.M = np.einsum('an,am->nm', mp1, flat)
         self.M[self.tors, self.tors] += self.shaft.torsion_mass()
         jp = np.einsum('ij,pjm->pim', _JZ, p1)
-        g_half = np.einsum('p,pin,pim->nm', m, p1, jp)
+        g_half = np.einsum('an,am->nm', mp1, jp.reshape(-1, n))
         self.G = g_half - g_half.T                                   # Coriolis, per rad/s
-        self.Kc = -(np.einsum('p,pin,ij,pjm->nm', m, p1, _PLANE, p1)
+        in_plane = (m[:, None, None] * p1[:, :2]).reshape(-1, n)              # Jz^T Jz
+        self.Kc = -(np.einsum('an,am->nm', in_plane, p1[:, :2].reshape(-1, n))
                     + 2.0 * np.einsum('p,pnm->nm', m, q2))           # per (rad/s)^2
         self.Kc = 0.5 * (self.Kc + self.Kc.T)
         self.Ke = np.zeros((n, n))
-        kb = self.shaft.bending_stiffness()
+        kb = self.lateral_basis.stiffness
         self.Ke[self.lat_x, self.lat_x] = kb
         self.Ke[self.lat_y, self.lat_y] = kb
         self.Ke[self.tors, self.tors] = self.shaft.torsion_stiffness()
         for blade, sl in zip(self.blades, self.blade_slices):
             self.Ke[sl, sl] = blade.elastic_stiffness()
         self.M = 0.5 * (self.M + self.M.T)
+        self._check_numerics()
         self.unbalance_shape = t_c[0] * self.disk.mass               # per m e Omega^2 / m_d
+        self.unbalance_tangential_shape = t_c[1] * self.disk.mass    # per m e Omega' / m_d
+        # angular acceleration: d/dt of Omega sum m P^T (z x p0) in dT/dq' is the inertial
+        # load Omega' b on every point (torque on the torsion chain, tangential load on the
+        # blades); the shaft's own polar inertia enters through its torsion modes
+        p0 = np.concatenate(p0s)
+        self.inertial_shape = np.einsum('p,pin,pi->n', m, p1, p0 @ _JZ.T)
+        zt, wt = self.shaft.quadrature()
+        phi_t, _ = torsion_modes(zt, self.shaft.torsion_modes, self.shaft.length,
+                                 self.disk.position)
+        self.inertial_shape[self.tors] += (self.shaft.density * self.shaft.polar_moment
+                                           * phi_t @ wt)
         self._assemble_damping()
         self._assemble_outputs()
+
+    def _check_numerics(self) -> None:
+        """Refuse a model whose mass or stiffness is not numerically positive definite.
+
+        The test is scale-free: the eigenvalues of the matrix with unit diagonal (Jacobi
+        scaling) must span less than 1e11, so that the eigen-solutions keep several digits.
+        """
+        for name, mat in (('mass', self.M), ('stiffness', self.Ke)):
+            if not np.all(np.isfinite(mat)):
+                raise _DegenerateModel(f'the {name} matrix is not finite')
+            d = np.diag(mat)
+            if np.any(d <= 0):
+                raise _DegenerateModel(f'the {name} matrix is not positive definite')
+            scaled = mat / np.sqrt(np.outer(d, d))
+            w = np.linalg.eigvalsh(scaled)
+            if w[0] <= 1e-11 * w[-1]:
+                parts = (f'disk {self.disk.mass:.3g} kg and I_d {self.disk.diametral_inertia:.3g}'
+                         f' kg m^2 on a shaft of {self.shaft.mass:.3g} kg, blades of '
+                         f'{self.blades[0].mass:.3g} kg each')
+                raise _DegenerateModel(f'the {name} matrix is numerically singular (eigenvalue '
+                                       f'ratio {w[0] / w[-1]:.1e} < 1e-11; {parts})')
 
     def _assemble_damping(self) -> None:
         """Modal damping at rest, split into stationary lateral and rotating parts."""
@@ -221,8 +295,7 @@ class Rotor:
 
     def _assemble_outputs(self) -> None:
         """Rows mapping q to probe displacement, disk torsion, blade tips and curvatures."""
-        zp = np.array([self.probe_position])
-        u, _, _ = pinned_modes(zp, self.shaft.bending_modes, self.shaft.length)
+        u, _ = self.lateral_basis.shapes(np.array([self.probe_position]))
         phi, _ = torsion_modes(np.array([self.disk.position]), self.shaft.torsion_modes,
                                self.shaft.length, self.disk.position)
         n = self.n_dof
@@ -232,8 +305,7 @@ class Rotor:
         self.torsion_row = np.zeros(n)
         self.torsion_row[self.tors] = phi[:, 0]
         self.disk_rows = np.zeros((2, n))
-        pu, _, _ = pinned_modes(np.array([self.disk.position]), self.shaft.bending_modes,
-                                self.shaft.length)
+        pu, _ = self.lateral_basis.shapes(np.array([self.disk.position]))
         self.disk_rows[0, self.lat_x] = pu[:, 0]
         self.disk_rows[1, self.lat_y] = pu[:, 0]
         self.tip_rows = np.zeros((len(self.blades), n))
@@ -276,7 +348,31 @@ def _rigid_second_order(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
     outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
     dot = np.einsum('mi,mi->m', pts, p_xy)
     inner = outer - dot[:, None, None] * np.eye(3)[None]
-    return 0.5 * np.einsum('in,mij,jk->mnk', t_r, inner, t_r)
+    return 0.5 * (t_r.T[None] @ (inner @ t_r[None]))
+
+
+class _DegenerateModel(ValueError):
+    """The assembled model is not numerically usable (turned into a ConfigError)."""
+
+
+def _geometry_text(cfg: RigConfig) -> str:
+    names = ('shaft_length', 'shaft_radius', 'disk_position', 'disk_inner_radius',
+             'disk_outer_radius', 'disk_thickness', 'blade_length', 'blade_width',
+             'blade_thickness', 'shaft_modes', 'shaft_elements')
+    return 'geometry ' + ', '.join(f'{n}={cfg.values[n]!r}' for n in names)
+
+
+def _rigid_second_order_stations(pts: np.ndarray, t_r: np.ndarray) -> np.ndarray:
+    """:func:`_rigid_second_order` of the same points at stations with their own ``T_r``.
+
+    ``t_r`` has shape (S, 3, n); returns (S, len(pts), n, n).
+    """
+    p_xy = pts * np.array([1.0, 1.0, 0.0])
+    outer = 0.5 * (np.einsum('mi,mj->mij', pts, p_xy) + np.einsum('mi,mj->mij', p_xy, pts))
+    dot = np.einsum('mi,mi->m', pts, p_xy)
+    inner = outer - dot[:, None, None] * np.eye(3)[None]
+    t_rt = np.swapaxes(t_r, 1, 2)[:, None]                    # (S, 1, n, 3)
+    return 0.5 * (t_rt @ (inner[None] @ t_r[:, None]))
 
 
 def mistuning_factors(blade_count: int, mistuning: float, seed: int) -> np.ndarray:
