@@ -46,6 +46,12 @@ PART_SUBCOMMANDS: dict[str, tuple[str, str]] = {
     'analyze': ('bladerotor_ros.analyze', 'run the crack monitor offline on a simulate file'),
     'demo': ('bladerotor_ros.demo',
              'rig + monitor + recorder: learn, inject a crack, raise the alarm'),
+    'dataset': ('bladerotor_ros.dataset',
+                'generate a labelled dataset of a scenario suite on Dask'),
+    'score': ('bladerotor_ros.scorecard',
+              'score a detector over a dataset (detection probability, false alarms, latency)'),
+    'bench-node': ('bladerotor_ros.bench_node',
+                   'score a ROS diagnosis node over a scenario suite'),
 }
 
 #: Size limits of the command line (inclusive): they keep a typo from asking for terabytes
