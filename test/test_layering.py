@@ -24,11 +24,11 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'bladerotor_ros'
 LAYERS = {
     'contract': ['__init__', 'diagnostic_keys', 'domains', 'outputs', 'child_status'],
     'physics': ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal',
-                'simulation', 'results'],
+                'simulation', 'results', 'checks'],
     'analysis': ['spectral', 'detection'],
     'adapters': ['session', 'recording', 'messages', 'contract', 'node_parameters'],
     'nodes': ['nodes'],
-    'apps': ['cli', 'analyze', 'demo', 'launcher'],
+    'apps': ['cli', 'analyze', 'demo', 'launcher', 'suite', 'dataset', 'scorecard', 'bench_node'],
 }
 ORDER = list(LAYERS)
 PURE = LAYERS['physics'] + LAYERS['analysis']
