@@ -54,8 +54,8 @@ sys.path.insert(0, str(REPO_ROOT))
 
 from bladerotor_ros import demo  # noqa: E402
 from bladerotor_ros.config import RigConfig  # noqa: E402
-from bladerotor_ros.recording import (  # noqa: E402
-    _Column, _f64_lists, _TimeNs, ENTITY_PATHS, RAW_CHANNELS, Recorder)
+from bladerotor_ros.recording import ENTITY_PATHS, RAW_CHANNELS, Recorder  # noqa: E402
+from bladerotor_ros.recording.columns import Column, f64_lists, TimeNs  # noqa: E402
 from bladerotor_ros.simulation import CHANNELS, RigSimulator  # noqa: E402
 import numpy as np  # noqa: E402
 import rerun as rr  # noqa: E402
@@ -101,9 +101,9 @@ def _offline_run(cfg: RigConfig, duration_s: float, block_s: float, path: str | 
             rec.log_sensor_array(b.t0, fs, b.data, CHANNELS)
         elif stream is not None:
             ns = (b.start_index + np.arange(len(b.data), dtype=np.int64)) * int(1e9 / fs)
-            stream.send_columns(ENTITY_PATHS['sensors'], indexes=[_TimeNs(ns)], columns=[
-                _Column(rr.Scalars.descriptor_scalars(),
-                        _f64_lists(np.ascontiguousarray(b.data[:, RAW])))])
+            stream.send_columns(ENTITY_PATHS['sensors'], indexes=[TimeNs(ns)], columns=[
+                Column(rr.Scalars.descriptor_scalars(),
+                       f64_lists(np.ascontiguousarray(b.data[:, RAW])))])
         caller += time.thread_time() - t
     t = time.thread_time()
     if rec is not None:

@@ -1,0 +1,196 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The layout a recording opens with (the default blueprint) and links to a moment in it.
+
+:func:`build_blueprint` lays out the views; given the time of the first alarm it opens
+there: the time panel paused, with a time selection around the alarm.  :func:`alarm_url`
+returns a viewer URL whose ``#when=`` fragment puts the time cursor on the alarm.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+from urllib.parse import quote
+
+from .layout import ENTITY_PATHS, RAW_CHANNELS, SPECTRUM_CHANNELS, TIMELINE
+from .sdk import require_rerun, rr, rrb
+
+__all__ = ['ALARM_WINDOW_S', 'alarm_url', 'build_blueprint']
+
+#: Time selection around the first alarm: this long before it and after it (s).
+ALARM_WINDOW_S = (3.0, 2.0)
+
+
+def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
+                    indicator_names: Sequence[str] = (),
+                    orbit_window_s: float = 0.25,
+                    alarm_s: float | None = None) -> 'rrb.Blueprint':
+    """Return the layout the recording opens with.
+
+    Left column: time series (lateral x and y, torsion, speed, ground truth and crack
+    indicators) and a state timeline (rig truth against detector state).  Middle: the
+    rolling order spectra (one tab per channel, aero orders blue, crack orders red) and the
+    waterfall.  Right: the 3D rotor, the shaft orbit.  Bottom, the full width: the event
+    log, so that the alarm's explanation is readable.
+
+    Parameters
+    ----------
+    spectrum_channels : sequence of str
+        Channels with an order-spectrum tab.
+    indicator_names : sequence of str
+        Not needed for the layout (the indicator view shows ``monitor/indicators/**``);
+        accepted so that callers may pass what they log.
+    orbit_window_s : float
+        Time window of the orbit view before the time cursor (s).
+    alarm_s : float or None
+        Simulation time of the first alarm (s): the time panel opens paused, with
+        :data:`ALARM_WINDOW_S` around it selected.  None: the viewer's default (follow).
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+    """
+    require_rerun()
+    past = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                end=rrb.TimeRangeBoundary.cursor_relative())
+    recent = rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.cursor_relative(seconds=-float(orbit_window_s)),
+        end=rrb.TimeRangeBoundary.cursor_relative())
+    legend = rrb.PlotLegend(corner='LeftTop', visible=True)
+    series = rrb.Vertical(
+        _sensor_view('Lateral x, y (m)', ('x', 'y')),
+        rrb.Tabs(
+            _sensor_view('Torsion angle (rad)', ('torsion_angle',)),
+            _sensor_view('Torsion rate (rad/s)', ('torsion_rate',)),
+            _sensor_view('Speed (rad/s)', ('speed',)),
+        ),
+        rrb.Tabs(
+            rrb.TimeSeriesView(name='Crack indicators (dB over baseline)',
+                               origin=ENTITY_PATHS['indicators'], plot_legend=legend),
+            rrb.TimeSeriesView(name='Ground truth: crack depth a/h', origin='/',
+                               contents=[f"{ENTITY_PATHS['truth']}/crack_depth_ratio"],
+                               plot_legend=rrb.PlotLegend(visible=False)),
+            rrb.TimeSeriesView(name='Ground truth: speed (rpm)', origin='/',
+                               contents=[f"{ENTITY_PATHS['truth']}/speed_rpm"],
+                               plot_legend=rrb.PlotLegend(visible=False)),
+        ),
+        rrb.StateTimelineView(name='Crack (truth) vs detector', origin='/',
+                              contents=[ENTITY_PATHS['truth_crack'],
+                                        ENTITY_PATHS['detector_state']]),
+        row_shares=[3, 2, 3, 1.5],
+    )
+    spectrum_tabs = [
+        rrb.BarChartView(name=f'Order spectrum {ch}', origin=f"{ENTITY_PATHS['spectrum']}/{ch}",
+                         plot_legend=rrb.PlotLegend(visible=False))
+        for ch in spectrum_channels]
+    waterfall_tabs = [
+        rrb.Spatial3DView(
+            name=f'Waterfall {ch} (order, time, dB)',
+            origin=f"{ENTITY_PATHS['waterfall']}/{ch}", time_ranges=past,
+            eye_controls=rrb.EyeControls3D(position=(20.0, -22.0, 18.0),
+                                           look_target=(20.0, 4.0, 2.0),
+                                           eye_up=(0.0, 0.0, 1.0)))
+        for ch in spectrum_channels]
+    spectra = rrb.Vertical(rrb.Tabs(*spectrum_tabs), rrb.Tabs(*waterfall_tabs))
+    rotor = rrb.Vertical(
+        rrb.Spatial3DView(name='Rotor (deflection exaggerated)', origin='/',
+                          contents=['rotor/**', 'stator/**'],
+                          eye_controls=rrb.EyeControls3D(position=(0.0, -0.45, 0.35),
+                                                         look_target=(0.0, 0.0, 0.0),
+                                                         eye_up=(0.0, 0.0, 1.0))),
+        rrb.Spatial2DView(name='Shaft orbit (um, y up)', origin=ENTITY_PATHS['orbit'],
+                          time_ranges=recent),
+        row_shares=[3, 2],
+    )
+    events = rrb.TextLogView(
+        name='Events', origin='/', contents=[ENTITY_PATHS['events'], ENTITY_PATHS['rig_events']],
+        columns=rrb.TextLogColumns(timeline_columns=[TIMELINE],
+                                   text_log_columns=['loglevel', 'body']))
+    return rrb.Blueprint(
+        rrb.Vertical(rrb.Horizontal(series, spectra, rotor, column_shares=[4, 3, 3]), events,
+                     row_shares=[5, 1]),
+        _time_panel(alarm_s),
+        rrb.SelectionPanel(state='collapsed'),
+        rrb.BlueprintPanel(state='collapsed'),
+        auto_views=False,
+    )
+
+
+def _time_panel(alarm_s: float | None) -> 'rrb.TimePanel':
+    """Return the time panel: on the alarm (paused, a selection around it) when there is one."""
+    if alarm_s is None or not math.isfinite(alarm_s):
+        return rrb.TimePanel(timeline=TIMELINE)
+    before, after = ALARM_WINDOW_S
+    selection = rrb.components.AbsoluteTimeRange(
+        min=rr.TimeInt(nanos=round(max(0.0, alarm_s - before) * 1e9)),
+        max=rr.TimeInt(nanos=round((alarm_s + after) * 1e9)))
+    return rrb.TimePanel(timeline=TIMELINE, play_state='paused', time_selection=selection)
+
+
+def _sensor_view(name: str, channels: Sequence[str]) -> 'rrb.TimeSeriesView':
+    """Return a time series view of ``rig/sensors`` that draws only ``channels``.
+
+    The five channels are five series of one entity (one time column for all, half the
+    bytes); the view hides the others with a ``SeriesLines:visible_series`` override.  Its
+    legend is off: it would list the hidden series too, greyed out, and the view's name
+    says what it draws (x is blue, y orange).
+    """
+    sensors = ENTITY_PATHS['sensors']
+    visible = [ch in channels for ch, _unit in RAW_CHANNELS]
+    return rrb.TimeSeriesView(
+        name=name, origin=sensors, contents=['$origin'],
+        plot_legend=rrb.PlotLegend(visible=False),
+        overrides={f'/{sensors}': rr.SeriesLines.from_fields(visible_series=visible)})
+
+
+def alarm_url(time_s: float, *, grpc_port: int = 9876, web_port: int | None = None,
+              host: str = '127.0.0.1') -> str:
+    """Return a viewer URL that opens a served recording at ``time_s`` (s), e.g. the alarm.
+
+    The data URL of a gRPC-served recording (``rerun --serve-web FILE.rrd``, or a
+    ``Recorder(serve_web=True)``) with the fragment ``#when=sim_time@<t>s`` (the time cursor)
+    and a ``time_selection`` of :data:`ALARM_WINDOW_S` around it.  With ``web_port`` it is
+    wrapped in the web viewer's URL (``http://host:web_port/?url=...``); without, open it
+    with ``rerun URL`` or paste it into a viewer.
+
+    Parameters
+    ----------
+    time_s : float
+        Simulation time to open at (s), >= 0.
+    grpc_port : int
+        Port of the gRPC server holding the recording.
+    web_port : int or None
+        Port of the web viewer, or None for the bare data URL.
+    host : str
+        Host of both servers.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> alarm_url(9.434)
+    'rerun+http://127.0.0.1:9876/proxy#when=sim_time@9.434s&time_selection=sim_time@6.434s..11.434s'
+    """
+    if not (math.isfinite(time_s) and time_s >= 0):
+        raise ValueError(f'time_s={time_s!r} must be a finite time >= 0 (s)')
+    before, after = ALARM_WINDOW_S
+    start, end = max(0.0, time_s - before), time_s + after
+    data = (f'rerun+http://{host}:{int(grpc_port)}/proxy#when={TIMELINE}@{time_s:.6g}s'
+            f'&time_selection={TIMELINE}@{start:.6g}s..{end:.6g}s')
+    if web_port is None:
+        return data
+    return f'http://{host}:{int(web_port)}/?url={quote(data, safe="")}'
