@@ -534,3 +534,139 @@ def test_bad_recorder_options_name_the_parameter(tmp_path, kwargs, match):
 def test_no_sink_is_refused():
     with pytest.raises(RecordingError, match='no recording sink'):
         Recorder()
+
+
+def _api_column(columns, descriptor: str):
+    """Return the Arrow array of the column ``descriptor`` of rerun's ``columns(...)``."""
+    return next(c.as_arrow_array() for c in columns if str(c.component_descriptor()) == descriptor)
+
+
+def test_encoder_columns_equal_reruns_own():
+    """Each hand-built column (recording/columns.py) equals rerun's API output, type and values."""
+    from bladerotor_ros.recording import columns as enc
+    rng = np.random.default_rng(7)
+
+    def same(ours, theirs):
+        assert ours.type == theirs.type
+        assert ours.to_pylist() == theirs.to_pylist()
+
+    ns = np.arange(5, dtype=np.int64) * 100_000 + 3
+    same(enc.TimeNs(ns).as_arrow_array(), rerun.TimeColumn(
+        recording.TIMELINE, duration=ns.astype('timedelta64[ns]')).as_arrow_array())
+    values = rng.standard_normal((5, 5))
+    same(enc.f64_lists(values),
+         _api_column(rerun.Scalars.columns(scalars=values), 'Scalars:scalars'))
+    strips = rng.standard_normal((3, 4, 2)).astype(np.float32)  # 3 rows of one 4-point strip
+    same(enc.strip_lists(strips.reshape(-1, 2), 4, 1, rows=3),
+         _api_column(rerun.LineStrips2D.columns(strips=list(strips)), 'LineStrips2D:strips'))
+    ragged = [strips[0, :3], strips[1], strips[2, :2]]
+    same(enc.strip_lists(np.concatenate(ragged), np.array([3, 4, 2]), 1, rows=3),
+         _api_column(rerun.LineStrips2D.columns(strips=ragged), 'LineStrips2D:strips'))
+    quaternion = rng.standard_normal((4, 4)).astype(np.float32)
+    translation = rng.standard_normal((4, 3)).astype(np.float32)
+    api = rerun.Transform3D.columns(translation=translation, quaternion=quaternion)
+    same(enc.vector_lists(quaternion), _api_column(api, 'Transform3D:quaternion'))
+    same(enc.vector_lists(translation), _api_column(api, 'Transform3D:translation'))
+    bars = rng.random(11).astype(np.float32)
+    ours = enc.tensor_f32_lists(bars)  # one row holding rr.BarChart(bars)'s 1-D tensor
+    assert ours.type == _api_column(rerun.BarChart.columns(values=np.zeros((1, 3))),
+                                    'BarChart:values').type
+    theirs = next(b for b in rerun.BarChart(bars).as_component_batches()
+                  if str(b.component_descriptor()) == 'BarChart:values').as_arrow_array()
+    assert ours.values.to_pylist() == theirs.to_pylist()
+    blades = rng.standard_normal((2, 3, 7, 3)).astype(np.float32)  # 2 rows of 3 blades
+    api = rerun.LineStrips3D.columns(
+        strips=list(blades.reshape(-1, 7, 3)), colors=[[1, 2, 3, 4]] * 6,
+        radii=np.full(6, 0.004, np.float32), labels=[f'blade {i}' for i in range(6)]
+    ).partition([3, 3])
+    same(enc.strip_lists(blades.reshape(-1, 3), 7, 3, rows=2),
+         _api_column(api, 'LineStrips3D:strips'))
+    import pyarrow as pa
+    same(enc.lists(pa.array(np.full(6, enc.rgba_u32((1, 2, 3, 4)), np.uint32)), 2, 3),
+         _api_column(api, 'LineStrips3D:colors'))
+    same(enc.lists(pa.array(np.full(6, 0.004, np.float32)), 2, 3),
+         _api_column(api, 'LineStrips3D:radii'))
+    same(enc.lists(pa.array([f'blade {i}' for i in range(6)], pa.string()), 2, 3),
+         _api_column(api, 'LineStrips3D:labels'))
+
+
+def test_the_recording_opens_on_the_first_alarm(tmp_path):
+    """The first alarm re-sends the default blueprint: paused, a time selection around it."""
+    path = tmp_path / 'alarm.rrd'
+    with Recorder(rrd_path=path) as rec:
+        rec.log_setup(RigConfig())
+        rec.log_alarm(4.0, 'warning', 'crack indicator active')
+        rec.log_alarm(5.0, 'alarm', 'crack suspected', 'torsion 7x up 20 dB')
+        rec.log_alarm(6.0, 'ok', 'back to normal')
+        rec.log_alarm(7.0, 'alarm', 'crack suspected again')
+    assert rec.first_alarm_s == 5.0
+    reader = RrdReader(path)
+    panels = []
+    for store in reader.blueprints():
+        fields = {}
+        for chunk in reader.store(store=store).stream():
+            if chunk.entity_path == '/time_panel':
+                batch = chunk.to_record_batch()
+                fields.update({n: batch.column(n).to_pylist()[0] for n in batch.schema.names
+                               if n.startswith('TimePanelBlueprint:')})
+        panels.append(fields)
+    assert len(panels) == 2  # the layout at the start, and once more at the first alarm only
+    opened, on_alarm = sorted(panels, key=len)
+    assert 'TimePanelBlueprint:time_selection' not in opened
+    # 3 s before the alarm to 2 s after it (integer ns), paused (PlayState 1)
+    assert on_alarm['TimePanelBlueprint:time_selection'] == [
+        {'min': 2_000_000_000, 'max': 7_000_000_000}]
+    assert on_alarm['TimePanelBlueprint:play_state'] == [1]
+    assert str(rerun.blueprint.components.PlayState.Paused.value) == '1' or \
+        int(rerun.blueprint.components.PlayState.Paused.value) == 1
+    # the event text is one line: the headline and its explanation
+    texts = [t[0] for t in column_values(path, '/monitor/events', 'TextLog:text')]
+    assert 't=5.000 s  [ALARM] crack suspected: torsion 7x up 20 dB' in texts
+
+
+def test_alarm_url_points_the_viewer_at_the_alarm():
+    assert recording.alarm_url(9.434) == (
+        'rerun+http://127.0.0.1:9876/proxy#when=sim_time@9.434s'
+        '&time_selection=sim_time@6.434s..11.434s')
+    web = recording.alarm_url(1.5, grpc_port=9877, web_port=9091)
+    assert web == ('http://127.0.0.1:9091/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9877%2Fproxy'
+                   '%23when%3Dsim_time%401.5s%26time_selection%3Dsim_time%400s..3.5s')
+    with pytest.raises(ValueError, match='time_s=nan'):
+        recording.alarm_url(math.nan)
+
+
+def test_the_batching_engine_cuts_the_absolute_sample_grid_without_rerun():
+    """Pure numpy: blocks of any cut give the same batches, each sample in exactly one row."""
+    code = (
+        'import sys; sys.modules["rerun"] = None; sys.modules["pyarrow"] = None\n'
+        'import numpy as np\n'
+        'from bladerotor_ros.recording import batching\n'
+        'rng = np.random.default_rng(3)\n'
+        'data = rng.standard_normal((2600, 2))\n'
+        'out = {}\n'
+        'for cut in (37, 500, 2600):\n'
+        '    buf = batching.SampleBuffer(batch_s=0.1, orbit_period_s=0.05, group=1)\n'
+        '    buf.restart(10_000.0, 0)\n'
+        '    windows = []\n'
+        '    for a in range(0, 2600, cut):\n'
+        '        part = data[a:a + cut]\n'
+        '        windows += buf.add(a, len(part), [(0, 2, part)])\n'
+        '    windows += buf.drain()\n'
+        '    rows = [(w.index, batching.sensor_rows(w, 1)) for w in windows]\n'
+        '    out[cut] = [(i, r[1].tolist(), r[2]) for i, r in rows]\n'
+        '    values = np.concatenate([r[0][:, :2] for _i, r in rows])\n'
+        '    assert np.array_equal(values, data), cut\n'
+        '    assert np.isnan(np.concatenate([r[0][:, 2:] for _i, r in rows])).all()\n'
+        'assert out[37] == out[500] == out[2600]\n'
+        'print([(i, len(r), n) for i, r, n in out[37]])\n'
+        'print(batching.envelope(np.array([[1.0], [5.0], [np.nan], [2.0]]), 2))\n')
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    done = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    # 0.1 s at 10 kHz: batches of 1000 samples on the grid 0, 1000, 2000 (the last partial)
+    assert lines[0] == '[(0, 1000, 1000), (1, 1000, 1000), (2, 600, 600)]'
+    # min at each group's first row, max at its middle row; NaN ignored
+    assert 'array([[1.],\n       [5.],\n       [2.],\n       [2.]]), array([0, 1, 2, 3]))' \
+        in done.stdout

@@ -220,7 +220,9 @@ class Recorder:
 
     def set_geometry(self, geometry: RotorGeometry) -> None:
         """Log the static rotor geometry (disk, hub, shaft, vanes) of the 3D view."""
-        self._scene = RotorScene(geometry)
+        old, self._scene = self._scene, RotorScene(geometry)
+        if old is not None:
+            self._scene.adopt(old)
         self._sink.guard('logging the rotor geometry', lambda: self._scene.log_static(self.rec))
 
     # ------------------------------------------------------------------ sample blocks

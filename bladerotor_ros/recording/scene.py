@@ -82,6 +82,12 @@ class RotorScene:
         self._shape = blade_shape()
         self._snapshots: list[tuple] = []  # sent with the next batch, or 64 at a time
 
+    def adopt(self, old: 'RotorScene') -> None:
+        """Take over the gains, the blades drawn and the pending snapshots of ``old``."""
+        self.deflection_gain, self.orbit_gain = old.deflection_gain, old.orbit_gain
+        self.blades_signature = old.blades_signature
+        self._snapshots = old._snapshots
+
     def snapshot(self, rec: Any, time_s: float, angle_rad: float, center_m: np.ndarray,
                  deflection_m: np.ndarray | None, crack: Crack,
                  open_fraction: float | None) -> None:
