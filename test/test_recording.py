@@ -670,3 +670,62 @@ def test_the_batching_engine_cuts_the_absolute_sample_grid_without_rerun():
     # min at each group's first row, max at its middle row; NaN ignored
     assert 'array([[1.],\n       [5.],\n       [2.],\n       [2.]]), array([0, 1, 2, 3]))' \
         in done.stdout
+
+
+_WRITE_THEN_WAIT = """
+import sys, time
+from bladerotor_ros.config import RigConfig
+from bladerotor_ros.recording import Recorder
+from bladerotor_ros.simulation import CHANNELS, RigSimulator
+sim = RigSimulator(RigConfig())
+rec = Recorder(rrd_path=sys.argv[1])
+rec.log_setup(RigConfig())
+for _ in range(int(sys.argv[2])):
+    b = sim.step(500)
+    rec.log_sensor_array(b.t0, b.sample_rate, b.data, CHANNELS, start_index=b.start_index)
+if sys.argv[3] == 'wait':
+    rec.rec.flush(timeout_sec=60.0)  # every full batch is on disk
+    print('flushed', rec.samples_logged, flush=True)
+    time.sleep(600)
+print('exit without close', rec.samples_logged, flush=True)
+"""
+
+
+def test_a_recording_left_open_is_closed_at_exit(tmp_path):
+    """No close(): the exit hook sends the last batch and writes the footer."""
+    path = tmp_path / 'open.rrd'
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    done = subprocess.run([sys.executable, '-c', _WRITE_THEN_WAIT, str(path), '31', 'exit'],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert 'exit without close 15000' in done.stdout  # 3 batches sent, 500 samples buffered
+    assert temporal_rows(path)[SENSORS] == 31 * 500  # store() reads it: the footer is there
+
+
+def test_a_killed_recording_is_recovered_up_to_the_last_batch_written(tmp_path):
+    path = tmp_path / 'killed.rrd'
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    child = subprocess.Popen([sys.executable, '-c', _WRITE_THEN_WAIT, str(path), '25', 'wait'],
+                             env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        line = child.stdout.readline()  # evidence: the child flushed its full batches
+    finally:
+        child.kill()
+        child.wait(timeout=30)
+    assert line.startswith('flushed '), line
+    written = int(line.split()[1])
+    assert written == 10000  # 12500 samples: two batches of 5000, the rest still buffered
+    with pytest.raises(Exception, match='(?i)footer|manifest'):
+        RrdReader(path).store()
+    out = recording.recover_rrd(path)
+    assert out == str(tmp_path / 'killed.recovered.rrd')
+    ns, values = sensor_table(out)
+    np.testing.assert_array_equal(ns, np.arange(written, dtype=np.int64) * 100_000)
+    assert '/session/config' in static_paths(out)
+    # a file cut in the middle of a message: every whole message is kept
+    cut = tmp_path / 'cut.rrd'
+    cut.write_bytes(path.read_bytes()[:path.stat().st_size * 2 // 3])
+    rows = temporal_rows(recording.recover_rrd(cut, tmp_path / 'cut_fixed.rrd'))
+    assert 0 < rows[SENSORS] <= written and rows[SENSORS] % 5000 == 0
+    with pytest.raises(RecordingError, match='no such file'):
+        recording.recover_rrd(tmp_path / 'missing.rrd')

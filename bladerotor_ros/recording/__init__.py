@@ -36,6 +36,7 @@ Its parts, one concern each (doc/recording.md):
   orbit; spectra and waterfall; scalar series, states and events; the 3D rotor);
 - ``blueprint``: the layout and the alarm link; ``markdown``: the configuration text;
 - ``sink``: the stream, its sinks and failure containment; ``arguments``: CLI options;
+- ``recovery``: a complete .rrd from one whose writer was killed (:func:`recover_rrd`);
 - ``recorder``: the :class:`Recorder` facade; ``sdk``: the guarded rerun import and its pin.
 
 The API calls are those of rerun-sdk 0.41 (``rr.Scalars``, ``rr.set_time(timeline,
@@ -50,6 +51,7 @@ from .blueprint import alarm_url, build_blueprint
 from .layout import APPLICATION_ID, ENTITY_PATHS, LATERAL_CHANNELS, MAX_RAW_DECIMATION, \
     RAW_CHANNELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE
 from .recorder import Recorder
+from .recovery import recover_rrd
 from .scene import RotorGeometry
 from .sdk import RecordingError, RecordingUnavailable, RERUN_PIN, rerun_available
 
@@ -57,6 +59,6 @@ __all__ = [
     'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'MAX_RAW_DECIMATION', 'RAW_CHANNELS',
     'RAW_COLUMNS', 'RERUN_PIN', 'Recorder', 'RecordingError', 'RecordingUnavailable',
     'RotorGeometry', 'SPECTRUM_CHANNELS', 'TIMELINE', 'add_decimation_argument',
-    'add_sink_arguments', 'alarm_url', 'build_blueprint', 'rerun_available',
+    'add_sink_arguments', 'alarm_url', 'build_blueprint', 'recover_rrd', 'rerun_available',
     'sink_options_from_args',
 ]

@@ -37,7 +37,7 @@ from .scene import RotorGeometry, RotorScene
 from .sdk import check_version, default_warn, path_part, RecordingError, require_rerun, rr
 from .sensors import array_runs, check_block_array, block_runs, send_orbit, send_sensor_rows
 from .series import declare_series, ScalarRows, StateLog
-from .sink import Sink
+from .sink import _OPEN, Sink
 from .spectra import SpectrumLog
 
 __all__ = ['Recorder']
@@ -150,6 +150,7 @@ class Recorder:
                           blueprint=build_blueprint(self.spectrum_channels), warn=warn,
                           flush_interval_s=flush_interval_s)
         self.web_url = self._sink.web_url
+        _OPEN.add(self)  # closed at interpreter exit if the caller does not
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -178,6 +179,7 @@ class Recorder:
         if self._sink.stream is not None and self._sink.active:
             self._sink.guard('closing', self._send_buffered, check=False)
         self._sink.close()
+        _OPEN.discard(self)
 
     def __enter__(self) -> 'Recorder':
         return self

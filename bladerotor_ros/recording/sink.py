@@ -20,8 +20,10 @@ and turns the sink into a no-op, so the rig and the monitor keep running.
 
 from __future__ import annotations
 
+import atexit
 import os
 import time
+import weakref
 from typing import Any, Callable
 
 from .layout import APPLICATION_ID
@@ -31,6 +33,21 @@ __all__ = ['Sink']
 
 #: Streams whose sink failed; never released (see :meth:`Sink.close`).
 _ABANDONED_STREAMS: list[Any] = []
+#: Closers of the recordings still open (``Recorder.close``), run at interpreter exit.
+_OPEN: 'weakref.WeakSet[Any]' = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_recordings() -> None:
+    """Close every recording still open, so that its last batch and its footer are written.
+
+    Registered after rerun's own exit hook (rerun is imported first), so it runs before it.
+    """
+    for owner in list(_OPEN):
+        try:
+            owner.close()
+        except Exception:  # noqa: BLE001, S110 - nothing to report to at exit
+            pass
 
 
 def _abandoned_stream_class() -> type:
