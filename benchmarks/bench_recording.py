@@ -30,7 +30,12 @@ Prints figures, asserts nothing (timings are no test).  Run::
 2. The full demo session offline (sim + order tracking + detector + everything recorded)
    against the same session without a recording, and the size of the .rrd per simulated
    minute.
-3. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
+3. ``--encoder``: every column kind the recorder sends, built by rerun's own column API
+   (``rr.TimeColumn``, ``rr.Scalars.columns`` and the like) and by ``recording/columns.py``
+   from the numpy buffers: CPU time per call, and per simulated second at a session's rates.
+4. ``--memory MINUTES``: RSS of a Recorder fed MINUTES of simulated time offline (samples,
+   rotor snapshots, truth, spectra, detector), printed every simulated minute.
+5. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
 
@@ -40,6 +45,7 @@ The script runs against the tree it sits in (``REPO_ROOT``).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 import signal
@@ -164,6 +170,119 @@ def bench_session(duration_s: float, tmp: str, repeats: int) -> dict:
     return out
 
 
+def _cpu_per_call(fn, repeats: int) -> float:
+    """Return the median CPU time of one call of ``fn`` (s), over ``repeats`` rounds of 50."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        for _ in range(50):
+            fn()
+        times.append((time.process_time() - c0) / 50)
+    return _median(times)
+
+
+def bench_encoder(repeats: int) -> list[tuple[str, float, float, float]]:
+    """Return (column kind, calls per simulated second, ours s/call, rerun API s/call)."""
+    from bladerotor_ros.recording import columns as enc
+    rng = np.random.default_rng(0)
+    ns = np.arange(5000, dtype=np.int64) * 100_000
+    values = rng.standard_normal((5000, 5))
+    orbit = rng.standard_normal((10, 250, 2)).astype(np.float32)
+    quaternion = rng.standard_normal((15, 4)).astype(np.float32)
+    translation = rng.standard_normal((15, 3)).astype(np.float32)
+    blades = rng.standard_normal((15, 5, 7, 3)).astype(np.float32)
+    colors = np.full(75, 0xBEC8D7FF, np.uint32)
+    radii = np.full(75, 0.004, np.float32)
+    labels = [f'blade {i % 5}' for i in range(75)]
+    truth = rng.standard_normal(10)
+    bars = rng.random(780).astype(np.float32)
+    strip = rng.standard_normal((320, 3)).astype(np.float32)
+    import pyarrow as pa
+
+    def api(columns):
+        return [c.as_arrow_array() for c in columns]
+    kinds = [  # (kind, calls per simulated second at the defaults, ours, rerun's API)
+        ('rig/sensors: 5000 rows x 5 (a 0.5 s batch)', 2.0,
+         lambda: (enc.TimeNs(ns).as_arrow_array(), enc.f64_lists(values)),
+         lambda: (rr.TimeColumn('sim_time', duration=ns.astype('timedelta64[ns]'))
+                  .as_arrow_array(), api(rr.Scalars.columns(scalars=values)))),
+        ('rig/orbit: 10 strips of 250 points', 2.0,
+         lambda: enc.strip_lists(orbit.reshape(-1, 2), 250, 1, rows=10),
+         lambda: api(rr.LineStrips2D.columns(strips=list(orbit)))),
+        ('rotor: 15 poses', 2.0,
+         lambda: (enc.vector_lists(translation), enc.vector_lists(quaternion)),
+         lambda: api(rr.Transform3D.columns(translation=translation, quaternion=quaternion))),
+        ('rotor/blades: 15 rows x 5 blades', 2.0,
+         lambda: (enc.strip_lists(blades.reshape(-1, 3), 7, 5, rows=15),
+                  enc.lists(pa.array(colors, pa.uint32()), 15, 5),
+                  enc.lists(pa.array(radii, pa.float32()), 15, 5),
+                  enc.lists(pa.array(labels, pa.string()), 15, 5)),
+         lambda: api(rr.LineStrips3D.columns(strips=list(blades.reshape(-1, 7, 3)),
+                                             colors=colors, radii=radii, labels=labels)
+                     .partition([5] * 15))),
+        ('rig/truth/*: 10 rows (4 series)', 8.0,
+         lambda: enc.f64_lists(truth[:, None]),
+         lambda: api(rr.Scalars.columns(scalars=truth))),
+        ('monitor/spectrum/*: one frame of 780 bars (3 series x 3 channels)', 18.0,
+         lambda: enc.tensor_f32_lists(bars),
+         lambda: api(rr.BarChart.columns(values=bars[None, :]))),
+        ('monitor/waterfall/*: one line of 320 points (3 channels)', 6.0,
+         lambda: enc.strip_lists(strip, 320, 1, rows=1),
+         lambda: api(rr.LineStrips3D.columns(strips=[strip]))),
+    ]
+    return [(kind, rate, _cpu_per_call(ours, repeats), _cpu_per_call(theirs, repeats))
+            for kind, rate, ours, theirs in kinds]
+
+
+def _rss_mb() -> float:
+    """Return this process's resident set size (MB)."""
+    for line in Path('/proc/self/status').read_text().splitlines():
+        if line.startswith('VmRSS'):
+            return int(line.split()[1]) / 1024
+    return math.nan
+
+
+def bench_memory(minutes: float, tmp: str, batch_s: float = 0.5
+                 ) -> list[tuple[float, float, float]]:
+    """Feed a Recorder ``minutes`` of simulated time; return (sim minute, RSS MB, Arrow MB).
+
+    Arrow MB: what pyarrow's memory pool holds (our columns not yet written by rerun).
+
+    0.05 s blocks (the demo's) of recorded samples replayed with a running index, a rotor
+    snapshot and the truth per block, spectra of three channels and the detector at 2 Hz.
+    """
+    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    sim = RigSimulator(cfg)
+    block, fs = 500, cfg.sample_rate
+    pattern = [sim.step(block) for _ in range(20)]
+    snapshot = sim.snapshot()
+    orders = np.arange(1, 801) * 0.05
+    amplitude = np.random.default_rng(0).random(800) * 1e-6
+    rec = Recorder(rrd_path=os.path.join(tmp, 'memory.rrd'), batch_s=batch_s)
+    rec.log_setup(cfg)
+    per_minute = int(60 * fs / block)
+    import pyarrow as pa
+
+    def arrow_mb() -> float:
+        return pa.total_allocated_bytes() / 1e6
+    out = [(0.0, _rss_mb(), arrow_mb())]
+    for k in range(int(minutes * per_minute)):
+        b, t = pattern[k % 20], k * block / fs
+        rec.log_sensor_array(t, fs, b.data, CHANNELS, start_index=k * block)
+        rec.log_rotor_snapshot(t, snapshot, crack_depth_ratio=0.3)
+        rec.log_truth(t, speed_rpm=2900.0, crack_depth_ratio=0.3, crack_blades=(0,))
+        if k % 10 == 0:
+            for channel in ('x', 'y', 'torsion_angle'):
+                rec.log_spectrum(t, channel, orders, amplitude)
+            rec.log_detector(t, 'healthy', {'x_6x': 1.0, 'y_8x': 2.0})
+        if (k + 1) % per_minute == 0:
+            out.append(((k + 1) / per_minute, _rss_mb(), arrow_mb()))
+    rec.close()
+    out.append((math.nan, _rss_mb(), arrow_mb()))
+    return out
+
+
 def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) -> dict:
     """Run rig (RTF 1) + recorder for ``seconds``; return the recorder's CPU share."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
@@ -215,9 +334,36 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=5,
                         help='runs per offline figure, the median is printed (5)')
     parser.add_argument('--ros', action='store_true', help='also measure the recorder node')
+    parser.add_argument('--encoder', action='store_true',
+                        help="only compare the hand-built columns with rerun's column API")
+    parser.add_argument('--memory', type=float, default=0.0, metavar='MINUTES',
+                        help='only measure the RSS of a Recorder fed MINUTES of sim time')
+    parser.add_argument('--batch-s', type=float, default=0.5,
+                        help='Recorder(batch_s=...) of --memory (0.5)')
     parser.add_argument('--ros-seconds', type=float, default=20.0)
     parser.add_argument('--domain-id', type=int, default=61)
     args = parser.parse_args()
+    if args.encoder:
+        print(f'== encoder: CPU time per call, median of {args.repeats} x 50 calls ==')
+        total = [0.0, 0.0]
+        for kind, rate, ours, theirs in bench_encoder(args.repeats):
+            total[0] += rate * ours
+            total[1] += rate * theirs
+            print(f'{kind}: ours {ours * 1e6:.1f} us, rerun API {theirs * 1e6:.1f} us '
+                  f'({theirs / ours:.1f}x); at {rate:g} calls per simulated second: '
+                  f'{rate * ours * 1e2:.3f} vs {rate * theirs * 1e2:.3f} us per sample at 10 kHz')
+        print(f'all kinds: ours {total[0] * 1e2:.3f}, rerun API {total[1] * 1e2:.3f} us per '
+              'sample at 10 kHz')
+        return
+    if args.memory:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = bench_memory(args.memory, tmp, args.batch_s)
+        print(f'== RSS of a Recorder fed {args.memory:g} simulated minutes offline '
+              f'(batch_s {args.batch_s:g}) ==')
+        for minute, rss, arrow in rows:
+            print(f'{"after close" if math.isnan(minute) else f"minute {minute:g}"}: '
+                  f'RSS {rss:.1f} MB (pyarrow pool {arrow:.1f} MB)')
+        return
     with tempfile.TemporaryDirectory() as tmp:
         print(f'== offline, fs = 10 kHz, {args.duration:g} s of sim time, median of '
               f'{args.repeats} ==')

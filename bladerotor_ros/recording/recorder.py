@@ -49,6 +49,9 @@ _MAX_PENDING_ROWS = 64
 class Recorder:
     """One rerun recording of a session: file, viewer or web viewer, or several at once.
 
+    A facade longer than ~300 lines for a reason: 2/5 of it is the documentation of the
+    public API, and each method is one call deep into a part (see the module docstring).
+
     Parameters
     ----------
     rrd_path : str or None
