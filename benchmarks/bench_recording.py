@@ -33,9 +33,13 @@ Prints figures, asserts nothing (timings are no test).  Run::
 3. ``--encoder``: every column kind the recorder sends, built by rerun's own column API
    (``rr.TimeColumn``, ``rr.Scalars.columns`` and the like) and by ``recording/columns.py``
    from the numpy buffers: CPU time per call, and per simulated second at a session's rates.
-4. ``--memory MINUTES``: RSS of a Recorder fed MINUTES of simulated time offline (samples,
+4. ``--cost``: the recording alone, without the simulator in the same run: 0.05 s blocks
+   simulated beforehand, fed to the Recorder (every sample) and, as the floor, sent as ready
+   columns one block per call, as in 1.; process CPU (rerun's threads included) per sample,
+   the runs interleaved, and the ratio recorder / floor of the medians.
+5. ``--memory MINUTES``: RSS of a Recorder fed MINUTES of simulated time offline (samples,
    rotor snapshots, truth, spectra, detector), printed every simulated minute.
-5. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
+6. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
 
@@ -61,7 +65,11 @@ sys.path.insert(0, str(REPO_ROOT))
 from bladerotor_ros import demo  # noqa: E402
 from bladerotor_ros.config import RigConfig  # noqa: E402
 from bladerotor_ros.recording import ENTITY_PATHS, RAW_CHANNELS, Recorder  # noqa: E402
-from bladerotor_ros.recording.columns import Column, f64_lists, TimeNs  # noqa: E402
+try:
+    from bladerotor_ros.recording.columns import Column, f64_lists, TimeNs  # noqa: E402
+except ImportError:  # the single-module recording.py before ca. 2026-12-16, for comparisons
+    from bladerotor_ros.recording import (  # noqa: E402
+        _Column as Column, _f64_lists as f64_lists, _TimeNs as TimeNs)
 from bladerotor_ros.simulation import CHANNELS, RigSimulator  # noqa: E402
 import numpy as np  # noqa: E402
 import rerun as rr  # noqa: E402
@@ -168,6 +176,44 @@ def bench_session(duration_s: float, tmp: str, repeats: int) -> dict:
            for label, rs in runs.items()}
     out['bytes'] = os.path.getsize(path)
     return out
+
+
+def bench_cost(duration_s: float, tmp: str, repeats: int, block_s: float = 0.05
+               ) -> dict[str, float]:
+    """Return the median process CPU per sample (s) of the Recorder and of the floor alone."""
+    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    sim = RigSimulator(cfg)
+    fs = cfg.sample_rate
+    block = int(round(block_s * fs))
+    blocks = [sim.step(block) for _ in range(int(round(duration_s / block_s)))]
+    n = len(blocks) * block
+    path = os.path.join(tmp, 'cost.rrd')
+
+    def recorder() -> None:
+        rec = Recorder(rrd_path=path)
+        for b in blocks:
+            rec.log_sensor_array(b.t0, fs, b.data, CHANNELS, start_index=b.start_index)
+        rec.close()
+
+    def floor() -> None:
+        stream = rr.RecordingStream('bench_floor')
+        stream.save(path)
+        for b in blocks:
+            ns = (b.start_index + np.arange(len(b.data), dtype=np.int64)) * int(1e9 / fs)
+            stream.send_columns(ENTITY_PATHS['sensors'], indexes=[TimeNs(ns)], columns=[
+                Column(rr.Scalars.descriptor_scalars(),
+                       f64_lists(np.ascontiguousarray(b.data[:, RAW])))])
+        stream.flush()
+        stream.disconnect()
+    runs: dict[str, list[float]] = {'recorder': [], 'floor': []}
+    for fn in (recorder, floor):  # warm-up
+        fn()
+    for _ in range(repeats):
+        for name, fn in (('recorder', recorder), ('floor', floor)):
+            c0 = time.process_time()
+            fn()
+            runs[name].append((time.process_time() - c0) / n)
+    return {name: _median(values) for name, values in runs.items()}
 
 
 def _cpu_per_call(fn, repeats: int) -> float:
@@ -336,6 +382,8 @@ def main() -> None:
     parser.add_argument('--ros', action='store_true', help='also measure the recorder node')
     parser.add_argument('--encoder', action='store_true',
                         help="only compare the hand-built columns with rerun's column API")
+    parser.add_argument('--cost', action='store_true',
+                        help='only measure the recording against the floor, without the sim')
     parser.add_argument('--memory', type=float, default=0.0, metavar='MINUTES',
                         help='only measure the RSS of a Recorder fed MINUTES of sim time')
     parser.add_argument('--batch-s', type=float, default=0.5,
@@ -354,6 +402,14 @@ def main() -> None:
                   f'{rate * ours * 1e2:.3f} vs {rate * theirs * 1e2:.3f} us per sample at 10 kHz')
         print(f'all kinds: ours {total[0] * 1e2:.3f}, rerun API {total[1] * 1e2:.3f} us per '
               'sample at 10 kHz')
+        return
+    if args.cost:
+        with tempfile.TemporaryDirectory() as tmp:
+            r = bench_cost(args.duration, tmp, args.repeats)
+        print(f'== recording alone, 0.05 s blocks, {args.duration:g} s of sim time, median of '
+              f'{args.repeats} ==')
+        print(f"Recorder (every sample) {r['recorder'] * 1e6:.3f} us CPU per sample; rerun's "
+              f"floor {r['floor'] * 1e6:.3f} us; ratio {r['recorder'] / r['floor']:.2f}")
         return
     if args.memory:
         with tempfile.TemporaryDirectory() as tmp:

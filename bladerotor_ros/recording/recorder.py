@@ -64,6 +64,10 @@ class Recorder:
         Serve the data over gRPC on localhost and host the web viewer on ``web_port``.
     web_port, grpc_port : int
         Ports of the web viewer and of the gRPC server (spawned or served viewer).
+    server_memory_limit : str
+        With ``serve_web``: how much of the session the gRPC server keeps in memory for
+        viewers that connect late, e.g. ``'256MiB'`` (rerun's default ``'1GiB'``); the
+        oldest data goes first.
     recording_id : str or None
         Recording id (one per session); random when None.
     recording_name : str or None
@@ -112,7 +116,8 @@ class Recorder:
     def __init__(self, *, rrd_path: str | os.PathLike | None = None, spawn: bool = False,
                  connect_url: str | None = None, serve_web: bool = False,
                  web_port: int = 9090, grpc_port: int = 9876,
-                 recording_id: str | None = None, recording_name: str | None = None,
+                 server_memory_limit: str = '1GiB', recording_id: str | None = None,
+                 recording_name: str | None = None,
                  spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                  warn: Callable[[str], None] | None = None,
                  flush_interval_s: float = 2.0, rotor_rate_hz: float = 30.0,
@@ -151,7 +156,8 @@ class Recorder:
                           serve_web=serve_web, web_port=web_port, grpc_port=grpc_port,
                           recording_id=recording_id, recording_name=recording_name,
                           blueprint=build_blueprint(self.spectrum_channels), warn=warn,
-                          flush_interval_s=flush_interval_s)
+                          flush_interval_s=flush_interval_s,
+                          server_memory_limit=server_memory_limit)
         self.web_url = self._sink.web_url
         _OPEN.add(self)  # closed at interpreter exit if the caller does not
 
@@ -504,7 +510,10 @@ class Recorder:
         explanation : str
             Why: which orders rose above the baseline, by how much, what the law says.
         """
-        text = message if not explanation else f'{message}: {explanation}'
+        if not explanation or explanation.lower().startswith(message.lower()):
+            text = explanation or message  # (the explanation often repeats the headline)
+        else:
+            text = f'{message}: {explanation}'
         lower = level.lower()
 
         def go() -> None:
@@ -522,7 +531,7 @@ class Recorder:
         self.first_alarm_s = float(time_s)
         self._sink.guard('sending the blueprint', lambda: self.rec.send_blueprint(
             build_blueprint(self.spectrum_channels, alarm_s=float(time_s)),
-            make_active=False, make_default=True), check=False)
+            make_active=True, make_default=True), check=False)
 
     def log_event(self, time_s: float, text: str, level: str = 'INFO',
                   path: str | None = None) -> None:

@@ -64,7 +64,7 @@ class Sink:
     def __init__(self, *, rrd_path: str | None, spawn: bool, connect_url: str | None,
                  serve_web: bool, web_port: int, grpc_port: int, recording_id: str | None,
                  recording_name: str | None, blueprint: Any, warn: Callable[[str], None],
-                 flush_interval_s: float) -> None:
+                 flush_interval_s: float, server_memory_limit: str = '1GiB') -> None:
         self.rrd_path = rrd_path
         self.web_url: str | None = None
         self.grpc_url: str | None = None
@@ -86,7 +86,8 @@ class Sink:
             if connect_url:
                 sinks.append(rr.GrpcSink(connect_url))
             if serve_web:
-                sinks.append(rr.GrpcServerSink(bind_ip='127.0.0.1', port=grpc_port))
+                sinks.append(rr.GrpcServerSink(bind_ip='127.0.0.1', port=grpc_port,
+                                               server_memory_limit=server_memory_limit))
             self.stream.set_sinks(*sinks, default_blueprint=blueprint)
             if serve_web:
                 self.grpc_url = f'rerun+http://127.0.0.1:{grpc_port}/proxy'
