@@ -89,7 +89,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
         rrb.StateTimelineView(name='Crack (truth) vs detector', origin='/',
                               contents=[ENTITY_PATHS['truth_crack'],
                                         ENTITY_PATHS['detector_state']]),
-        row_shares=[3, 2, 3, 1.5],
+        row_shares=[2.5, 1.5, 4, 1.5],
     )
     spectrum_tabs = [
         rrb.BarChartView(name=f'Order spectrum {ch}', origin=f"{ENTITY_PATHS['spectrum']}/{ch}",
@@ -120,7 +120,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                    text_log_columns=['loglevel', 'body']))
     return rrb.Blueprint(
         rrb.Vertical(rrb.Horizontal(series, spectra, rotor, column_shares=[4, 3, 3]), events,
-                     row_shares=[5, 1]),
+                     row_shares=[3, 1]),
         _time_panel(alarm_s),
         rrb.SelectionPanel(state='collapsed'),
         rrb.BlueprintPanel(state='collapsed'),
