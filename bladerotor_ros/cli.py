@@ -154,7 +154,7 @@ def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
 
 def _rrd_decimation(text: str) -> int:
     """``recording.add_decimation_argument``'s check, importing recording only if given."""
-    from .recording import MAX_RAW_DECIMATION
+    from .node_parameters import MAX_RAW_DECIMATION
     try:
         value = int(text)
     except ValueError:
