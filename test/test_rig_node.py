@@ -887,6 +887,28 @@ def test_rig_status_names_the_cause():
     assert (level, message) == (b'\x01', 'no numba')
     level, message = rig_status(window, 1.0, 1.0, 'ZeroDivisionError: x', None, None)
     assert level == b'\x02' and 'ZeroDivisionError: x' in message
+    level, message = rig_status(dict(window, overruns=0), 1.0, 1.0, None, None, None,
+                                ['the 1x line aliases', 'zero damping'])
+    assert level == b'\x01' and message == 'running, but: the 1x line aliases (+1 more)'
+    level, message = rig_status(window, 1.0, 1.0, 'ZeroDivisionError: x', None, None, ['a'])
+    assert level == b'\x02', message                     # a fault outranks a warning
+
+
+def test_an_aliasing_configuration_is_a_warn_on_diagnostics():
+    """sample_rate 100 Hz at 30000 rpm: every line aliases; the rig says so, and runs."""
+    diagnostics: list = []
+    with rig_session(25, params={'sample_rate': 100.0, 'speed_rpm': 30000.0,
+                                 'block_rate': 10.0, 'real_time_factor': 5.0,
+                                 'diagnostics_period': 0.2}) as (rig, node, executor):
+        sub = rig_diagnostics(node, diagnostics)
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+        spin_until(executor, lambda: any('Nyquist' in d['message'] for d in diagnostics), 30.0,
+                   'a WARN naming the Nyquist frequency', rig)
+        warned = next(d for d in diagnostics if 'Nyquist' in d['message'])
+        assert warned['level'] == b'\x01', warned
+        code, log = rig.stop()
+    assert code == 0, log
+    assert '[WARN]' in log and 'configuration: sample_rate=100 Hz' in log, log
 
 
 def test_without_numba_the_rig_warns_at_start_up_that_it_cannot_keep_real_time():

@@ -77,6 +77,7 @@ from .pacing import Pacer, PacingStats, raise_thread_priority, reset_thread_prio
 from .params import config_from_values, one_line, run_node, SpecParameters, split_values
 from .rig_step import (check_finite, rig_status, step_with_snapshots, StepRecord, time_msg,
                        warm_up)
+from ..checks import configuration_warnings
 from ..config import ConfigError, PARAMETERS, RigConfig
 from ..node_parameters import RIG_NODE_PARAMETERS
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
@@ -207,6 +208,7 @@ class RigNode(Node):
             self._sim, self._settings.real_time_factor)
         if self._capacity_warning:
             self.get_logger().warning(self._capacity_warning)
+        self._config_warnings = self._check_configuration(self._settings.config)
         self._pacer = Pacer(self.get_logger().info)
         self._columns = {s.name: [CHANNELS.index(c) for c in s.channels]
                          for s in SENSOR_STREAMS}
@@ -291,7 +293,7 @@ class RigNode(Node):
         block_wall_s = (settings.block_length / settings.config.sample_rate / target
                         if target > 0 else 0.0)
         level, message = rig_status(window, achieved, target, fault, waiting,
-                                    self._capacity_warning)
+                                    self._capacity_warning, self._config_warnings)
         values = {
             'target_rtf': f'{target:g}',
             'achieved_rtf': f'{achieved:.4f}',
@@ -318,6 +320,7 @@ class RigNode(Node):
             'waiting_for_subscribers': 'true' if waiting else 'false',
             'scheduling': self._pacer.scheduling,
             'cracked_model_rtf': f'{self._capacity_rtf:.3g}',
+            'config_warnings': ' | '.join(self._config_warnings),
         }
         fqn = self.get_fully_qualified_name()
         status = DiagnosticStatus(level=level, name=f'{fqn}: simulation', message=message,
@@ -340,6 +343,7 @@ class RigNode(Node):
         with self._lock:
             if new.config != old.config:
                 self._sim = self._tried(new.config, changed)
+                self._config_warnings = self._check_configuration(new.config)
                 self._open_fraction_known = False
                 if new.config.sample_rate != old.config.sample_rate:
                     self._reanchor = True
@@ -355,6 +359,13 @@ class RigNode(Node):
             self._pacer.clear_demotion()
         self.get_logger().info('parameters applied: ' + ', '.join(
             f'{name}={_value_of(new, name)!r}' for name in sorted(changed)))
+
+    def _check_configuration(self, config: RigConfig) -> list[str]:
+        """Return (and log) the warnings of a configuration that runs but means nothing."""
+        warnings = configuration_warnings(config)
+        for line in warnings:
+            self.get_logger().warning(f'configuration: {line}')
+        return warnings
 
     def _tried(self, config: RigConfig, changed: frozenset[str]) -> RigSimulator:
         """Return a copy of the simulator with ``config``, once a trial step of it worked."""

@@ -30,7 +30,7 @@ import dataclasses
 import math
 import os
 import time
-from typing import Any
+from typing import Any, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -142,7 +142,8 @@ class StepRecord:
 
 
 def rig_status(window: dict[str, float], achieved: float, target: float, fault: str | None,
-               waiting: str | None, capacity_warning: str | None) -> tuple[bytes, str]:
+               waiting: str | None, capacity_warning: str | None,
+               config_warnings: Sequence[str] = ()) -> tuple[bytes, str]:
     """Return the (level, message) of the rig's /diagnostics status, naming the cause.
 
     Parameters
@@ -153,6 +154,9 @@ def rig_status(window: dict[str, float], achieved: float, target: float, fault: 
         Achieved and target real-time factor (-).
     fault, waiting, capacity_warning : str or None
         Why the rig stopped, what it waits for, why it cannot keep real time.
+    config_warnings : sequence of str
+        :func:`bladerotor_ros.checks.configuration_warnings` of the settings in force: a
+        configuration that runs but is physically or numerically meaningless is WARN.
     """
     if fault:
         return DiagnosticStatus.ERROR, (f'simulation stopped: {fault}; ~/reset or a parameter '
@@ -173,6 +177,9 @@ def rig_status(window: dict[str, float], achieved: float, target: float, fault: 
         return DiagnosticStatus.WARN, text + (f'; {capacity_warning}' if capacity_warning else '')
     if capacity_warning:
         return DiagnosticStatus.WARN, capacity_warning
+    if config_warnings:
+        more = f' (+{len(config_warnings) - 1} more)' if len(config_warnings) > 1 else ''
+        return DiagnosticStatus.WARN, f'running, but: {config_warnings[0]}{more}'
     if target > 0:
         return DiagnosticStatus.OK, f'running: achieved RTF {achieved:.2f} (target {target:g})'
     return DiagnosticStatus.OK, f'running as fast as possible: achieved RTF {achieved:.2f}'
