@@ -78,8 +78,8 @@ def test_paper_presets_set_the_papers_loading(name):
 
     from physics_helpers import PAPER_LOADING
 
-    from bladerotor_ros.config import load_yaml
-    cfg = load_yaml(Path(__file__).resolve().parents[1] / 'config' / name)
+    from bladerotor_ros.node_parameters import load_rig_yaml
+    cfg = load_rig_yaml(Path(__file__).resolve().parents[1] / 'config' / name)
     for key, value in PAPER_LOADING.items():
         assert cfg.values[key] == value
     assert cfg.steady_aero_load == 100.0

@@ -24,6 +24,8 @@ from bladerotor_ros.laws import order_law
 from bladerotor_ros.simulation import simulate
 from bladerotor_ros.spectral import order_spectra, OrderSpectrum
 
+from physics_helpers import PAPER_LOADING
+
 R = 32          # window revolutions
 N_BINS = 128 * R + 1
 FS = 10000.0
@@ -282,8 +284,9 @@ def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
 
 def test_speed_ramp_on_the_rig_gives_integer_orders():
     """Rig ramps 2600 -> 3200 rpm; the monitor is not told; 1x, 15x, 20x stay on their bins."""
+    # the paper's fully modulated pulse: with a 10 % wake the 20x line is below this noise
     rig = {'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-8,
-           'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200'}
+           'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200', **PAPER_LOADING}
     cfg = RigConfig(rig).replace(speed_rpm=2600.0)
     r = simulate(cfg, 6.0)
     data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
