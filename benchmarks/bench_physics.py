@@ -26,7 +26,7 @@ CASES = [
     ('healthy, 5 blades, 7 vanes', {}),
     ('breathing crack 0.3, 5 blades (target >= 100x)', {'crack_depth_ratio': 0.3}),
     ('breathing crack 0.3 + noise, ecc., mistuning', {
-        'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'eccentricity': 1e-5, 'mistuning': 0.02}),
+        'crack_depth_ratio': 0.3, 'probe_noise_m': 1e-7, 'eccentricity': 1e-5, 'mistuning': 0.02}),
     ('breathing crack 0.3, 12 blades (target >= 20x)', {'crack_depth_ratio': 0.3,
                                                         'blade_count': 12}),
 ]

@@ -122,7 +122,7 @@ _VARIANTS = ('raw', 'raw/10', 'floor')
 
 def bench_offline(duration_s: float, block_s: float, tmp: str, repeats: int) -> dict:
     """Return median wall/CPU/caller seconds of the simulator alone and with each variant."""
-    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    cfg = RigConfig({'probe_noise_m': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
     paths = {v: os.path.join(tmp, v.replace('/', '_') + '.rrd') for v in _VARIANTS}
     for v in ('sim',) + _VARIANTS:  # warm-up of each
         _offline_run(cfg, 1.0, block_s, paths.get(v), v)
@@ -182,7 +182,7 @@ def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) ->
     recorder = start('bladerotor_ros.nodes.recorder', f'rrd_path:={rrd}')
     time.sleep(3.0)  # start-up (imports) is not part of the steady-state figure
     rig = start('bladerotor_ros.nodes.rig', 'real_time_factor:=1.0',
-                f'block_rate:={block_rate_hz}', 'noise_std:=1e-6')
+                f'block_rate:={block_rate_hz}', 'probe_noise_m:=1e-6')
     deadline = time.monotonic() + 30.0  # measure once the samples flow into the file
     while time.monotonic() < deadline and (
             not os.path.exists(rrd) or os.path.getsize(rrd) < 100_000):

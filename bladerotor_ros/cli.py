@@ -55,7 +55,7 @@ def config_from_args(args: argparse.Namespace) -> RigConfig:
     for flag, name in (('vanes', 'vane_count'), ('blades', 'blade_count'),
                        ('rpm', 'speed_rpm'), ('crack_depth', 'crack_depth_ratio'),
                        ('crack_position', 'crack_position'), ('eccentricity', 'eccentricity'),
-                       ('mistuning', 'mistuning'), ('noise', 'noise_std'),
+                       ('mistuning', 'mistuning'), ('noise', 'probe_noise_m'),
                        ('fs', 'sample_rate'), ('seed', 'seed')):
         value = getattr(args, flag, None)
         if value is not None:
@@ -217,8 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--eccentricity', type=float, metavar='METRES', help='disk eccentricity')
     p.add_argument('--mistuning', type=float, metavar='FRACTION',
                    help='blade stiffness scatter, standard deviation (0.02 = 2 %%)')
-    p.add_argument('--noise', type=float, metavar='STD',
-                   help='white sensor noise std in each channel\'s unit (m, rad, rad/s)')
+    p.add_argument('--noise', type=float, metavar='M',
+                   help='white noise of the x/y probes, m rms (probe_noise_m)')
     p.add_argument('--fs', type=float, metavar='HZ', help='sample rate')
     p.add_argument('--duration', type=float, default=10.0, metavar='S',
                    help='recorded duration (default 10 s)')

@@ -41,7 +41,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 __all__ = [
-    'ConfigError', 'ParameterSpec', 'PARAMETERS', 'RigConfig', 'load_yaml', 'parse_scenario',
+    'ConfigError', 'ParameterSpec', 'PARAMETERS', 'IDEALISED', 'RigConfig', 'load_yaml',
+    'parse_scenario',
 ]
 
 
@@ -193,15 +194,36 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     _P('crack_position', 0.1, float, 0.0, 0.95, '',
        'Radial position of the crack as a fraction of the blade span from the root',
        False, 'crack'),
-    _P('eccentricity', 0.0, float, 0.0, 1e-2, 'm', 'Disk mass eccentricity (unbalance)',
-       False, 'faults'),
-    _P('mistuning', 0.0, float, 0.0, 0.3, '',
-       'Standard deviation of the blade stiffness scatter, as a fraction (0.02 = 2 %)',
+    _P('eccentricity', 8.2e-6, float, 0.0, 1e-2, 'm',
+       'Disk mass eccentricity (unbalance); 8.2e-6 = balance grade ISO 21940 G2.5 at '
+       '2900 rpm (e = 2.5 mm/s / Omega)', False, 'faults'),
+    _P('mistuning', 0.015, float, 0.0, 0.3, '',
+       'Standard deviation of the blade stiffness scatter, as a fraction (0.015 = 1.5 %)',
        True, 'faults'),
-    # --- sensors ---
-    _P('noise_std', 0.0, float, 0.0, 1.0, 'channel unit',
-       'White sensor noise, standard deviation in each channel\'s own unit (m, rad, rad/s)',
+    # --- sensors (doc/sensors.md) ---
+    _P('probe_noise_m', 5e-7, float, 0.0, 1e-3, 'm',
+       'White noise of each proximity probe (x, y), rms', False, 'sensors'),
+    _P('probe_runout_m', 1.5e-6, float, 0.0, 1e-3, 'm',
+       'Mechanical + electrical runout of each probe track at 1x (zero-peak); order k has '
+       'probe_runout_m / k, phases per probe from the seed', False, 'sensors'),
+    _P('probe_runout_orders', 4, int, 1, 20, '',
+       'Highest shaft order of the probe runout pattern', False, 'sensors'),
+    _P('probe_sensitivity_error', 0.0, float, -0.5, 0.5, '',
+       'Relative error of the probes\' scale factor (0.05: the probes read 5 % high)',
        False, 'sensors'),
+    _P('probe_lowpass_hz', 0.0, float, 0.0, 5e5, 'Hz',
+       'Corner of the 4th-order Butterworth anti-alias low-pass of the probes (0 = none); '
+       'below sample_rate / 2', False, 'sensors'),
+    _P('probe_adc_bits', 16, int, 0, 32, '',
+       'Resolution of the probes\' ADC over probe_range_m (0 = no quantisation)', False,
+       'sensors'),
+    _P('probe_range_m', 2e-3, float, 1e-6, 1.0, 'm',
+       'Full-scale span of the probes\' ADC, centred on the mean gap', False, 'sensors'),
+    _P('torsion_noise_rad', 1e-5, float, 0.0, 1.0, 'rad',
+       'White noise of the torsion angle measurement, rms; the rate channel is its '
+       'derivative (noise sqrt(2) * sample_rate times larger)', False, 'sensors'),
+    _P('keyphasor_jitter_s', 2e-6, float, 0.0, 1e-2, 's',
+       'Timing jitter of the once-per-revolution keyphasor pulse, rms', False, 'sensors'),
     _P('seed', 0, int, 0, 2**31 - 1, '', 'Random seed of the mistuning and of the sensor noise',
        True, 'sensors'),
     _P('scenario', '', str, None, None, '',
@@ -211,8 +233,16 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}
+#: The paper's idealised machine and sensors: no unbalance, a tuned disk, perfect sensors.
+#: The defaults are a plausible real machine (doc/sensors.md); ``RigConfig(IDEALISED)`` and
+#: ``config/paper_*.yaml`` give the paper's cases.
+IDEALISED: dict[str, Any] = {
+    'eccentricity': 0.0, 'mistuning': 0.0, 'probe_noise_m': 0.0, 'probe_runout_m': 0.0,
+    'probe_sensitivity_error': 0.0, 'probe_lowpass_hz': 0.0, 'probe_adc_bits': 0,
+    'torsion_noise_rad': 0.0, 'keyphasor_jitter_s': 0.0,
+}
 SCENARIO_PARAMETERS = ('speed_rpm', 'crack_depth_ratio', 'crack_position', 'eccentricity',
-                       'noise_std', 'aero_mean_load')
+                       'probe_noise_m', 'torsion_noise_rad', 'aero_mean_load')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -298,6 +328,9 @@ def _check_relations(v: Mapping[str, Any]) -> None:
                 f"0 <= index < blade_count={v['blade_count']}")
     if len(set(v['crack_blades'])) != len(v['crack_blades']):
         raise ConfigError(f"crack_blades={v['crack_blades']!r} must not repeat a blade")
+    if not v['probe_lowpass_hz'] < 0.5 * v['sample_rate']:
+        raise ConfigError(f"probe_lowpass_hz={v['probe_lowpass_hz']!r} is out of range: allowed "
+                          f"probe_lowpass_hz < sample_rate/2={0.5 * v['sample_rate']:g} (Hz)")
     parse_scenario(v['scenario'])
 
 

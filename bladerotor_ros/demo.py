@@ -63,7 +63,7 @@ __all__ = [
 #: Rig settings of the demo (on top of the RigConfig defaults): noise and eccentricity on.
 DEMO_RIG_SETTINGS: dict[str, Any] = {
     'vane_count': 7, 'blade_count': 5, 'speed_rpm': 2900.0, 'sample_rate': 10000.0,
-    'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_blades': [0], 'crack_depth_ratio': 0.0,
+    'probe_noise_m': 1e-6, 'eccentricity': 1e-5, 'crack_blades': [0], 'crack_depth_ratio': 0.0,
     'seed': 1,
 }
 #: Monitor settings of the demo (MonitorConfig names).
@@ -812,7 +812,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     config = demo_config(args.crack_at, args.crack_depth)
     print(f'bladerotor demo ({args.mode}): N_s={config.vane_count} vanes, '
           f'N_d={config.blade_count} blades, {config.speed_rpm:g} rpm, fs={config.sample_rate:g}'
-          f' Hz, noise {config.noise_std:g}, eccentricity {config.eccentricity:g} m; baseline '
+          f' Hz, probe noise {config.probe_noise_m:g} m, eccentricity {config.eccentricity:g} m; baseline '
           f'{DEMO_MONITOR_SETTINGS["baseline_duration"]:g} s, crack a/h={args.crack_depth:g} '
           f'on blade 0 at t={args.crack_at:g} s, {args.duration:g} s of sim time', flush=True)
     if args.mode == 'offline':

@@ -24,8 +24,9 @@ speed, and the loads (Eq. 13, unbalance) are Fourier series in the rotor angle. 
   (Eqs. 14-15) on that linear system, integrated with second-order exponential
   Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample.
 
-Speed, crack, eccentricity, load and noise changes take effect at the next sample: the
-physical state is kept and re-expressed on the new system.
+Speed, crack, eccentricity, load and sensor changes take effect at the next sample: the
+physical state is kept and re-expressed on the new system.  The sensor models (noise,
+runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from .config import ConfigError, RigConfig, scenario_values
 from .excitation import AeroLoad
 from .faults import BreathingCrack
 from .rotor import Rotor
+from .sensors import SensorChain, SensorSettings
 
 try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
     from numba import njit
@@ -73,11 +75,17 @@ class SimulationError(RuntimeError):
 
 @dataclasses.dataclass(frozen=True)
 class SensorBlock:
-    """Consecutive sensor samples, one row per sample, columns :data:`CHANNELS`."""
+    """Consecutive sensor samples, one row per sample, columns :data:`CHANNELS`.
+
+    ``keyphasor_times_s`` holds the times (s) of the once-per-revolution keyphasor pulses
+    that fell within the block (after the previous block's last sample, up to this block's
+    last one), timing jitter included.
+    """
 
     start_index: int
     sample_rate: float
     data: np.ndarray
+    keyphasor_times_s: np.ndarray = dataclasses.field(default_factory=lambda: np.empty(0))
 
     @property
     def t0(self) -> float:
@@ -365,8 +373,10 @@ class RigSimulator:
         """Go back to ``t = 0`` (same seed, same stream)."""
         self._index = 0
         self._theta0, self._seg_index0 = 0.0, 0
-        self._noise_rng = np.random.default_rng(np.random.SeedSequence([self._base.seed, 2]))
         self._effective = self._scheduled(self._base, 0.0)
+        self._sensors = SensorChain(SensorSettings.from_config(self._effective),
+                                    self._base.seed, self._fs)
+        self._sensors_seed_fs = (self._base.seed, self._fs)
         self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
         self._z = np.zeros(len(self._segment.e), dtype=complex)
         self._reset_crack_state()
@@ -383,6 +393,12 @@ class RigSimulator:
         if structural:
             self._build(config)
             self._effective = effective
+            settings = SensorSettings.from_config(effective)
+            if (config.seed, self._fs) != self._sensors_seed_fs:
+                # a new seed or sample rate restarts the sensor streams
+                self._sensors = SensorChain(settings, config.seed, self._fs)
+                self._sensors_seed_fs = (config.seed, self._fs)
+            self._sensors.update(settings)
             self._start_segment_at(self._index, self._theta_at(self._index))
             self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
             self._z = np.zeros(len(self._segment.e), dtype=complex)
@@ -403,16 +419,14 @@ class RigSimulator:
         n = int(n)
         start = self._index
         out = np.empty((n, len(CHANNELS)))
-        noise = self._noise_rng.standard_normal((n, 4))
+        pulses = []
         done = 0
         open_sum = np.zeros(len(self._segment.cracks))
         while done < n:
             next_tick = (self._index // self._tick + 1) * self._tick
             count = min(n - done, next_tick - self._index)
             open_sum = self._run(out[done:done + count], open_sum)
-            std = self._effective.noise_std
-            if std > 0:
-                out[done:done + count, :4] += std * noise[done:done + count]
+            pulses.append(self._sensors.measure(out[done:done + count], self._index))
             done += count
             self._index += count
             if self._index % self._tick == 0:
@@ -425,7 +439,8 @@ class RigSimulator:
                 f't={self._index / self._fs:.6f} s; check the parameters '
                 f'(speed_rpm={self._effective.speed_rpm!r}, '
                 f'crack_depth_ratio={self._effective.crack_depth_ratio!r})')
-        return SensorBlock(start, self._fs, out)
+        times = np.concatenate(pulses) if pulses else np.empty(0)
+        return SensorBlock(start, self._fs, out, times)
 
     def truth(self) -> dict:
         """Return the rig's true state now (for scoring diagnosis software)."""
@@ -437,7 +452,9 @@ class RigSimulator:
             'crack_blades': list(cfg.crack_blades) if cracked else [],
             'crack_position': cfg.crack_position, 'eccentricity': cfg.eccentricity,
             'mistuning': cfg.mistuning, 'seed': cfg.seed, 'vane_count': cfg.vane_count,
-            'blade_count': cfg.blade_count, 'noise_std': cfg.noise_std,
+            'blade_count': cfg.blade_count, 'probe_noise_m': cfg.probe_noise_m,
+            'probe_runout_m': cfg.probe_runout_m, 'torsion_noise_rad': cfg.torsion_noise_rad,
+            'keyphasor_jitter_s': cfg.keyphasor_jitter_s,
             'crack_open_fraction': float(np.mean(self._open_fraction)) if cracked else 0.0,
         }
 
@@ -501,6 +518,7 @@ class RigSimulator:
         seg = _Segment(self._rotor, effective, 1.0 / self._fs)
         self._z = seg.vec_inv @ (x - seg.particular_state(theta))
         self._segment, self._effective = seg, effective
+        self._sensors.update(SensorSettings.from_config(effective))
         self._reset_crack_state()
 
     def _on_tick(self) -> None:

@@ -4,7 +4,7 @@
 
 import numpy as np
 
-from bladerotor_ros.config import RigConfig
+from bladerotor_ros.config import IDEALISED, RigConfig
 from bladerotor_ros.simulation import simulate
 
 #: Samples per revolution: the sample rate is chosen so that every order falls on a bin.
@@ -31,7 +31,7 @@ def order_spectra(revolutions=96, settle_s=5.0, max_order=60, **settings):
     vanes = settings.get('vane_count', 7)
     per_rev = vanes * -(-SAMPLES_PER_REV // vanes)
     fs = per_rev * rpm / 60.0
-    cfg = RigConfig(dict(settings, sample_rate=fs))
+    cfg = RigConfig({**IDEALISED, **settings, 'sample_rate': fs})
     n = per_rev * revolutions
     rec = simulate(cfg, (n + 0.5) / fs, settle_s=settle_s)
     out = {}

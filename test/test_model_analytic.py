@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from bladerotor_ros.config import RigConfig
+from bladerotor_ros.config import IDEALISED, RigConfig
 from bladerotor_ros.elements import cantilever_modes, pinned_modes
 from bladerotor_ros.modal import modal_analysis
 from bladerotor_ros.rotor import Rotor
 
-CFG = RigConfig()
+CFG = RigConfig(IDEALISED)
 RPM_2900 = 2900.0 * 2.0 * math.pi / 60.0
 
 

@@ -100,7 +100,7 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
     domain = 31
     with ros_context(domain) as ctx:
         rig = NodeProcess.start(RIG, domain, params={
-            'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-7,
+            'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'probe_noise_m': 1e-7,
             'mistuning': 0.02, 'real_time_factor': 2.0, 'diagnostics_period': 0.5})
         monitor = NodeProcess.start(MONITOR, domain, params={
             'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0,

@@ -146,7 +146,7 @@ def strict_rerun():
 
 
 def test_sensor_rows_match_the_samples_simulated(tmp_path):
-    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    cfg = RigConfig({'probe_noise_m': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
     sim = RigSimulator(cfg)
     path = tmp_path / 'blocks.rrd'
     n_blocks, block = 23, 437  # an odd block length: times must stay sample-exact
@@ -189,7 +189,7 @@ def test_sensor_rows_match_the_samples_simulated(tmp_path):
 
 def test_channels_in_separate_calls_make_one_row_per_sample(tmp_path):
     """The recorder node's pattern: one call per topic, blocks lost, a stream late."""
-    sim = RigSimulator(RigConfig({'noise_std': 1e-6}))
+    sim = RigSimulator(RigConfig({'probe_noise_m': 1e-6}))
     path = tmp_path / 'streams.rrd'
     streams = {'lateral': ('x', 'y'), 'torsion': ('torsion_angle', 'torsion_rate'),
                'keyphasor': ('shaft_angle', 'speed')}
@@ -241,7 +241,7 @@ def _decimated_table(path, blocks, decimation, cut):
 
 
 def test_decimated_recording_is_the_min_max_envelope_of_every_sample(tmp_path):
-    sim = RigSimulator(RigConfig({'noise_std': 1e-6, 'crack_depth_ratio': 0.3}))
+    sim = RigSimulator(RigConfig({'probe_noise_m': 1e-6, 'crack_depth_ratio': 0.3}))
     blocks = [sim.step(437) for _ in range(23)]  # 10051 samples: the last group is 1 sample
     samples = np.concatenate([b.data for b in blocks])[:, RAW]
     k = 10
@@ -407,7 +407,7 @@ def test_blueprint_lays_out_the_views(tmp_path):
 
 def test_simulate_hook_writes_truth_from_the_scenario(tmp_path):
     cfg = RigConfig({'scenario': '1: crack_depth_ratio=0; 1.01: crack_depth_ratio=0.3',
-                     'noise_std': 1e-6})
+                     'probe_noise_m': 1e-6})
     result = simulate(cfg, 2.0, settle_s=0.5)
     path = tmp_path / 'sim.rrd'
     assert demo.log_simulation_file(str(path), result, cfg)

@@ -108,7 +108,7 @@ OFFLINE_KEYS = {'x': 'x', 'y': 'y', 'torsion_angle': 'torsion', 'torsion_rate': 
 def test_table_subscriber_gets_gapless_blocks_equal_to_offline(tmp_path):
     """10 s of blocks, no gap, period 1/fs, data equal to `bladerotor simulate`."""
     duration_s = 10.0
-    params = write_params(tmp_path / 'rig.yaml', real_time_factor=5.0, noise_std=1e-7,
+    params = write_params(tmp_path / 'rig.yaml', real_time_factor=5.0, probe_noise_m=1e-7,
                           seed=11, mistuning=0.01)
     fs = load_yaml(params).sample_rate
     total = int(round(duration_s * fs))
@@ -611,7 +611,7 @@ def test_step_with_snapshots_keeps_the_stream_and_takes_exact_snapshots(block_le
                                                                          interval):
     from bladerotor_ros.config import RigConfig
     from bladerotor_ros.nodes.rig import step_with_snapshots
-    config = RigConfig().replace(noise_std=1e-7, crack_depth_ratio=0.3)
+    config = RigConfig().replace(probe_noise_m=1e-7, crack_depth_ratio=0.3)
     reference, cut = RigSimulator(config), RigSimulator(config)
     expected = reference.step(3000).data
     pieces, snapshots = [], []

@@ -9,22 +9,34 @@ import pytest
 
 from physics_helpers import order_spectra
 
-from bladerotor_ros.config import ConfigError, RigConfig
+from bladerotor_ros.config import ConfigError, IDEALISED, RigConfig
 from bladerotor_ros.simulation import CHANNELS, RigSimulator, SimulationError, simulate
 
-CRACKED = RigConfig({'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'mistuning': 0.02,
+CRACKED = RigConfig({'crack_depth_ratio': 0.3, 'probe_noise_m': 1e-7, 'mistuning': 0.02,
                      'eccentricity': 5e-6, 'seed': 7})
 
 
-def _stream(cfg, cuts):
+def _stream(cfg, cuts, pulses=False):
     sim = RigSimulator(cfg)
-    return np.concatenate([sim.step(n).data for n in cuts])
+    blocks = [sim.step(n) for n in cuts]
+    if pulses:
+        return np.concatenate([b.keyphasor_times_s for b in blocks])
+    return np.concatenate([b.data for b in blocks])
 
 
 def test_stream_does_not_depend_on_block_cuts():
     one = _stream(CRACKED, [3000])
     many = _stream(CRACKED, [100] * 20 + [7, 993])
     np.testing.assert_array_equal(one, many)
+
+
+def test_sensor_models_do_not_depend_on_block_cuts():
+    # every sensor model on (the defaults plus the anti-alias filter), with a speed ramp
+    cfg = RigConfig({'probe_lowpass_hz': 3000.0, 'probe_sensitivity_error': 0.03,
+                     'scenario': '0: speed_rpm=2900; 0.5: speed_rpm=2950'})
+    cuts = [100] * 20 + [7, 993, 1, 2999]
+    np.testing.assert_array_equal(_stream(cfg, [6000]), _stream(cfg, cuts))
+    np.testing.assert_array_equal(_stream(cfg, [6000], True), _stream(cfg, cuts, True))
 
 
 def test_same_seed_same_stream_other_seed_other_noise():
@@ -62,7 +74,7 @@ def test_reset_restarts_the_stream():
 
 def test_starts_on_the_healthy_steady_state():
     # no transient: the first second and the tenth second of a healthy run are the same
-    sim = RigSimulator(RigConfig({'sample_rate': 210 * 2900 / 60}))   # 210 samples a turn
+    sim = RigSimulator(RigConfig({**IDEALISED, 'sample_rate': 210 * 2900 / 60}))  # 210 a turn
     first = sim.step(10000).data
     sim.step(210 * 400 - 10000)
     later = sim.step(10000).data
