@@ -812,7 +812,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     config = demo_config(args.crack_at, args.crack_depth)
     print(f'bladerotor demo ({args.mode}): N_s={config.vane_count} vanes, '
           f'N_d={config.blade_count} blades, {config.speed_rpm:g} rpm, fs={config.sample_rate:g}'
-          f' Hz, probe noise {config.probe_noise_m:g} m, eccentricity {config.eccentricity:g} m; baseline '
+          f' Hz, probe noise {config.probe_noise_m:g} m, eccentricity '
+          f'{config.eccentricity:g} m; baseline '
           f'{DEMO_MONITOR_SETTINGS["baseline_duration"]:g} s, crack a/h={args.crack_depth:g} '
           f'on blade 0 at t={args.crack_at:g} s, {args.duration:g} s of sim time', flush=True)
     if args.mode == 'offline':

@@ -46,7 +46,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 __all__ = [
     'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CLOCK_TOPIC', 'DIAGNOSTICS_TOPIC',
-    'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'LATERAL', 'RESET_SERVICE',
+    'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'KEYPHASOR_PULSES_LABEL',
+    'KEYPHASOR_PULSES_TOPIC', 'LATERAL', 'RESET_SERVICE', 'msg_to_pulses', 'pulses_to_msg',
     'ROTOR_SNAPSHOT_TOPIC', 'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream', 'TORSION',
     'block_to_msg', 'channel_label', 'ground_truth_qos', 'msg_to_block', 'msg_to_snapshot',
     'msg_to_truth', 'parse_channel_label', 'sensor_qos', 'snapshot_label', 'snapshot_to_msg',
@@ -92,6 +93,10 @@ KEYPHASOR = SensorStream('keyphasor', 'sensors/keyphasor', ('shaft_angle', 'spee
                          'it wraps) and shaft speed')
 #: Every block topic the rig publishes, in this order, every block.
 SENSOR_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION, KEYPHASOR)
+#: Keyphasor pulse times of a block (s, timing jitter included; doc/sensors.md): the block
+#: layout with one channel, one row per pulse, ``start_index`` of the sensor block.
+KEYPHASOR_PULSES_TOPIC = 'sensors/keyphasor_pulses'
+KEYPHASOR_PULSES_LABEL = 'pulse_time[s]'
 
 #: Rig's true state, for scoring diagnosis software (monitors must not need it).
 GROUND_TRUTH_TOPIC = 'ground_truth/state'
@@ -302,6 +307,28 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
     return SensorBlockView(start_index=int(values[0]), t0_s=float(values[1]),
                            sample_period_s=float(values[2]), channels=names, units=units,
                            samples=samples)
+
+
+def pulses_to_msg(times_s: np.ndarray, start_index: int, sample_period_s: float,
+                  msg: Float64MultiArray | None = None) -> Float64MultiArray:
+    """Return a pulse message: the keyphasor times (s) of the block at ``start_index``."""
+    times = np.asarray(times_s, dtype=np.float64).reshape(-1, 1)
+    return block_to_msg(times, start_index, sample_period_s, KEYPHASOR_PULSES_LABEL, msg=msg)
+
+
+def msg_to_pulses(msg: Float64MultiArray) -> tuple[int, np.ndarray]:
+    """Return ``(start_index, times_s)`` of a :func:`pulses_to_msg` message (read-only).
+
+    Raises
+    ------
+    ValueError
+        If the message is not a block with the one channel ``pulse_time[s]``.
+    """
+    block = msg_to_block(msg)
+    if block.channels != ('pulse_time',) or block.units != ('s',):
+        raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} must be '
+                         f'{KEYPHASOR_PULSES_LABEL!r}')
+    return block.start_index, block.samples[:, 0]
 
 
 def snapshot_label(blade_count: int) -> str:

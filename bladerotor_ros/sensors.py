@@ -171,11 +171,13 @@ class SensorChain:
         if s.probe_sensitivity_error:
             probes *= 1.0 + s.probe_sensitivity_error
         if s.probe_runout_m > 0:
-            k = np.arange(1, s.probe_runout_orders + 1)
-            amp = (1.0 + s.probe_sensitivity_error) * s.probe_runout_m / k
-            arg = theta[:, None] * k[None, :]
-            for p in range(2):
-                probes[:, p] += np.cos(arg + self._phases[p, :len(k)]) @ amp
+            scale = (1.0 + s.probe_sensitivity_error) * s.probe_runout_m
+            # order by order, not a matrix product: BLAS sums in a shape-dependent order,
+            # and the stream must not depend on the block cuts bit for bit
+            for k in range(1, s.probe_runout_orders + 1):
+                arg = k * theta
+                for p in range(2):
+                    probes[:, p] += scale / k * np.cos(arg + self._phases[p, k - 1])
         if s.probe_noise_m > 0:
             probes += s.probe_noise_m * noise[:, 0:2]
         if self._sos is not None:

@@ -607,7 +607,9 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
     -------
     dict
         ``t`` (s, starting at ``settle_s``), ``x``, ``y`` (m), ``torsion`` (rad),
-        ``torsion_rate`` (rad/s), ``shaft_angle`` (rad), ``speed`` (rad/s), ``fs`` (Hz).
+        ``torsion_rate`` (rad/s), ``shaft_angle`` (rad), ``speed`` (rad/s),
+        ``keyphasor_times_s`` (s, the jittered pulses after the last discarded sample),
+        ``fs`` (Hz).
     """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f'duration_s={duration_s!r} must be > 0 (s)')
@@ -618,19 +620,21 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
     n_settle = int(round(settle_s * fs))
     n_total = n_settle + int(round(duration_s * fs))
     block = max(1, int(round(block_s * fs)))
-    chunks = []
+    chunks, pulses = [], []
     while sim.sample_index < n_total:
         b = sim.step(min(block, n_total - sim.sample_index))
         keep = max(0, n_settle - b.start_index)
         if keep < len(b):
             chunks.append(b.data[keep:])
+            pulses.append(b.keyphasor_times_s)
         if progress is not None:
             progress(sim.sample_index / n_total)
     data = np.concatenate(chunks)
     t = (n_settle + np.arange(len(data))) / fs
+    times = np.concatenate(pulses)
     return {'t': t, 'x': data[:, 0], 'y': data[:, 1], 'torsion': data[:, 2],
             'torsion_rate': data[:, 3], 'shaft_angle': data[:, 4], 'speed': data[:, 5],
-            'fs': fs}
+            'keyphasor_times_s': times[times >= (n_settle - 1) / fs], 'fs': fs}
 
 
 def stderr_progress(label: str = 'simulate') -> Callable[[float], None]:

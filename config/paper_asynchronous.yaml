@@ -58,8 +58,18 @@
     crack_depth_ratio: 0.0      # a/h
     crack_blades: [0]
     crack_position: 0.1         # fraction of the span from the root
-    eccentricity: 0.0           # m
-    mistuning: 0.0              # std of the blade stiffness scatter (fraction)
-    # --- sensors ---
-    noise_std: 0.0              # in each channel's unit (m, rad, rad/s)
+    # The paper's idealised case: every value below is stated explicitly because the
+    # defaults are a real machine with real sensors (doc/sensors.md).
+    eccentricity: 0.0           # m (default 8.2e-6, balance grade G2.5)
+    mistuning: 0.0              # std of the blade stiffness scatter (default 0.015)
+    # --- sensors: ideal (doc/sensors.md) ---
+    probe_noise_m: 0.0          # m rms (default 5e-7)
+    probe_runout_m: 0.0         # m at 1x (default 1.5e-6)
+    probe_runout_orders: 4
+    probe_sensitivity_error: 0.0
+    probe_lowpass_hz: 0.0       # Hz, 0 = no anti-alias filter
+    probe_adc_bits: 0           # 0 = no quantisation (default 16)
+    probe_range_m: 0.002        # m, ADC span (unused with probe_adc_bits 0)
+    torsion_noise_rad: 0.0      # rad rms (default 1e-5)
+    keyphasor_jitter_s: 0.0     # s rms (default 2e-6)
     seed: 0

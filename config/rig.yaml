@@ -1,5 +1,7 @@
-# Default rig: the design card's geometry (SI units; rpm only for speed_rpm).
-# ROS params-file layout, so the same file serves
+# Default rig: the design card's geometry and a plausible real machine with real sensors
+# (balance grade G2.5, 1.5 % mistuning, probe noise, runout and ADC, torsion noise, keyphasor
+# jitter: doc/sensors.md).  SI units; rpm only for speed_rpm.  The paper's idealised cases:
+# config/paper_*.yaml.  ROS params-file layout, so the same file serves
 #   ros2 run bladerotor_ros rig_node --ros-args --params-file config/rig.yaml
 #   bladerotor simulate --config config/rig.yaml --out run.npz
 /**:
@@ -40,10 +42,18 @@
     crack_blades: [0]  # Indices of the cracked blades
     crack_position: 0.1  # Radial position of the crack as a fraction of the blade span from the root
     # --- faults ---
-    eccentricity: 0.0  # Disk mass eccentricity (unbalance) [m]
-    mistuning: 0.0  # Standard deviation of the blade stiffness scatter, as a fraction (0.02 = 2 %)
+    eccentricity: 8.2e-06  # Disk mass eccentricity (unbalance); 8.2e-6 = balance grade ISO 21940 G2.5 at 2900 rpm (e = 2.5 mm/s / Omega) [m]
+    mistuning: 0.015  # Standard deviation of the blade stiffness scatter, as a fraction (0.015 = 1.5 %)
     # --- sensors ---
-    noise_std: 0.0  # White sensor noise, standard deviation in each channel's own unit (m, rad, rad/s) [channel unit]
+    probe_noise_m: 5.0e-07  # White noise of each proximity probe (x, y), rms [m]
+    probe_runout_m: 1.5e-06  # Mechanical + electrical runout of each probe track at 1x (zero-peak); order k has probe_runout_m / k, phases per probe from the seed [m]
+    probe_runout_orders: 4  # Highest shaft order of the probe runout pattern
+    probe_sensitivity_error: 0.0  # Relative error of the probes' scale factor (0.05: the probes read 5 % high)
+    probe_lowpass_hz: 0.0  # Corner of the 4th-order Butterworth anti-alias low-pass of the probes (0 = none); below sample_rate / 2 [Hz]
+    probe_adc_bits: 16  # Resolution of the probes' ADC over probe_range_m (0 = no quantisation)
+    probe_range_m: 0.002  # Full-scale span of the probes' ADC, centred on the mean gap [m]
+    torsion_noise_rad: 1.0e-05  # White noise of the torsion angle measurement, rms; the rate channel is its derivative (noise sqrt(2) * sample_rate times larger) [rad]
+    keyphasor_jitter_s: 2.0e-06  # Timing jitter of the once-per-revolution keyphasor pulse, rms [s]
     seed: 0  # Random seed of the mistuning and of the sensor noise
     # --- operation ---
     scenario: ''  # Scheduled changes as "TIME: name=value, ...; TIME: ..." with linear interpolation between key times (s), e.g. "10: crack_depth_ratio=0; 60: crack_depth_ratio=0.4"

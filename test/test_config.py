@@ -36,7 +36,10 @@ def test_bad_values_are_refused_with_name_value_and_range(name, value, fragment)
 def test_defaults_are_the_issue_defaults():
     cfg = RigConfig()
     assert (cfg.vane_count, cfg.blade_count, cfg.speed_rpm) == (7, 5, 2900.0)
-    assert cfg.crack_depth_ratio == 0 and cfg.eccentricity == 0 and cfg.noise_std == 0
+    assert cfg.crack_depth_ratio == 0
+    # a plausible machine (doc/sensors.md): G2.5 unbalance at 2900 rpm, real sensors
+    assert cfg.eccentricity == pytest.approx(2.5e-3 / (2900 * 2 * math.pi / 60), rel=0.01)
+    assert (cfg.probe_noise_m, cfg.probe_runout_m, cfg.mistuning) == (5e-7, 1.5e-6, 0.015)
     assert math.isclose(cfg.blade_setting_angle, math.radians(30))
     assert cfg.sample_rate == 10000.0 and cfg.damping_ratio == 0.02
     assert math.isclose(cfg.omega, 2900 * 2 * math.pi / 60)

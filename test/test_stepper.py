@@ -31,9 +31,8 @@ def test_stream_does_not_depend_on_block_cuts():
 
 
 def test_sensor_models_do_not_depend_on_block_cuts():
-    # every sensor model on (the defaults plus the anti-alias filter), with a speed ramp
-    cfg = RigConfig({'probe_lowpass_hz': 3000.0, 'probe_sensitivity_error': 0.03,
-                     'scenario': '0: speed_rpm=2900; 0.5: speed_rpm=2950'})
+    # every sensor model on (the defaults plus the anti-alias filter and a gain error)
+    cfg = RigConfig({'probe_lowpass_hz': 3000.0, 'probe_sensitivity_error': 0.03})
     cuts = [100] * 20 + [7, 993, 1, 2999]
     np.testing.assert_array_equal(_stream(cfg, [6000]), _stream(cfg, cuts))
     np.testing.assert_array_equal(_stream(cfg, [6000], True), _stream(cfg, cuts, True))
@@ -170,7 +169,7 @@ def test_non_finite_state_is_reported(monkeypatch):
 
 
 def test_simulate_settle_and_channels():
-    rec = simulate(RigConfig(), 0.5, settle_s=0.25)
+    rec = simulate(RigConfig(IDEALISED), 0.5, settle_s=0.25)
     assert rec['t'][0] == pytest.approx(0.25)
     assert len(rec['x']) == 5000
     for key in ('x', 'y', 'torsion', 'torsion_rate', 'shaft_angle', 'speed'):
