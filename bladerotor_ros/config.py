@@ -451,6 +451,7 @@ NODE_ONLY_PARAMETERS = frozenset({
     'crack_harmonics', 'max_order', 'samples_per_revolution', 'window_revolutions',
     'hop_revolutions', 'window', 'averages', 'min_speed', 'floor_span_orders',
     'dynamic_range_db', 'snr_threshold_db', 'baseline_threshold_db', 'hysteresis_db',
-    'persistence', 'alarm_min_indicators', 'baseline_mode', 'baseline_duration', 'baseline_file',
+    'persistence', 'alarm_min_indicators', 'baseline_mode', 'vector_averages',
+    'baseline_duration', 'baseline_file',
     'spectrum_max_order',
 })

@@ -119,6 +119,10 @@ MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
        'its baseline: amplitude (rise of |X|) or vector (size of the change X - X_baseline of '
        'the keyphasor-referred phasor, expressed as the in-phase rise it would give)', False,
        'detection'),
+    _P('vector_averages', 4, int, 1, 256, '', 'Vector mode: the change X - X_baseline is '
+       'taken on the mean of the last vector_averages keyphasor-referred phasors '
+       '(synchronous averaging: non-synchronous noise drops by sqrt(vector_averages), the '
+       'order lines do not)', False, 'detection'),
     _P('baseline_duration', 5.0, float, 0.0, 36000.0, 's', 'Sim time at the start of the data '
        'over which the healthy baseline is learned (0 with no baseline_file: noise floor '
        'only)', True, 'detection'),
@@ -483,6 +487,7 @@ class CrackDetector:
         self._learn: dict[tuple[str, int], list[float]] = {}
         self._learn_floor: dict[tuple[str, int], list[float]] = {}
         self._learn_phasor: dict[tuple[str, int], list[complex]] = {}
+        self._recent_phasor: dict[tuple[str, int], list[complex]] = {}
         self._learn_speed: list[float] = []
         self._state = {(i.channel, i.order): _IndicatorState() for i in self.indicators}
         self._readings: dict[tuple[str, int], IndicatorReading] = {}
@@ -597,7 +602,7 @@ class CrackDetector:
                 if phasor is None or base_phasor is None or not np.isfinite(base_phasor):
                     raise ValueError('baseline_mode=vector needs spectra with phasors and a '
                                      'baseline with phasors')
-                change = abs(phasor - base_phasor)
+                change = abs(self._vector_average(key, phasor) - base_phasor)
                 change_snr = amplitude_db(change / floor) if floor > 0 else float('inf')
                 test_snr = change_snr
                 over = amplitude_db((ref + change) / ref)
@@ -630,6 +635,17 @@ class CrackDetector:
             self._learn_speed.append(spectrum.mean_speed_rad_s)
         self.last = self._assess(time_s, self.learning)
         return self.last
+
+    def _vector_average(self, key: tuple[str, int], phasor: complex) -> complex:
+        """Return the mean of the last ``vector_averages`` phasors of ``key``, ``phasor`` in.
+
+        Every spectrum's phasor is referred to the keyphasor, so the order lines add in
+        phase while non-synchronous noise averages down (by sqrt of the count).
+        """
+        recent = self._recent_phasor.setdefault(key, [])
+        recent.append(phasor)
+        del recent[:-self.config.vector_averages]
+        return complex(np.mean(recent))
 
     def _finish_channel(self, channel: str) -> None:
         """Fix the baseline of ``channel``: medians over the spectra learned."""

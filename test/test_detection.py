@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bladerotor_ros.analyze import analyze_arrays
-from bladerotor_ros.config import ConfigError, RigConfig
+from bladerotor_ros.config import ConfigError, IDEALISED, RigConfig
 from bladerotor_ros.detection import (Baseline, crack_indicators, CrackDetector,
                                       indicator_label, MonitorConfig)
 from bladerotor_ros.laws import order_law
@@ -227,7 +227,9 @@ def test_structural_change_is_detected():
 
 
 # --------------------------------------------------------------- on the rig's own physics
-HEALTHY = {'eccentricity': 1e-5, 'noise_std': 1e-7, 'mistuning': 0.02}
+#: the realistic defaults (G2.5 unbalance, probe noise and runout, torsion noise, keyphasor
+#: jitter: doc/sensors.md) with 2 % mistuning
+HEALTHY = {'mistuning': 0.02}
 
 
 def _run(rig, duration_s, monitor=None, baseline_s=5.0):
@@ -273,7 +275,8 @@ def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders
 
 
 def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
-    rig = {'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-7,
+    rig = {**IDEALISED, 'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5,
+           'probe_noise_m': 1e-7,
            'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}
     result = _run(rig, 10.0, {'baseline_mode': 'amplitude'})
     assert result.crack_detected and result.first_alarm_s <= 8.0
@@ -282,7 +285,8 @@ def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
 
 def test_speed_ramp_on_the_rig_gives_integer_orders():
     """Rig ramps 2600 -> 3200 rpm; the monitor is not told; 1x, 15x, 20x stay on their bins."""
-    rig = {'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-8,
+    rig = {**IDEALISED, 'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5,
+           'probe_noise_m': 1e-8,
            'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200'}
     cfg = RigConfig(rig).replace(speed_rpm=2600.0)
     r = simulate(cfg, 6.0)
@@ -303,9 +307,9 @@ def test_speed_ramp_on_the_rig_gives_integer_orders():
 def test_noise_free_healthy_rig_raises_no_alarm(vanes):
     # without noise the indicator lines and their neighbourhood sit at round-off; the floor
     # is then the dynamic range below the largest line, or round-off would "rise" and alarm
-    result = _run({'vane_count': vanes, 'blade_count': 5}, 20.0)
+    result = _run({**IDEALISED, 'vane_count': vanes, 'blade_count': 5}, 20.0)
     assert not result.crack_detected, result.assessment.message
     assert result.first_warn_s is None, result.assessment.message
-    cracked = _run({'vane_count': vanes, 'blade_count': 5,
+    cracked = _run({**IDEALISED, 'vane_count': vanes, 'blade_count': 5,
                     'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0)
     assert cracked.crack_detected and cracked.first_alarm_s <= 10.0
