@@ -50,7 +50,8 @@ from bladerotor_ros.detection import CrackDetector, make_tracker, MonitorConfig 
 from bladerotor_ros.simulation import RigSimulator, simulate  # noqa: E402
 
 CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate')
-HEALTHY = {'eccentricity': 1e-5, 'noise_std': 1e-7, 'mistuning': 0.02}
+#: the realistic defaults (doc/sensors.md) with 2 % mistuning
+HEALTHY = {'mistuning': 0.02}
 
 
 def _data(result: dict) -> np.ndarray:
@@ -138,90 +139,127 @@ def bench_node(seconds: float, block_rate: float = 100.0, domain: int = 50) -> N
               f'{dropped}')
 
 
-def _onset_run(vanes: int, blades: int, noise: float, depth: float, onset: float,
-               duration: float, window: int = 32, seed: int = 0,
-               mistuning: float = 0.02) -> float | None:
-    rig = {'vane_count': vanes, 'blade_count': blades, 'eccentricity': 1e-5,
-           'mistuning': mistuning, 'noise_std': noise, 'seed': seed,
-           'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio={depth}'}
-    r = simulate(RigConfig(rig), duration)
-    mon = MonitorConfig({'vane_count': vanes, 'blade_count': blades,
-                         'window_revolutions': window, 'hop_revolutions': max(1, window // 4)})
-    result = analyze_arrays(_data(r), r['shaft_angle'], r['fs'], mon)
-    if result.first_alarm_s is None or result.first_alarm_s < onset:
-        return None if result.first_alarm_s is None else -1.0
-    return result.first_alarm_s - onset
+def wander_scenario(hours: float, span_rpm: float = 50.0, seed: int = 0,
+                    centre_rpm: float = 2900.0) -> str:
+    """Return a scenario of a slow speed wander within ``centre +- span/2`` (rpm).
+
+    Set-point changes every 20-60 s (seeded), each reached by a 5 s linear ramp; the first
+    minute (baseline learning) is at the centre speed.
+    """
+    rng = np.random.default_rng(seed)
+    frames, t, rpm = [f'0: speed_rpm={centre_rpm:g}'], 60.0, centre_rpm
+    while t < hours * 3600.0:
+        frames.append(f'{t:.1f}: speed_rpm={rpm:.1f}')
+        rpm = centre_rpm + rng.uniform(-span_rpm / 2, span_rpm / 2)
+        frames.append(f'{t + 5.0:.1f}: speed_rpm={rpm:.1f}')
+        t += 5.0 + rng.uniform(20.0, 60.0)
+    return '; '.join(frames)
+
+
+def _stream(rig: dict, seconds: float, onset: float | None = None, **monitor) -> dict:
+    """Run rig and monitor block by block; stop at the first alarm after ``onset``."""
+    sim = RigSimulator(RigConfig(rig))
+    mon = MonitorConfig({'vane_count': sim.config.vane_count,
+                         'blade_count': sim.config.blade_count, **monitor})
+    tracker = make_tracker(mon, 4, sim.config.sample_rate)
+    detector = CrackDetector(mon, CHANNELS)
+    n_total = int(seconds * sim.config.sample_rate)
+    alarms, warns, spectra, prev = [], 0, 0, 'OK'
+    while sim.sample_index < n_total:
+        b = sim.step(min(int(sim.config.sample_rate), n_total - sim.sample_index))
+        for s in tracker.push(b.start_index, b.data[:, :4], b.data[:, 4]):
+            a = detector.update(s, CHANNELS)
+            spectra += 1
+            if a.level != prev:
+                if a.level == 'ERROR':
+                    alarms.append(a.time_s)
+                elif a.level == 'WARN' and prev == 'OK':
+                    warns += 1
+                prev = a.level
+        if onset is not None and alarms and alarms[-1] >= onset:
+            break
+    return {'alarms': alarms, 'warns': warns, 'spectra': spectra,
+            'seconds': sim.sample_index / sim.config.sample_rate}
+
+
+def _latency(rig: dict, depth: float, onset: float = 10.0, limit: float = 60.0,
+             **monitor) -> float | None:
+    """Seconds from a crack's onset to the alarm (None: none within ``limit``; -1: early)."""
+    rig = dict(rig, scenario=f'{onset}: crack_depth_ratio=0; {onset + 0.001}: '
+               f'crack_depth_ratio={depth}')
+    run = _stream(rig, onset + limit, onset, **monitor)
+    if not run['alarms']:
+        return None
+    first = run['alarms'][0]
+    return -1.0 if first < onset else first - onset
+
+
+def bench_amplitudes() -> None:
+    print('\n== 3. channel amplitudes at the defaults (4 s after 1 s settling, Hann-weighted '
+          'projection on exp(i k theta); rms and peak-to-peak of the whole record)')
+    for label, extra in (('healthy', {}), ('crack 0.3 on blade 0', {'crack_depth_ratio': 0.3})):
+        for vanes in (7, 5):
+            r = simulate(RigConfig({'vane_count': vanes, **extra}), 4.0, settle_s=1.0)
+            theta = np.unwrap(r['shaft_angle'])
+            w = np.hanning(len(theta))
+            print(f'  {vanes}/5 {label}:')
+            for key, scale, unit in (('x', 1e6, 'um'), ('y', 1e6, 'um'),
+                                     ('torsion', 1e6, 'urad'), ('torsion_rate', 1e3, 'mrad/s')):
+                sig = r[key] - r[key].mean()
+                lines = {k: abs(2 * np.sum(w * sig * np.exp(-1j * k * theta)) / np.sum(w))
+                         for k in (1, 2, 4, 5, 6, 7, 8, 9, 11, 13, 14, 15, 20, 35)}
+                text = ' '.join(f'{k}x {v * scale:.3g}' for k, v in lines.items())
+                print(f'    {key:12s} rms {np.std(sig) * scale:7.3g} pk-pk '
+                      f'{np.ptp(sig) * scale:7.3g} {unit:6s} lines: {text}')
 
 
 def bench_detection_table(quick: bool) -> None:
-    noises = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4) if not quick else (1e-7, 1e-5)
-    depths = (0.005, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5)
-    print('\n== 3a. smallest crack depth flagged (alarm within 4 s of onset at 6 s), '
-          'eccentricity 10 um, seed 0, default settings (window 32 rev)')
-    print('  noise_std is the rig\'s white noise, the same number in each channel\'s unit '
-          '(m for x/y, rad, rad/s):')
-    print('  1e-7 is 1 % of the 10 um 1x line for x/y, but far below the torsion_rate lines '
-          '(~1e-3 rad/s), so torsion_rate keeps small cracks visible up to high noise_std')
-    print(f'  {"N_s/N_d":8s} {"mistuning":>9s} {"noise_std":>10s} {"smallest depth":>15s} '
-          f'{"latency (s)":>12s}  depths detected')
-    for vanes, blades, mistuning in ((7, 5, 0.0), (7, 5, 0.02), (5, 5, 0.0), (5, 5, 0.02)):
-        for noise in noises:
-            detected = {}
-            for depth in depths:
-                latency = _onset_run(vanes, blades, noise, depth, 6.0, 10.0,
-                                     mistuning=mistuning)
-                if latency is not None and 0 <= latency <= 4.0:
-                    detected[depth] = latency
-            smallest = min(detected) if detected else None
-            text = ', '.join(f'{d:g}' for d in sorted(detected)) or '-'
-            print(f'  {vanes}/{blades:<6d} {mistuning:9.2f} {noise:10.0e} '
-                  f'{(f"{smallest:g}" if smallest is not None else "none"):>15s} '
-                  f'{(f"{detected[smallest]:.2f}" if smallest is not None else "-"):>12s}  '
-                  f'{text}')
-    print('\n== 3b. detection latency after onset, crack depth 0.3, noise 1e-7, by window '
-          '(hop = window/4)')
-    print(f'  {"N_s/N_d":8s} {"window (rev)":>12s} {"window (s)":>10s} {"latency (s)":>12s}'
-          ' over seeds 0-2')
-    for vanes, blades in ((7, 5), (5, 5)):
-        for window in (16, 32, 64):
-            lat = [_onset_run(vanes, blades, 1e-7, 0.3, 6.0, 12.0, window, seed)
-                   for seed in range(3)]
+    depths = (0.05, 0.1, 0.15, 0.2, 0.3, 0.5) if not quick else (0.1, 0.2, 0.3)
+    noises = (1e-7, 5e-7, 2e-6, 5e-6, 2e-5) if not quick else (5e-7, 5e-6, 2e-5)
+    print('\n== 4a. smallest crack depth flagged within 60 s of its onset at 10 s (baseline: '
+          'first 5 s), at the realistic defaults (G2.5 unbalance, 1.5 % mistuning, runout '
+          '1.5 um, torsion noise 1e-5 rad, 16-bit probes, keyphasor jitter 2 us), over a '
+          'probe-noise sweep; seed 0')
+    print(f'  {"N_s/N_d":8s} {"probe noise":>12s} {"torsion noise":>14s} {"smallest":>9s} '
+          f'{"latency s":>10s} {"0.3 latency s":>14s}  depths flagged')
+    cases = [(v, n, 1e-5) for v in (7, 5) for n in noises] + [(7, 5e-7, 1e-4)]
+    for vanes, noise, torsion in cases:
+        rig = {'vane_count': vanes, 'probe_noise_m': noise, 'torsion_noise_rad': torsion}
+        flagged = {}
+        for depth in depths:
+            latency = _latency(rig, depth)
+            if latency is not None and latency >= 0:
+                flagged[depth] = latency
+        smallest = min(flagged) if flagged else None
+        text = ', '.join(f'{d:g}' for d in sorted(flagged)) or '-'
+        lat03 = f'{flagged[0.3]:.2f}' if 0.3 in flagged else 'miss'
+        print(f'  {vanes}/5{"":4s} {noise * 1e6:9.1f} um {torsion:10.0e} rad '
+              f'{(f"{smallest:g}" if smallest else "none"):>9s} '
+              f'{(f"{flagged[smallest]:.2f}" if smallest else "-"):>10s} {lat03:>14s}  {text}')
+    print('\n== 4b. latency after onset of a 0.3 crack at the defaults, seeds 0-2 (quick: 0-1; '
+          'mistuning '
+          'and noise drawn per seed), by vector_averages')
+    for vanes in (7, 5):
+        for averages in ((1, 4, 16) if not quick else (1, 4)):
+            lat = [_latency({'vane_count': vanes, 'seed': seed}, 0.3,
+                            vector_averages=averages) for seed in range(3 if not quick else 2)]
             text = ', '.join('miss' if v is None else f'{v:.2f}' for v in lat)
-            print(f'  {vanes}/{blades:<6d} {window:12d} {window * 60 / 2900:10.2f} {text:>20s}')
+            print(f'  {vanes}/5  vector_averages {averages:3d}: {text} s')
 
 
 def bench_false_alarms(hours: float) -> None:
-    print(f'\n== 3c. false alarms on healthy data: {hours:g} simulated hour(s) per case, '
-          'eccentricity 10 um, default monitor settings')
-    print(f'  {"N_s/N_d":8s} {"mistuning":>9s} {"noise_std":>9s} {"sim h":>6s} {"spectra":>8s} '
-          f'{"alarms/h":>9s} {"warn/h":>8s} {"wall s":>7s}')
-    for vanes, blades, mistuning, noise in ((7, 5, 0.02, 1e-7), (5, 5, 0.02, 1e-7),
-                                            (7, 5, 0.0, 1e-5)):
-        t0 = time.monotonic()
-        sim = RigSimulator(RigConfig({'vane_count': vanes, 'blade_count': blades,
-                                      'eccentricity': 1e-5, 'mistuning': mistuning,
-                                      'noise_std': noise}))
-        mon = MonitorConfig({'vane_count': vanes, 'blade_count': blades})
-        tracker = make_tracker(mon, 4, sim.config.sample_rate)
-        detector = CrackDetector(mon, CHANNELS)
-        n_total = int(hours * 3600 * sim.config.sample_rate)
-        block = int(10 * sim.config.sample_rate)
-        alarms = warns = spectra = 0
-        prev_level = 'OK'
-        while sim.sample_index < n_total:
-            b = sim.step(min(block, n_total - sim.sample_index))
-            for s in tracker.push(b.start_index, b.data[:, :4], b.data[:, 4]):
-                a = detector.update(s, CHANNELS)
-                spectra += 1
-                if a.level != prev_level:
-                    if a.level == 'ERROR':
-                        alarms += 1
-                    elif a.level == 'WARN' and prev_level == 'OK':
-                        warns += 1
-                    prev_level = a.level
-        wall = time.monotonic() - t0
-        print(f'  {vanes}/{blades:<6d} {mistuning:9.2f} {noise:9.0e} {hours:6.2f} {spectra:8d} '
-              f'{alarms / hours:9.2f} {warns / hours:8.2f} {wall:7.0f}')
+    print(f'\n== 4c. false alarms on healthy data at the realistic defaults: {hours:g} '
+          'simulated hour(s) per case, with a 50 rpm speed wander (2875-2925 rpm set points '
+          'every 20-60 s, 5 s ramps), default monitor settings')
+    print(f'  {"N_s/N_d":8s} {"seed":>5s} {"sim h":>6s} {"spectra":>8s} {"alarms/h":>9s} '
+          f'{"warn/h":>8s} {"CPU s":>7s}')
+    for vanes, seed in ((7, 0), (5, 0)):
+        t0 = time.process_time()
+        rig = {'vane_count': vanes, 'seed': seed, 'scenario': wander_scenario(hours, seed=seed)}
+        run = _stream(rig, hours * 3600.0)
+        cpu = time.process_time() - t0
+        print(f'  {vanes}/5{"":4s} {seed:5d} {hours:6.2f} {run["spectra"]:8d} '
+              f'{len(run["alarms"]) / hours:9.2f} {run["warns"] / hours:8.2f} {cpu:7.0f}')
 
 
 def main() -> None:
@@ -231,8 +269,8 @@ def main() -> None:
                         help='simulated hours of healthy data per case (default 1, quick 0.25)')
     parser.add_argument('--skip-node', action='store_true', help='skip the ROS node benchmark')
     parser.add_argument('--node-seconds', type=float, default=20.0)
-    parser.add_argument('--sections', default='analysis,node,table,false',
-                        help='comma-separated subset of analysis,node,table,false')
+    parser.add_argument('--sections', default='analysis,node,amplitudes,table,false',
+                        help='comma-separated subset of analysis,node,amplitudes,table,false')
     args = parser.parse_args()
     sections = set(args.sections.split(','))
     if args.skip_node:
@@ -244,6 +282,8 @@ def main() -> None:
     if 'node' in sections:
         bench_node(args.node_seconds, 100.0, 50)
         bench_node(args.node_seconds, 25.0, 49)
+    if 'amplitudes' in sections:
+        bench_amplitudes()
     if 'table' in sections:
         bench_detection_table(args.quick)
     if 'false' in sections:
