@@ -24,6 +24,7 @@ import dataclasses
 import math
 
 import numpy as np
+import scipy.linalg
 
 from .laws import order_law
 from .rotor import Rotor
@@ -65,7 +66,9 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
     n = rotor.n_dof
     keep = lam.imag > 1e-9 * np.abs(lam).max()
     lam, vec = lam[keep], vec[:, keep]
+    vec = _circular_basis(rotor, lam, vec)
     modes: list[Mode] = []
+    bending: list[Mode] = []
     counts: dict[str, int] = {}
     nd_count = len(rotor.blades)
     for k in np.argsort(lam.imag):
@@ -81,16 +84,12 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
         f_r = w_r / (2 * math.pi)
         if kind == 'bending':
             xi, eta = q[rotor.lat_x], q[rotor.lat_y]
-            order = int(np.argmax(np.abs(xi) ** 2 + np.abs(eta) ** 2))
             fwd = np.linalg.norm(xi + 1j * eta)
             bwd = np.linalg.norm(xi - 1j * eta)
             w_fixed = (w_r if fwd >= bwd else -w_r) + omega_rad_s
             whirl = 'forward' if w_fixed >= 0 else 'backward'
-            base = f'shaft bending {order + 1} {whirl}'
-            counts[base] = counts.get(base, 0) + 1
-            label = base if counts[base] == 1 else f'{base} ({counts[base]})'
             zeta = -lam_k.real / math.hypot(lam_k.real, w_fixed)   # fixed-frame ratio
-            modes.append(Mode(label, kind, abs(w_fixed) / (2 * math.pi), f_r, zeta, whirl))
+            bending.append(Mode('', kind, abs(w_fixed) / (2 * math.pi), f_r, zeta, whirl))
         elif kind == 'torsion':
             order = int(np.argmax(np.abs(q[rotor.tors])))
             base = f'shaft torsion {order + 1}'
@@ -107,7 +106,50 @@ def modal_analysis(rotor: Rotor, omega_rad_s: float) -> list[Mode]:
             counts[base] = counts.get(base, 0) + 1
             label = base if counts[base] == 1 else f'{base} ({counts[base]})'
             modes.append(Mode(label, kind, f_r, f_r, zeta, nodal_diameter=nd))
+    # bending modes are numbered by frequency within their whirl direction (the reduced
+    # coordinates mix deflections and rotations, so no coordinate names a mode)
+    for whirl in ('forward', 'backward'):
+        ranked = sorted((m for m in bending if m.whirl == whirl), key=lambda m: m.frequency_hz)
+        for number, mode in enumerate(ranked, start=1):
+            modes.append(dataclasses.replace(mode, label=f'shaft bending {number} {whirl}'))
     return sorted(modes, key=lambda m: m.frequency_hz)
+
+
+def _circular_basis(rotor: Rotor, lam: np.ndarray, vec: np.ndarray,
+                    tolerance: float = 1e-6) -> np.ndarray:
+    """Return ``vec`` with each degenerate eigenspace rotated into circular whirl shapes.
+
+    At rest (and for any axisymmetric rotor at a degenerate point) a forward/backward pair
+    shares one eigenvalue, and the solver may return any basis of its eigenspace, e.g. two
+    planar (x and y) shapes.  Within each cluster of eigenvalues closer than ``tolerance``
+    (relative), the basis is replaced by the eigenvectors of the forward-whirl content
+    ``|xi + i eta|^2`` relative to the lateral norm ``|xi|^2 + |eta|^2``: a pure forward
+    shape (ratio 2) and a pure backward one (ratio 0), whatever basis the solver chose.
+    """
+    vec = vec.copy()
+    order = np.argsort(lam.imag)
+    scale = np.abs(lam).max()
+    start = 0
+    while start < len(order):
+        stop = start + 1
+        while stop < len(order) and abs(lam[order[stop]] - lam[order[start]]) <= \
+                tolerance * max(abs(lam[order[start]]), 1e-12 * scale):
+            stop += 1
+        if stop - start > 1:
+            idx = order[start:stop]
+            block = vec[:, idx]
+            xi, eta = block[rotor.lat_x], block[rotor.lat_y]
+            fwd = xi + 1j * eta
+            lateral = np.conj(xi.T) @ xi + np.conj(eta.T) @ eta
+            norm = np.conj(block.T) @ block
+            if np.trace(lateral).real > 1e-12 * np.trace(norm).real:
+                forward = np.conj(fwd.T) @ fwd
+                # lateral may be singular (blade-only members): regularise with the full norm
+                _, rot = scipy.linalg.eigh(forward, lateral + 1e-9 * norm)
+                block = block @ rot
+                vec[:, idx] = block / np.linalg.norm(block, axis=0)
+        start = stop
+    return vec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -122,8 +122,27 @@ def _phi_functions(lam: np.ndarray, h: float):
 class _Segment:
     """Everything that is constant while the parameters are: one LTI system and its loads."""
 
-    def __init__(self, rotor: Rotor, cfg: RigConfig, h: float) -> None:
-        self.omega = cfg.omega
+    def __init__(self, rotor: Rotor, cfg: RigConfig, h: float, alpha: float = 0.0,
+                 span_s: float = 0.0) -> None:
+        # kinematics: the speed starts at cfg.omega and changes by alpha (rad/s^2) over the
+        # segment's span_s; the dynamics are taken at the mid-segment speed
+        self.omega0, self.alpha = cfg.omega, float(alpha)
+        try:
+            self._setup(rotor, cfg, h, cfg.omega + 0.5 * self.alpha * span_s)
+        except ConfigError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            raise ConfigError(f'speed_rpm={cfg.speed_rpm!r}, crack_depth_ratio='
+                              f'{cfg.crack_depth_ratio!r}: the system at this speed cannot be '
+                              f'computed ({type(exc).__name__}: '
+                              f'{str(exc).splitlines()[0][:120]})') from None
+        if not (np.all(np.isfinite(self.vec_inv)) and np.all(np.isfinite(self.e))
+                and np.all(np.isfinite(self.modal_particular))):
+            raise ConfigError(f'speed_rpm={cfg.speed_rpm!r}: the system at this speed is '
+                              'numerically degenerate (non-finite modal transformation)')
+
+    def _setup(self, rotor: Rotor, cfg: RigConfig, h: float, omega: float) -> None:
+        self.omega = omega
         n = rotor.n_dof
         cracks = [BreathingCrack(b, cfg.crack_depth_ratio, cfg.crack_position)
                   for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
@@ -140,11 +159,16 @@ class _Segment:
         c_out[3, n:] = rotor.torsion_row
         self.c_out_modal = c_out @ vec
         # loads: phasors of the generalised force, harmonic k of k*N_s*theta
-        aero = AeroLoad(cfg.vane_count, cfg.aero_mean_load if cfg.aero_enabled else 0.0,
-                        cfg.aero_pulse_width, cfg.aero_harmonics)
+        aero = AeroLoad(cfg.vane_count, cfg.steady_aero_load if cfg.aero_enabled else 0.0,
+                        cfg.aero_pulse_width, cfg.aero_harmonics, cfg.aero_wake_depth,
+                        cfg.aero_paper_pulse)
         blade_angles = np.array([b.angle for b in rotor.blades])
         forces = aero.complex_amplitudes(blade_angles, rotor.aero_shapes)     # (K+1, n)
         forces[0] += cfg.eccentricity * self.omega ** 2 * rotor.unbalance_shape
+        # angular acceleration: inertial torque and tangential loads, and the unbalance's
+        # tangential force, constant in the rotating frame over the segment
+        forces[0] -= self.alpha * (rotor.inertial_shape
+                                   + cfg.eccentricity * rotor.unbalance_tangential_shape)
         self.vane_count = cfg.vane_count
         self.orders = np.arange(forces.shape[0]) * cfg.vane_count             # rotating frame
         b_f = np.zeros((forces.shape[0], 2 * n), dtype=complex)
@@ -243,6 +267,8 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
 def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
     """Return the crack force factor ``xi^3 kappa / k_c`` and the open fraction ``xi``."""
     depth = top - tip
+    if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
+        return 0.0, 0.0
     ek = e_mod * kappa
     if ek > 0.0:
         open_len = min(max(sigma_d / ek - tip, 0.0), depth)
@@ -381,7 +407,7 @@ class RigSimulator:
         self._sensors = SensorChain(SensorSettings.from_config(self._effective),
                                     self._base.seed, self._fs)
         self._sensors_seed_fs = (self._base.seed, self._fs)
-        self._segment = _Segment(self._rotor, self._effective, 1.0 / self._fs)
+        self._segment = self._new_segment(self._effective, 0)
         self._z = np.zeros(len(self._segment.e), dtype=complex)
         self._reset_crack_state()
 
@@ -404,7 +430,7 @@ class RigSimulator:
                 self._sensors_seed_fs = (config.seed, self._fs)
             self._sensors.update(settings)
             self._start_segment_at(self._index, self._theta_at(self._index))
-            self._segment = _Segment(self._rotor, effective, 1.0 / self._fs)
+            self._segment = self._new_segment(effective, self._index)
             self._z = np.zeros(len(self._segment.e), dtype=complex)
             self._reset_crack_state()
         else:
@@ -503,8 +529,37 @@ class RigSimulator:
             self._schedule_cache = (config, values, scheduled)
         return scheduled
 
-    def _theta_at(self, index: int) -> float:
-        return self._theta0 + self._segment.omega * (index - self._seg_index0) / self._fs
+    def _theta_at(self, index):
+        """Return the shaft angle (rad) at sample ``index`` (may be fractional or an array).
+
+        Within a segment the speed is linear in time (smooth ramps), the angle quadratic.
+        """
+        seg = self._segment
+        tau = (index - self._seg_index0) / self._fs
+        return self._theta0 + (seg.omega0 + 0.5 * seg.alpha * tau) * tau
+
+    def _speed_at(self, index):
+        """Return the shaft speed (rad/s) at sample ``index`` (scalar or array)."""
+        seg = self._segment
+        return seg.omega0 + seg.alpha * (index - self._seg_index0) / self._fs
+
+    def _ramp_rate(self, effective: RigConfig, index: int) -> float:
+        """Return the scheduled angular acceleration (rad/s^2) from ``index`` to the next tick.
+
+        The scenario's speed at the next grid point is looked ahead, so that the speed is
+        continuous and piecewise linear (no staircase) and the Omega' loads are known.
+        """
+        if not self._frames:
+            return 0.0
+        nxt = (index // self._tick + 1) * self._tick
+        rpm = scenario_values(self._frames, nxt / self._fs).get('speed_rpm',
+                                                                self._base.speed_rpm)
+        return (rpm - effective.speed_rpm) * TWO_PI / 60.0 / ((nxt - index) / self._fs)
+
+    def _new_segment(self, effective: RigConfig, index: int) -> _Segment:
+        nxt = (index // self._tick + 1) * self._tick
+        return _Segment(self._rotor, effective, 1.0 / self._fs,
+                        self._ramp_rate(effective, index), (nxt - index) / self._fs)
 
     def _start_segment_at(self, index: int, theta: float) -> None:
         self._theta0, self._seg_index0 = theta % TWO_PI, index
@@ -519,7 +574,7 @@ class RigSimulator:
         x = self._physical_state()
         theta = self._theta_at(self._index)
         self._start_segment_at(self._index, theta)
-        seg = _Segment(self._rotor, effective, 1.0 / self._fs)
+        seg = self._new_segment(effective, self._index)
         self._z = seg.vec_inv @ (x - seg.particular_state(theta))
         self._segment, self._effective = seg, effective
         self._sensors.update(SensorSettings.from_config(effective))
@@ -531,7 +586,8 @@ class RigSimulator:
         Both happen at fixed sample indices, so the stream stays independent of block cuts.
         """
         effective = self._scheduled(self._base, self.time)
-        if effective != self._effective:
+        if effective != self._effective or self._segment.alpha or \
+                self._ramp_rate(effective, self._index):
             self._switch(effective)
         else:
             self._start_segment_at(self._index, self._theta_at(self._index))
@@ -550,13 +606,13 @@ class RigSimulator:
         if seg.cracks:
             sub = CRACK_SUBSTEPS
             idx = self._index + np.arange(count * sub + 1) / sub
-            theta_all = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            theta_all = self._theta_at(idx)
             rows = seg.particular_rows(theta_all)
             theta = theta_all[:count * sub:sub]
             y_p = rows[:4, :count * sub:sub]
         else:
             idx = np.arange(self._index, self._index + count)
-            theta = self._theta0 + seg.omega * (idx - self._seg_index0) / self._fs
+            theta = self._theta_at(idx)
             rows = seg.particular_rows(theta)
             y_p = rows[:4]
         rot = np.empty((count, 4))
@@ -583,7 +639,7 @@ class RigSimulator:
         out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
         out[:, 2:4] = rot[:, 2:4]
         out[:, 4] = np.mod(theta, TWO_PI)
-        out[:, 5] = seg.omega
+        out[:, 5] = self._speed_at(self._index + np.arange(count))
         return open_sum
 
 
