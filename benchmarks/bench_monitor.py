@@ -182,7 +182,7 @@ def _stream(rig: dict, seconds: float, onset: float | None = None, **monitor) ->
             'seconds': sim.sample_index / sim.config.sample_rate}
 
 
-def _latency(rig: dict, depth: float, onset: float = 10.0, limit: float = 60.0,
+def _latency(rig: dict, depth: float, onset: float = 65.0, limit: float = 60.0,
              **monitor) -> float | None:
     """Seconds from a crack's onset to the alarm (None: none within ``limit``; -1: early)."""
     rig = dict(rig, scenario=f'{onset}: crack_depth_ratio=0; {onset + 0.001}: '
@@ -247,13 +247,13 @@ def bench_detection_table(quick: bool) -> None:
             print(f'  {vanes}/5  vector_averages {averages:3d}: {text} s')
 
 
-def bench_false_alarms(hours: float) -> None:
+def bench_false_alarms(hours: float, vanes_list: tuple[int, ...] = (7, 5)) -> None:
     print(f'\n== 4c. false alarms on healthy data at the realistic defaults: {hours:g} '
           'simulated hour(s) per case, with a 50 rpm speed wander (2875-2925 rpm set points '
           'every 20-60 s, 5 s ramps), default monitor settings')
     print(f'  {"N_s/N_d":8s} {"seed":>5s} {"sim h":>6s} {"spectra":>8s} {"alarms/h":>9s} '
           f'{"warn/h":>8s} {"CPU s":>7s}')
-    for vanes, seed in ((7, 0), (5, 0)):
+    for vanes, seed in ((v, 0) for v in vanes_list):
         t0 = time.process_time()
         rig = {'vane_count': vanes, 'seed': seed, 'scenario': wander_scenario(hours, seed=seed)}
         run = _stream(rig, hours * 3600.0)
@@ -269,6 +269,8 @@ def main() -> None:
                         help='simulated hours of healthy data per case (default 1, quick 0.25)')
     parser.add_argument('--skip-node', action='store_true', help='skip the ROS node benchmark')
     parser.add_argument('--node-seconds', type=float, default=20.0)
+    parser.add_argument('--false-vanes', default='7,5',
+                        help='vane counts (N_d = 5) of the false-alarm runs, e.g. 7 or 7,5')
     parser.add_argument('--sections', default='analysis,node,amplitudes,table,false',
                         help='comma-separated subset of analysis,node,amplitudes,table,false')
     args = parser.parse_args()
@@ -287,7 +289,7 @@ def main() -> None:
     if 'table' in sections:
         bench_detection_table(args.quick)
     if 'false' in sections:
-        bench_false_alarms(hours)
+        bench_false_alarms(hours, tuple(int(v) for v in args.false_vanes.split(',')))
 
 
 if __name__ == '__main__':

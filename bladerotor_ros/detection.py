@@ -119,11 +119,11 @@ MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
        'its baseline: amplitude (rise of |X|) or vector (size of the change X - X_baseline of '
        'the keyphasor-referred phasor, expressed as the in-phase rise it would give)', False,
        'detection'),
-    _P('vector_averages', 4, int, 1, 256, '', 'Vector mode: the change X - X_baseline is '
-       'taken on the mean of the last vector_averages keyphasor-referred phasors '
-       '(synchronous averaging: non-synchronous noise drops by sqrt(vector_averages), the '
-       'order lines do not)', False, 'detection'),
-    _P('baseline_duration', 5.0, float, 0.0, 36000.0, 's', 'Sim time at the start of the data '
+    _P('vector_averages', 128, int, 1, 4096, '', 'Vector mode: the change X - X_baseline '
+       'is taken on the mean of the last vector_averages keyphasor-referred phasors '
+       '(synchronous averaging over vector_averages * hop_revolutions revolutions, 21 s at '
+       '2900 rpm: non-synchronous noise drops, the order lines do not)', False, 'detection'),
+    _P('baseline_duration', 60.0, float, 0.0, 36000.0, 's', 'Sim time at the start of the data '
        'over which the healthy baseline is learned (0 with no baseline_file: noise floor '
        'only)', True, 'detection'),
     _P('baseline_file', '', str, None, None, '', 'JSON baseline to load instead of learning '
@@ -602,10 +602,17 @@ class CrackDetector:
                 if phasor is None or base_phasor is None or not np.isfinite(base_phasor):
                     raise ValueError('baseline_mode=vector needs spectra with phasors and a '
                                      'baseline with phasors')
-                change = abs(self._vector_average(key, phasor) - base_phasor)
-                change_snr = amplitude_db(change / floor) if floor > 0 else float('inf')
+                average, count = self._vector_average(key, phasor)
+                change = abs(average - base_phasor)
+                # noise of the change: the averaged phasor's and the baseline's, each the
+                # single-spectrum floor over the root of the independent windows averaged
+                change_floor = floor * math.sqrt(1.0 / self._windows(count)
+                                                 + 1.0 / self._windows(self.baseline.spectra))
+                change_snr = (amplitude_db(change / change_floor) if change_floor > 0
+                              else float('inf'))
                 test_snr = change_snr
-                over = amplitude_db((ref + change) / ref)
+                ref_vector = max(abs(base_phasor), change_floor, 1e-300)
+                over = amplitude_db((ref_vector + change) / ref_vector)
             else:
                 over = None if ref is None else amplitude_db(amplitude / ref)
             state = self._state[key]
@@ -636,16 +643,25 @@ class CrackDetector:
         self.last = self._assess(time_s, self.learning)
         return self.last
 
-    def _vector_average(self, key: tuple[str, int], phasor: complex) -> complex:
-        """Return the mean of the last ``vector_averages`` phasors of ``key``, ``phasor`` in.
+    def _vector_average(self, key: tuple[str, int], phasor: complex) -> tuple[complex, int]:
+        """Return the mean of the last ``vector_averages`` phasors of ``key`` and their count.
 
         Every spectrum's phasor is referred to the keyphasor, so the order lines add in
-        phase while non-synchronous noise averages down (by sqrt of the count).
+        phase while non-synchronous noise averages down (see :meth:`_windows`).
         """
         recent = self._recent_phasor.setdefault(key, [])
         recent.append(phasor)
         del recent[:-self.config.vector_averages]
-        return complex(np.mean(recent))
+        return complex(np.mean(recent)), len(recent)
+
+    def _windows(self, spectra: int) -> float:
+        """Return the independent windows in ``spectra`` successive spectra (at least 1).
+
+        Spectra ``hop_revolutions`` apart over windows of ``window_revolutions`` overlap;
+        counting only the non-overlapping span is conservative (the overlap of a Hann
+        window at 75 % still adds some independence).
+        """
+        return max(1.0, spectra * self.config.hop_revolutions / self.config.window_revolutions)
 
     def _finish_channel(self, channel: str) -> None:
         """Fix the baseline of ``channel``: medians over the spectra learned."""

@@ -228,8 +228,12 @@ def test_structural_change_is_detected():
 
 # --------------------------------------------------------------- on the rig's own physics
 #: the realistic defaults (G2.5 unbalance, probe noise and runout, torsion noise, keyphasor
-#: jitter: doc/sensors.md) with 2 % mistuning
+#: jitter: doc/sensors.md; 10 % wake depth) with 2 % mistuning
 HEALTHY = {'mistuning': 0.02}
+#: the paper's fully modulated vane-wake pulse: crack lines ~20x the realistic ones, so short
+#: records and short averages show the detector's logic
+PAPER_LOAD = {'aero_paper_pulse': True}
+SHORT = {'vector_averages': 4}
 
 
 def _run(rig, duration_s, monitor=None, baseline_s=5.0):
@@ -261,9 +265,10 @@ def test_healthy_eccentric_noisy_mistuned_rig_raises_no_alarm(vanes, blades, see
 def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders(
         vanes, blades, expected, mistuning):
     onset = 6.0
-    rig = {'vane_count': vanes, 'blade_count': blades, **HEALTHY, 'mistuning': mistuning,
+    rig = {'vane_count': vanes, 'blade_count': blades, **HEALTHY, **PAPER_LOAD,
+           'mistuning': mistuning,
            'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio=0.3'}
-    result = _run(rig, 10.0)
+    result = _run(rig, 10.0, SHORT)
     assert result.crack_detected, result.assessment.message
     assert onset < result.first_alarm_s <= onset + 2.0
     active = set(result.assessment.active_keys)
@@ -276,7 +281,7 @@ def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders
 
 def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
     rig = {**IDEALISED, 'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5,
-           'probe_noise_m': 1e-7,
+           'probe_noise_m': 1e-7, **PAPER_LOAD,
            'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}
     result = _run(rig, 10.0, {'baseline_mode': 'amplitude'})
     assert result.crack_detected and result.first_alarm_s <= 8.0
@@ -285,7 +290,7 @@ def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
 
 def test_speed_ramp_on_the_rig_gives_integer_orders():
     """Rig ramps 2600 -> 3200 rpm; the monitor is not told; 1x, 15x, 20x stay on their bins."""
-    rig = {**IDEALISED, 'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5,
+    rig = {**IDEALISED, **PAPER_LOAD, 'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5,
            'probe_noise_m': 1e-8,
            'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200'}
     cfg = RigConfig(rig).replace(speed_rpm=2600.0)
@@ -310,6 +315,24 @@ def test_noise_free_healthy_rig_raises_no_alarm(vanes):
     result = _run({**IDEALISED, 'vane_count': vanes, 'blade_count': 5}, 20.0)
     assert not result.crack_detected, result.assessment.message
     assert result.first_warn_s is None, result.assessment.message
-    cracked = _run({**IDEALISED, 'vane_count': vanes, 'blade_count': 5,
-                    'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0)
+    cracked = _run({**IDEALISED, **PAPER_LOAD, 'vane_count': vanes, 'blade_count': 5,
+                    'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0,
+                   SHORT)
     assert cracked.crack_detected and cracked.first_alarm_s <= 10.0
+
+
+@pytest.mark.parametrize('vanes', [7, 5])
+def test_crack_at_the_realistic_defaults_is_flagged_within_60s_with_default_settings(vanes):
+    # rig defaults: 10 % wake depth, G2.5 unbalance, 1.5 % mistuning, 0.5 um probe noise,
+    # runout, 1e-5 rad torsion noise; monitor defaults: 60 s baseline, 21 s vector average
+    onset = 65.0
+    rig = {'vane_count': vanes, 'blade_count': 5,
+           'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio=0.3'}
+    cfg = RigConfig(rig)
+    r = simulate(cfg, onset + 60.0)
+    data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
+    result = analyze_arrays(data, r['shaft_angle'], r['fs'],
+                            MonitorConfig({'vane_count': vanes, 'blade_count': 5}))
+    assert result.crack_detected, result.assessment.message
+    assert result.first_warn_s is None or result.first_warn_s > onset
+    assert onset < result.first_alarm_s <= onset + 60.0
