@@ -216,10 +216,10 @@ def bench_amplitudes() -> None:
 def bench_detection_table(quick: bool) -> None:
     depths = (0.05, 0.1, 0.15, 0.2, 0.3, 0.5) if not quick else (0.1, 0.2, 0.3)
     noises = (1e-7, 5e-7, 2e-6, 5e-6, 2e-5) if not quick else (5e-7, 5e-6, 2e-5)
-    print('\n== 4a. smallest crack depth flagged within 60 s of its onset at 10 s (baseline: '
-          'first 5 s), at the realistic defaults (G2.5 unbalance, 1.5 % mistuning, runout '
-          '1.5 um, torsion noise 1e-5 rad, 16-bit probes, keyphasor jitter 2 us), over a '
-          'probe-noise sweep; seed 0')
+    print('\n== 4a. smallest crack depth flagged within 60 s of its onset at 65 s (baseline: '
+          'first 60 s), at the realistic defaults (10 % wake depth, G2.5 unbalance, 1.5 % '
+          'mistuning, runout 1.5 um, torsion noise 1e-5 rad, 16-bit probes, keyphasor jitter '
+          '2 us), default monitor settings, over a probe-noise sweep; seed 0')
     print(f'  {"N_s/N_d":8s} {"probe noise":>12s} {"torsion noise":>14s} {"smallest":>9s} '
           f'{"latency s":>10s} {"0.3 latency s":>14s}  depths flagged')
     cases = [(v, n, 1e-5) for v in (7, 5) for n in noises] + [(7, 5e-7, 1e-4)]
@@ -240,7 +240,7 @@ def bench_detection_table(quick: bool) -> None:
           'mistuning '
           'and noise drawn per seed), by vector_averages')
     for vanes in (7, 5):
-        for averages in ((1, 4, 16) if not quick else (1, 4)):
+        for averages in ((4, 32, 128, 512) if not quick else (32, 128)):
             lat = [_latency({'vane_count': vanes, 'seed': seed}, 0.3,
                             vector_averages=averages) for seed in range(3 if not quick else 2)]
             text = ', '.join('miss' if v is None else f'{v:.2f}' for v in lat)

@@ -33,7 +33,10 @@ def files(tmp_path_factory):
     assert cli.main(['simulate', '--out', str(cracked), '--crack-depth', '0.3', *COMMON]) == 0
     config = root / 'onset.yaml'
     config.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
-        'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}}}))
+        'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3',
+        # the paper's full vane-wake pulse: crack lines ~20x the realistic ones, visible in
+        # an 8 s file (test_detection checks the realistic defaults over 60 s)
+        'aero_paper_pulse': True}}}))
     assert cli.main(['simulate', '--out', str(onset), '--config', str(config), *COMMON]) == 0
     return {'healthy': healthy, 'cracked': cracked, 'onset': onset, 'root': root}
 
@@ -75,7 +78,8 @@ def test_crack_from_the_start_is_flagged_against_a_healthy_baseline_file(files, 
 
 
 def test_crack_switched_on_mid_file_is_flagged_within_2s(files, capsys):
-    out = analyze_json(capsys, files['onset'])
+    out = analyze_json(capsys, files['onset'], '--baseline-seconds', '5',
+                       '--param', 'vector_averages=4')
     assert out['crack_detected'] is True
     assert 6.0 < out['first_alarm_time_s'] <= 8.0
     assert 'crack suspected' in out['message']

@@ -52,7 +52,8 @@ def feed(detector, count, lines=None, start=0, noise=1e-9):
 
 
 def config(**kw):
-    base = {'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0}
+    # single-spectrum changes (no vector averaging) unless a test sets vector_averages
+    base = {'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0, 'vector_averages': 1}
     base.update(kw)
     return MonitorConfig(base)
 
@@ -158,6 +159,29 @@ def test_vector_mode_sees_a_change_of_phase_that_amplitude_misses():
         feed(det, 25, before)
         results[mode] = feed(det, 4, after, start=25)[-1].level
     assert results == {'amplitude': 'OK', 'vector': 'ERROR'}
+
+
+def test_vector_average_moves_over_vector_averages_spectra_and_cuts_the_noise():
+    """After a step of the lines, the averaged change grows by 1/M per spectrum (by hand)."""
+    before = {(0, 6): 3e-8, (1, 6): 3e-8}
+    after = {k: 4 * v for k, v in before.items()}            # change 9e-8 once fully in
+    det = CrackDetector(config(vector_averages=4), CHANNELS)
+    feed(det, 25, before)
+    feed(det, 4, before, start=25)                           # the average holds 4 healthy
+    changes = []
+    for i in range(29, 35):
+        reading = {(r.indicator.channel, r.indicator.order): r
+                   for r in det.update(spectrum(i, after), CHANNELS).readings}
+        changes.append(reading[('x', 6)].change)
+    np.testing.assert_allclose(changes, [9e-8 * k / 4 for k in (1, 2, 3, 4, 4, 4)],
+                               atol=3e-9)                    # noise 1e-9 per bin
+    # its noise: 4 spectra hop 8 of a 32-rev window are one independent window (m = 1), the
+    # n baseline spectra n * 8/32: change noise = floor * sqrt(1 + 4/n)
+    r = reading[('x', 6)]
+    n = det.baseline.spectra
+    assert n >= 12
+    assert r.change_snr_db == pytest.approx(
+        20 * np.log10(r.change / (r.floor * np.sqrt(1 + 4 / n))), abs=0.01)
 
 
 def test_a_stream_that_starts_late_learns_its_own_baseline():
