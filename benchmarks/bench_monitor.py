@@ -15,7 +15,7 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_monitor.py            # everything (about 10 min on 2 cores)
+    python benchmarks/bench_monitor.py            # everything (about an hour on 2 cores)
     python benchmarks/bench_monitor.py --quick    # shorter runs (false alarms over 0.25 h)
     python benchmarks/bench_monitor.py --skip-node --hours 2
 
@@ -25,9 +25,11 @@ Prints
    multiple of real time for the 4 channels and per channel (target >= 200x per channel);
 2. CPU of the monitor node (% of one core) while a rig runs at real_time_factor 1 with
    4 channels at 10 kHz in 100-sample blocks (target <= 15 %);
-3. the detection table: smallest crack depth flagged for each sensor noise level, the
-   detection latency after a crack switched on mid-run, and false alarms per simulated
-   hour of healthy data (eccentric, noisy, 2 % mistuned rotor).
+3. the channel amplitudes at the defaults (healthy and with a 0.3 crack; doc/topics.md);
+4. the detection table at the realistic defaults (doc/sensors.md): smallest crack depth
+   flagged within 60 s of onset over a probe-noise sweep, the latency by vector_averages,
+   and false alarms per simulated hour of healthy data with a 50 rpm speed wander.
+   The full table runs take tens of minutes; --quick tries fewer depths and noises.
 """
 
 from __future__ import annotations
