@@ -160,7 +160,7 @@ def test_no_warning_for_a_healthy_file_an_onset_after_learning_or_a_given_baseli
                                                                                    capsys):
     assert analyze_json(capsys, files['healthy'])['warnings'] == []
     # the onset file's crack starts at 6 s: after the 5 s learned from its first sample at 1 s
-    assert analyze_json(capsys, files['onset'])['warnings'] == []
+    assert analyze_json(capsys, files['onset'], '--baseline-seconds', '5')['warnings'] == []
     assert analyze_json(capsys, files['cracked'], '--baseline',
                         files['healthy'])['warnings'] == []
     # a longer learning window reaches the onset
