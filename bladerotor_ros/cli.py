@@ -171,7 +171,7 @@ _MODEL_FLAGS = (('--vanes', 'vanes', 'vane_count'), ('--blades', 'blades', 'blad
                                                 'crack_depth_ratio'),
                 ('--crack-position', 'crack_position', 'crack_position'),
                 ('--eccentricity', 'eccentricity', 'eccentricity'),
-                ('--mistuning', 'mistuning', 'mistuning'), ('--noise', 'noise', 'noise_std'),
+                ('--mistuning', 'mistuning', 'mistuning'), ('--noise', 'noise', 'probe_noise_m'),
                 ('--fs', 'fs', 'sample_rate'), ('--seed', 'seed', 'seed'),
                 ('--crack-blade', 'crack_blade', 'crack_blades'))
 
@@ -288,9 +288,11 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     n_total = n_settle + int(round(duration_s * fs))
     block = max(1, int(round(block_s * fs)))
     peak_orbit_m = 0.0
+    pulses = []  # keyphasor pulse times: ~50 per simulated second, kept in memory
     with atomic_path(out, 'out') as tmp, NpzStreamWriter(tmp, SIMULATE_COLUMNS) as writer:
         while sim.sample_index < n_total:
             b = sim.step(min(block, n_total - sim.sample_index))
+            pulses.append(b.keyphasor_times_s)
             keep = max(0, n_settle - b.start_index)
             if keep < len(b):
                 d = b.data[keep:]
@@ -301,7 +303,9 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
                                'shaft_angle': d[:, 4], 'speed': d[:, 5]})
             if progress is not None:
                 progress(sim.sample_index / n_total)
-        writer.finish({'fs': fs, 'rpm': cfg.speed_rpm, 'vanes': cfg.vane_count,
+        times = np.concatenate(pulses)
+        writer.finish({'fs': fs, 'keyphasor_times_s': times[times >= (n_settle - 1) / fs],
+                       'rpm': cfg.speed_rpm, 'vanes': cfg.vane_count,
                        'blades': cfg.blade_count, 'config': cfg.to_json()})
     return writer.length, peak_orbit_m
 
@@ -428,8 +432,8 @@ def _add_simulate(sub: Any) -> None:
                    help='disk eccentricity')
     p.add_argument('--mistuning', type=spec_type('mistuning'), metavar='FRACTION',
                    help='blade stiffness scatter, standard deviation (0.02 = 2 %%)')
-    p.add_argument('--noise', type=spec_type('noise_std'), metavar='STD',
-                   help='white sensor noise std in each channel\'s unit (m, rad, rad/s)')
+    p.add_argument('--noise', type=spec_type('probe_noise_m'), metavar='M',
+                   help='white noise of the x/y probes, m rms (probe_noise_m)')
     p.add_argument('--fs', type=spec_type('sample_rate'), metavar='HZ', help='sample rate')
     p.add_argument('--duration', type=bounded('duration', float, 0.0, LIMITS['duration'], 's',
                                               low_open=True),

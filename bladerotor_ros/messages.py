@@ -51,12 +51,13 @@ from .diagnostic_keys import *  # noqa: F401,F403 - the status keys are part of 
 __all__ = [
     'alarm_qos', 'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'block_to_msg', 'channel_label',
     'CLOCK_TOPIC', 'CRACK_ALARM_TOPIC', 'CrackStatus', 'DIAGNOSTICS_TOPIC', 'ground_truth_qos',
-    'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'latched_qos', 'LATERAL',
-    'MAX_BLOCK_CHANNELS', 'MAX_BLOCK_SAMPLES', 'MessageError', 'msg_to_block', 'msg_to_snapshot',
-    'msg_to_spectrum', 'msg_to_truth', 'parse_channel_label', 'parse_crack_status',
-    'RESET_SERVICE', 'ROTOR_SNAPSHOT_TOPIC', 'sensor_qos', 'SENSOR_STREAMS', 'SensorBlockView',
-    'SensorStream', 'snapshot_label', 'snapshot_to_msg', 'SPECTRUM_HEADER_FIELDS',
-    'SPECTRUM_STREAMS', 'spectrum_to_msg', 'SPECTRUM_TOPICS', 'TORSION', 'truth_to_msg',
+    'GROUND_TRUTH_STATUS_NAME', 'GROUND_TRUTH_TOPIC', 'KEYPHASOR', 'KEYPHASOR_PULSES_LABEL',
+    'KEYPHASOR_PULSES_TOPIC', 'latched_qos', 'LATERAL', 'MAX_BLOCK_CHANNELS', 'MAX_BLOCK_SAMPLES',
+    'MessageError', 'msg_to_block', 'msg_to_pulses', 'msg_to_snapshot', 'msg_to_spectrum',
+    'msg_to_truth', 'parse_channel_label', 'parse_crack_status', 'pulses_to_msg', 'RESET_SERVICE',
+    'ROTOR_SNAPSHOT_TOPIC', 'sensor_qos', 'SENSOR_STREAMS', 'SensorBlockView', 'SensorStream',
+    'snapshot_label', 'snapshot_to_msg', 'SPECTRUM_HEADER_FIELDS', 'SPECTRUM_STREAMS',
+    'spectrum_to_msg', 'SPECTRUM_TOPICS', 'TORSION', 'truth_to_msg',
 ] + list(status_keys.__all__)
 
 #: Values stored in front of the samples (``layout.data_offset`` of them).
@@ -106,6 +107,10 @@ KEYPHASOR = SensorStream('keyphasor', 'sensors/keyphasor', ('shaft_angle', 'spee
                          'it wraps) and shaft speed')
 #: Every block topic the rig publishes, in this order, every block.
 SENSOR_STREAMS: tuple[SensorStream, ...] = (LATERAL, TORSION, KEYPHASOR)
+#: Keyphasor pulse times of a block (s, timing jitter included; doc/sensors.md): the block
+#: layout with one channel, one row per pulse, ``start_index`` of the sensor block.
+KEYPHASOR_PULSES_TOPIC = 'sensors/keyphasor_pulses'
+KEYPHASOR_PULSES_LABEL = 'pulse_time[s]'
 
 #: Rig's true state, for scoring diagnosis software (monitors must not need it).
 GROUND_TRUTH_TOPIC = 'ground_truth/state'
@@ -371,6 +376,28 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
                            channels=names, units=units, samples=samples)
 
 
+def pulses_to_msg(times_s: np.ndarray, start_index: int, sample_period_s: float,
+                  msg: Float64MultiArray | None = None) -> Float64MultiArray:
+    """Return a pulse message: the keyphasor times (s) of the block at ``start_index``."""
+    times = np.asarray(times_s, dtype=np.float64).reshape(-1, 1)
+    return block_to_msg(times, start_index, sample_period_s, KEYPHASOR_PULSES_LABEL, msg=msg)
+
+
+def msg_to_pulses(msg: Float64MultiArray) -> tuple[int, np.ndarray]:
+    """Return ``(start_index, times_s)`` of a :func:`pulses_to_msg` message (read-only).
+
+    Raises
+    ------
+    ValueError
+        If the message is not a block with the one channel ``pulse_time[s]``.
+    """
+    block = msg_to_block(msg)
+    if block.channels != ('pulse_time',) or block.units != ('s',):
+        raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} must be '
+                         f'{KEYPHASOR_PULSES_LABEL!r}')
+    return block.start_index, block.samples[:, 0]
+
+
 def snapshot_label(blade_count: int) -> str:
     """Return the channel label of a snapshot row for ``blade_count`` blades.
 
@@ -537,7 +564,10 @@ def msg_to_truth(msg: DiagnosticArray) -> dict[str, Any]:
         'crack_position': (number, 'a finite number'),
         'eccentricity': (number, 'a finite number (m)'),
         'mistuning': (number, 'a finite number'),
-        'noise_std': (number, 'a finite number (m)'),
+        'probe_noise_m': (lambda v: number(v, 0.0), 'a finite number >= 0 (m)'),
+        'probe_runout_m': (lambda v: number(v, 0.0), 'a finite number >= 0 (m)'),
+        'torsion_noise_rad': (lambda v: number(v, 0.0), 'a finite number >= 0 (rad)'),
+        'keyphasor_jitter_s': (lambda v: number(v, 0.0), 'a finite number >= 0 (s)'),
         'seed': (lambda v: integer(v, 0, 2 ** 63), 'an integer >= 0'),
         'vane_count': (lambda v: integer(v, 1, 10000), 'an integer in [1, 10000]'),
         'blade_count': (lambda v: integer(v, 1, 1000), 'an integer in [1, 1000]'),

@@ -87,8 +87,12 @@ class GroundTruth(_WireKeys):
         Relative blade stiffness spread (-).
     seed : int
     vane_count, blade_count : int
-    noise_std : float
-        Sensor noise, in each channel's own unit.
+    probe_noise_m, probe_runout_m : float
+        Proximity-probe white noise (m rms) and runout amplitude (m) (doc/sensors.md).
+    torsion_noise_rad : float
+        Noise of the torsion angle measurement (rad rms).
+    keyphasor_jitter_s : float
+        Timing jitter of the keyphasor pulses (s rms).
     crack_open_fraction : float
         Mean breathing opening over the last block, 0..1 (-).
     scenario : str
@@ -107,7 +111,10 @@ class GroundTruth(_WireKeys):
     seed: int
     vane_count: int
     blade_count: int
-    noise_std: float
+    probe_noise_m: float
+    probe_runout_m: float
+    torsion_noise_rad: float
+    keyphasor_jitter_s: float
     crack_open_fraction: float
     scenario: str = ''
 
@@ -116,7 +123,9 @@ class GroundTruth(_WireKeys):
         'crack_present': 'crack_present', 'crack_depth_ratio': 'crack_depth_ratio',
         'crack_blades': 'crack_blades', 'crack_position': 'crack_position',
         'eccentricity': 'eccentricity_m', 'mistuning': 'mistuning', 'seed': 'seed',
-        'vane_count': 'vane_count', 'blade_count': 'blade_count', 'noise_std': 'noise_std',
+        'vane_count': 'vane_count', 'blade_count': 'blade_count',
+        'probe_noise_m': 'probe_noise_m', 'probe_runout_m': 'probe_runout_m',
+        'torsion_noise_rad': 'torsion_noise_rad', 'keyphasor_jitter_s': 'keyphasor_jitter_s',
         'crack_open_fraction': 'crack_open_fraction', 'scenario': 'scenario',
     }
 
@@ -141,7 +150,9 @@ class GroundTruth(_WireKeys):
                     'crack_present': False, 'crack_depth_ratio': 0.0, 'crack_blades': [],
                     'crack_position': float('nan'), 'eccentricity': float('nan'),
                     'mistuning': float('nan'), 'seed': 0, 'vane_count': 0, 'blade_count': 0,
-                    'noise_std': float('nan'), 'crack_open_fraction': float('nan'),
+                    'probe_noise_m': float('nan'), 'probe_runout_m': float('nan'),
+                    'torsion_noise_rad': float('nan'), 'keyphasor_jitter_s': float('nan'),
+                    'crack_open_fraction': float('nan'),
                     'scenario': ''}
         fields = {f.name: f.type for f in dataclasses.fields(cls)}
         kwargs = {}
@@ -229,6 +240,8 @@ class SimulationResult(_WireKeys):
         Nominal shaft speed (rad/s).
     sample_rate_hz : float
         Sample rate (Hz).
+    keyphasor_times_s : np.ndarray or None
+        Times of the once-per-revolution keyphasor pulses, with their jitter (s).
     """
 
     time_s: np.ndarray
@@ -239,12 +252,13 @@ class SimulationResult(_WireKeys):
     shaft_angle_rad: np.ndarray
     speed_rad_s: np.ndarray
     sample_rate_hz: float
+    keyphasor_times_s: np.ndarray | None = None
 
     #: The .npz file's names (``torsion`` for the torsion angle, ``fs`` for the rate).
     _WIRE: ClassVar[dict[str, str]] = {
         't': 'time_s', 'x': 'x_m', 'y': 'y_m', 'torsion': 'torsion_angle_rad',
         'torsion_rate': 'torsion_rate_rad_s', 'shaft_angle': 'shaft_angle_rad',
-        'speed': 'speed_rad_s', 'fs': 'sample_rate_hz',
+        'speed': 'speed_rad_s', 'fs': 'sample_rate_hz', 'keyphasor_times_s': 'keyphasor_times_s',
     }
 
     def channel(self, name: str) -> np.ndarray:
@@ -261,7 +275,7 @@ class SimulationResult(_WireKeys):
     def from_npz(cls, record: Mapping[str, Any]) -> 'SimulationResult':
         """Return the result held by a ``bladerotor simulate`` .npz file (opened mapping)."""
         return cls(**{field: (float(record[key]) if field == 'sample_rate_hz' else record[key])
-                      for key, field in cls._WIRE.items()})
+                      for key, field in cls._WIRE.items() if key in record})
 
     def to_npz(self) -> dict[str, Any]:
         """Return the arrays under the names of the ``bladerotor simulate`` .npz file."""

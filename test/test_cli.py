@@ -127,10 +127,11 @@ def test_simulate_output_is_member_for_member_what_savez_compressed_wrote(tmp_pa
     proc = run('simulate', '--out', str(out), '--duration', '2.5', '--settle', '0.3',
                '--crack-depth', '0.3', '--noise', '1e-7', '--seed', '4', '--quiet')
     assert proc.returncode == 0, proc.stderr
-    cfg = RigConfig({'crack_depth_ratio': 0.3, 'noise_std': 1e-7, 'seed': 4})
+    cfg = RigConfig({'crack_depth_ratio': 0.3, 'probe_noise_m': 1e-7, 'seed': 4})
     result = simulate(cfg, 2.5, 0.3)
+    assert len(result['keyphasor_times_s']) >= 2.5 * 2900 / 60 - 1     # one pulse per rev
     ref = tmp_path / 'ref.npz'
-    np.savez_compressed(ref, **result, rpm=cfg.speed_rpm, vanes=cfg.vane_count,
+    np.savez_compressed(ref, **result.to_npz(), rpm=cfg.speed_rpm, vanes=cfg.vane_count,
                         blades=cfg.blade_count, config=cfg.to_json())
     with zipfile.ZipFile(out) as a, zipfile.ZipFile(ref) as b:
         assert a.namelist() == b.namelist()
@@ -194,19 +195,19 @@ def test_sigint_during_start_up_gives_one_line_and_130(monkeypatch, capsys):
 
 
 def test_an_exponent_float_without_a_dot_means_the_same_to_cli_and_launcher(tmp_path):
-    """``noise_std: 1e-7`` is a double to ROS's params parser; so it is to us."""
+    """``probe_noise_m: 1e-7`` is a double to ROS's params parser; so it is to us."""
     config = tmp_path / 'p.yaml'
-    config.write_text('/**:\n  ros__parameters:\n    noise_std: 1e-7\n'
+    config.write_text('/**:\n  ros__parameters:\n    probe_noise_m: 1e-7\n'
                       '    eccentricity: 1.0e-6\n    sample_rate: 1e4\n')
     out = tmp_path / 'a.npz'
     proc = run('simulate', '--out', str(out), '--config', str(config), '--duration', '0.1',
                '--settle', '0', '--quiet')
     assert proc.returncode == 0, proc.stderr
     stored = json.loads(str(np.load(out)['config']))
-    assert stored['noise_std'] == 1e-7 and stored['eccentricity'] == 1e-6
+    assert stored['probe_noise_m'] == 1e-7 and stored['eccentricity'] == 1e-6
     assert stored['sample_rate'] == 1e4
     launch = subprocess.run([sys.executable, '-m', 'bladerotor_ros.launcher', str(config),
-                             '--dry-run', '-p', 'noise_std:=2e-7'], capture_output=True,
+                             '--dry-run', '-p', 'probe_noise_m:=2e-7'], capture_output=True,
                             text=True, timeout=120, env=os.environ.copy())
     assert launch.returncode == 0, launch.stderr
     assert 'Traceback' not in launch.stderr
@@ -231,14 +232,14 @@ def test_ros_params_parser_reads_the_file_as_the_cli_does(tmp_path):
 
     from bladerotor_ros.config import read_yaml
     params = tmp_path / 'p.yaml'
-    params.write_text('/**:\n  ros__parameters:\n    noise_std: 1e-7\n    eccentricity: 2E-6\n'
+    params.write_text('/**:\n  ros__parameters:\n    probe_noise_m: 1e-7\n    eccentricity: 2E-6\n'
                       '    aero_mean_load: 1.5e2\n    speed_rpm: 2900.0\n')
     code = ('import json, rclpy\n'
             'from rclpy.node import Node\n'
             f'rclpy.init(args=["--ros-args", "--params-file", {str(params)!r}])\n'
             'node = Node("rig")\n'
             'out = {}\n'
-            'for name in ("noise_std", "eccentricity", "aero_mean_load", "speed_rpm"):\n'
+            'for name in ("probe_noise_m", "eccentricity", "aero_mean_load", "speed_rpm"):\n'
             '    out[name] = node.declare_parameter(name, 0.0).value\n'
             'print(json.dumps(out))\n'
             'node.destroy_node()\n'
@@ -247,6 +248,6 @@ def test_ros_params_parser_reads_the_file_as_the_cli_does(tmp_path):
                           timeout=120, env=ros_env(83))
     assert proc.returncode == 0, proc.stderr
     ros = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert ros == {'noise_std': 1e-7, 'eccentricity': 2e-6, 'aero_mean_load': 150.0,
+    assert ros == {'probe_noise_m': 1e-7, 'eccentricity': 2e-6, 'aero_mean_load': 150.0,
                    'speed_rpm': 2900.0}
     assert read_yaml(params)['/**']['ros__parameters'] == ros

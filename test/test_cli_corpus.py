@@ -111,7 +111,7 @@ CASES = [
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--mistuning', '0.5'],
      ['--mistuning', 'mistuning=0.5', '0 <= mistuning <= 0.3']),
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--noise=-1e-7'],
-     ['--noise', 'noise_std=-1e-07', 'allowed']),
+     ['--noise', 'probe_noise_m=-1e-07', 'allowed']),
     ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--seed', '-1'],
      ['--seed', 'seed=-1', 'allowed']),
     # --- simulate: sizes ---
@@ -231,7 +231,7 @@ CASES = [
     ('bladerotor_launch', ['{in}/typo.yaml', '--dry-run'],
      ["'vane_cout'", 'did you mean', 'vane_count']),
     ('bladerotor_launch', [str(REPO / 'config' / 'rig.yaml'), '--dry-run', '-p',
-                           'noise_std:=2.0'], ['noise_std=2.0', 'allowed']),
+                           'probe_noise_m:=2.0'], ['probe_noise_m=2.0', 'allowed']),
     ('bladerotor_launch', [str(REPO / 'config' / 'rig.yaml'), '--dry-run', '-p',
                            'vane_count:=[1'], ['-p vane_count', 'not valid YAML']),
 ]

@@ -17,14 +17,12 @@ import numpy as np
 import pytest
 
 from bladerotor_ros.analyze import analyze_arrays
-from bladerotor_ros.config import ConfigError, RigConfig
+from bladerotor_ros.config import ConfigError, IDEALISED, RigConfig
 from bladerotor_ros.detection import (Baseline, crack_indicators, CrackDetector,
                                       indicator_label, MonitorConfig)
 from bladerotor_ros.laws import order_law
 from bladerotor_ros.simulation import simulate
 from bladerotor_ros.spectral import order_spectra, OrderSpectrum
-
-from physics_helpers import PAPER_LOADING
 
 R = 32          # window revolutions
 N_BINS = 128 * R + 1
@@ -54,7 +52,8 @@ def feed(detector, count, lines=None, start=0, noise=1e-9):
 
 
 def config(**kw):
-    base = {'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0}
+    # single-spectrum changes (no vector averaging) unless a test sets vector_averages
+    base = {'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0, 'vector_averages': 1}
     base.update(kw)
     return MonitorConfig(base)
 
@@ -162,6 +161,29 @@ def test_vector_mode_sees_a_change_of_phase_that_amplitude_misses():
     assert results == {'amplitude': 'OK', 'vector': 'ERROR'}
 
 
+def test_vector_average_moves_over_vector_averages_spectra_and_cuts_the_noise():
+    """After a step of the lines, the averaged change grows by 1/M per spectrum (by hand)."""
+    before = {(0, 6): 3e-8, (1, 6): 3e-8}
+    after = {k: 4 * v for k, v in before.items()}            # change 9e-8 once fully in
+    det = CrackDetector(config(vector_averages=4), CHANNELS)
+    feed(det, 25, before)
+    feed(det, 4, before, start=25)                           # the average holds 4 healthy
+    changes = []
+    for i in range(29, 35):
+        reading = {(r.indicator.channel, r.indicator.order): r
+                   for r in det.update(spectrum(i, after), CHANNELS).readings}
+        changes.append(reading[('x', 6)].change)
+    np.testing.assert_allclose(changes, [9e-8 * k / 4 for k in (1, 2, 3, 4, 4, 4)],
+                               atol=3e-9)                    # noise 1e-9 per bin
+    # its noise: 4 spectra hop 8 of a 32-rev window are one independent window (m = 1), the
+    # n baseline spectra n * 8/32: change noise = floor * sqrt(1 + 4/n)
+    r = reading[('x', 6)]
+    n = det.baseline.spectra
+    assert n >= 12
+    assert r.change_snr_db == pytest.approx(
+        20 * np.log10(r.change / (r.floor * np.sqrt(1 + 4 / n))), abs=0.01)
+
+
 def test_a_stream_that_starts_late_learns_its_own_baseline():
     """Torsion data arriving after the lateral baseline is done must not alarm on its lines."""
     det = CrackDetector(config(), CHANNELS)
@@ -229,7 +251,13 @@ def test_structural_change_is_detected():
 
 
 # --------------------------------------------------------------- on the rig's own physics
-HEALTHY = {'eccentricity': 1e-5, 'noise_std': 1e-7, 'mistuning': 0.02}
+#: the realistic defaults (G2.5 unbalance, probe noise and runout, torsion noise, keyphasor
+#: jitter: doc/sensors.md; 10 % wake depth) with 2 % mistuning
+HEALTHY = {'mistuning': 0.02}
+#: the paper's fully modulated vane-wake pulse: crack lines ~20x the realistic ones, so short
+#: records and short averages show the detector's logic
+PAPER_LOAD = {'aero_paper_pulse': True}
+SHORT = {'vector_averages': 4}
 
 
 def _run(rig, duration_s, monitor=None, baseline_s=5.0):
@@ -261,9 +289,10 @@ def test_healthy_eccentric_noisy_mistuned_rig_raises_no_alarm(vanes, blades, see
 def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders(
         vanes, blades, expected, mistuning):
     onset = 6.0
-    rig = {'vane_count': vanes, 'blade_count': blades, **HEALTHY, 'mistuning': mistuning,
+    rig = {'vane_count': vanes, 'blade_count': blades, **HEALTHY, **PAPER_LOAD,
+           'mistuning': mistuning,
            'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio=0.3'}
-    result = _run(rig, 10.0)
+    result = _run(rig, 10.0, SHORT)
     assert result.crack_detected, result.assessment.message
     assert onset < result.first_alarm_s <= onset + 2.0
     active = set(result.assessment.active_keys)
@@ -275,7 +304,8 @@ def test_crack_switched_on_mid_run_is_flagged_within_2s_through_the_right_orders
 
 
 def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
-    rig = {'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-7,
+    rig = {**IDEALISED, 'vane_count': 5, 'blade_count': 5, 'eccentricity': 1e-5,
+           'probe_noise_m': 1e-7, **PAPER_LOAD,
            'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3'}
     result = _run(rig, 10.0, {'baseline_mode': 'amplitude'})
     assert result.crack_detected and result.first_alarm_s <= 8.0
@@ -285,8 +315,9 @@ def test_amplitude_mode_on_the_tuned_rig_also_flags_the_crack():
 def test_speed_ramp_on_the_rig_gives_integer_orders():
     """Rig ramps 2600 -> 3200 rpm; the monitor is not told; 1x, 15x, 20x stay on their bins."""
     # the paper's fully modulated pulse: with a 10 % wake the 20x line is below this noise
-    rig = {'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'noise_std': 1e-8,
-           'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200', **PAPER_LOADING}
+    rig = {**IDEALISED, **PAPER_LOAD, 'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5,
+           'probe_noise_m': 1e-8,
+           'scenario': '0.5: speed_rpm=2600; 5.5: speed_rpm=3200'}
     cfg = RigConfig(rig).replace(speed_rpm=2600.0)
     r = simulate(cfg, 6.0)
     data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
@@ -306,9 +337,27 @@ def test_speed_ramp_on_the_rig_gives_integer_orders():
 def test_noise_free_healthy_rig_raises_no_alarm(vanes):
     # without noise the indicator lines and their neighbourhood sit at round-off; the floor
     # is then the dynamic range below the largest line, or round-off would "rise" and alarm
-    result = _run({'vane_count': vanes, 'blade_count': 5}, 20.0)
+    result = _run({**IDEALISED, 'vane_count': vanes, 'blade_count': 5}, 20.0)
     assert not result.crack_detected, result.assessment.message
     assert result.first_warn_s is None, result.assessment.message
-    cracked = _run({'vane_count': vanes, 'blade_count': 5,
-                    'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0)
+    cracked = _run({**IDEALISED, **PAPER_LOAD, 'vane_count': vanes, 'blade_count': 5,
+                    'scenario': '8: crack_depth_ratio=0; 8.001: crack_depth_ratio=0.05'}, 12.0,
+                   SHORT)
     assert cracked.crack_detected and cracked.first_alarm_s <= 10.0
+
+
+@pytest.mark.parametrize('vanes', [7, 5])
+def test_crack_at_the_realistic_defaults_is_flagged_within_60s_with_default_settings(vanes):
+    # rig defaults: 10 % wake depth, G2.5 unbalance, 1.5 % mistuning, 0.5 um probe noise,
+    # runout, 1e-5 rad torsion noise; monitor defaults: 60 s baseline, 21 s vector average
+    onset = 65.0
+    rig = {'vane_count': vanes, 'blade_count': 5,
+           'scenario': f'{onset}: crack_depth_ratio=0; {onset + 0.001}: crack_depth_ratio=0.3'}
+    cfg = RigConfig(rig)
+    r = simulate(cfg, onset + 60.0)
+    data = np.stack([r['x'], r['y'], r['torsion'], r['torsion_rate']], axis=1)
+    result = analyze_arrays(data, r['shaft_angle'], r['fs'],
+                            MonitorConfig({'vane_count': vanes, 'blade_count': 5}))
+    assert result.crack_detected, result.assessment.message
+    assert result.first_warn_s is None or result.first_warn_s > onset
+    assert onset < result.first_alarm_s <= onset + 60.0

@@ -18,10 +18,11 @@ from bladerotor_ros.simulation import CHANNELS, RigSimulator, simulate
 DOCUMENTED_TRUTH_KEYS = {
     'time', 'sample_index', 'speed_rpm', 'crack_present', 'crack_depth_ratio', 'crack_blades',
     'crack_position', 'eccentricity', 'mistuning', 'seed', 'vane_count', 'blade_count',
-    'noise_std', 'crack_open_fraction', 'scenario'}
+    'probe_noise_m', 'probe_runout_m', 'torsion_noise_rad', 'keyphasor_jitter_s',
+    'crack_open_fraction', 'scenario'}
 #: Dimensionless or count fields (no unit suffix needed).
 UNITLESS = {'sample_index', 'crack_present', 'crack_depth_ratio', 'crack_blades',
-            'crack_position', 'mistuning', 'seed', 'vane_count', 'blade_count', 'noise_std',
+            'crack_position', 'mistuning', 'seed', 'vane_count', 'blade_count',
             'crack_open_fraction', 'scenario', 'cracked_blades'}
 UNIT_SUFFIXES = ('_s', '_m', '_rad', '_rad_s', '_hz', '_rpm')
 
