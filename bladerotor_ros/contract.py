@@ -25,7 +25,8 @@ from typing import Any
 
 from . import diagnostic_keys as status_keys
 from .messages import (CLOCK_TOPIC, CRACK_ALARM_TOPIC, DIAGNOSTICS_TOPIC, GROUND_TRUTH_STATUS_NAME,
-                       GROUND_TRUTH_TOPIC, latched_qos, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC,
+                       GROUND_TRUTH_TOPIC, KEYPHASOR_PULSES_LABEL, KEYPHASOR_PULSES_TOPIC,
+                       latched_qos, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC,
                        SENSOR_STREAMS, sensor_qos, snapshot_label, SPECTRUM_HEADER_FIELDS,
                        SPECTRUM_TOPICS)
 
@@ -50,6 +51,8 @@ QOS_PROFILES = {'sensor': sensor_qos, 'latched': latched_qos, 'default': lambda:
 CONTRACT: tuple[Endpoint, ...] = tuple(
     Endpoint(s.topic, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
              f'sensor block `{s.label}`') for s in SENSOR_STREAMS) + (
+    Endpoint(KEYPHASOR_PULSES_TOPIC, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
+             f'sensor-block layout, channel `{KEYPHASOR_PULSES_LABEL}`'),
     Endpoint(ROTOR_SNAPSHOT_TOPIC, 'std_msgs/msg/Float64MultiArray', 'sensor', 'rig',
              'rotor snapshot, one row `' + snapshot_label(1).replace('tip_0[m]', 'tip_0[m],...')
              + '`'),

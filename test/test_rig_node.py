@@ -992,3 +992,38 @@ def test_pacer_gives_up_the_priority_when_busy_and_takes_it_back_after_calm(monk
     pacer.clear_demotion()                            # a reset or an RTF change
     pacer.update_priority(1.0, 1)
     assert calls[-1] == ('raise', 1)
+
+
+def test_keyphasor_pulses_topic_gives_one_pulse_per_revolution_at_the_angle_wrap():
+    """sensors/keyphasor_pulses: the jittered once-per-rev times, where shaft_angle wraps."""
+    from bladerotor_ros.messages import KEYPHASOR, KEYPHASOR_PULSES_TOPIC, msg_to_pulses
+    pulses: list = []
+    angle: dict[int, Any] = {}
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+    with rig_session(26, params={'real_time_factor': 2.0, 'keyphasor_jitter_s': 2e-6}) as (
+            rig, node, executor):
+        subs = [node.create_subscription(Float64MultiArray, KEYPHASOR_PULSES_TOPIC,
+                                         lambda m: pulses.append(msg_to_pulses(m)), qos),
+                node.create_subscription(Float64MultiArray, KEYPHASOR.topic, lambda m: angle.
+                                         __setitem__(msg_to_block(m).start_index,
+                                                     msg_to_block(m).samples[:, 0].copy()), qos)]
+        wait_for_subscriptions_matched(executor, subs, START_TIMEOUT, rig)
+        spin_until(executor, lambda: sum(len(t) for _, t in pulses) >= 60, 60.0,
+                   '60 keyphasor pulses', rig)
+        code, log = rig.stop()
+    assert code == 0, log
+    fs, rev_s = 10000.0, 60.0 / 2900.0
+    times = np.concatenate([t for _, t in pulses])
+    npt.assert_allclose(np.diff(times), rev_s, atol=2e-5)      # 2 us jitter: far below
+    for start, t in pulses:
+        assert np.all((t >= (start - 1) / fs - 1e-5) & (t < (start + 100) / fs + 1e-5)), (start, t)
+    # where the angle wraps (first sample after it), over the blocks received back to back
+    starts = sorted(angle)
+    runs = [s for s in starts if s + 100 in angle]
+    wrap_times = np.array([(s + 100 - 0.5) / fs for s in runs if angle[s + 100][0] <
+                           angle[s][-1]] + [(s + w - 0.5) / fs for s in starts
+                                            for w in np.flatnonzero(np.diff(angle[s]) < 0) + 1])
+    covered = [t for t in times if any(s / fs <= t < (s + 100) / fs for s in starts)]
+    assert len(covered) >= 10
+    for t in covered:      # each pulse sits between the samples around a wrap (+- jitter)
+        assert np.min(np.abs(wrap_times - t)) <= 0.5 / fs + 1e-5, t

@@ -81,9 +81,9 @@ from ..checks import configuration_warnings
 from ..config import ConfigError, PARAMETERS, RigConfig
 from ..node_parameters import RIG_NODE_PARAMETERS
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
-                        GROUND_TRUTH_TOPIC, MAX_BLOCK_SAMPLES, RESET_SERVICE,
-                        ROTOR_SNAPSHOT_TOPIC, sensor_qos, SENSOR_STREAMS, snapshot_to_msg,
-                        truth_to_msg)
+                        GROUND_TRUTH_TOPIC, KEYPHASOR_PULSES_TOPIC, MAX_BLOCK_SAMPLES,
+                        pulses_to_msg, RESET_SERVICE, ROTOR_SNAPSHOT_TOPIC, sensor_qos,
+                        SENSOR_STREAMS, snapshot_to_msg, truth_to_msg)
 from ..simulation import CHANNELS, RigSimulator, SimulationError
 
 __all__ = ['RIG_NODE_PARAMETERS', 'RigNode', 'RigSettings', 'StepRecord', 'check_finite', 'main',
@@ -218,6 +218,8 @@ class RigNode(Node):
                                                       ground_truth_qos())
         self._snapshot_publisher = self.create_publisher(Float64MultiArray,
                                                          ROTOR_SNAPSHOT_TOPIC, sensor_qos())
+        self._pulse_publisher = self.create_publisher(Float64MultiArray,
+                                                      KEYPHASOR_PULSES_TOPIC, sensor_qos())
         self._clock_publisher = None
         self._set_clock_publishing(self._settings.publish_clock)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
@@ -512,6 +514,8 @@ class RigNode(Node):
         messages = [(self._sensor_publishers[name], block_to_msg(
             block.data[:, columns], block.start_index, 1.0 / fs, stream.label, t0_s=block.t0))
             for stream, (name, columns) in zip(SENSOR_STREAMS, self._columns.items())]
+        messages.append((self._pulse_publisher, pulses_to_msg(block.keyphasor_times_s,
+                                                              block.start_index, 1.0 / fs)))
         messages += [(self._snapshot_publisher, snapshot_to_msg(snapshot, index, 1.0 / fs))
                      for index, snapshot in record.snapshots]
         pace = self._pacer.wait(self._stop, record.end_index, len(block.data), fs,
