@@ -30,6 +30,9 @@ YAML files use the ROS 2 params-file layout so that one file serves
         speed_rpm: 2900.0
 
 A plain mapping of parameter names is accepted as well.
+
+Why one module of ~630 lines: the parameter table itself is ~200 lines; the YAML reader (as
+ROS reads a params file) belongs with the validation it feeds.
 """
 
 from __future__ import annotations

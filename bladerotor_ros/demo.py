@@ -40,6 +40,9 @@ Two ways to run it:
   ``ground_truth/rotor`` snapshots).
 
 Everything rerun goes through :mod:`.recording`, through :class:`.session.SessionLog`.
+
+Why ~610 lines: the demo's orchestration and its report; the pipeline is :mod:`.session`,
+process handling :mod:`.launcher`.
 """
 
 from __future__ import annotations

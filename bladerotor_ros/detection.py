@@ -44,6 +44,9 @@ active, ``WARN`` for fewer, ``OK`` otherwise.  A mistuned healthy disk has small
 
 :data:`MONITOR_PARAMETERS` describes every setting (node parameters and CLI), validated by
 :class:`MonitorConfig` with the same messages as the rig's :class:`~.config.RigConfig`.
+
+Why one module of ~800 lines: the indicators, the baseline, the vector averaging and the
+explanation text share one state machine (:class:`CrackDetector`); about 40 % is docstrings.
 """
 
 from __future__ import annotations

@@ -30,6 +30,9 @@ This module imports message types only (no rclpy at import time), so that the mo
 recorder and their tests share one definition of topic names, channels and layout.  The QoS
 profiles are built by :func:`sensor_qos` and :func:`ground_truth_qos`, which import
 ``rclpy.qos`` when called.
+
+Why one module of ~700 lines: issue 12 asks for every message layout, QoS profile and
+status key in one place; about half of it is the layout documentation of each topic.
 """
 
 from __future__ import annotations

@@ -27,6 +27,9 @@ speed, and the loads (Eq. 13, unbalance) are Fourier series in the rotor angle. 
 Speed, crack, eccentricity, load and sensor changes take effect at the next sample: the
 physical state is kept and re-expressed on the new system.  The sensor models (noise,
 runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
+
+Why one module of ~700 lines: the stepper's state (modal coordinates, crack force, scheduled
+segments, sensor chain) is one object; the compiled kernel must sit beside its caller.
 """
 
 from __future__ import annotations
