@@ -161,7 +161,7 @@ class _Listener:
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Bool
 
-        from .nodes.monitor import alarm_qos
+        from .messages import alarm_qos
 
         self._context = Context()
         rclpy.init(context=self._context, domain_id=domain_id)

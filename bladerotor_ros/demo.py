@@ -69,14 +69,19 @@ __all__ = [
     'state_of',
 ]
 
-#: Rig settings of the demo (on top of the RigConfig defaults): noise and eccentricity on.
+#: Rig settings of the demo (on top of the realistic RigConfig defaults: sensor noise,
+#: runout, G2.5 unbalance, mistuning), with the paper's fully modulated vane pulse (Eq. 13):
+#: its crack lines are ~20x those of the default 10 % wake, so the demo's crack shows within
+#: seconds.  At the realistic defaults a 0.3 crack takes ~30 s after a 60 s baseline
+#: (doc/monitor.md, benchmarks/bench_monitor.py).
 DEMO_RIG_SETTINGS: dict[str, Any] = {
     'vane_count': 7, 'blade_count': 5, 'speed_rpm': 2900.0, 'sample_rate': 10000.0,
     'probe_noise_m': 1e-6, 'eccentricity': 1e-5, 'crack_blades': [0], 'crack_depth_ratio': 0.0,
-    'seed': 1,
+    'seed': 1, 'aero_paper_pulse': True,
 }
-#: Monitor settings of the demo (MonitorConfig names).
-DEMO_MONITOR_SETTINGS: dict[str, Any] = {'baseline_duration': 5.0}
+#: Monitor settings of the demo (MonitorConfig names): a 5 s baseline and short vector
+#: averaging (4 spectra), matched to the demo's short session.
+DEMO_MONITOR_SETTINGS: dict[str, Any] = {'baseline_duration': 5.0, 'vector_averages': 4}
 #: Demo timeline (sim time, s): crack injected at CRACK_AT_S, run ends at DURATION_S.
 DEMO_DURATION_S = 16.0
 DEMO_CRACK_AT_S = 9.0

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bladerotor_ros.config import RigConfig
+from bladerotor_ros.config import IDEALISED, RigConfig
 from bladerotor_ros.simulation import RigSimulator, simulate
 
 RAMP = '0: speed_rpm=1000; 30: speed_rpm=2500'             # 50 rpm/s
@@ -17,7 +17,7 @@ FS = 2000.0
 
 @pytest.fixture(scope='module')
 def run_up():
-    cfg = RigConfig({'aero_enabled': False, 'scenario': RAMP, 'sample_rate': FS})
+    cfg = RigConfig({**IDEALISED, 'aero_enabled': False, 'scenario': RAMP, 'sample_rate': FS})
     return cfg, simulate(cfg, 3.0, settle_s=1.0)
 
 
@@ -71,7 +71,7 @@ def test_torsion_has_no_tick_staircase(run_up):
 def test_blades_bend_under_the_tangential_inertial_load():
     # cantilever under q(l) = rho A alpha cos(beta) (r2 + l): uniform part r2 L^4 / 8, linear
     # part 11 L^5 / 120 (per unit load gradient), over E I
-    cfg = RigConfig({'aero_enabled': False, 'scenario': RAMP, 'sample_rate': FS})
+    cfg = RigConfig({**IDEALISED, 'aero_enabled': False, 'scenario': RAMP, 'sample_rate': FS})
     rho_a = cfg.density * cfg.blade_width * cfg.blade_thickness
     ei = cfg.youngs_modulus * cfg.blade_width * cfg.blade_thickness ** 3 / 12.0
     length, r2 = cfg.blade_length, cfg.disk_outer_radius

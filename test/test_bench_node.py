@@ -24,10 +24,16 @@ def run(*args, timeout=600):
                           capture_output=True, text=True, env=env, timeout=timeout)
 
 
+#: The smoke suite's scenarios are 8 s long, the crack appears at 5 s: a 4 s baseline.
+SMOKE_BASELINE_S = 4.0
+
+
 def test_monitor_node_scored_on_the_smoke_suite(tmp_path):
     out = tmp_path / 'card.json'
     proc = run(str(SUITES / 'smoke.yaml'), '--node',
-               f'{sys.executable} -m bladerotor_ros.nodes.monitor', '--parallel', '2',
+               f'{sys.executable} -m bladerotor_ros.nodes.monitor --ros-args '
+               f'-p baseline_duration:={SMOKE_BASELINE_S} -p vector_averages:=4',
+               '--parallel', '2',
                '--json', str(out), '--plots', str(tmp_path / 'card'), '--logs',
                str(tmp_path / 'logs'))
     assert proc.returncode == 0, proc.stderr + proc.stdout

@@ -69,7 +69,7 @@ def test_smoke_dataset_on_two_workers_reads_back_with_xarray_and_pandas(tmp_path
     # healthy rotors never (the same verdict as monitor_node's in test_bench_node)
     card_path = out.parent / 'card.json'
     proc = run('score', str(out), '--detector', 'builtin', '--workers', '2', '--json',
-               str(card_path))
+               str(card_path), '--param', 'baseline_duration=4', '--param', 'vector_averages=4')
     assert proc.returncode == 0, proc.stderr
     card = json.loads(card_path.read_text())
     assert card['confusion'] == {'tp': 2, 'fn': 0, 'fp': 0, 'tn': 2}
