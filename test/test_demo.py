@@ -72,7 +72,10 @@ def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     alarm_s = float(out.split('ALARM at t=')[1].split()[0])
     ns, _ = sensor_table(rrd)
     assert ns[0] * 1e-9 < injected < alarm_s <= ns[-1] * 1e-9 + 0.05
-    assert f'viewer at the alarm: {rrd.resolve().as_uri()}#when=sim_time@{alarm_s:.2f}' in out
+    prefix = f'viewer at the alarm: {rrd.resolve().as_uri()}#when=sim_time@'
+    assert prefix in out, out
+    url_s = float(out.split(prefix)[1].split('s')[0])   # printed to the ms, the alarm to 10 ms
+    assert abs(url_s - alarm_s) <= 0.005 + 1e-9, (url_s, alarm_s)
     alarms = [t for t in _texts(rrd, '/monitor/events') if '[ALARM]' in t]
     assert len(alarms) == 1 and 'crack suspected' in alarms[0]
     assert any('crack_alarm -> true' in t for t in _texts(rrd, '/monitor/events'))
