@@ -153,16 +153,9 @@ def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
 
 
 def _rrd_decimation(text: str) -> int:
-    """``recording.add_decimation_argument``'s check, importing recording only if given."""
-    from .node_parameters import MAX_RAW_DECIMATION
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if not 1 <= value <= MAX_RAW_DECIMATION:
-        raise argparse.ArgumentTypeError(
-            f'{text!r} is out of range: allowed integers 1 to {MAX_RAW_DECIMATION}')
-    return value
+    """``--rrd-decimation``'s check, without importing the recording (rerun)."""
+    from .node_parameters import parse_raw_decimation
+    return parse_raw_decimation(text)
 
 
 #: Model flags: (flag, dest, parameter).

@@ -20,10 +20,10 @@ arguments, and :func:`check_options` checks those of the batching and the views.
 
 from __future__ import annotations
 
-import argparse
 import math
 from typing import Any
 
+from ..node_parameters import parse_raw_decimation
 from .layout import MAX_RAW_DECIMATION
 
 __all__ = ['add_decimation_argument', 'add_sink_arguments', 'check_options',
@@ -45,17 +45,7 @@ def sink_options_from_args(args: Any) -> dict[str, Any]:
 
 def add_decimation_argument(parser: Any) -> None:
     """Add ``--rrd-decimation K`` (see ``Recorder(raw_decimation=...)``) to a parser."""
-    def decimation(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = 0
-        if not 1 <= value <= MAX_RAW_DECIMATION:
-            raise argparse.ArgumentTypeError(
-                f'{text!r} is out of range: allowed integers 1 to {MAX_RAW_DECIMATION}')
-        return value
-
-    parser.add_argument('--rrd-decimation', type=decimation, default=1, metavar='K',
+    parser.add_argument('--rrd-decimation', type=parse_raw_decimation, default=1, metavar='K',
                         help='record the raw channels as a min/max envelope of K samples '
                         '(2 rows per K samples; default 1: every sample)')
 
