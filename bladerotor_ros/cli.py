@@ -274,30 +274,18 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     import numpy as np
 
     from .outputs import atomic_path, NpzStreamWriter
-    from .simulation import RigSimulator
-    sim = RigSimulator(cfg)
+    from .simulation import recorded_blocks
     fs = cfg.sample_rate
-    n_settle = int(round(settle_s * fs))
-    n_total = n_settle + int(round(duration_s * fs))
-    block = max(1, int(round(block_s * fs)))
     peak_orbit_m = 0.0
     pulses = []  # keyphasor pulse times: ~50 per simulated second, kept in memory
     with atomic_path(out, 'out') as tmp, NpzStreamWriter(tmp, SIMULATE_COLUMNS) as writer:
-        while sim.sample_index < n_total:
-            b = sim.step(min(block, n_total - sim.sample_index))
-            pulses.append(b.keyphasor_times_s)
-            keep = max(0, n_settle - b.start_index)
-            if keep < len(b):
-                d = b.data[keep:]
-                peak_orbit_m = max(peak_orbit_m, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
-                index = b.start_index + keep + np.arange(len(d))
-                writer.append({'t': index / fs, 'x': d[:, 0], 'y': d[:, 1],
-                               'torsion': d[:, 2], 'torsion_rate': d[:, 3],
-                               'shaft_angle': d[:, 4], 'speed': d[:, 5]})
-            if progress is not None:
-                progress(sim.sample_index / n_total)
-        times = np.concatenate(pulses)
-        writer.finish({'fs': fs, 'keyphasor_times_s': times[times >= (n_settle - 1) / fs],
+        for first, d, times in recorded_blocks(cfg, duration_s, settle_s, progress, block_s):
+            peak_orbit_m = max(peak_orbit_m, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
+            pulses.append(times)
+            writer.append({'t': (first + np.arange(len(d))) / fs, 'x': d[:, 0], 'y': d[:, 1],
+                           'torsion': d[:, 2], 'torsion_rate': d[:, 3],
+                           'shaft_angle': d[:, 4], 'speed': d[:, 5]})
+        writer.finish({'fs': fs, 'keyphasor_times_s': np.concatenate(pulses),
                        'rpm': cfg.speed_rpm, 'vanes': cfg.vane_count,
                        'blades': cfg.blade_count, 'config': cfg.to_json()})
     return writer.length, peak_orbit_m

@@ -37,7 +37,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -61,7 +61,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         return lambda f: f
 
 __all__ = ['CHANNELS', 'CHANNEL_UNITS', 'SensorBlock', 'RigSimulator', 'SimulationError',
-           'simulate']
+           'recorded_blocks', 'simulate']
 
 CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
 CHANNEL_UNITS = ('m', 'm', 'rad', 'rad/s', 'rad', 'rad/s')
@@ -674,6 +674,34 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
         ``keyphasor_times_s`` (s, the jittered pulses after the last discarded sample);
         as a mapping, the .npz names (``t``, ``x``, ``y``, ``torsion``, ..., ``fs``).
     """
+    chunks, pulses = [], []
+    for _, data, times in recorded_blocks(config, duration_s, settle_s, progress, block_s):
+        chunks.append(data)
+        pulses.append(times)
+    data = np.concatenate(chunks)
+    fs = config.sample_rate
+    t = (int(round(settle_s * fs)) + np.arange(len(data))) / fs
+    return SimulationResult(time_s=t, x_m=data[:, 0], y_m=data[:, 1],
+                            torsion_angle_rad=data[:, 2], torsion_rate_rad_s=data[:, 3],
+                            shaft_angle_rad=data[:, 4], speed_rad_s=data[:, 5],
+                            sample_rate_hz=fs, keyphasor_times_s=np.concatenate(pulses))
+
+
+def recorded_blocks(config: RigConfig, duration_s: float, settle_s: float = 0.0,
+                    progress: Callable[[float], None] | None = None, block_s: float = 1.0
+                    ) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """Yield the record of an offline run block by block (what :func:`simulate` returns).
+
+    Parameters are those of :func:`simulate`.  Yields ``(first_index, data, pulse_times_s)``:
+    the index of the block's first recorded sample, its rows after the ``settle_s``
+    discarded samples (columns :data:`CHANNELS`) and its keyphasor pulse times (s) at or
+    after the last discarded sample.  Memory does not grow with ``duration_s``.
+
+    Raises
+    ------
+    ValueError
+        If ``duration_s`` is not > 0 or ``settle_s`` not >= 0 (both finite).
+    """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f'duration_s={duration_s!r} must be > 0 (s)')
     if not (settle_s >= 0 and math.isfinite(settle_s)):
@@ -683,23 +711,14 @@ def simulate(config: RigConfig, duration_s: float, settle_s: float = 0.0,
     n_settle = int(round(settle_s * fs))
     n_total = n_settle + int(round(duration_s * fs))
     block = max(1, int(round(block_s * fs)))
-    chunks, pulses = [], []
     while sim.sample_index < n_total:
         b = sim.step(min(block, n_total - sim.sample_index))
         keep = max(0, n_settle - b.start_index)
         if keep < len(b):
-            chunks.append(b.data[keep:])
-            pulses.append(b.keyphasor_times_s)
+            times = b.keyphasor_times_s
+            yield b.start_index + keep, b.data[keep:], times[times >= (n_settle - 1) / fs]
         if progress is not None:
             progress(sim.sample_index / n_total)
-    data = np.concatenate(chunks)
-    t = (n_settle + np.arange(len(data))) / fs
-    times = np.concatenate(pulses)
-    return SimulationResult(time_s=t, x_m=data[:, 0], y_m=data[:, 1],
-                            torsion_angle_rad=data[:, 2], torsion_rate_rad_s=data[:, 3],
-                            shaft_angle_rad=data[:, 4], speed_rad_s=data[:, 5],
-                            sample_rate_hz=fs,
-                            keyphasor_times_s=times[times >= (n_settle - 1) / fs])
 
 
 def stderr_progress(label: str = 'simulate') -> Callable[[float], None]:
