@@ -405,6 +405,28 @@ def test_blueprint_lays_out_the_views(tmp_path):
                                         [False, False, False, False, True]])
 
 
+def test_crack_indicators_go_to_two_views_whose_legends_fit(tmp_path):
+    """The paper's rotor has ten indicators: torsion ones in one view, lateral in another."""
+    names = ['torsion_angle_7x', 'torsion_angle_14x', 'torsion_rate_7x', 'torsion_rate_14x',
+             'x_6x', 'x_8x', 'x_13x', 'y_6x', 'y_8x', 'y_13x']
+    path = tmp_path / 'ind.rrd'
+    with Recorder(rrd_path=path) as rec:
+        rec.log_setup(RigConfig())
+        for k in range(3):
+            rec.log_detector(0.5 * k, 'healthy', {n: float(k) for n in names})
+        rec.log_indicator_columns(np.array([2.0, 2.5]), {'x_6x': np.array([1.0, 2.0])})
+    paths = {p for p in temporal_rows(path) if p.startswith('/monitor/indicators/')}
+    assert paths == {f'/monitor/indicators/torsion/{n}' for n in names[:4]} | \
+        {f'/monitor/indicators/lateral/{n}' for n in names[4:]}
+    origins = {name: origin.lstrip('/') for _, name, origin in blueprint_views(path)}
+    views = {name: origin for name, origin in origins.items() if 'indicators' in origin}
+    assert views == {'Crack indicators, torsion (dB over baseline)': 'monitor/indicators/torsion',
+                     'Crack indicators, lateral (dB over baseline)': 'monitor/indicators/lateral'}
+    # a legend of at most six entries (the old single view listed ten and rerun clipped two)
+    for origin in views.values():
+        assert 0 < sum(p.lstrip('/').startswith(origin + '/') for p in paths) <= 6
+
+
 def test_simulate_hook_writes_truth_from_the_scenario(tmp_path):
     cfg = RigConfig({'scenario': '1: crack_depth_ratio=0; 1.01: crack_depth_ratio=0.3',
                      'probe_noise_m': 1e-6})

@@ -24,7 +24,7 @@ import math
 from typing import Sequence
 from urllib.parse import quote
 
-from .layout import ENTITY_PATHS, RAW_CHANNELS, SPECTRUM_CHANNELS, TIMELINE
+from .layout import ENTITY_PATHS, INDICATOR_GROUPS, RAW_CHANNELS, SPECTRUM_CHANNELS, TIMELINE
 from .sdk import require_rerun, rr, rrb
 
 __all__ = ['ALARM_WINDOW_S', 'alarm_url', 'build_blueprint']
@@ -68,7 +68,6 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
     recent = rrb.VisibleTimeRange(
         TIMELINE, start=rrb.TimeRangeBoundary.cursor_relative(seconds=-float(orbit_window_s)),
         end=rrb.TimeRangeBoundary.cursor_relative())
-    legend = rrb.PlotLegend(corner='LeftTop', visible=True)
     series = rrb.Vertical(
         _sensor_view('Lateral x, y (m)', ('x', 'y')),
         rrb.Tabs(
@@ -76,9 +75,11 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
             _sensor_view('Torsion rate (rad/s)', ('torsion_rate',)),
             _sensor_view('Speed (rad/s)', ('speed',)),
         ),
+        rrb.Horizontal(*(_indicator_view(group) for group in INDICATOR_GROUPS)),
         rrb.Tabs(
-            rrb.TimeSeriesView(name='Crack indicators (dB over baseline)',
-                               origin=ENTITY_PATHS['indicators'], plot_legend=legend),
+            rrb.StateTimelineView(name='Crack (truth) vs detector', origin='/',
+                                  contents=[ENTITY_PATHS['truth_crack'],
+                                            ENTITY_PATHS['detector_state']]),
             rrb.TimeSeriesView(name='Ground truth: crack depth a/h', origin='/',
                                contents=[f"{ENTITY_PATHS['truth']}/crack_depth_ratio"],
                                plot_legend=rrb.PlotLegend(visible=False)),
@@ -86,9 +87,6 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                contents=[f"{ENTITY_PATHS['truth']}/speed_rpm"],
                                plot_legend=rrb.PlotLegend(visible=False)),
         ),
-        rrb.StateTimelineView(name='Crack (truth) vs detector', origin='/',
-                              contents=[ENTITY_PATHS['truth_crack'],
-                                        ENTITY_PATHS['detector_state']]),
         row_shares=[2.5, 1.5, 4, 1.5],
     )
     spectrum_tabs = [
@@ -137,6 +135,18 @@ def _time_panel(alarm_s: float | None) -> 'rrb.TimePanel':
         min=rr.TimeInt(nanos=round(max(0.0, alarm_s - before) * 1e9)),
         max=rr.TimeInt(nanos=round((alarm_s + after) * 1e9)))
     return rrb.TimePanel(timeline=TIMELINE, play_state='paused', time_selection=selection)
+
+
+def _indicator_view(group: str) -> 'rrb.TimeSeriesView':
+    """Return the time series view of one group of crack indicators, with its legend.
+
+    One view per group (``layout.INDICATOR_GROUPS``): all ten indicators of the paper's
+    rotor in one view gave a legend taller than the view, which rerun clips.
+    """
+    return rrb.TimeSeriesView(
+        name=f'Crack indicators, {group} (dB over baseline)',
+        origin=f"{ENTITY_PATHS['indicators']}/{group}",
+        plot_legend=rrb.PlotLegend(corner='LeftTop', visible=True))
 
 
 def _sensor_view(name: str, channels: Sequence[str]) -> 'rrb.TimeSeriesView':

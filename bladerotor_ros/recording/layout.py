@@ -23,8 +23,8 @@ from ..node_parameters import MAX_RAW_DECIMATION as _MAX_RAW_DECIMATION
 
 __all__ = [
     'APPLICATION_ID', 'BUFFER_COLUMNS', 'ENTITY_PATHS', 'LATERAL_CHANNELS',
-    'MAX_RAW_DECIMATION', 'RAW_CHANNELS', 'RAW_COLUMNS', 'SHAFT_COLUMN', 'SPECTRUM_CHANNELS',
-    'TIMELINE',
+    'INDICATOR_GROUPS', 'MAX_RAW_DECIMATION', 'RAW_CHANNELS', 'RAW_COLUMNS', 'SHAFT_COLUMN',
+    'SPECTRUM_CHANNELS', 'TIMELINE', 'indicator_group',
 ]
 
 #: Application id of every recording of the project (the viewer groups by it).
@@ -60,7 +60,7 @@ ENTITY_PATHS = {
     'rig_events': 'rig/events',                  # TextLog: ground-truth changes
     'spectrum': 'monitor/spectrum',              # + /<channel>/{amplitude,aero,crack}
     'waterfall': 'monitor/waterfall',            # + /<channel>: LineStrips3D per frame
-    'indicators': 'monitor/indicators',          # + /<name>: Scalars
+    'indicators': 'monitor/indicators',          # + /<group>/<name>: Scalars
     'detector_state': 'monitor/state',           # StateChange: detector state
     'events': 'monitor/events',                  # TextLog: every alarm transition
     'rotor': 'rotor',                            # Transform3D: orbit + rotation
@@ -69,6 +69,20 @@ ENTITY_PATHS = {
     'vanes': 'stator/vanes',                     # static, fixed frame
     'config': 'session/config',                  # TextDocument, static
 }
+
+#: The crack indicators' groups (``monitor/indicators/<group>/<name>``), one view each, so
+#: that a legend lists at most the six lateral indicators (x, y at N_s-1, N_s+1, ...).
+INDICATOR_GROUPS = ('torsion', 'lateral')
+
+
+def indicator_group(name: str) -> str:
+    """Return the group of crack indicator ``name`` (``<channel>_<order>x``).
+
+    ``'lateral'`` for an indicator of x or y, else ``'torsion'``.
+    """
+    channel = str(name).rsplit('_', 1)[0]
+    return 'lateral' if channel in LATERAL_CHANNELS else 'torsion'
+
 
 # colours (RGBA)
 GREY = (170, 170, 170, 255)

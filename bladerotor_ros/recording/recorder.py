@@ -31,7 +31,8 @@ import numpy as np
 from . import batching
 from .arguments import check_options
 from .blueprint import build_blueprint
-from .layout import ENTITY_PATHS, LEVELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE
+from .layout import (ENTITY_PATHS, LEVELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE,
+                     indicator_group)
 from .markdown import config_markdown, config_values, crack_state, law_for
 from .scene import RotorGeometry, RotorScene
 from .sdk import check_version, default_warn, path_part, RecordingError, require_rerun, rr
@@ -464,11 +465,12 @@ class Recorder:
                      indicators: Mapping[str, float] | None = None) -> None:
         """Log the detector state (a state change only when it changes) and its indicators.
 
-        ``indicators`` (name -> value) become time series ``monitor/indicators/<name>``,
+        ``indicators`` (name -> value) become time series
+        ``monitor/indicators/<group>/<name>`` (``layout.indicator_group``),
         sent with the next batch (see ``batch_s``).
         """
         base = ENTITY_PATHS['indicators']
-        values = {f'{base}/{path_part(name)}': value
+        values = {f'{base}/{indicator_group(name)}/{path_part(name)}': value
                   for name, value in (indicators or {}).items()}
 
         def go() -> None:
@@ -489,7 +491,8 @@ class Recorder:
             index = [rr.TimeColumn(TIMELINE, duration=times_s)]
             for name, values in indicators.items():
                 self.rec.send_columns(
-                    f"{ENTITY_PATHS['indicators']}/{path_part(name)}", indexes=index,
+                    f"{ENTITY_PATHS['indicators']}/{indicator_group(name)}/{path_part(name)}",
+                    indexes=index,
                     columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
         self._sink.guard('logging indicators', go)
 
