@@ -52,6 +52,7 @@ import contextlib
 import dataclasses
 import math
 import os
+import shlex
 from pathlib import Path
 import sys
 import time
@@ -224,14 +225,14 @@ def foreign_publishers(node: Any, topics: Sequence[str] = _RIG_OUTPUTS,
     return found
 
 
-def viewer_url(time_s: float, web_url: str | None = None, rrd_path: str | None = None) -> str:
-    """Return a rerun viewer URL with a ``#when=`` fragment at ``time_s`` (sim time, s).
+def viewer_command(time_s: float, rrd_path: str) -> str:
+    """Return the command that opens ``rrd_path`` in rerun's viewer at ``time_s`` (s).
 
-    The web viewer's URL when one is served (``--serve-web``), else the recording file's.
+    It serves the file as a dataset segment (``recording.ServedRecording``): rerun 0.41 puts
+    the time cursor where a ``#when=`` fragment says only there, and prints that link.
     """
-    from .recording import TIMELINE
-    base = web_url or (Path(rrd_path).resolve().as_uri() if rrd_path else '')
-    return f'{base}#when={TIMELINE}@{time_s:.3f}s'
+    return (f'{shlex.quote(sys.executable)} -m bladerotor_ros.recording '
+            f'{shlex.quote(str(Path(rrd_path).resolve()))} --at {time_s:.3f}')
 
 
 class _CrackInjector:
@@ -508,9 +509,13 @@ def _print_report(report: DemoReport, config: RigConfig) -> None:
     else:
         alarm = next(t for t in report.transitions if t.state == 'alarm')
         print(f'ALARM at t={alarm.time_s:.2f} s: {alarm.explanation}')
-        if report.rrd_path or report.web_url:
-            url = viewer_url(alarm.time_s, report.web_url, report.rrd_path)
-            print(f'viewer at the alarm: {url}')
+        if report.rrd_path:
+            from .recording.viewer import segment_fragment
+            print(f'viewer at the alarm: {viewer_command(alarm.time_s, report.rrd_path)} '
+                  f'(serves it and prints its link, ending {segment_fragment(alarm.time_s)})')
+        if report.web_url:
+            print(f'live web viewer: {report.web_url} (the recorder pauses its time panel '
+                  'at the alarm)')
         if report.latency_s is not None:
             print(f'detection latency: {report.latency_s:.2f} s of sim time after the crack '
                   f'(a/h={_depth(config):g} on blade(s) {list(config.crack_blades)}) was '

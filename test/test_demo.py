@@ -22,6 +22,7 @@ wall time.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 import signal
 import subprocess
@@ -41,6 +42,7 @@ from ros_helpers import (domain, NodeProcess, REPO_ROOT, ros_context, ros_env, r
 from test_recording import (blade_tip_heights, blueprint_views, column_values,  # noqa: E402
                             sensor_table, SENSORS, temporal_rows)
 
+from bladerotor_ros import recording  # noqa: E402
 from bladerotor_ros.child_status import last_status, STATUS_FILE_ENV  # noqa: E402
 from bladerotor_ros.messages import LATERAL, sensor_qos  # noqa: E402
 
@@ -72,10 +74,19 @@ def test_ros_demo_prints_the_alarm_and_leaves_a_recording(tmp_path):
     alarm_s = float(out.split('ALARM at t=')[1].split()[0])
     ns, _ = sensor_table(rrd)
     assert ns[0] * 1e-9 < injected < alarm_s <= ns[-1] * 1e-9 + 0.05
-    prefix = f'viewer at the alarm: {rrd.resolve().as_uri()}#when=sim_time@'
+    # the command that serves the file at the alarm, and the fragment of the link it prints
+    prefix = (f'viewer at the alarm: {sys.executable} -m bladerotor_ros.recording '
+              f'{rrd.resolve()} --at ')
     assert prefix in out, out
-    url_s = float(out.split(prefix)[1].split('s')[0])   # printed to the ms, the alarm to 10 ms
-    assert abs(url_s - alarm_s) <= 0.005 + 1e-9, (url_s, alarm_s)
+    at_s = float(out.split(prefix)[1].split()[0])   # printed to the ms, the alarm to 10 ms
+    assert abs(at_s - alarm_s) <= 0.005 + 1e-9, (at_s, alarm_s)
+    when, start, end = re.search(r'#when=sim_time@\+([0-9.]+)s&time_selection=sim_time@'
+                                 r'\+([0-9.]+)s\.\.\+([0-9.]+)s\)', out).groups()
+    assert float(when) == at_s
+    assert abs(float(start) - (alarm_s - 3)) <= 0.0055  # the alarm is printed to 10 ms
+    assert abs(float(end) - (alarm_s + 2)) <= 0.0055
+    # the recording's own first alarm is the one printed (what the command opens at)
+    assert abs(recording.first_alarm_s(rrd) - alarm_s) <= 0.005 + 1e-9
     alarms = [t for t in _texts(rrd, '/monitor/events') if '[ALARM]' in t]
     assert len(alarms) == 1 and 'crack suspected' in alarms[0]
     assert any('crack_alarm -> true' in t for t in _texts(rrd, '/monitor/events'))

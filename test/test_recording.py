@@ -646,17 +646,6 @@ def test_the_recording_opens_on_the_first_alarm(tmp_path):
     assert 't=5.000 s  [ALARM] crack suspected: torsion 7x up 20 dB' in texts
 
 
-def test_alarm_url_points_the_viewer_at_the_alarm():
-    assert recording.alarm_url(9.434) == (
-        'rerun+http://127.0.0.1:9876/proxy#when=sim_time@9.434s'
-        '&time_selection=sim_time@6.434s..11.434s')
-    web = recording.alarm_url(1.5, grpc_port=9877, web_port=9091)
-    assert web == ('http://127.0.0.1:9091/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9877%2Fproxy'
-                   '%23when%3Dsim_time%401.5s%26time_selection%3Dsim_time%400s..3.5s')
-    with pytest.raises(ValueError, match='time_s=nan'):
-        recording.alarm_url(math.nan)
-
-
 def test_the_batching_engine_cuts_the_absolute_sample_grid_without_rerun():
     """Pure numpy: blocks of any cut give the same batches, each sample in exactly one row."""
     code = (

@@ -21,7 +21,8 @@ transition as a text event with its explanation, the rig's ground truth (speed, 
 on/off and depth) and a 3D view of the rotor (disk, blades with exaggerated deflection,
 cracked blade highlighted).  A blueprint (:func:`build_blueprint`) is sent with the
 recording, so that it opens in a sensible layout, and again at the first alarm, so that
-it opens there (:func:`alarm_url` links to that moment of a served recording).
+its time panel is paused there (:func:`alarm_url` links to that moment of a recording
+served as a dataset segment, ``viewer.ServedRecording``).
 
 The package takes numpy arrays and plain values, never ROS messages.  It imports without
 rerun installed (``Recorder`` then raises :class:`RecordingUnavailable` with the install
@@ -34,7 +35,8 @@ Its parts, one concern each (doc/recording.md):
 - ``columns``: the encoder, ready Arrow columns for ``send_columns``;
 - ``sensors``, ``spectra``, ``series``, ``scene``: what goes to which entity (samples and
   orbit; spectra and waterfall; scalar series, states and events; the 3D rotor);
-- ``blueprint``: the layout and the alarm link; ``markdown``: the configuration text;
+- ``blueprint``: the layout; ``viewer``: a recording served so that the viewer opens at
+  its alarm (:class:`ServedRecording`, :func:`alarm_url`); ``markdown``: the configuration;
 - ``sink``: the stream, its sinks and failure containment; ``arguments``: CLI options;
 - ``recovery``: a complete .rrd from one whose writer was killed (:func:`recover_rrd`);
 - ``recorder``: the :class:`Recorder` facade; ``sdk``: the guarded rerun import and its pin.
@@ -47,18 +49,19 @@ with a warning naming the pin, because the rerun API changes from release to rel
 from __future__ import annotations
 
 from .arguments import add_decimation_argument, add_sink_arguments, sink_options_from_args
-from .blueprint import alarm_url, build_blueprint
+from .blueprint import build_blueprint
 from .layout import APPLICATION_ID, ENTITY_PATHS, LATERAL_CHANNELS, MAX_RAW_DECIMATION, \
     RAW_CHANNELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE
 from .recorder import Recorder
 from .recovery import recover_rrd
 from .scene import RotorGeometry
 from .sdk import RecordingError, RecordingUnavailable, RERUN_PIN, rerun_available
+from .viewer import alarm_url, first_alarm_s, ServedRecording
 
 __all__ = [
     'APPLICATION_ID', 'ENTITY_PATHS', 'LATERAL_CHANNELS', 'MAX_RAW_DECIMATION', 'RAW_CHANNELS',
     'RAW_COLUMNS', 'RERUN_PIN', 'Recorder', 'RecordingError', 'RecordingUnavailable',
-    'RotorGeometry', 'SPECTRUM_CHANNELS', 'TIMELINE', 'add_decimation_argument',
-    'add_sink_arguments', 'alarm_url', 'build_blueprint', 'recover_rrd', 'rerun_available',
-    'sink_options_from_args',
+    'RotorGeometry', 'SPECTRUM_CHANNELS', 'ServedRecording', 'TIMELINE',
+    'add_decimation_argument', 'add_sink_arguments', 'alarm_url', 'build_blueprint',
+    'first_alarm_s', 'recover_rrd', 'rerun_available', 'sink_options_from_args',
 ]

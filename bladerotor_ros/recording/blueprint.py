@@ -13,21 +13,20 @@
 # limitations under the License.
 """The layout a recording opens with (the default blueprint) and links to a moment in it.
 
-:func:`build_blueprint` lays out the views; given the time of the first alarm it opens
-there: the time panel paused, with a time selection around the alarm.  :func:`alarm_url`
-returns a viewer URL whose ``#when=`` fragment puts the time cursor on the alarm.
+:func:`build_blueprint` lays out the views; given the time of the first alarm, the time
+panel is paused with a time selection around the alarm.  A blueprint holds no time cursor:
+``viewer.py`` links to the alarm (a ``#when=`` fragment).
 """
 
 from __future__ import annotations
 
 import math
 from typing import Sequence
-from urllib.parse import quote
 
 from .layout import ENTITY_PATHS, INDICATOR_GROUPS, RAW_CHANNELS, SPECTRUM_CHANNELS, TIMELINE
 from .sdk import require_rerun, rr, rrb
 
-__all__ = ['ALARM_WINDOW_S', 'alarm_url', 'build_blueprint']
+__all__ = ['ALARM_WINDOW_S', 'build_blueprint']
 
 #: Time selection around the first alarm: this long before it and after it (s).
 ALARM_WINDOW_S = (3.0, 2.0)
@@ -163,44 +162,3 @@ def _sensor_view(name: str, channels: Sequence[str]) -> 'rrb.TimeSeriesView':
         name=name, origin=sensors, contents=['$origin'],
         plot_legend=rrb.PlotLegend(visible=False),
         overrides={f'/{sensors}': rr.SeriesLines.from_fields(visible_series=visible)})
-
-
-def alarm_url(time_s: float, *, grpc_port: int = 9876, web_port: int | None = None,
-              host: str = '127.0.0.1') -> str:
-    """Return a viewer URL that opens a served recording at ``time_s`` (s), e.g. the alarm.
-
-    The data URL of a gRPC-served recording (``rerun --serve-web FILE.rrd``, or a
-    ``Recorder(serve_web=True)``) with the fragment ``#when=sim_time@<t>s`` (the time cursor)
-    and a ``time_selection`` of :data:`ALARM_WINDOW_S` around it.  With ``web_port`` it is
-    wrapped in the web viewer's URL (``http://host:web_port/?url=...``); without, open it
-    with ``rerun URL`` or paste it into a viewer.
-
-    Parameters
-    ----------
-    time_s : float
-        Simulation time to open at (s), >= 0.
-    grpc_port : int
-        Port of the gRPC server holding the recording.
-    web_port : int or None
-        Port of the web viewer, or None for the bare data URL.
-    host : str
-        Host of both servers.
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> alarm_url(9.434)
-    'rerun+http://127.0.0.1:9876/proxy#when=sim_time@9.434s&time_selection=sim_time@6.434s..11.434s'
-    """
-    if not (math.isfinite(time_s) and time_s >= 0):
-        raise ValueError(f'time_s={time_s!r} must be a finite time >= 0 (s)')
-    before, after = ALARM_WINDOW_S
-    start, end = max(0.0, time_s - before), time_s + after
-    data = (f'rerun+http://{host}:{int(grpc_port)}/proxy#when={TIMELINE}@{time_s:.6g}s'
-            f'&time_selection={TIMELINE}@{start:.6g}s..{end:.6g}s')
-    if web_port is None:
-        return data
-    return f'http://{host}:{int(web_port)}/?url={quote(data, safe="")}'
