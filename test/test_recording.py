@@ -405,6 +405,23 @@ def test_blueprint_lays_out_the_views(tmp_path):
                                         [False, False, False, False, True]])
 
 
+def test_a_long_alarm_text_gets_a_row_per_further_clause(tmp_path):
+    """The event log cuts a row at its width: each clause of a long alarm is a row too."""
+    lateral = 'lateral 6x (N_s-1) risen 12 dB over baseline: ' + 'a' * 90
+    torsion = 'torsion 7x (N_s) risen 11 dB over baseline: ' + 'b' * 90
+    path = tmp_path / 'long.rrd'
+    with Recorder(rrd_path=path) as rec:
+        rec.log_setup(RigConfig())
+        rec.log_alarm(4.0, 'warning', 'indicator active', 'torsion 7x up 8 dB')
+        rec.log_alarm(9.5, 'alarm', 'CRACK SUSPECTED', f'{lateral}; {torsion}; crack suspected')
+    texts = [t[0] for t in column_values(path, '/monitor/events', 'TextLog:text')]
+    levels = [lv[0] for lv in column_values(path, '/monitor/events', 'TextLog:level')]
+    full = f't=9.500 s  [ALARM] CRACK SUSPECTED: {lateral}; {torsion}; crack suspected'
+    assert texts == ['t=4.000 s  [WARNING] indicator active: torsion 7x up 8 dB', full,
+                     f't=9.500 s    \u21b3 {torsion}']  # (the headline's repeat dropped)
+    assert levels == ['WARN', 'ERROR', 'ERROR']
+
+
 def test_crack_indicators_go_to_two_views_whose_legends_fit(tmp_path):
     """The paper's rotor has ten indicators: torsion ones in one view, lateral in another."""
     names = ['torsion_angle_7x', 'torsion_angle_14x', 'torsion_rate_7x', 'torsion_rate_14x',

@@ -86,7 +86,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                contents=[f"{ENTITY_PATHS['truth']}/speed_rpm"],
                                plot_legend=rrb.PlotLegend(visible=False)),
         ),
-        row_shares=[2.5, 1.5, 4, 1.5],
+        row_shares=[2.2, 1.4, 3.6, 2.3],
     )
     spectrum_tabs = [
         rrb.BarChartView(name=f'Order spectrum {ch}', origin=f"{ENTITY_PATHS['spectrum']}/{ch}",

@@ -47,6 +47,11 @@ __all__ = ['Recorder']
 _MAX_PENDING_ROWS = 64
 
 
+#: Event texts longer than this also get a row per further clause (``; ``): about what the
+#: event log shows of a row at 1920 pixels.
+_EVENT_LINE_CHARS = 160
+
+
 class Recorder:
     """One rerun recording of a session: file, viewer or web viewer, or several at once.
 
@@ -518,10 +523,17 @@ class Recorder:
         else:
             text = f'{message}: {explanation}'
         lower = level.lower()
+        # the event log shows one line of each row, cut at its width: a long text gets a
+        # row per further clause too, so that every clause is readable in full
+        more = [c for c in text.split('; ')[1:] if c.strip().lower() != message.lower()] \
+            if len(text) > _EVENT_LINE_CHARS else []
 
         def go() -> None:
             self._states.text(self.rec, ENTITY_PATHS['events'], time_s,
                               f'[{level.upper()}] {text}', LEVELS.get(lower, 'INFO'))
+            for clause in more:
+                self._states.text(self.rec, ENTITY_PATHS['events'], time_s,
+                                  f'  \u21b3 {clause}', LEVELS.get(lower, 'INFO'))
             self._states.forget(ENTITY_PATHS['detector_state'])
             self._states.change(self.rec, ENTITY_PATHS['detector_state'], lower, time_s)
         self._sink.guard('logging an alarm', go)

@@ -209,16 +209,7 @@ class ServedRecording:
     def close(self) -> None:
         """Stop the server and remove its directory."""
         if self._server is not None:
-            for sig in (signal.SIGTERM, signal.SIGKILL):
-                try:
-                    os.killpg(self._server.pid, sig)  # its own session: the server's group
-                except ProcessLookupError:
-                    break
-                try:
-                    self._server.wait(timeout=10)
-                    break
-                except subprocess.TimeoutExpired:
-                    continue
+            _stop_group(self._server)
             self._server = None
         shutil.rmtree(self._dir, ignore_errors=True)
 
@@ -228,6 +219,30 @@ class ServedRecording:
 
     def __exit__(self, *exc_info: Any) -> None:
         self.close()
+
+
+def _stop_group(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """Stop ``process`` and every process of its group (its own session), and wait for them.
+
+    ``python -m rerun_cli`` runs the ``rerun`` binary as a child: the group is gone only
+    when that child, which holds the port, is gone too.
+    """
+    import time
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        deadline = time.monotonic() + timeout_s
+        try:
+            os.killpg(process.pid, sig)
+        except ProcessLookupError:
+            break
+        while time.monotonic() < deadline:
+            process.poll()  # reap the leader, so that the group can vanish
+            try:
+                os.killpg(process.pid, 0)
+            except ProcessLookupError:
+                process.wait()
+                return
+            time.sleep(0.05)
+    process.wait()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
