@@ -117,7 +117,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                    text_log_columns=['loglevel', 'body']))
     return rrb.Blueprint(
         rrb.Vertical(rrb.Horizontal(series, spectra, rotor, column_shares=[4, 3, 3]), events,
-                     row_shares=[3, 1]),
+                     row_shares=[2.6, 1.4]),
         _time_panel(alarm_s),
         rrb.SelectionPanel(state='collapsed'),
         rrb.BlueprintPanel(state='collapsed'),

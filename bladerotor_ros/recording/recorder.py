@@ -49,7 +49,7 @@ _MAX_PENDING_ROWS = 64
 
 #: Event texts longer than this also get a row per further clause (``; ``): about what the
 #: event log shows of a row at 1920 pixels.
-_EVENT_LINE_CHARS = 160
+_EVENT_LINE_CHARS = 220
 
 
 class Recorder:
