@@ -32,6 +32,7 @@ import base64
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -93,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--every', type=float, default=30.0, help='seconds between shots')
     parser.add_argument('--chromium', default='/usr/bin/chromium')
     args = parser.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))  # -> finally
     port = _free_port()
     profile = tempfile.mkdtemp(prefix='viewer-shot-')
     browser = subprocess.Popen(

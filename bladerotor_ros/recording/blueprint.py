@@ -86,7 +86,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                contents=[f"{ENTITY_PATHS['truth']}/speed_rpm"],
                                plot_legend=rrb.PlotLegend(visible=False)),
         ),
-        row_shares=[2.2, 1.4, 3.6, 2.3],
+        row_shares=[1.9, 1.1, 4.3, 2.2],
     )
     spectrum_tabs = [
         rrb.BarChartView(name=f'Order spectrum {ch}', origin=f"{ENTITY_PATHS['spectrum']}/{ch}",
@@ -117,7 +117,7 @@ def build_blueprint(spectrum_channels: Sequence[str] = SPECTRUM_CHANNELS,
                                    text_log_columns=['loglevel', 'body']))
     return rrb.Blueprint(
         rrb.Vertical(rrb.Horizontal(series, spectra, rotor, column_shares=[4, 3, 3]), events,
-                     row_shares=[2.6, 1.4]),
+                     row_shares=[2.75, 1.25]),
         _time_panel(alarm_s),
         rrb.SelectionPanel(state='collapsed'),
         rrb.BlueprintPanel(state='collapsed'),
