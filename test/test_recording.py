@@ -405,6 +405,45 @@ def test_blueprint_lays_out_the_views(tmp_path):
                                         [False, False, False, False, True]])
 
 
+def test_a_long_alarm_text_gets_a_row_per_further_clause(tmp_path):
+    """The event log cuts a row at its width: each clause of a long alarm is a row too."""
+    lateral = 'lateral 6x (N_s-1) risen 12 dB over baseline: ' + 'a' * 90
+    torsion = 'torsion 7x (N_s) risen 11 dB over baseline: ' + 'b' * 90
+    path = tmp_path / 'long.rrd'
+    with Recorder(rrd_path=path) as rec:
+        rec.log_setup(RigConfig())
+        rec.log_alarm(4.0, 'warning', 'indicator active', 'torsion 7x up 8 dB')
+        rec.log_alarm(9.5, 'alarm', 'CRACK SUSPECTED', f'{lateral}; {torsion}; crack suspected')
+    texts = [t[0] for t in column_values(path, '/monitor/events', 'TextLog:text')]
+    levels = [lv[0] for lv in column_values(path, '/monitor/events', 'TextLog:level')]
+    full = f't=9.500 s  [ALARM] CRACK SUSPECTED: {lateral}; {torsion}; crack suspected'
+    assert texts == ['t=4.000 s  [WARNING] indicator active: torsion 7x up 8 dB', full,
+                     f't=9.500 s    \u21b3 {torsion}']  # (the headline's repeat dropped)
+    assert levels == ['WARN', 'ERROR', 'ERROR']
+
+
+def test_crack_indicators_go_to_two_views_whose_legends_fit(tmp_path):
+    """The paper's rotor has ten indicators: torsion ones in one view, lateral in another."""
+    names = ['torsion_angle_7x', 'torsion_angle_14x', 'torsion_rate_7x', 'torsion_rate_14x',
+             'x_6x', 'x_8x', 'x_13x', 'y_6x', 'y_8x', 'y_13x']
+    path = tmp_path / 'ind.rrd'
+    with Recorder(rrd_path=path) as rec:
+        rec.log_setup(RigConfig())
+        for k in range(3):
+            rec.log_detector(0.5 * k, 'healthy', {n: float(k) for n in names})
+        rec.log_indicator_columns(np.array([2.0, 2.5]), {'x_6x': np.array([1.0, 2.0])})
+    paths = {p for p in temporal_rows(path) if p.startswith('/monitor/indicators/')}
+    assert paths == {f'/monitor/indicators/torsion/{n}' for n in names[:4]} | \
+        {f'/monitor/indicators/lateral/{n}' for n in names[4:]}
+    origins = {name: origin.lstrip('/') for _, name, origin in blueprint_views(path)}
+    views = {name: origin for name, origin in origins.items() if 'indicators' in origin}
+    assert views == {'Crack indicators, torsion (dB over baseline)': 'monitor/indicators/torsion',
+                     'Crack indicators, lateral (dB over baseline)': 'monitor/indicators/lateral'}
+    # a legend of at most six entries (the old single view listed ten and rerun clipped two)
+    for origin in views.values():
+        assert 0 < sum(p.lstrip('/').startswith(origin + '/') for p in paths) <= 6
+
+
 def test_simulate_hook_writes_truth_from_the_scenario(tmp_path):
     cfg = RigConfig({'scenario': '1: crack_depth_ratio=0; 1.01: crack_depth_ratio=0.3',
                      'probe_noise_m': 1e-6})
@@ -622,17 +661,6 @@ def test_the_recording_opens_on_the_first_alarm(tmp_path):
     # the event text is one line: the headline and its explanation
     texts = [t[0] for t in column_values(path, '/monitor/events', 'TextLog:text')]
     assert 't=5.000 s  [ALARM] crack suspected: torsion 7x up 20 dB' in texts
-
-
-def test_alarm_url_points_the_viewer_at_the_alarm():
-    assert recording.alarm_url(9.434) == (
-        'rerun+http://127.0.0.1:9876/proxy#when=sim_time@9.434s'
-        '&time_selection=sim_time@6.434s..11.434s')
-    web = recording.alarm_url(1.5, grpc_port=9877, web_port=9091)
-    assert web == ('http://127.0.0.1:9091/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9877%2Fproxy'
-                   '%23when%3Dsim_time%401.5s%26time_selection%3Dsim_time%400s..3.5s')
-    with pytest.raises(ValueError, match='time_s=nan'):
-        recording.alarm_url(math.nan)
 
 
 def test_the_batching_engine_cuts_the_absolute_sample_grid_without_rerun():

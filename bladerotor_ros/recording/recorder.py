@@ -31,7 +31,8 @@ import numpy as np
 from . import batching
 from .arguments import check_options
 from .blueprint import build_blueprint
-from .layout import ENTITY_PATHS, LEVELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE
+from .layout import (ENTITY_PATHS, LEVELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE,
+                     indicator_group)
 from .markdown import config_markdown, config_values, crack_state, law_for
 from .scene import RotorGeometry, RotorScene
 from .sdk import check_version, default_warn, path_part, RecordingError, require_rerun, rr
@@ -44,6 +45,11 @@ __all__ = ['Recorder']
 
 #: Largest number of buffered truth rows or rotor snapshots before they go out by themselves.
 _MAX_PENDING_ROWS = 64
+
+
+#: Event texts longer than this also get a row per further clause (``; ``): about what the
+#: event log shows of a row at 1920 pixels.
+_EVENT_LINE_CHARS = 220
 
 
 class Recorder:
@@ -464,11 +470,12 @@ class Recorder:
                      indicators: Mapping[str, float] | None = None) -> None:
         """Log the detector state (a state change only when it changes) and its indicators.
 
-        ``indicators`` (name -> value) become time series ``monitor/indicators/<name>``,
+        ``indicators`` (name -> value) become time series
+        ``monitor/indicators/<group>/<name>`` (``layout.indicator_group``),
         sent with the next batch (see ``batch_s``).
         """
         base = ENTITY_PATHS['indicators']
-        values = {f'{base}/{path_part(name)}': value
+        values = {f'{base}/{indicator_group(name)}/{path_part(name)}': value
                   for name, value in (indicators or {}).items()}
 
         def go() -> None:
@@ -489,7 +496,8 @@ class Recorder:
             index = [rr.TimeColumn(TIMELINE, duration=times_s)]
             for name, values in indicators.items():
                 self.rec.send_columns(
-                    f"{ENTITY_PATHS['indicators']}/{path_part(name)}", indexes=index,
+                    f"{ENTITY_PATHS['indicators']}/{indicator_group(name)}/{path_part(name)}",
+                    indexes=index,
                     columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
         self._sink.guard('logging indicators', go)
 
@@ -515,10 +523,17 @@ class Recorder:
         else:
             text = f'{message}: {explanation}'
         lower = level.lower()
+        # the event log shows one line of each row, cut at its width: a long text gets a
+        # row per further clause too, so that every clause is readable in full
+        more = [c for c in text.split('; ')[1:] if c.strip().lower() != message.lower()] \
+            if len(text) > _EVENT_LINE_CHARS else []
 
         def go() -> None:
             self._states.text(self.rec, ENTITY_PATHS['events'], time_s,
                               f'[{level.upper()}] {text}', LEVELS.get(lower, 'INFO'))
+            for clause in more:
+                self._states.text(self.rec, ENTITY_PATHS['events'], time_s,
+                                  f'  \u21b3 {clause}', LEVELS.get(lower, 'INFO'))
             self._states.forget(ENTITY_PATHS['detector_state'])
             self._states.change(self.rec, ENTITY_PATHS['detector_state'], lower, time_s)
         self._sink.guard('logging an alarm', go)
