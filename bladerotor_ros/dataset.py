@@ -52,6 +52,7 @@ from .config import ConfigError
 from .outputs import atomic_path, check_output_path, OutputError
 from .simulation import CHANNEL_UNITS, CHANNELS, RigSimulator, SCENARIO_TICK_S
 from .suite import load_suite, Scenario, Suite
+from .zarr_store import ZarrV2Writer
 
 __all__ = ['DATASET_FORMAT', 'GenerationReport', 'LONG_NAMES', 'ScenarioResult',
            'add_subparser', 'generate', 'main', 'open_client', 'run', 'write_scenario']
@@ -78,6 +79,8 @@ class ScenarioResult:
     cpu_s: float
     peak_rss_bytes: int        # of the worker process, over its life so far
     skipped: bool = False      # already finished by an earlier run
+    build_cpu_s: float = 0.0     # of cpu_s: building the model (RigSimulator)
+    simulate_cpu_s: float = 0.0  # of cpu_s: in the stepper (the rest: writing, set-up)
 
 
 @dataclasses.dataclass
@@ -142,9 +145,6 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
     -------
     ScenarioResult
     """
-    import numcodecs
-    import zarr
-
     out_dir = Path(out_dir)
     store, part, marker = _paths(out_dir, scenario.scenario_id)
     if marker.exists():
@@ -156,31 +156,30 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
     fs = float(scenario.config.sample_rate)
     n = scenario.samples
     chunk = min(n, chunk_samples(fs, chunk_s))
-    compressor = numcodecs.Blosc(cname='lz4', clevel=5, shuffle=numcodecs.Blosc.SHUFFLE)
-    group = zarr.open_group(str(part), mode='w', zarr_format=2)
-    arrays = {}
-    for name, unit, long_name in [('time', 's', 'simulated time')] + [
-            (ch, u, LONG_NAMES[ch]) for ch, u in zip(CHANNELS, CHANNEL_UNITS)]:
-        arrays[name] = group.create_array(
-            name, shape=(n,), chunks=(chunk,), dtype='f8', compressors=compressor,
-            fill_value=None, attributes={'_ARRAY_DIMENSIONS': ['time'], 'units': unit,
-                                         'long_name': long_name})
-    group.attrs.update(_attrs(scenario))
+    arrays = [(name, {'_ARRAY_DIMENSIONS': ['time'], 'units': unit, 'long_name': long_name})
+              for name, unit, long_name in [('time', 's', 'simulated time')] + [
+                  (ch, u, LONG_NAMES[ch]) for ch, u in zip(CHANNELS, CHANNEL_UNITS)]]
+    simulate_s = 0.0
     try:
+        writer = ZarrV2Writer(part, n, chunk, arrays, _attrs(scenario))
+        c0 = time.process_time()
         sim = RigSimulator(scenario.config)
+        build_s = time.process_time() - c0
         while sim.sample_index < n:
+            c0 = time.process_time()
             block = sim.step(min(chunk, n - sim.sample_index))
-            lo, hi = block.start_index, block.start_index + len(block)
-            arrays['time'][lo:hi] = block.times
-            for j, ch in enumerate(CHANNELS):
-                arrays[ch][lo:hi] = block.data[:, j]
-        zarr.consolidate_metadata(str(part))
+            simulate_s += time.process_time() - c0
+            columns = {ch: block.data[:, j] for j, ch in enumerate(CHANNELS)}
+            columns['time'] = block.times
+            writer.write(block.start_index, columns)
+        writer.close()
     except BaseException:
         shutil.rmtree(part, ignore_errors=True)  # a failed scenario leaves no partial store
         raise
     os.replace(part, store)
     result = ScenarioResult(scenario.scenario_id, n, n / fs, time.perf_counter() - wall0,
-                            time.process_time() - cpu0, _peak_rss())
+                            time.process_time() - cpu0, _peak_rss(), build_cpu_s=build_s,
+                            simulate_cpu_s=simulate_s)
     with atomic_path(marker, 'marker') as tmp:
         tmp.write_text(json.dumps(dataclasses.asdict(result)))
     return result
