@@ -8,8 +8,11 @@ worker bounded by one chunk (peak RSS printed for a 600 s scenario); the scoreca
 built-in detector on config/suites/sensitivity.yaml and false_alarm.yaml.
 
 Printed per run: wall-clock throughput (simulated s per wall s, cluster start excluded and
-included), and the CPU-time figure per worker (simulated s per CPU s of the worker's task),
-which is what a loaded, shared machine still measures fairly.
+included, and per worker), the CPU figure per worker (simulated s per CPU s of the worker
+processes over the job: tasks and Dask's own work in them), which is what a loaded, shared
+machine still measures fairly, and its breakdown: the stepper, the model build, writing +
+set-up (store, attrs, marker), Dask in the workers, and Dask in this process (client and
+scheduler of the LocalCluster), plus the cluster's start-up (wall and CPU).
 
     python benchmarks/bench_dataset.py [--scenarios 4] [--duration 30] [--no-scorecards]
 """
@@ -30,27 +33,73 @@ from bladerotor_ros.suite import load_suite, parse_suite
 SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
 
 
+def _worker_cpu() -> float:
+    return time.process_time()
+
+
 def throughput(workers: int, scenarios: int, duration_s: float, root: Path) -> dict:
     suite = parse_suite({'suite': f'tp{workers}', 'duration_s': duration_s, 'seeds': scenarios,
                          'base': {'crack_depth_ratio': 0.3, 'mistuning': 0.01,
                                   'eccentricity': 8e-6}})
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     client = open_client(workers=workers)
-    started = time.perf_counter()
-    # warm the workers (imports, numba compilation) on a 0.1 s scenario, outside the figure
+    started, c_started = time.perf_counter(), time.process_time()
+    # warm the workers (imports, numba's cached machine code) on a 0.1 s scenario, timed apart
     warm = parse_suite({'suite': f'warm{workers}', 'duration_s': 0.1, 'seeds': workers,
                         'base': {'crack_depth_ratio': 0.3}})
     generate(warm, root / f'warm{workers}', client=client)
-    w0 = time.perf_counter()
+    start_cpu = sum(client.run(_worker_cpu).values())  # worker processes' CPU up to here
+    w0, cm0 = time.perf_counter(), time.process_time()
     report = generate(suite, root / f'tp{workers}', client=client)
-    wall = time.perf_counter() - w0
+    wall, main_cpu = time.perf_counter() - w0, time.process_time() - cm0
+    job_cpu = sum(client.run(_worker_cpu).values()) - start_cpu
     _close_client(client)
-    sim = sum(r.simulated_s for r in report.done)
-    cpu_rtf = [r.simulated_s / r.cpu_s for r in report.done]
+    done = [r for r in report.done if not r.skipped]
+    sim = sum(r.simulated_s for r in done)
+    task_cpu = sum(r.cpu_s for r in done)
+    build = sum(r.build_cpu_s for r in done)
+    step = sum(r.simulate_cpu_s for r in done)
     return {'workers': workers, 'simulated_s': sim, 'wall_s': wall,
             'start_s': started - t0, 'warm_s': w0 - started,
+            'start_cpu_s': start_cpu + c_started - c0,
             'rtf_wall': sim / wall, 'rtf_wall_incl_start': sim / (wall + w0 - t0),
-            'rtf_cpu_per_worker': statistics.median(cpu_rtf), 'failed': report.failed}
+            'rtf_wall_per_worker': sim / (wall * workers),
+            # all the workers' CPU during the job (tasks + Dask's own work in the workers)
+            'rtf_cpu_per_worker': sim / job_cpu,
+            'rtf_task_cpu': statistics.median(r.simulated_s / r.cpu_s for r in done),
+            'rtf_stepper': sim / step,
+            'cpu_s': {'stepper': step, 'model build': build,
+                      'write + set-up': task_cpu - step - build,
+                      'Dask (workers)': max(0.0, job_cpu - task_cpu),
+                      'Dask (client + scheduler)': main_cpu},
+            'failed': report.failed}
+
+
+def print_throughput(runs: list[dict], scenarios: int, duration_s: float) -> None:
+    print(f'throughput, breathing crack 0.3 from t = 0, {scenarios} x {duration_s:g} s, '
+          'fs 10 kHz, zarr written (simulated s per s):')
+    print(f'  {"workers":>7s} {"sim s":>6s} {"wall s":>7s} {"RTF wall":>9s} '
+          f'{"incl. start":>11s} {"wall/worker":>11s} {"CPU/worker":>10s} '
+          f'{"task CPU":>9s} {"stepper":>8s}')
+    for r in runs:
+        print(f'  {r["workers"]:7d} {r["simulated_s"]:6.0f} {r["wall_s"]:7.1f} '
+              f'{r["rtf_wall"]:8.0f}x {r["rtf_wall_incl_start"]:10.0f}x '
+              f'{r["rtf_wall_per_worker"]:10.0f}x {r["rtf_cpu_per_worker"]:9.0f}x '
+              f'{r["rtf_task_cpu"]:8.0f}x {r["rtf_stepper"]:7.0f}x'
+              + ('  FAILED' if r['failed'] else ''))
+    print('  CPU/worker: simulated s per CPU s of the worker processes during the job (tasks '
+          'and Dask), the\n  per-worker end-to-end figure; task CPU: median over scenarios of '
+          'write_scenario alone;\n  stepper: RigSimulator.step alone, inside the same tasks.')
+    for r in runs:
+        total = sum(r['cpu_s'].values())
+        parts = ', '.join(f'{k} {v:.2f} s ({100 * v / total:.0f} %)'
+                          for k, v in r['cpu_s'].items())
+        step = r['cpu_s']['stepper']
+        over = r['cpu_s']['write + set-up'] + r['cpu_s']['model build']
+        print(f'  {r["workers"]} worker(s), CPU breakdown: {parts}; write + set-up + build = '
+              f'{100 * over / step:.0f} % of the stepper (target <= 25 %)')
+        print(f'    cluster start {r["start_s"]:.1f} s wall + warm-up {r["warm_s"]:.1f} s wall,'
+              f' {r["start_cpu_s"]:.1f} CPU s (all processes: imports, numba cache load)')
 
 
 def stepper_alone(duration_s: float) -> float:
@@ -93,14 +142,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix='bench_dataset_') as tmp:
         root = Path(tmp)
         runs = [throughput(w, args.scenarios, args.duration, root) for w in (1, 2)]
-        print(f'throughput, breathing crack 0.3, {args.scenarios} x {args.duration:g} s, '
-              'fs 10 kHz, zarr written:')
-        print(f'  {"workers":>7s} {"sim s":>7s} {"wall s":>7s} {"RTF wall":>9s} '
-              f'{"RTF incl. start":>15s} {"RTF CPU/worker":>15s}')
-        for r in runs:
-            print(f'  {r["workers"]:7d} {r["simulated_s"]:7.0f} {r["wall_s"]:7.1f} '
-                  f'{r["rtf_wall"]:8.0f}x {r["rtf_wall_incl_start"]:14.0f}x '
-                  f'{r["rtf_cpu_per_worker"]:14.0f}x' + ('  FAILED' if r['failed'] else ''))
+        print_throughput(runs, args.scenarios, args.duration)
         print(f'  bare stepper, this process, same case: {stepper_alone(args.duration):.0f}x '
               'real time on CPU (the ceiling of the per-worker figure)')
         print(f'  speed-up 1 -> 2 workers (wall): {runs[1]["rtf_wall"] / runs[0]["rtf_wall"]:.2f}x'
