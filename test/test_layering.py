@@ -28,7 +28,8 @@ LAYERS = {
     'analysis': ['spectral', 'detection'],
     'adapters': ['session', 'recording', 'messages', 'contract', 'node_parameters'],
     'nodes': ['nodes'],
-    'apps': ['cli', 'analyze', 'demo', 'launcher', 'suite', 'dataset', 'scorecard', 'bench_node'],
+    'apps': ['cli', 'analyze', 'demo', 'launcher', 'suite', 'dataset', 'scorecard', 'bench_node',
+             'zarr_store'],
 }
 ORDER = list(LAYERS)
 PURE = LAYERS['physics'] + LAYERS['analysis']
