@@ -220,7 +220,11 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
     count = workers or len(os.sched_getaffinity(0))
     # The workers' statistical profiler samples every task's stack each 10 ms: measurable CPU
     # beside a compute-bound task (benchmarks/bench_dataset.py), and nobody reads it here.
-    with dask.config.set({'distributed.worker.profile.enabled': False}):
+    # Dask sets MALLOC_TRIM_THRESHOLD_=65536 in its workers: glibc then serves every large
+    # array from fresh mmap pages, and the stepper's per-block temporaries ran 1.5x slower in
+    # CPU time on a worker than in a plain process (benchmarks/bench_dataset.py); None unsets.
+    with dask.config.set({'distributed.worker.profile.enabled': False,
+                          'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None}):
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
                                dashboard_address=':0', silence_logs=40)  # any free port
     return Client(cluster)
