@@ -171,3 +171,19 @@ def test_bench_subcommands_are_listed_and_have_help():
         proc = run(sub, '--help')
         assert proc.returncode == 0 and flag in proc.stdout and f'bladerotor {sub}' in \
             proc.stdout, proc.stderr
+
+
+def _environ(names):
+    return {n: os.environ.get(n) for n in names}
+
+
+def test_local_cluster_workers_run_without_dasks_malloc_trim_threshold():
+    """Dask's MALLOC_TRIM_THRESHOLD_=65536 made the stepper 1.5x slower on a worker; the
+    rest of Dask's worker environment (one BLAS thread) is kept."""
+    from bladerotor_ros.dataset import _close_client, open_client
+    client = open_client(workers=1)
+    try:
+        env = client.run(_environ, ['MALLOC_TRIM_THRESHOLD_', 'OPENBLAS_NUM_THREADS'])
+    finally:
+        _close_client(client)
+    assert list(env.values()) == [{'MALLOC_TRIM_THRESHOLD_': None, 'OPENBLAS_NUM_THREADS': '1'}]
