@@ -224,6 +224,16 @@ class _Segment:
         self.c_kappa_modal = self.c_kappa_modal[:, keep] * weight
         self.w_a, self.w_b = self.w_a[keep], self.w_b[keep]
         self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
+        self.gamma = np.real(self.c_kappa_modal @ self.w_a)                 # (nc, nc)
+        # the crack kernel's operands as [real, imag] rows (it vectorises real arithmetic)
+        self.e_sub_ri = _split(self.e_sub)
+        self.w_a_ri, self.w_b_ri = _split(self.w_a.T), _split(self.w_b.T)
+        self.c_kappa_ri = _split(self.c_kappa_modal)
+        self.c_kappa_e_ri = _split(self.c_kappa_modal * self.e_sub)
+        self.c_out_ri = _split(self.c_out_modal)
+        n_out = len(self.c_out_modal)
+        self.out_phasors = np.ascontiguousarray(self.row_phasors[:n_out])
+        self.kappa_phasors = np.ascontiguousarray(self.row_phasors[n_out:])
 
     def particular_state(self, theta: float) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
@@ -236,13 +246,23 @@ class _Segment:
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N)."""
-        ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
-        # two real products: much faster than one complex one here; einsum, not BLAS: the
-        # sum over harmonics is then done in one order whatever the number of columns, so
-        # the stream does not depend on how it is cut into blocks (BLAS kernels change
-        # their summation order with the matrix shape)
-        return (np.einsum('rk,kn->rn', self.row_phasors.real, ph.real)
-                - np.einsum('rk,kn->rn', self.row_phasors.imag, ph.imag))
+        return _real_rows(self.row_phasors,
+                          _harmonic_phasors(self.vane_count, theta, len(self.orders)))
+
+
+def _real_rows(row_phasors: np.ndarray, ph: np.ndarray) -> np.ndarray:
+    """Return ``Re(row_phasors @ ph)``: rows (R, K) of harmonic phasors at angles (K, N)."""
+    # two real products: much faster than one complex one here; einsum, not BLAS: the sum
+    # over harmonics is then done in one order whatever the number of columns, so the
+    # stream does not depend on how it is cut into blocks (BLAS kernels change their
+    # summation order with the matrix shape)
+    return (np.einsum('rk,kn->rn', row_phasors.real, ph.real)
+            - np.einsum('rk,kn->rn', row_phasors.imag, ph.imag))
+
+
+def _split(a: np.ndarray) -> np.ndarray:
+    """Return complex ``a`` (..., n) as float rows ``[real, imag]``, shape (..., 2, n)."""
+    return np.ascontiguousarray(np.stack([a.real, a.imag], axis=-2))
 
 
 def _harmonic_phasors(vane_count: int, theta: np.ndarray, count: int) -> np.ndarray:
@@ -272,62 +292,85 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
 
 @njit(cache=True)
 def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
-    """Return the crack force factor ``xi^3 kappa / k_c`` and the open fraction ``xi``."""
+    """Return the crack force factor ``F = xi^3 kappa / k_c``, the open fraction ``xi`` and
+    ``dF/dkappa`` (for the Newton iteration of :func:`_crack_kernel`)."""
     depth = top - tip
     if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
-        return 0.0, 0.0
+        return 0.0, 0.0, 0.0
     ek = e_mod * kappa
+    slope = 0.0           # kappa * d(open_len)/d(kappa) where open_len is not clamped
     if ek > 0.0:
-        open_len = min(max(sigma_d / ek - tip, 0.0), depth)
+        ratio = sigma_d / ek
+        open_len = ratio - tip
+        slope = -ratio
     elif ek < 0.0:
-        open_len = min(max(top - max(sigma_d / ek, tip), 0.0), depth)
+        ratio = sigma_d / ek
+        if ratio > tip:
+            open_len = top - ratio
+            slope = ratio
+        else:
+            open_len = depth
     else:
         open_len = depth if sigma_d > 0.0 else 0.0
+    if open_len <= 0.0:
+        open_len, slope = 0.0, 0.0
+    elif open_len >= depth:
+        open_len, slope = depth, 0.0
     xi = open_len / depth
-    return xi * xi * xi * kc_inv * kappa, xi
+    xi2_kc = xi * xi * kc_inv
+    return xi2_kc * xi * kappa, xi, xi2_kc * (xi + 3.0 * slope / depth)
+
+
+@njit(cache=True, fastmath={'reassoc'})
+def _real_dot(a, z):  # pragma: no cover - compiled
+    """Return ``Re(a . z)`` for complex vectors stored as rows ``[real, imag]``, shape (2, n).
+
+    ``reassoc`` lets LLVM sum in SIMD lanes (4x fewer dependent additions).  The order of
+    the sum is then fixed by the compiled code and ``n``, not by the data or the block, so
+    the stream stays deterministic and independent of block cuts.
+    """
+    acc = 0.0
+    ar, ai, zr, zi = a[0], a[1], z[0], z[1]
+    for s in range(zr.shape[0]):
+        acc += ar[s] * zr[s] - ai[s] * zi[s]
+    return acc
 
 
 @njit(cache=True)
-def _crack_kernel(z, u, u_valid, e, w_a, w_b, beta, c_kappa, kappa_p, c_out, y_p, kc_inv,
-                  sigma_d, e_mod, top, tip, substeps, out, open_sum):  # pragma: no cover
+def _crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, kappa_p,
+                  c_out, y_p, kc_inv, sigma_d, e_mod, top, tip, substeps, out,
+                  open_sum):  # pragma: no cover - compiled
     """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
 
     Exponential integrator with the crack force interpolated linearly over each sub-step
-    (implicit in the end value, solved by fixed-point iteration on the curvature).
+    (implicit in the end value, solved by Newton's iteration on each crack's own force,
+    Jacobi between cracks).  Complex vectors are stored as ``[real, imag]`` rows:
+    ``z`` (2, n), ``e`` (2, n), ``w_a``, ``w_b``, ``c_kappa``, ``c_kappa_e`` (nc, 2, n),
+    ``c_out`` (rows, 2, n); ``c_kappa_e = c_kappa * e`` and ``gamma = Re(c_kappa . w_a)``
+    give the predicted curvature ``Re(c_kappa . (e z + w_a u))`` without forming it.
     """
-    n_states = z.shape[0]
+    n_states = z.shape[1]
     nc = kc_inv.shape[0]
     n_out = c_out.shape[0]
+    zr, zi, er, ei = z[0], z[1], e[0], e[1]
     if not u_valid:
         for j in range(nc):
-            acc = 0.0
-            for s in range(n_states):
-                acc += (c_kappa[j, s] * z[s]).real
-            u[j], xi = _crack_force(kappa_p[j, 0] + acc, kc_inv[j], sigma_d[j], e_mod[j],
-                                    top[j], tip[j])
-    z_pred = np.empty_like(z)
+            u[j], _, _ = _crack_force(kappa_p[j, 0] + _real_dot(c_kappa[j], z), kc_inv[j],
+                                      sigma_d[j], e_mod[j], top[j], tip[j])
     alpha = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
     xi_new = np.zeros(nc)
     for t in range(out.shape[0]):
         for r in range(n_out):
-            acc = 0.0
-            for s in range(n_states):
-                acc += (c_out[r, s] * z[s]).real
-            out[t, r] = y_p[r, t] + acc
+            out[t, r] = y_p[r, t] + _real_dot(c_out[r], z)
         for sub in range(substeps):
             i = t * substeps + sub
-            for s in range(n_states):
-                zs = e[s] * z[s]
-                for j in range(nc):
-                    zs += w_a[s, j] * u[j]
-                z_pred[s] = zs
             for j in range(nc):
-                acc = 0.0
-                for s in range(n_states):
-                    acc += (c_kappa[j, s] * z_pred[s]).real
-                alpha[j] = kappa_p[j, i + 1] + acc
+                acc = kappa_p[j, i + 1] + _real_dot(c_kappa_e[j], z)
+                for k in range(nc):
+                    acc += gamma[j, k] * u[k]
+                alpha[j] = acc
                 u_new[j] = u[j]
             for _ in range(50):
                 change = 0.0
@@ -336,19 +379,29 @@ def _crack_kernel(z, u, u_valid, e, w_a, w_b, beta, c_kappa, kappa_p, c_out, y_p
                     kappa = alpha[j]
                     for k in range(nc):
                         kappa += beta[j, k] * u_new[k]
-                    u_try[j], xi_new[j] = _crack_force(kappa, kc_inv[j], sigma_d[j],
-                                                       e_mod[j], top[j], tip[j])
+                    force, xi_new[j], slope = _crack_force(kappa, kc_inv[j], sigma_d[j],
+                                                           e_mod[j], top[j], tip[j])
+                    # Newton on u - F(alpha + beta u); a plain fixed-point step where the
+                    # feedback would make it non-monotone
+                    denom = 1.0 - beta[j, j] * slope
+                    step = force - u_new[j]
+                    u_try[j] = u_new[j] + (step / denom if denom > 0.0 else step)
                     change = max(change, abs(u_try[j] - u_new[j]))
                     scale = max(scale, abs(u_try[j]))
                 for j in range(nc):
                     u_new[j] = u_try[j]
                 if change <= 1e-14 * scale:
                     break
+            # z <- e z + w_a u + w_b u_new, one crack at a time (each loop vectorises)
             for s in range(n_states):
-                zs = z_pred[s]
-                for j in range(nc):
-                    zs += w_b[s, j] * u_new[j]
-                z[s] = zs
+                a = er[s] * zr[s] - ei[s] * zi[s]
+                b = er[s] * zi[s] + ei[s] * zr[s]
+                zr[s] = a + w_a[0, 0, s] * u[0] + w_b[0, 0, s] * u_new[0]
+                zi[s] = b + w_a[0, 1, s] * u[0] + w_b[0, 1, s] * u_new[0]
+            for j in range(1, nc):
+                for s in range(n_states):
+                    zr[s] += w_a[j, 0, s] * u[j] + w_b[j, 0, s] * u_new[j]
+                    zi[s] += w_a[j, 1, s] * u[j] + w_b[j, 1, s] * u_new[j]
             for j in range(nc):
                 u[j] = u_new[j]
                 open_sum[j] += xi_new[j] / substeps
@@ -609,36 +662,38 @@ class RigSimulator:
         """Fill ``out`` (count, 6) from the current segment, advancing the state."""
         seg = self._segment
         count = len(out)
+        rot = np.empty((count, 4))
         if seg.cracks:
             sub = CRACK_SUBSTEPS
             idx = self._index + np.arange(count * sub + 1) / sub
             theta_all = self._theta_at(idx)
-            rows = seg.particular_rows(theta_all)
+            ph = _harmonic_phasors(seg.vane_count, theta_all, len(seg.orders))
+            # the curvatures at every sub-step, the outputs only at the samples
+            kappa_p = _real_rows(seg.kappa_phasors, ph)
+            ph = ph[:, :count * sub:sub]
             theta = theta_all[:count * sub:sub]
-            y_p = rows[:4, :count * sub:sub]
-        else:
-            idx = np.arange(self._index, self._index + count)
-            theta = self._theta_at(idx)
-            rows = seg.particular_rows(theta)
-            y_p = rows[:4]
-        rot = np.empty((count, 4))
-        if seg.cracks:
+            y_p = _real_rows(seg.out_phasors, ph)
             if len(open_sum) != len(seg.cracks):
                 open_sum = np.zeros(len(seg.cracks))
-            _crack_kernel(self._z, self._u, self._u_valid, seg.e_sub, seg.w_a, seg.w_b,
-                          seg.beta, seg.c_kappa_modal, np.ascontiguousarray(rows[4:]),
-                          seg.c_out_modal, np.ascontiguousarray(y_p), seg.kc_inv, seg.sigma_d,
-                          seg.e_mod, seg.top, seg.tip, CRACK_SUBSTEPS, rot, open_sum)
+            z = _split(self._z)
+            _crack_kernel(z, self._u, self._u_valid, seg.e_sub_ri, seg.w_a_ri, seg.w_b_ri,
+                          seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, kappa_p,
+                          seg.c_out_ri, y_p, seg.kc_inv, seg.sigma_d, seg.e_mod, seg.top,
+                          seg.tip, CRACK_SUBSTEPS, rot, open_sum)
+            self._z = z[0] + 1j * z[1]
             self._u_valid = True
-        elif np.any(self._z):
-            powers = seg.e[:, None] ** np.arange(count)[None, :]
-            modal = self._z[:, None] * powers
-            rot[:] = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
-                      - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
-            self._z = self._z * seg.e ** count
-            self._z[np.abs(self._z) < 1e-300] = 0.0
         else:
-            rot[:] = y_p.T
+            theta = self._theta_at(np.arange(self._index, self._index + count))
+            y_p = seg.particular_rows(theta)[:4]
+            if np.any(self._z):
+                powers = seg.e[:, None] ** np.arange(count)[None, :]
+                modal = self._z[:, None] * powers
+                rot[:] = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
+                          - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
+                self._z = self._z * seg.e ** count
+                self._z[np.abs(self._z) < 1e-300] = 0.0
+            else:
+                rot[:] = y_p.T
         # rotating frame (xi, eta) -> fixed frame (x, y)
         c, s = np.cos(theta), np.sin(theta)
         out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
