@@ -231,9 +231,8 @@ class _Segment:
         self.c_kappa_ri = _split(self.c_kappa_modal)
         self.c_kappa_e_ri = _split(self.c_kappa_modal * self.e_sub)
         self.c_out_ri = _split(self.c_out_modal)
-        n_out = len(self.c_out_modal)
-        self.out_phasors = np.ascontiguousarray(self.row_phasors[:n_out])
-        self.kappa_phasors = np.ascontiguousarray(self.row_phasors[n_out:])
+        self.p_out_ri = _split(self.row_phasors[:len(self.c_out_modal)])
+        self.p_kappa_ri = _split(self.row_phasors[len(self.c_out_modal):])
 
     def particular_state(self, theta: float) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
@@ -336,47 +335,117 @@ def _real_dot(a, z):  # pragma: no cover - compiled
     return acc
 
 
+#: Sub-steps between exact evaluations of the shaft-angle phasors in the crack kernel (in
+#: between they are advanced by one complex product, error ~ this many round-offs).
+PHASOR_ANCHOR_SUBSTEPS = 32
+
+
 @njit(cache=True)
-def _crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, kappa_p,
-                  c_out, y_p, kc_inv, sigma_d, e_mod, top, tip, substeps, out,
-                  open_sum):  # pragma: no cover - compiled
+def _angle_phasors(q, theta0, omega0, alpha, h, multiple):  # pragma: no cover - compiled
+    """Return ``exp(i m theta_q)`` and ``exp(i m (theta_{q+1} - theta_q))`` as 4 floats.
+
+    ``theta_q = theta0 + (omega0 + alpha tau / 2) tau`` at ``tau = q h`` (rad), ``m`` =
+    ``multiple``.
+    """
+    tau = q * h
+    theta = multiple * (theta0 + (omega0 + 0.5 * alpha * tau) * tau)
+    delta = multiple * h * (omega0 + alpha * h * (q + 0.5))
+    return math.cos(theta), math.sin(theta), math.cos(delta), math.sin(delta)
+
+
+@njit(cache=True)
+def _periodic_rows(pr, pi, rows, out, col):  # pragma: no cover - compiled
+    """Add ``Re(sum_k rows[r, :, k] p^k)`` to ``out[r, col]`` (``rows`` as [real, imag])."""
+    n_rows, n_harm = rows.shape[0], rows.shape[2]
+    for r in range(n_rows):
+        out[r, col] = rows[r, 0, 0]
+    xr, xi = pr, pi
+    for k in range(1, n_harm):
+        for r in range(n_rows):
+            out[r, col] += rows[r, 0, k] * xr - rows[r, 1, k] * xi
+        xr, xi = xr * pr - xi * pi, xr * pi + xi * pr
+
+
+@njit(cache=True)
+def _crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_out,
+                  p_kappa, p_out, angle, q0, vane_count, kc_inv, sigma_d, e_mod, top, tip,
+                  substeps, out, open_sum):  # pragma: no cover - compiled
     """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
 
     Exponential integrator with the crack force interpolated linearly over each sub-step
     (implicit in the end value, solved by Newton's iteration on each crack's own force,
     Jacobi between cracks).  Complex vectors are stored as ``[real, imag]`` rows:
     ``z`` (2, n), ``e`` (2, n), ``w_a``, ``w_b``, ``c_kappa``, ``c_kappa_e`` (nc, 2, n),
-    ``c_out`` (rows, 2, n); ``c_kappa_e = c_kappa * e`` and ``gamma = Re(c_kappa . w_a)``
+    ``c_out`` (4, 2, n); ``c_kappa_e = c_kappa * e`` and ``gamma = Re(c_kappa . w_a)``
     give the predicted curvature ``Re(c_kappa . (e z + w_a u))`` without forming it.
+    The periodic part of the curvatures and outputs is summed from the harmonic phasors
+    ``p_kappa`` (nc, 2, K), ``p_out`` (4, 2, K) at the sub-step's angle; ``angle`` holds
+    ``theta0, omega0, alpha, h`` of :func:`_angle_phasors`, ``q0`` the first sub-step's
+    index from the segment start.  Fills ``out[:, :4]`` (x, y in the fixed frame, torsion,
+    its rate).
     """
     n_states = z.shape[1]
     nc = kc_inv.shape[0]
-    n_out = c_out.shape[0]
     zr, zi, er, ei = z[0], z[1], e[0], e[1]
+    theta0, omega0, alpha, h = angle[0], angle[1], angle[2], angle[3]
+    # shaft-angle phasors exp(i theta) (frame rotation) and exp(i N_s theta) (loads), exact
+    # at every PHASOR_ANCHOR_SUBSTEPS-th sub-step of the segment and advanced by products
+    # in between: the same values whatever sub-step a call starts at
+    spacing = PHASOR_ANCHOR_SUBSTEPS
+    q = q0 - q0 % spacing
+    c1, s1, dc1, ds1 = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
+    cn, sn, dcn, dsn = _angle_phasors(q, theta0, omega0, alpha, h, float(vane_count))
+    dd = alpha * h * h
+    ddc1, dds1 = math.cos(dd), math.sin(dd)
+    ddcn, ddsn = math.cos(vane_count * dd), math.sin(vane_count * dd)
+    while q < q0:
+        q += 1
+        c1, s1, dc1, ds1 = (c1 * dc1 - s1 * ds1, c1 * ds1 + s1 * dc1,
+                            dc1 * ddc1 - ds1 * dds1, dc1 * dds1 + ds1 * ddc1)
+        cn, sn, dcn, dsn = (cn * dcn - sn * dsn, cn * dsn + sn * dcn,
+                            dcn * ddcn - dsn * ddsn, dcn * ddsn + dsn * ddcn)
+    kappa_p = np.empty((nc, 1))
+    y_p = np.empty((4, 1))
     if not u_valid:
+        _periodic_rows(cn, sn, p_kappa, kappa_p, 0)
         for j in range(nc):
             u[j], _, _ = _crack_force(kappa_p[j, 0] + _real_dot(c_kappa[j], z), kc_inv[j],
                                       sigma_d[j], e_mod[j], top[j], tip[j])
-    alpha = np.zeros(nc)
+    alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
     xi_new = np.zeros(nc)
     for t in range(out.shape[0]):
-        for r in range(n_out):
-            out[t, r] = y_p[r, t] + _real_dot(c_out[r], z)
-        for sub in range(substeps):
-            i = t * substeps + sub
+        _periodic_rows(cn, sn, p_out, y_p, 0)
+        xi_rot = y_p[0, 0] + _real_dot(c_out[0], z)
+        eta_rot = y_p[1, 0] + _real_dot(c_out[1], z)
+        out[t, 0] = c1 * xi_rot - s1 * eta_rot      # rotating frame -> fixed frame
+        out[t, 1] = s1 * xi_rot + c1 * eta_rot
+        out[t, 2] = y_p[2, 0] + _real_dot(c_out[2], z)
+        out[t, 3] = y_p[3, 0] + _real_dot(c_out[3], z)
+        for _ in range(substeps):
+            q += 1
+            if q % spacing == 0:
+                c1, s1, dc1, ds1 = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
+                cn, sn, dcn, dsn = _angle_phasors(q, theta0, omega0, alpha, h,
+                                                  float(vane_count))
+            else:
+                c1, s1, dc1, ds1 = (c1 * dc1 - s1 * ds1, c1 * ds1 + s1 * dc1,
+                                    dc1 * ddc1 - ds1 * dds1, dc1 * dds1 + ds1 * ddc1)
+                cn, sn, dcn, dsn = (cn * dcn - sn * dsn, cn * dsn + sn * dcn,
+                                    dcn * ddcn - dsn * ddsn, dcn * ddsn + dsn * ddcn)
+            _periodic_rows(cn, sn, p_kappa, kappa_p, 0)
             for j in range(nc):
-                acc = kappa_p[j, i + 1] + _real_dot(c_kappa_e[j], z)
+                acc = kappa_p[j, 0] + _real_dot(c_kappa_e[j], z)
                 for k in range(nc):
                     acc += gamma[j, k] * u[k]
-                alpha[j] = acc
+                alpha_k[j] = acc
                 u_new[j] = u[j]
             for _ in range(50):
                 change = 0.0
                 scale = 1e-300
                 for j in range(nc):
-                    kappa = alpha[j]
+                    kappa = alpha_k[j]
                     for k in range(nc):
                         kappa += beta[j, k] * u_new[k]
                     force, xi_new[j], slope = _crack_force(kappa, kc_inv[j], sigma_d[j],
@@ -662,43 +731,36 @@ class RigSimulator:
         """Fill ``out`` (count, 6) from the current segment, advancing the state."""
         seg = self._segment
         count = len(out)
-        rot = np.empty((count, 4))
+        theta = self._theta_at(np.arange(self._index, self._index + count))
         if seg.cracks:
             sub = CRACK_SUBSTEPS
-            idx = self._index + np.arange(count * sub + 1) / sub
-            theta_all = self._theta_at(idx)
-            ph = _harmonic_phasors(seg.vane_count, theta_all, len(seg.orders))
-            # the curvatures at every sub-step, the outputs only at the samples
-            kappa_p = _real_rows(seg.kappa_phasors, ph)
-            ph = ph[:, :count * sub:sub]
-            theta = theta_all[:count * sub:sub]
-            y_p = _real_rows(seg.out_phasors, ph)
             if len(open_sum) != len(seg.cracks):
                 open_sum = np.zeros(len(seg.cracks))
             z = _split(self._z)
+            angle = np.array([self._theta0, seg.omega0, seg.alpha, 1.0 / (self._fs * sub)])
             _crack_kernel(z, self._u, self._u_valid, seg.e_sub_ri, seg.w_a_ri, seg.w_b_ri,
-                          seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, kappa_p,
-                          seg.c_out_ri, y_p, seg.kc_inv, seg.sigma_d, seg.e_mod, seg.top,
-                          seg.tip, CRACK_SUBSTEPS, rot, open_sum)
+                          seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
+                          seg.p_kappa_ri, seg.p_out_ri, angle,
+                          (self._index - self._seg_index0) * sub, seg.vane_count, seg.kc_inv,
+                          seg.sigma_d, seg.e_mod, seg.top, seg.tip, sub, out, open_sum)
             self._z = z[0] + 1j * z[1]
             self._u_valid = True
         else:
-            theta = self._theta_at(np.arange(self._index, self._index + count))
             y_p = seg.particular_rows(theta)[:4]
             if np.any(self._z):
                 powers = seg.e[:, None] ** np.arange(count)[None, :]
                 modal = self._z[:, None] * powers
-                rot[:] = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
-                          - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
+                rot = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
+                       - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
                 self._z = self._z * seg.e ** count
                 self._z[np.abs(self._z) < 1e-300] = 0.0
             else:
-                rot[:] = y_p.T
-        # rotating frame (xi, eta) -> fixed frame (x, y)
-        c, s = np.cos(theta), np.sin(theta)
-        out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
-        out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
-        out[:, 2:4] = rot[:, 2:4]
+                rot = y_p.T
+            # rotating frame (xi, eta) -> fixed frame (x, y)
+            c, s = np.cos(theta), np.sin(theta)
+            out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
+            out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
+            out[:, 2:4] = rot[:, 2:4]
         out[:, 4] = np.mod(theta, TWO_PI)
         out[:, 5] = self._speed_at(self._index + np.arange(count))
         return open_sum

@@ -177,3 +177,18 @@ def test_simulate_settle_and_channels():
     # the torsion rate is the derivative of the torsion angle
     d = np.gradient(rec['torsion'], 1e-4)
     assert np.corrcoef(rec['torsion_rate'][5:-5], d[5:-5])[0, 1] > 0.99
+
+
+@pytest.mark.parametrize('scenario', ['', '0: speed_rpm=2900; 0.5: speed_rpm=3400'])
+def test_crack_kernel_periodic_part_matches_the_healthy_path(scenario):
+    # A crack of depth 1e-9 changes the response by far less than 1e-10: the compiled crack
+    # kernel (periodic part from shaft-angle phasors advanced by products between exact
+    # anchors, frame rotation) must then give what the healthy path (numpy phasors) gives,
+    # at constant speed and along a ramp, over blocks that start between anchors.
+    base = dict(IDEALISED, eccentricity=8e-6, scenario=scenario)
+    healthy = _stream(RigConfig(base), [3000])
+    cracked = _stream(RigConfig(dict(base, crack_depth_ratio=1e-9)), [37, 1200, 1763])
+    for c in range(4):
+        scale = np.abs(healthy[:, c]).max()
+        np.testing.assert_allclose(cracked[:, c], healthy[:, c], rtol=0, atol=1e-10 * scale,
+                                   err_msg=CHANNELS[c])
