@@ -353,17 +353,37 @@ def _angle_phasors(q, theta0, omega0, alpha, h, multiple):  # pragma: no cover -
     return math.cos(theta), math.sin(theta), math.cos(delta), math.sin(delta)
 
 
+@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
+def _powers(c, s, out):  # pragma: no cover - compiled
+    """Set ``out[:, k]`` to ``[Re, Im] (c + i s)^k`` for ``k = 0 .. K-1`` (products)."""
+    out[0, 0], out[1, 0] = 1.0, 0.0
+    for k in range(1, out.shape[1]):
+        out[0, k] = out[0, k - 1] * c - out[1, k - 1] * s
+        out[1, k] = out[0, k - 1] * s + out[1, k - 1] * c
+
+
+@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
+def _advance(ph, ratio, chirp):  # pragma: no cover - compiled
+    """One sub-step of phasors ``[Re, Im]`` (2, K): ``ph *= ratio``, ``ratio *= chirp``."""
+    for k in range(ph.shape[1]):
+        pr, pi, rr, ri = ph[0, k], ph[1, k], ratio[0, k], ratio[1, k]
+        ph[0, k], ph[1, k] = pr * rr - pi * ri, pr * ri + pi * rr
+        ratio[0, k] = rr * chirp[0, k] - ri * chirp[1, k]
+        ratio[1, k] = rr * chirp[1, k] + ri * chirp[0, k]
+
+
 @njit(cache=True)
-def _periodic_rows(pr, pi, rows, out, col):  # pragma: no cover - compiled
-    """Add ``Re(sum_k rows[r, :, k] p^k)`` to ``out[r, col]`` (``rows`` as [real, imag])."""
-    n_rows, n_harm = rows.shape[0], rows.shape[2]
-    for r in range(n_rows):
-        out[r, col] = rows[r, 0, 0]
-    xr, xi = pr, pi
-    for k in range(1, n_harm):
-        for r in range(n_rows):
-            out[r, col] += rows[r, 0, k] * xr - rows[r, 1, k] * xi
-        xr, xi = xr * pr - xi * pi, xr * pi + xi * pr
+def _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm):  # pragma: no cover
+    """Set the phasors ``[Re, Im]`` at sub-step ``q`` (see :func:`_angle_phasors`).
+
+    ``frame[0]`` (2, 1) is ``exp(i theta_q)``, ``harm[0]`` (2, K) holds the load harmonics
+    ``exp(i k N_s theta_q)``; ``frame[1]``, ``harm[1]`` their change over the sub-step.
+    """
+    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
+    frame[0, 0, 0], frame[0, 1, 0], frame[1, 0, 0], frame[1, 1, 0] = c, s, dc, ds
+    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, float(vane_count))
+    _powers(c, s, harm[0])
+    _powers(dc, ds, harm[1])
 
 
 @njit(cache=True)
@@ -388,60 +408,66 @@ def _crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c
     nc = kc_inv.shape[0]
     zr, zi, er, ei = z[0], z[1], e[0], e[1]
     theta0, omega0, alpha, h = angle[0], angle[1], angle[2], angle[3]
-    # shaft-angle phasors exp(i theta) (frame rotation) and exp(i N_s theta) (loads), exact
-    # at every PHASOR_ANCHOR_SUBSTEPS-th sub-step of the segment and advanced by products
-    # in between: the same values whatever sub-step a call starts at
+    # shaft-angle phasors [value, change per sub-step, change of the change]: the frame
+    # rotation exp(i theta) and the load harmonics exp(i k N_s theta); exact at every
+    # PHASOR_ANCHOR_SUBSTEPS-th sub-step of the segment and advanced by products in between:
+    # the same values whatever sub-step a call starts at
     spacing = PHASOR_ANCHOR_SUBSTEPS
+    frame = np.empty((3, 2, 1))
+    harm_all = np.empty((3, 2, p_kappa.shape[2]))
+    dd = alpha * h * h                     # the ratio's change per sub-step (speed ramp)
+    frame[2, 0, 0], frame[2, 1, 0] = math.cos(dd), math.sin(dd)
+    _powers(math.cos(vane_count * dd), math.sin(vane_count * dd), harm_all[2])
     q = q0 - q0 % spacing
-    c1, s1, dc1, ds1 = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
-    cn, sn, dcn, dsn = _angle_phasors(q, theta0, omega0, alpha, h, float(vane_count))
-    dd = alpha * h * h
-    ddc1, dds1 = math.cos(dd), math.sin(dd)
-    ddcn, ddsn = math.cos(vane_count * dd), math.sin(vane_count * dd)
+    _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
     while q < q0:
+        _advance(frame[0], frame[1], frame[2])
+        _advance(harm_all[0], harm_all[1], harm_all[2])
         q += 1
-        c1, s1, dc1, ds1 = (c1 * dc1 - s1 * ds1, c1 * ds1 + s1 * dc1,
-                            dc1 * ddc1 - ds1 * dds1, dc1 * dds1 + ds1 * ddc1)
-        cn, sn, dcn, dsn = (cn * dcn - sn * dsn, cn * dsn + sn * dcn,
-                            dcn * ddcn - dsn * ddsn, dcn * ddsn + dsn * ddcn)
-    kappa_p = np.empty((nc, 1))
-    y_p = np.empty((4, 1))
+    harm = harm_all[0]
     if not u_valid:
-        _periodic_rows(cn, sn, p_kappa, kappa_p, 0)
         for j in range(nc):
-            u[j], _, _ = _crack_force(kappa_p[j, 0] + _real_dot(c_kappa[j], z), kc_inv[j],
-                                      sigma_d[j], e_mod[j], top[j], tip[j])
+            kappa = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa[j], z)
+            u[j], _, _ = _crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
     alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
     xi_new = np.zeros(nc)
     for t in range(out.shape[0]):
-        _periodic_rows(cn, sn, p_out, y_p, 0)
-        xi_rot = y_p[0, 0] + _real_dot(c_out[0], z)
-        eta_rot = y_p[1, 0] + _real_dot(c_out[1], z)
+        c1, s1 = frame[0, 0, 0], frame[0, 1, 0]
+        xi_rot = _real_dot(p_out[0], harm) + _real_dot(c_out[0], z)
+        eta_rot = _real_dot(p_out[1], harm) + _real_dot(c_out[1], z)
         out[t, 0] = c1 * xi_rot - s1 * eta_rot      # rotating frame -> fixed frame
         out[t, 1] = s1 * xi_rot + c1 * eta_rot
-        out[t, 2] = y_p[2, 0] + _real_dot(c_out[2], z)
-        out[t, 3] = y_p[3, 0] + _real_dot(c_out[3], z)
+        out[t, 2] = _real_dot(p_out[2], harm) + _real_dot(c_out[2], z)
+        out[t, 3] = _real_dot(p_out[3], harm) + _real_dot(c_out[3], z)
         for _ in range(substeps):
             q += 1
             if q % spacing == 0:
-                c1, s1, dc1, ds1 = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
-                cn, sn, dcn, dsn = _angle_phasors(q, theta0, omega0, alpha, h,
-                                                  float(vane_count))
+                _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
             else:
-                c1, s1, dc1, ds1 = (c1 * dc1 - s1 * ds1, c1 * ds1 + s1 * dc1,
-                                    dc1 * ddc1 - ds1 * dds1, dc1 * dds1 + ds1 * ddc1)
-                cn, sn, dcn, dsn = (cn * dcn - sn * dsn, cn * dsn + sn * dcn,
-                                    dcn * ddcn - dsn * ddsn, dcn * ddsn + dsn * ddcn)
-            _periodic_rows(cn, sn, p_kappa, kappa_p, 0)
+                _advance(frame[0], frame[1], frame[2])
+                _advance(harm_all[0], harm_all[1], harm_all[2])
             for j in range(nc):
-                acc = kappa_p[j, 0] + _real_dot(c_kappa_e[j], z)
+                acc = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa_e[j], z)
                 for k in range(nc):
                     acc += gamma[j, k] * u[k]
                 alpha_k[j] = acc
                 u_new[j] = u[j]
-            for _ in range(50):
+            if nc == 1:   # the usual case, on scalars (10 % of the kernel's time)
+                b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
+                for _ in range(50):
+                    force, xi_new[0], slope = _crack_force(a0 + b11 * un, kc_inv[0],
+                                                           sigma_d[0], e_mod[0], top[0], tip[0])
+                    denom = 1.0 - b11 * slope
+                    step = force - un
+                    u_try[0] = un + (step / denom if denom > 0.0 else step)
+                    change = abs(u_try[0] - un)
+                    un = u_try[0]
+                    if change <= 1e-14 * max(abs(un), 1e-300):
+                        break
+                u_new[0] = un
+            for _ in range(50 if nc > 1 else 0):
                 change = 0.0
                 scale = 1e-300
                 for j in range(nc):
