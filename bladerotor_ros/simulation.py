@@ -22,14 +22,15 @@ speed, and the loads (Eq. 13, unbalance) are Fourier series in the rotor angle. 
   the modal coordinates ``z`` of ``A``, each advanced exactly by ``exp(lambda h)`` per sample;
 * the breathing crack enters as the rank-one force ``(E I)^2 xi(kappa)^3 / k_c * kappa V''``
   (Eqs. 14-15) on that linear system, integrated with second-order exponential
-  Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample.
+  Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample
+  (:mod:`.crack_kernel`).
 
 Speed, crack, eccentricity, load and sensor changes take effect at the next sample: the
 physical state is kept and re-expressed on the new system.  The sensor models (noise,
 runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
 
-Why one module of ~700 lines: the stepper's state (modal coordinates, crack force, scheduled
-segments, sensor chain) is one object; the compiled kernel must sit beside its caller.
+Why one module of ~650 lines: the stepper's state (modal coordinates, crack force, scheduled
+segments, sensor chain) is one object, with the segment that prepares the kernel's operands.
 """
 
 from __future__ import annotations
@@ -42,23 +43,13 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .config import ConfigError, RigConfig, scenario_values
+from .crack_kernel import HAVE_NUMBA, crack_kernel as _crack_kernel  # noqa: F401 (re-export)
 from .excitation import AeroLoad
 from .faults import BreathingCrack
 from .results import GroundTruth, RotorSnapshot, SimulationResult
 from .rotor import Rotor
 from .sensors import SensorChain, SensorSettings
 
-try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
-    from numba import njit
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):
-        """Stand-in decorator: run the kernel as plain Python (same results, slower)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 __all__ = ['CHANNELS', 'CHANNEL_UNITS', 'SensorBlock', 'RigSimulator', 'SimulationError',
            'recorded_blocks', 'simulate']
@@ -287,219 +278,6 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
             f'crack_position={cfg.crack_position!r}: the open crack would take more than 95 % '
             'of the blade stiffness (Eq. 14 is a small-compliance model); use a shallower or '
             'more outboard crack')
-
-
-@njit(cache=True)
-def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
-    """Return the crack force factor ``F = xi^3 kappa / k_c``, the open fraction ``xi`` and
-    ``dF/dkappa`` (for the Newton iteration of :func:`_crack_kernel`)."""
-    depth = top - tip
-    if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
-        return 0.0, 0.0, 0.0
-    ek = e_mod * kappa
-    slope = 0.0           # kappa * d(open_len)/d(kappa) where open_len is not clamped
-    if ek > 0.0:
-        ratio = sigma_d / ek
-        open_len = ratio - tip
-        slope = -ratio
-    elif ek < 0.0:
-        ratio = sigma_d / ek
-        if ratio > tip:
-            open_len = top - ratio
-            slope = ratio
-        else:
-            open_len = depth
-    else:
-        open_len = depth if sigma_d > 0.0 else 0.0
-    if open_len <= 0.0:
-        open_len, slope = 0.0, 0.0
-    elif open_len >= depth:
-        open_len, slope = depth, 0.0
-    xi = open_len / depth
-    xi2_kc = xi * xi * kc_inv
-    return xi2_kc * xi * kappa, xi, xi2_kc * (xi + 3.0 * slope / depth)
-
-
-@njit(cache=True, fastmath={'reassoc'})
-def _real_dot(a, z):  # pragma: no cover - compiled
-    """Return ``Re(a . z)`` for complex vectors stored as rows ``[real, imag]``, shape (2, n).
-
-    ``reassoc`` lets LLVM sum in SIMD lanes (4x fewer dependent additions).  The order of
-    the sum is then fixed by the compiled code and ``n``, not by the data or the block, so
-    the stream stays deterministic and independent of block cuts.
-    """
-    acc = 0.0
-    ar, ai, zr, zi = a[0], a[1], z[0], z[1]
-    for s in range(zr.shape[0]):
-        acc += ar[s] * zr[s] - ai[s] * zi[s]
-    return acc
-
-
-#: Sub-steps between exact evaluations of the shaft-angle phasors in the crack kernel (in
-#: between they are advanced by one complex product, error ~ this many round-offs).
-PHASOR_ANCHOR_SUBSTEPS = 32
-
-
-@njit(cache=True)
-def _angle_phasors(q, theta0, omega0, alpha, h, multiple):  # pragma: no cover - compiled
-    """Return ``exp(i m theta_q)`` and ``exp(i m (theta_{q+1} - theta_q))`` as 4 floats.
-
-    ``theta_q = theta0 + (omega0 + alpha tau / 2) tau`` at ``tau = q h`` (rad), ``m`` =
-    ``multiple``.
-    """
-    tau = q * h
-    theta = multiple * (theta0 + (omega0 + 0.5 * alpha * tau) * tau)
-    delta = multiple * h * (omega0 + alpha * h * (q + 0.5))
-    return math.cos(theta), math.sin(theta), math.cos(delta), math.sin(delta)
-
-
-@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
-def _powers(c, s, out):  # pragma: no cover - compiled
-    """Set ``out[:, k]`` to ``[Re, Im] (c + i s)^k`` for ``k = 0 .. K-1`` (products)."""
-    out[0, 0], out[1, 0] = 1.0, 0.0
-    for k in range(1, out.shape[1]):
-        out[0, k] = out[0, k - 1] * c - out[1, k - 1] * s
-        out[1, k] = out[0, k - 1] * s + out[1, k - 1] * c
-
-
-@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
-def _advance(ph, ratio, chirp):  # pragma: no cover - compiled
-    """One sub-step of phasors ``[Re, Im]`` (2, K): ``ph *= ratio``, ``ratio *= chirp``."""
-    for k in range(ph.shape[1]):
-        pr, pi, rr, ri = ph[0, k], ph[1, k], ratio[0, k], ratio[1, k]
-        ph[0, k], ph[1, k] = pr * rr - pi * ri, pr * ri + pi * rr
-        ratio[0, k] = rr * chirp[0, k] - ri * chirp[1, k]
-        ratio[1, k] = rr * chirp[1, k] + ri * chirp[0, k]
-
-
-@njit(cache=True)
-def _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm):  # pragma: no cover
-    """Set the phasors ``[Re, Im]`` at sub-step ``q`` (see :func:`_angle_phasors`).
-
-    ``frame[0]`` (2, 1) is ``exp(i theta_q)``, ``harm[0]`` (2, K) holds the load harmonics
-    ``exp(i k N_s theta_q)``; ``frame[1]``, ``harm[1]`` their change over the sub-step.
-    """
-    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
-    frame[0, 0, 0], frame[0, 1, 0], frame[1, 0, 0], frame[1, 1, 0] = c, s, dc, ds
-    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, float(vane_count))
-    _powers(c, s, harm[0])
-    _powers(dc, ds, harm[1])
-
-
-@njit(cache=True)
-def _crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_out,
-                  p_kappa, p_out, angle, q0, vane_count, kc_inv, sigma_d, e_mod, top, tip,
-                  substeps, out, open_sum):  # pragma: no cover - compiled
-    """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
-
-    Exponential integrator with the crack force interpolated linearly over each sub-step
-    (implicit in the end value, solved by Newton's iteration on each crack's own force,
-    Jacobi between cracks).  Complex vectors are stored as ``[real, imag]`` rows:
-    ``z`` (2, n), ``e`` (2, n), ``w_a``, ``w_b``, ``c_kappa``, ``c_kappa_e`` (nc, 2, n),
-    ``c_out`` (4, 2, n); ``c_kappa_e = c_kappa * e`` and ``gamma = Re(c_kappa . w_a)``
-    give the predicted curvature ``Re(c_kappa . (e z + w_a u))`` without forming it.
-    The periodic part of the curvatures and outputs is summed from the harmonic phasors
-    ``p_kappa`` (nc, 2, K), ``p_out`` (4, 2, K) at the sub-step's angle; ``angle`` holds
-    ``theta0, omega0, alpha, h`` of :func:`_angle_phasors`, ``q0`` the first sub-step's
-    index from the segment start.  Fills ``out[:, :4]`` (x, y in the fixed frame, torsion,
-    its rate).
-    """
-    n_states = z.shape[1]
-    nc = kc_inv.shape[0]
-    zr, zi, er, ei = z[0], z[1], e[0], e[1]
-    theta0, omega0, alpha, h = angle[0], angle[1], angle[2], angle[3]
-    # shaft-angle phasors [value, change per sub-step, change of the change]: the frame
-    # rotation exp(i theta) and the load harmonics exp(i k N_s theta); exact at every
-    # PHASOR_ANCHOR_SUBSTEPS-th sub-step of the segment and advanced by products in between:
-    # the same values whatever sub-step a call starts at
-    spacing = PHASOR_ANCHOR_SUBSTEPS
-    frame = np.empty((3, 2, 1))
-    harm_all = np.empty((3, 2, p_kappa.shape[2]))
-    dd = alpha * h * h                     # the ratio's change per sub-step (speed ramp)
-    frame[2, 0, 0], frame[2, 1, 0] = math.cos(dd), math.sin(dd)
-    _powers(math.cos(vane_count * dd), math.sin(vane_count * dd), harm_all[2])
-    q = q0 - q0 % spacing
-    _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
-    while q < q0:
-        _advance(frame[0], frame[1], frame[2])
-        _advance(harm_all[0], harm_all[1], harm_all[2])
-        q += 1
-    harm = harm_all[0]
-    if not u_valid:
-        for j in range(nc):
-            kappa = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa[j], z)
-            u[j], _, _ = _crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
-    alpha_k = np.zeros(nc)
-    u_new = np.zeros(nc)
-    u_try = np.zeros(nc)
-    xi_new = np.zeros(nc)
-    for t in range(out.shape[0]):
-        c1, s1 = frame[0, 0, 0], frame[0, 1, 0]
-        xi_rot = _real_dot(p_out[0], harm) + _real_dot(c_out[0], z)
-        eta_rot = _real_dot(p_out[1], harm) + _real_dot(c_out[1], z)
-        out[t, 0] = c1 * xi_rot - s1 * eta_rot      # rotating frame -> fixed frame
-        out[t, 1] = s1 * xi_rot + c1 * eta_rot
-        out[t, 2] = _real_dot(p_out[2], harm) + _real_dot(c_out[2], z)
-        out[t, 3] = _real_dot(p_out[3], harm) + _real_dot(c_out[3], z)
-        for _ in range(substeps):
-            q += 1
-            if q % spacing == 0:
-                _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
-            else:
-                _advance(frame[0], frame[1], frame[2])
-                _advance(harm_all[0], harm_all[1], harm_all[2])
-            for j in range(nc):
-                acc = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa_e[j], z)
-                for k in range(nc):
-                    acc += gamma[j, k] * u[k]
-                alpha_k[j] = acc
-                u_new[j] = u[j]
-            if nc == 1:   # the usual case, on scalars (10 % of the kernel's time)
-                b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
-                for _ in range(50):
-                    force, xi_new[0], slope = _crack_force(a0 + b11 * un, kc_inv[0],
-                                                           sigma_d[0], e_mod[0], top[0], tip[0])
-                    denom = 1.0 - b11 * slope
-                    step = force - un
-                    u_try[0] = un + (step / denom if denom > 0.0 else step)
-                    change = abs(u_try[0] - un)
-                    un = u_try[0]
-                    if change <= 1e-14 * max(abs(un), 1e-300):
-                        break
-                u_new[0] = un
-            for _ in range(50 if nc > 1 else 0):
-                change = 0.0
-                scale = 1e-300
-                for j in range(nc):
-                    kappa = alpha_k[j]
-                    for k in range(nc):
-                        kappa += beta[j, k] * u_new[k]
-                    force, xi_new[j], slope = _crack_force(kappa, kc_inv[j], sigma_d[j],
-                                                           e_mod[j], top[j], tip[j])
-                    # Newton on u - F(alpha + beta u); a plain fixed-point step where the
-                    # feedback would make it non-monotone
-                    denom = 1.0 - beta[j, j] * slope
-                    step = force - u_new[j]
-                    u_try[j] = u_new[j] + (step / denom if denom > 0.0 else step)
-                    change = max(change, abs(u_try[j] - u_new[j]))
-                    scale = max(scale, abs(u_try[j]))
-                for j in range(nc):
-                    u_new[j] = u_try[j]
-                if change <= 1e-14 * scale:
-                    break
-            # z <- e z + w_a u + w_b u_new, one crack at a time (each loop vectorises)
-            for s in range(n_states):
-                a = er[s] * zr[s] - ei[s] * zi[s]
-                b = er[s] * zi[s] + ei[s] * zr[s]
-                zr[s] = a + w_a[0, 0, s] * u[0] + w_b[0, 0, s] * u_new[0]
-                zi[s] = b + w_a[0, 1, s] * u[0] + w_b[0, 1, s] * u_new[0]
-            for j in range(1, nc):
-                for s in range(n_states):
-                    zr[s] += w_a[j, 0, s] * u[j] + w_b[j, 0, s] * u_new[j]
-                    zi[s] += w_a[j, 1, s] * u[j] + w_b[j, 1, s] * u_new[j]
-            for j in range(nc):
-                u[j] = u_new[j]
-                open_sum[j] += xi_new[j] / substeps
 
 
 class RigSimulator:

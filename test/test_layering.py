@@ -24,7 +24,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'bladerotor_ros'
 LAYERS = {
     'contract': ['__init__', 'diagnostic_keys', 'domains', 'outputs', 'child_status'],
     'physics': ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal',
-                'simulation', 'results', 'checks', 'sensors'],
+                'crack_kernel', 'simulation', 'results', 'checks', 'sensors'],
     'analysis': ['spectral', 'detection'],
     'adapters': ['session', 'recording', 'messages', 'contract', 'node_parameters'],
     'nodes': ['nodes'],

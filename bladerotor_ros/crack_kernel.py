@@ -1,0 +1,256 @@
+# Copyright 2026 The bladerotor_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The compiled loop of the stepper: the breathing crack on the modal system (doc/model.md 6).
+
+:func:`crack_kernel` advances the modal coordinates of :mod:`.simulation` sample by sample
+with the crack force of Eqs. 14-15 fed back through the curvature.  It is hand-written (numba)
+because nothing in numpy/scipy does a nonlinear feedback per sub-step; benchmarks/bench_physics.py
+measures what it earns (crack at the defaults: 78x real time with the first kernel, about 200x
+with this one on the same machine, CPU time; plain Python about 0.5x).  Without numba the same
+functions run as plain Python.
+
+Determinism: every sum runs in an order fixed by the code and the array sizes, never by the
+data or by where a block starts, so the stream does not depend on how it is cut into blocks.
+"""
+
+import math
+
+import numpy as np
+
+try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
+    from numba import njit
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):
+        """Stand-in decorator: run the kernel as plain Python (same results, slower)."""
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+__all__ = ['HAVE_NUMBA', 'PHASOR_ANCHOR_SUBSTEPS', 'crack_force', 'crack_kernel']
+
+
+@njit(cache=True)
+def crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
+    """Return the crack force factor ``F = xi^3 kappa / k_c``, the open fraction ``xi`` and
+    ``dF/dkappa`` (for the Newton iteration of :func:`crack_kernel`)."""
+    depth = top - tip
+    if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
+        return 0.0, 0.0, 0.0
+    ek = e_mod * kappa
+    slope = 0.0           # kappa * d(open_len)/d(kappa) where open_len is not clamped
+    if ek > 0.0:
+        ratio = sigma_d / ek
+        open_len = ratio - tip
+        slope = -ratio
+    elif ek < 0.0:
+        ratio = sigma_d / ek
+        if ratio > tip:
+            open_len = top - ratio
+            slope = ratio
+        else:
+            open_len = depth
+    else:
+        open_len = depth if sigma_d > 0.0 else 0.0
+    if open_len <= 0.0:
+        open_len, slope = 0.0, 0.0
+    elif open_len >= depth:
+        open_len, slope = depth, 0.0
+    xi = open_len / depth
+    xi2_kc = xi * xi * kc_inv
+    return xi2_kc * xi * kappa, xi, xi2_kc * (xi + 3.0 * slope / depth)
+
+
+@njit(cache=True, fastmath={'reassoc'})
+def _real_dot(a, z):  # pragma: no cover - compiled
+    """Return ``Re(a . z)`` for complex vectors stored as rows ``[real, imag]``, shape (2, n).
+
+    ``reassoc`` lets LLVM sum in SIMD lanes (4x fewer dependent additions).  The order of
+    the sum is then fixed by the compiled code and ``n``, not by the data or the block, so
+    the stream stays deterministic and independent of block cuts.
+    """
+    acc = 0.0
+    ar, ai, zr, zi = a[0], a[1], z[0], z[1]
+    for s in range(zr.shape[0]):
+        acc += ar[s] * zr[s] - ai[s] * zi[s]
+    return acc
+
+
+#: Sub-steps between exact evaluations of the shaft-angle phasors in the crack kernel (in
+#: between they are advanced by one complex product, error ~ this many round-offs).
+PHASOR_ANCHOR_SUBSTEPS = 32
+
+
+@njit(cache=True)
+def _angle_phasors(q, theta0, omega0, alpha, h, multiple):  # pragma: no cover - compiled
+    """Return ``exp(i m theta_q)`` and ``exp(i m (theta_{q+1} - theta_q))`` as 4 floats.
+
+    ``theta_q = theta0 + (omega0 + alpha tau / 2) tau`` at ``tau = q h`` (rad), ``m`` =
+    ``multiple``.
+    """
+    tau = q * h
+    theta = multiple * (theta0 + (omega0 + 0.5 * alpha * tau) * tau)
+    delta = multiple * h * (omega0 + alpha * h * (q + 0.5))
+    return math.cos(theta), math.sin(theta), math.cos(delta), math.sin(delta)
+
+
+@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
+def _powers(c, s, out):  # pragma: no cover - compiled
+    """Set ``out[:, k]`` to ``[Re, Im] (c + i s)^k`` for ``k = 0 .. K-1`` (products)."""
+    out[0, 0], out[1, 0] = 1.0, 0.0
+    for k in range(1, out.shape[1]):
+        out[0, k] = out[0, k - 1] * c - out[1, k - 1] * s
+        out[1, k] = out[0, k - 1] * s + out[1, k - 1] * c
+
+
+@njit(cache=True, inline='always')  # an inlined loop: no call per sub-step
+def _advance(ph, ratio, chirp):  # pragma: no cover - compiled
+    """One sub-step of phasors ``[Re, Im]`` (2, K): ``ph *= ratio``, ``ratio *= chirp``."""
+    for k in range(ph.shape[1]):
+        pr, pi, rr, ri = ph[0, k], ph[1, k], ratio[0, k], ratio[1, k]
+        ph[0, k], ph[1, k] = pr * rr - pi * ri, pr * ri + pi * rr
+        ratio[0, k] = rr * chirp[0, k] - ri * chirp[1, k]
+        ratio[1, k] = rr * chirp[1, k] + ri * chirp[0, k]
+
+
+@njit(cache=True)
+def _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm):  # pragma: no cover
+    """Set the phasors ``[Re, Im]`` at sub-step ``q`` (see :func:`_angle_phasors`).
+
+    ``frame[0]`` (2, 1) is ``exp(i theta_q)``, ``harm[0]`` (2, K) holds the load harmonics
+    ``exp(i k N_s theta_q)``; ``frame[1]``, ``harm[1]`` their change over the sub-step.
+    """
+    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, 1.0)
+    frame[0, 0, 0], frame[0, 1, 0], frame[1, 0, 0], frame[1, 1, 0] = c, s, dc, ds
+    c, s, dc, ds = _angle_phasors(q, theta0, omega0, alpha, h, float(vane_count))
+    _powers(c, s, harm[0])
+    _powers(dc, ds, harm[1])
+
+
+@njit(cache=True)
+def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_out,
+                  p_kappa, p_out, angle, q0, vane_count, kc_inv, sigma_d, e_mod, top, tip,
+                  substeps, out, open_sum):  # pragma: no cover - compiled
+    """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
+
+    Exponential integrator with the crack force interpolated linearly over each sub-step
+    (implicit in the end value, solved by Newton's iteration on each crack's own force,
+    Jacobi between cracks).  Complex vectors are stored as ``[real, imag]`` rows:
+    ``z`` (2, n), ``e`` (2, n), ``w_a``, ``w_b``, ``c_kappa``, ``c_kappa_e`` (nc, 2, n),
+    ``c_out`` (4, 2, n); ``c_kappa_e = c_kappa * e`` and ``gamma = Re(c_kappa . w_a)``
+    give the predicted curvature ``Re(c_kappa . (e z + w_a u))`` without forming it.
+    The periodic part of the curvatures and outputs is summed from the harmonic phasors
+    ``p_kappa`` (nc, 2, K), ``p_out`` (4, 2, K) at the sub-step's angle; ``angle`` holds
+    ``theta0, omega0, alpha, h`` of :func:`_angle_phasors`, ``q0`` the first sub-step's
+    index from the segment start.  Fills ``out[:, :4]`` (x, y in the fixed frame, torsion,
+    its rate).
+    """
+    n_states = z.shape[1]
+    nc = kc_inv.shape[0]
+    zr, zi, er, ei = z[0], z[1], e[0], e[1]
+    theta0, omega0, alpha, h = angle[0], angle[1], angle[2], angle[3]
+    # shaft-angle phasors [value, change per sub-step, change of the change]: the frame
+    # rotation exp(i theta) and the load harmonics exp(i k N_s theta); exact at every
+    # PHASOR_ANCHOR_SUBSTEPS-th sub-step of the segment and advanced by products in between:
+    # the same values whatever sub-step a call starts at
+    spacing = PHASOR_ANCHOR_SUBSTEPS
+    frame = np.empty((3, 2, 1))
+    harm_all = np.empty((3, 2, p_kappa.shape[2]))
+    dd = alpha * h * h                     # the ratio's change per sub-step (speed ramp)
+    frame[2, 0, 0], frame[2, 1, 0] = math.cos(dd), math.sin(dd)
+    _powers(math.cos(vane_count * dd), math.sin(vane_count * dd), harm_all[2])
+    q = q0 - q0 % spacing
+    _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
+    while q < q0:
+        _advance(frame[0], frame[1], frame[2])
+        _advance(harm_all[0], harm_all[1], harm_all[2])
+        q += 1
+    harm = harm_all[0]
+    if not u_valid:
+        for j in range(nc):
+            kappa = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa[j], z)
+            u[j], _, _ = crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
+    alpha_k = np.zeros(nc)
+    u_new = np.zeros(nc)
+    u_try = np.zeros(nc)
+    xi_new = np.zeros(nc)
+    for t in range(out.shape[0]):
+        c1, s1 = frame[0, 0, 0], frame[0, 1, 0]
+        xi_rot = _real_dot(p_out[0], harm) + _real_dot(c_out[0], z)
+        eta_rot = _real_dot(p_out[1], harm) + _real_dot(c_out[1], z)
+        out[t, 0] = c1 * xi_rot - s1 * eta_rot      # rotating frame -> fixed frame
+        out[t, 1] = s1 * xi_rot + c1 * eta_rot
+        out[t, 2] = _real_dot(p_out[2], harm) + _real_dot(c_out[2], z)
+        out[t, 3] = _real_dot(p_out[3], harm) + _real_dot(c_out[3], z)
+        for _ in range(substeps):
+            q += 1
+            if q % spacing == 0:
+                _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm_all)
+            else:
+                _advance(frame[0], frame[1], frame[2])
+                _advance(harm_all[0], harm_all[1], harm_all[2])
+            for j in range(nc):
+                acc = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa_e[j], z)
+                for k in range(nc):
+                    acc += gamma[j, k] * u[k]
+                alpha_k[j] = acc
+                u_new[j] = u[j]
+            if nc == 1:   # the usual case, on scalars (10 % of the kernel's time)
+                b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
+                for _ in range(50):
+                    force, xi_new[0], slope = crack_force(a0 + b11 * un, kc_inv[0],
+                                                           sigma_d[0], e_mod[0], top[0], tip[0])
+                    denom = 1.0 - b11 * slope
+                    step = force - un
+                    u_try[0] = un + (step / denom if denom > 0.0 else step)
+                    change = abs(u_try[0] - un)
+                    un = u_try[0]
+                    if change <= 1e-14 * max(abs(un), 1e-300):
+                        break
+                u_new[0] = un
+            for _ in range(50 if nc > 1 else 0):
+                change = 0.0
+                scale = 1e-300
+                for j in range(nc):
+                    kappa = alpha_k[j]
+                    for k in range(nc):
+                        kappa += beta[j, k] * u_new[k]
+                    force, xi_new[j], slope = crack_force(kappa, kc_inv[j], sigma_d[j],
+                                                           e_mod[j], top[j], tip[j])
+                    # Newton on u - F(alpha + beta u); a plain fixed-point step where the
+                    # feedback would make it non-monotone
+                    denom = 1.0 - beta[j, j] * slope
+                    step = force - u_new[j]
+                    u_try[j] = u_new[j] + (step / denom if denom > 0.0 else step)
+                    change = max(change, abs(u_try[j] - u_new[j]))
+                    scale = max(scale, abs(u_try[j]))
+                for j in range(nc):
+                    u_new[j] = u_try[j]
+                if change <= 1e-14 * scale:
+                    break
+            # z <- e z + w_a u + w_b u_new, one crack at a time (each loop vectorises)
+            for s in range(n_states):
+                a = er[s] * zr[s] - ei[s] * zi[s]
+                b = er[s] * zi[s] + ei[s] * zr[s]
+                zr[s] = a + w_a[0, 0, s] * u[0] + w_b[0, 0, s] * u_new[0]
+                zi[s] = b + w_a[0, 1, s] * u[0] + w_b[0, 1, s] * u_new[0]
+            for j in range(1, nc):
+                for s in range(n_states):
+                    zr[s] += w_a[j, 0, s] * u[j] + w_b[j, 0, s] * u_new[j]
+                    zi[s] += w_a[j, 1, s] * u[j] + w_b[j, 1, s] * u_new[j]
+            for j in range(nc):
+                u[j] = u_new[j]
+                open_sum[j] += xi_new[j] / substeps
