@@ -2,10 +2,14 @@
 # Licensed under the Apache License, Version 2.0 (see package.xml).
 """Speed of the physics stepper: real-time factor at fs = 10 kHz on one core.
 
-Targets (issue 2): >= 100x real time with the breathing crack on (default config), >= 20x
+Targets (issues 2, 9): >= 100x real time with the breathing crack on (default config), >= 20x
 with 12 blades.  Prints medians over repeated 1 s blocks, as CPU time of this process pinned
-to one core (the machine is shared), plus the wall-clock median for reference, and the same
-kernel run as plain Python to show what numba earns.
+to one core (the machine is shared), plus the wall-clock median for reference, and the crack
+case with numba blocked (plain-Python kernel) to show what the compiled kernel earns.
+
+Measured 17 Dec on the loaded 2-core machine (CPU time, medians of interleaved runs): the
+crack at the defaults went from 76x (first kernel) to about 200x with bladerotor_ros/
+crack_kernel.py; see the README's benchmark table.
 
     python benchmarks/bench_physics.py [--repeats 15]
 """
@@ -17,6 +21,8 @@ os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 
 import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 
 from bladerotor_ros import simulation  # noqa: E402
@@ -64,16 +70,22 @@ def main():
         rtf_cpu, rtf_wall = measure(settings, args.repeats)
         print(f'{name:52s} {rtf_cpu:16.0f}x {rtf_wall:17.0f}x')
     if simulation.HAVE_NUMBA:
-        compiled = simulation._crack_kernel
-        simulation._crack_kernel = compiled.py_func
-        try:
-            rtf_py, _ = measure({'crack_depth_ratio': 0.3}, 3, block_s=0.05)
-        finally:
-            simulation._crack_kernel = compiled
         rtf_nb, _ = measure({'crack_depth_ratio': 0.3}, args.repeats)
-        print(f'crack kernel as plain Python (no numba): {rtf_py:.2f}x real time; '
-              f'numba speed-up {rtf_nb / rtf_py:.0f}x')
+        rtf_py = _plain_python_rtf()
+        print(f'crack kernel as plain Python (numba blocked at import): {rtf_py:.2f}x real '
+              f'time; numba speed-up {rtf_nb / rtf_py:.0f}x')
 
+
+def _plain_python_rtf() -> float:
+    """Return the crack case's CPU-time RTF in a child process where numba cannot import."""
+    code = ('import sys; sys.modules["numba"] = None\n'
+            'sys.path.insert(0, sys.argv[1])\n'
+            'import bench_physics\n'
+            'print(bench_physics.measure({"crack_depth_ratio": 0.3}, 3, block_s=0.05)[0])\n')
+    here = os.path.dirname(os.path.abspath(__file__))
+    done = subprocess.run([sys.executable, '-c', code, here], check=True, capture_output=True,
+                          text=True)
+    return float(done.stdout.split()[-1])
 
 if __name__ == '__main__':
     main()
