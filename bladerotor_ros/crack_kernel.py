@@ -16,9 +16,9 @@
 :func:`crack_kernel` advances the modal coordinates of :mod:`.simulation` sample by sample
 with the crack force of Eqs. 14-15 fed back through the curvature.  It is hand-written (numba)
 because nothing in numpy/scipy does a nonlinear feedback per sub-step; benchmarks/bench_physics.py
-measures what it earns (crack at the defaults: 78x real time with the first kernel, about 200x
-with this one on the same machine, CPU time; plain Python about 0.5x).  Without numba the same
-functions run as plain Python.
+measures what it earns (crack at the defaults, CPU time, interleaved runs on the loaded
+machine, 17 Dec: 75x real time with the first kernel, 214x with this one; with numba blocked
+0.33x).  Without numba the same functions run as plain Python.
 
 Determinism: every sum runs in an order fixed by the code and the array sizes, never by the
 data or by where a block starts, so the stream does not depend on how it is cut into blocks.
@@ -78,9 +78,12 @@ def crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - 
 def _real_dot(a, z):  # pragma: no cover - compiled
     """Return ``Re(a . z)`` for complex vectors stored as rows ``[real, imag]``, shape (2, n).
 
-    ``reassoc`` lets LLVM sum in SIMD lanes (4x fewer dependent additions).  The order of
-    the sum is then fixed by the compiled code and ``n``, not by the data or the block, so
-    the stream stays deterministic and independent of block cuts.
+    ``reassoc`` (only that fastmath flag: no ``nnan``/``ninf``, so non-finite states still
+    propagate to the stepper's check) lets LLVM sum in SIMD lanes, several independent
+    partial sums instead of one chain of dependent additions.  The order of the sum is then
+    fixed by the compiled code and ``n``, not by the data or the block, so the stream stays
+    deterministic and independent of block cuts on a machine; a CPU with other vector widths
+    may round differently (numba's cache is per CPU).
     """
     acc = 0.0
     ar, ai, zr, zi = a[0], a[1], z[0], z[1]
