@@ -22,14 +22,15 @@ speed, and the loads (Eq. 13, unbalance) are Fourier series in the rotor angle. 
   the modal coordinates ``z`` of ``A``, each advanced exactly by ``exp(lambda h)`` per sample;
 * the breathing crack enters as the rank-one force ``(E I)^2 xi(kappa)^3 / k_c * kappa V''``
   (Eqs. 14-15) on that linear system, integrated with second-order exponential
-  Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample.
+  Adams-Bashforth (ETD2) in a compiled loop of ``O(states)`` work per sample
+  (:mod:`.crack_kernel`).
 
 Speed, crack, eccentricity, load and sensor changes take effect at the next sample: the
 physical state is kept and re-expressed on the new system.  The sensor models (noise,
 runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
 
-Why one module of ~700 lines: the stepper's state (modal coordinates, crack force, scheduled
-segments, sensor chain) is one object; the compiled kernel must sit beside its caller.
+Why one module of ~650 lines: the stepper's state (modal coordinates, crack force, scheduled
+segments, sensor chain) is one object, with the segment that prepares the kernel's operands.
 """
 
 from __future__ import annotations
@@ -42,23 +43,13 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .config import ConfigError, RigConfig, scenario_values
+from .crack_kernel import HAVE_NUMBA, crack_kernel as _crack_kernel  # noqa: F401 (re-export)
 from .excitation import AeroLoad
 from .faults import BreathingCrack
 from .results import GroundTruth, RotorSnapshot, SimulationResult
 from .rotor import Rotor
 from .sensors import SensorChain, SensorSettings
 
-try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
-    from numba import njit
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):
-        """Stand-in decorator: run the kernel as plain Python (same results, slower)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 __all__ = ['CHANNELS', 'CHANNEL_UNITS', 'SensorBlock', 'RigSimulator', 'SimulationError',
            'recorded_blocks', 'simulate']
@@ -224,6 +215,15 @@ class _Segment:
         self.c_kappa_modal = self.c_kappa_modal[:, keep] * weight
         self.w_a, self.w_b = self.w_a[keep], self.w_b[keep]
         self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
+        self.gamma = np.real(self.c_kappa_modal @ self.w_a)                 # (nc, nc)
+        # the crack kernel's operands as [real, imag] rows (it vectorises real arithmetic)
+        self.e_sub_ri = _split(self.e_sub)
+        self.w_a_ri, self.w_b_ri = _split(self.w_a.T), _split(self.w_b.T)
+        self.c_kappa_ri = _split(self.c_kappa_modal)
+        self.c_kappa_e_ri = _split(self.c_kappa_modal * self.e_sub)
+        self.c_out_ri = _split(self.c_out_modal)
+        self.p_out_ri = _split(self.row_phasors[:len(self.c_out_modal)])
+        self.p_kappa_ri = _split(self.row_phasors[len(self.c_out_modal):])
 
     def particular_state(self, theta: float) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real)."""
@@ -236,13 +236,23 @@ class _Segment:
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N)."""
-        ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
-        # two real products: much faster than one complex one here; einsum, not BLAS: the
-        # sum over harmonics is then done in one order whatever the number of columns, so
-        # the stream does not depend on how it is cut into blocks (BLAS kernels change
-        # their summation order with the matrix shape)
-        return (np.einsum('rk,kn->rn', self.row_phasors.real, ph.real)
-                - np.einsum('rk,kn->rn', self.row_phasors.imag, ph.imag))
+        return _real_rows(self.row_phasors,
+                          _harmonic_phasors(self.vane_count, theta, len(self.orders)))
+
+
+def _real_rows(row_phasors: np.ndarray, ph: np.ndarray) -> np.ndarray:
+    """Return ``Re(row_phasors @ ph)``: rows (R, K) of harmonic phasors at angles (K, N)."""
+    # two real products: much faster than one complex one here; einsum, not BLAS: the sum
+    # over harmonics is then done in one order whatever the number of columns, so the
+    # stream does not depend on how it is cut into blocks (BLAS kernels change their
+    # summation order with the matrix shape)
+    return (np.einsum('rk,kn->rn', row_phasors.real, ph.real)
+            - np.einsum('rk,kn->rn', row_phasors.imag, ph.imag))
+
+
+def _split(a: np.ndarray) -> np.ndarray:
+    """Return complex ``a`` (..., n) as float rows ``[real, imag]``, shape (..., 2, n)."""
+    return np.ascontiguousarray(np.stack([a.real, a.imag], axis=-2))
 
 
 def _harmonic_phasors(vane_count: int, theta: np.ndarray, count: int) -> np.ndarray:
@@ -268,90 +278,6 @@ def _check_open_crack(rotor: Rotor, crack: BreathingCrack, row: np.ndarray, drop
             f'crack_position={cfg.crack_position!r}: the open crack would take more than 95 % '
             'of the blade stiffness (Eq. 14 is a small-compliance model); use a shallower or '
             'more outboard crack')
-
-
-@njit(cache=True)
-def _crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
-    """Return the crack force factor ``xi^3 kappa / k_c`` and the open fraction ``xi``."""
-    depth = top - tip
-    if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
-        return 0.0, 0.0
-    ek = e_mod * kappa
-    if ek > 0.0:
-        open_len = min(max(sigma_d / ek - tip, 0.0), depth)
-    elif ek < 0.0:
-        open_len = min(max(top - max(sigma_d / ek, tip), 0.0), depth)
-    else:
-        open_len = depth if sigma_d > 0.0 else 0.0
-    xi = open_len / depth
-    return xi * xi * xi * kc_inv * kappa, xi
-
-
-@njit(cache=True)
-def _crack_kernel(z, u, u_valid, e, w_a, w_b, beta, c_kappa, kappa_p, c_out, y_p, kc_inv,
-                  sigma_d, e_mod, top, tip, substeps, out, open_sum):  # pragma: no cover
-    """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
-
-    Exponential integrator with the crack force interpolated linearly over each sub-step
-    (implicit in the end value, solved by fixed-point iteration on the curvature).
-    """
-    n_states = z.shape[0]
-    nc = kc_inv.shape[0]
-    n_out = c_out.shape[0]
-    if not u_valid:
-        for j in range(nc):
-            acc = 0.0
-            for s in range(n_states):
-                acc += (c_kappa[j, s] * z[s]).real
-            u[j], xi = _crack_force(kappa_p[j, 0] + acc, kc_inv[j], sigma_d[j], e_mod[j],
-                                    top[j], tip[j])
-    z_pred = np.empty_like(z)
-    alpha = np.zeros(nc)
-    u_new = np.zeros(nc)
-    u_try = np.zeros(nc)
-    xi_new = np.zeros(nc)
-    for t in range(out.shape[0]):
-        for r in range(n_out):
-            acc = 0.0
-            for s in range(n_states):
-                acc += (c_out[r, s] * z[s]).real
-            out[t, r] = y_p[r, t] + acc
-        for sub in range(substeps):
-            i = t * substeps + sub
-            for s in range(n_states):
-                zs = e[s] * z[s]
-                for j in range(nc):
-                    zs += w_a[s, j] * u[j]
-                z_pred[s] = zs
-            for j in range(nc):
-                acc = 0.0
-                for s in range(n_states):
-                    acc += (c_kappa[j, s] * z_pred[s]).real
-                alpha[j] = kappa_p[j, i + 1] + acc
-                u_new[j] = u[j]
-            for _ in range(50):
-                change = 0.0
-                scale = 1e-300
-                for j in range(nc):
-                    kappa = alpha[j]
-                    for k in range(nc):
-                        kappa += beta[j, k] * u_new[k]
-                    u_try[j], xi_new[j] = _crack_force(kappa, kc_inv[j], sigma_d[j],
-                                                       e_mod[j], top[j], tip[j])
-                    change = max(change, abs(u_try[j] - u_new[j]))
-                    scale = max(scale, abs(u_try[j]))
-                for j in range(nc):
-                    u_new[j] = u_try[j]
-                if change <= 1e-14 * scale:
-                    break
-            for s in range(n_states):
-                zs = z_pred[s]
-                for j in range(nc):
-                    zs += w_b[s, j] * u_new[j]
-                z[s] = zs
-            for j in range(nc):
-                u[j] = u_new[j]
-                open_sum[j] += xi_new[j] / substeps
 
 
 class RigSimulator:
@@ -609,41 +535,36 @@ class RigSimulator:
         """Fill ``out`` (count, 6) from the current segment, advancing the state."""
         seg = self._segment
         count = len(out)
+        theta = self._theta_at(np.arange(self._index, self._index + count))
         if seg.cracks:
             sub = CRACK_SUBSTEPS
-            idx = self._index + np.arange(count * sub + 1) / sub
-            theta_all = self._theta_at(idx)
-            rows = seg.particular_rows(theta_all)
-            theta = theta_all[:count * sub:sub]
-            y_p = rows[:4, :count * sub:sub]
-        else:
-            idx = np.arange(self._index, self._index + count)
-            theta = self._theta_at(idx)
-            rows = seg.particular_rows(theta)
-            y_p = rows[:4]
-        rot = np.empty((count, 4))
-        if seg.cracks:
             if len(open_sum) != len(seg.cracks):
                 open_sum = np.zeros(len(seg.cracks))
-            _crack_kernel(self._z, self._u, self._u_valid, seg.e_sub, seg.w_a, seg.w_b,
-                          seg.beta, seg.c_kappa_modal, np.ascontiguousarray(rows[4:]),
-                          seg.c_out_modal, np.ascontiguousarray(y_p), seg.kc_inv, seg.sigma_d,
-                          seg.e_mod, seg.top, seg.tip, CRACK_SUBSTEPS, rot, open_sum)
+            z = _split(self._z)
+            angle = np.array([self._theta0, seg.omega0, seg.alpha, 1.0 / (self._fs * sub)])
+            _crack_kernel(z, self._u, self._u_valid, seg.e_sub_ri, seg.w_a_ri, seg.w_b_ri,
+                          seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
+                          seg.p_kappa_ri, seg.p_out_ri, angle,
+                          (self._index - self._seg_index0) * sub, seg.vane_count, seg.kc_inv,
+                          seg.sigma_d, seg.e_mod, seg.top, seg.tip, sub, out, open_sum)
+            self._z = z[0] + 1j * z[1]
             self._u_valid = True
-        elif np.any(self._z):
-            powers = seg.e[:, None] ** np.arange(count)[None, :]
-            modal = self._z[:, None] * powers
-            rot[:] = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
-                      - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
-            self._z = self._z * seg.e ** count
-            self._z[np.abs(self._z) < 1e-300] = 0.0
         else:
-            rot[:] = y_p.T
-        # rotating frame (xi, eta) -> fixed frame (x, y)
-        c, s = np.cos(theta), np.sin(theta)
-        out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
-        out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
-        out[:, 2:4] = rot[:, 2:4]
+            y_p = seg.particular_rows(theta)[:4]
+            if np.any(self._z):
+                powers = seg.e[:, None] ** np.arange(count)[None, :]
+                modal = self._z[:, None] * powers
+                rot = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
+                       - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
+                self._z = self._z * seg.e ** count
+                self._z[np.abs(self._z) < 1e-300] = 0.0
+            else:
+                rot = y_p.T
+            # rotating frame (xi, eta) -> fixed frame (x, y)
+            c, s = np.cos(theta), np.sin(theta)
+            out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
+            out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
+            out[:, 2:4] = rot[:, 2:4]
         out[:, 4] = np.mod(theta, TWO_PI)
         out[:, 5] = self._speed_at(self._index + np.arange(count))
         return open_sum
