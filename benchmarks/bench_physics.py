@@ -35,6 +35,8 @@ CASES = [
         'crack_depth_ratio': 0.3, 'probe_noise_m': 1e-7, 'eccentricity': 1e-5, 'mistuning': 0.02}),
     ('breathing crack 0.3, 12 blades (target >= 20x)', {'crack_depth_ratio': 0.3,
                                                         'blade_count': 12}),
+    ('crack 0.3 from t = 1 s (step schedule, as in suites)', {
+        'scenario': '1: crack_depth_ratio=0.3'}),
     ('run-up 50 rpm/s, healthy (model rebuilt every 10 ms)', {
         'scenario': '0: speed_rpm=2900; 40: speed_rpm=4900'}),
 ]

@@ -190,10 +190,9 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
 def chunk_samples(fs_hz: float, chunk_s: float) -> int:
     """Return the streaming chunk (samples): ``chunk_s`` rounded to whole scheduling ticks.
 
-    The stepper's stream is bit-for-bit the same however it is cut as long as the cuts fall
-    on its scheduling ticks (0.01 s with a schedule, 1 s without; other cuts differ at
-    round-off, ~1e-16 relative), so the chunk is a multiple of both and a scenario's samples
-    do not depend on ``chunk_s``.
+    The stepper's stream is bit-for-bit the same however it is cut (test_stepper), so the
+    rounding is not needed for reproducibility; it keeps the store's chunks on whole
+    multiples of the 0.01 s scenario grid and of the second, which readers find natural.
     """
     unit = math.lcm(*(max(1, int(round(t * fs_hz))) for t in (SCENARIO_TICK_S, 1.0)))
     return unit * max(1, int(round(chunk_s * fs_hz / unit)))

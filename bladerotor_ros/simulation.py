@@ -352,6 +352,7 @@ class RigSimulator:
         """
         structural = config.structural_change(self._base)
         self._base = config
+        self._set_schedule(config)  # a new scenario string is not structural
         effective = self._scheduled(config, self.time)
         if structural:
             self._build(config)
@@ -386,13 +387,13 @@ class RigSimulator:
         done = 0
         open_sum = np.zeros(len(self._segment.cracks))
         while done < n:
-            next_tick = (self._index // self._tick + 1) * self._tick
+            next_tick = self._next_tick(self._index)
             count = min(n - done, next_tick - self._index)
             open_sum = self._run(out[done:done + count], open_sum)
             pulses.append(self._sensors.measure(out[done:done + count], self._index))
             done += count
             self._index += count
-            if self._index % self._tick == 0:
+            if self._index == next_tick:
                 self._on_tick()
         if n and len(open_sum) == len(self._segment.cracks) and len(open_sum):
             self._open_fraction = open_sum / n
@@ -440,11 +441,16 @@ class RigSimulator:
     def _build(self, config: RigConfig) -> None:
         self._rotor = Rotor.from_config(config)
         self._fs = config.sample_rate
+        self._set_schedule(config)
+
+    def _set_schedule(self, config: RigConfig) -> None:
         self._frames = config.scenario_keyframes
-        # grid of sample indices where the scenario is evaluated (or, without one, where the
-        # angle origin is re-wrapped once a second)
-        tick_s = SCENARIO_TICK_S if self._frames else 1.0
-        self._tick = max(1, int(round(tick_s * self._fs)))
+        # the scenario is evaluated on a grid of SCENARIO_TICK_S, but only where its values
+        # can change (_next_tick); the angle origin is re-wrapped at least once a second
+        self._grid = max(1, int(round(SCENARIO_TICK_S * self._fs)))
+        self._wrap = max(1, int(round(self._fs)))
+        self._breakpoints = sorted({t for t, _ in self._frames})
+        self._tick_cache = (-1, -1)
 
     def _scheduled(self, config: RigConfig, time_s: float) -> RigConfig:
         """Return ``config`` with the scenario's values at ``time_s`` applied.
@@ -460,6 +466,38 @@ class RigSimulator:
             scheduled = config.replace(**values)
             self._schedule_cache = (config, values, scheduled)
         return scheduled
+
+    def _next_tick(self, index: int) -> int:
+        """Return the next sample index after ``index`` where :meth:`_on_tick` runs.
+
+        Ticks fall on the once-a-second grid and, with a scenario, on its SCENARIO_TICK_S
+        grid wherever its values change: every grid point during a ramp, and the grid point
+        before and the one at (or after) a step, so that the speed's look-ahead sees a
+        scheduled speed change one grid point ahead.  A function of the index and the
+        scenario only, so the stream does not depend on how it is cut into blocks; between
+        ticks nothing is evaluated (a step schedule costs what a constant one does).
+        """
+        start, nxt = self._tick_cache
+        if start <= index < nxt:
+            return nxt
+        fs, grid = self._fs, self._grid
+        nxt = (index // self._wrap + 1) * self._wrap
+        if self._frames:
+            t = index / fs
+            later = [b for b in self._breakpoints if b > t]
+            now = scenario_values(self._frames, t)
+            if later and scenario_values(self._frames, 0.5 * (t + later[0])) == now:
+                # constant until the next key frame: the first grid point at or after it
+                k = math.ceil(later[0] * fs / grid)
+                while k > 0 and (k - 1) * grid / fs >= later[0]:
+                    k -= 1
+                while k * grid / fs < later[0]:
+                    k += 1
+                nxt = min(nxt, max((index // grid + 1) * grid, (k - 1) * grid))
+            elif later:
+                nxt = min(nxt, (index // grid + 1) * grid)  # ramping: every grid point
+        self._tick_cache = (index, nxt)
+        return nxt
 
     def _theta_at(self, index):
         """Return the shaft angle (rad) at sample ``index`` (may be fractional or an array).
@@ -483,23 +521,38 @@ class RigSimulator:
         """
         if not self._frames:
             return 0.0
-        nxt = (index // self._tick + 1) * self._tick
+        nxt = self._next_tick(index)
         rpm = scenario_values(self._frames, nxt / self._fs).get('speed_rpm',
                                                                 self._base.speed_rpm)
         return (rpm - effective.speed_rpm) * TWO_PI / 60.0 / ((nxt - index) / self._fs)
 
     def _new_segment(self, effective: RigConfig, index: int) -> _Segment:
-        nxt = (index // self._tick + 1) * self._tick
+        nxt = self._next_tick(index)
         return _Segment(self._rotor, effective, 1.0 / self._fs,
                         self._ramp_rate(effective, index), (nxt - index) / self._fs)
 
     def _start_segment_at(self, index: int, theta: float) -> None:
+        self._z = self._modal_state()
         self._theta0, self._seg_index0 = theta % TWO_PI, index
+
+    def _modal_state(self) -> np.ndarray:
+        """Return the modal deviation from the periodic solution at the current sample.
+
+        A cracked segment advances ``_z`` sample by sample; a healthy one keeps ``_z`` at
+        its start and evaluates ``e**k`` from there, so that its samples do not depend on
+        how the segment is cut into blocks.
+        """
+        if self._segment.cracks:
+            return self._z
+        z = self._z * self._segment.e ** (self._index - self._seg_index0)
+        z[np.abs(z) < 1e-300] = 0.0
+        return z
 
     def _physical_state(self) -> np.ndarray:
         theta = self._theta_at(self._index)
         seg = self._segment
-        return seg.particular_state(theta) + np.real(np.einsum('mn,n->m', seg.vec, self._z))
+        return seg.particular_state(theta) + np.real(np.einsum('mn,n->m', seg.vec,
+                                                               self._modal_state()))
 
     def _switch(self, effective: RigConfig) -> None:
         """Re-express the current physical state on the system of ``effective``."""
@@ -551,13 +604,11 @@ class RigSimulator:
             self._u_valid = True
         else:
             y_p = seg.particular_rows(theta)[:4]
-            if np.any(self._z):
-                powers = seg.e[:, None] ** np.arange(count)[None, :]
-                modal = self._z[:, None] * powers
+            if np.any(self._z):  # the state at the segment's start (_modal_state)
+                k = self._index - self._seg_index0 + np.arange(count)
+                modal = self._z[:, None] * seg.e[:, None] ** k[None, :]
                 rot = (y_p + np.einsum('rm,mn->rn', seg.c_out_modal.real, modal.real)
                        - np.einsum('rm,mn->rn', seg.c_out_modal.imag, modal.imag)).T
-                self._z = self._z * seg.e ** count
-                self._z[np.abs(self._z) < 1e-300] = 0.0
             else:
                 rot = y_p.T
             # rotating frame (xi, eta) -> fixed frame (x, y)

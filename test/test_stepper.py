@@ -192,3 +192,45 @@ def test_crack_kernel_periodic_part_matches_the_healthy_path(scenario):
         scale = np.abs(healthy[:, c]).max()
         np.testing.assert_allclose(cracked[:, c], healthy[:, c], rtol=0, atol=1e-10 * scale,
                                    err_msg=CHANNELS[c])
+
+
+def test_a_scenario_set_at_run_time_is_followed():
+    sim = RigSimulator(RigConfig({}))
+    sim.step(100)
+    sim.apply(RigConfig({'scenario': '0.05: crack_depth_ratio=0.3'}))
+    sim.step(300)  # t = 0.04 s
+    assert sim.effective_config.crack_depth_ratio == 0.0
+    sim.step(200)  # past t = 0.05 s
+    assert sim.effective_config.crack_depth_ratio == 0.3
+
+
+def test_a_step_schedule_is_cut_independent_and_followed():
+    """Between key frames nothing is evaluated; the stream is the same however it is cut."""
+    cfg = RigConfig({'scenario': '0.0213: crack_depth_ratio=0.3; 0.15: speed_rpm=2900; '
+                                 '0.25: speed_rpm=3100',
+                     'eccentricity': 1e-5, 'seed': 3})
+    whole = _stream(cfg, [4000])
+    np.testing.assert_array_equal(whole, _stream(cfg, [1, 212, 7, 1000, 33, 2747]))
+    np.testing.assert_array_equal(whole, _stream(cfg, [100] * 40))
+    sim = RigSimulator(cfg)
+    sim.step(213)  # t = 0.0213 s: the crack not yet (it comes at the next 0.01 s grid point)
+    assert sim.effective_config.crack_depth_ratio == 0.0
+    sim.step(87)
+    assert sim.effective_config.crack_depth_ratio == 0.3
+    sim.step(2200)  # t = 0.25 s: the ramp has ended at the scheduled speed
+    assert sim.effective_config.speed_rpm == 3100.0
+    assert sim.effective_config.crack_depth_ratio == 0.3
+    speed = whole[:, 5] * 60 / (2 * np.pi)
+    np.testing.assert_allclose(speed[[1400, 1500, 2000, 2500, 3500]],
+                               [2900, 2900, 3000, 3100, 3100], rtol=1e-12)
+    assert np.all(np.diff(speed[1500:2500]) > 0)
+    torsion = whole[:, 2]
+    assert np.all(np.isfinite(torsion))
+
+
+def test_a_healthy_transient_is_cut_independent():
+    """After a crack heals, the free vibration decays on the healthy path: any cut is exact."""
+    cfg = RigConfig({'scenario': '0.02: crack_depth_ratio=0.3; 0.05: crack_depth_ratio=0.3; '
+                                 '0.06: crack_depth_ratio=0', 'seed': 2})
+    whole = _stream(cfg, [3000])
+    np.testing.assert_array_equal(whole, _stream(cfg, [613, 1, 1130, 7, 1249]))
