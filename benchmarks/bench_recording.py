@@ -37,8 +37,10 @@ Prints figures, asserts nothing (timings are no test).  Run::
    simulated beforehand, fed to the Recorder (every sample) and, as the floor, sent as ready
    columns one block per call, as in 1.; process CPU (rerun's threads included) per sample,
    the runs interleaved, and the ratio recorder / floor of the medians.
-5. ``--memory MINUTES``: RSS of a Recorder fed MINUTES of simulated time offline (samples,
-   rotor snapshots, truth, spectra, detector), printed every simulated minute.
+5. ``--memory MINUTES``: RSS of a Recorder fed MINUTES of simulated time offline at the
+   recorder node's rates (samples, rotor snapshots, truth, spectra, detector), printed every
+   simulated minute, with the growth from minute 2 on and the chunks sent
+   (``--series-batch-s 0``: every spectrum frame and every truth row a chunk of its own).
 6. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
@@ -181,7 +183,7 @@ def bench_session(duration_s: float, tmp: str, repeats: int) -> dict:
 def bench_cost(duration_s: float, tmp: str, repeats: int, block_s: float = 0.05
                ) -> dict[str, float]:
     """Return the median process CPU per sample (s) of the Recorder and of the floor alone."""
-    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    cfg = RigConfig({'probe_noise_m': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
     sim = RigSimulator(cfg)
     fs = cfg.sample_rate
     block = int(round(block_s * fs))
@@ -282,51 +284,76 @@ def bench_encoder(repeats: int) -> list[tuple[str, float, float, float]]:
 
 
 def _rss_mb() -> float:
-    """Return this process's resident set size (MB)."""
-    for line in Path('/proc/self/status').read_text().splitlines():
-        if line.startswith('VmRSS'):
-            return int(line.split()[1]) / 1024
-    return math.nan
+    """Return this process's resident set size (MB), from /proc/self/statm."""
+    pages = int(Path('/proc/self/statm').read_text().split()[1])
+    return pages * os.sysconf('SC_PAGE_SIZE') / 2**20
 
 
-def bench_memory(minutes: float, tmp: str, batch_s: float = 0.5
-                 ) -> list[tuple[float, float, float]]:
-    """Feed a Recorder ``minutes`` of simulated time; return (sim minute, RSS MB, Arrow MB).
+#: Indicators of the monitor's crack status (dB over the baseline), 1 Hz.
+_MEMORY_INDICATORS = ('x_6x', 'y_6x', 'x_8x', 'y_8x', 'torsion_angle_6x', 'torsion_angle_8x',
+                      'torsion_rate_6x', 'torsion_rate_8x')
 
-    Arrow MB: what pyarrow's memory pool holds (our columns not yet written by rerun).
 
-    0.05 s blocks (the demo's) of recorded samples replayed with a running index, a rotor
-    snapshot and the truth per block, spectra of three channels and the detector at 2 Hz.
+def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
+                 batch_s: float = 0.5) -> tuple[list[tuple[float, float]], int]:
+    """Feed a Recorder ``minutes`` of simulated time at the recorder node's rates.
+
+    What the node gets from the soak's rig and monitor (defaults): 100 blocks a second of
+    100 samples on each of the three sensor topics (one ``log_sensor_array`` call per
+    topic), a rotor snapshot at 25 Hz, the ground truth at 10 Hz (speed, crack depth,
+    open fraction, eccentricity), a spectrum of four channels at 2 Hz (800 bins), the crack
+    status with eight indicators at 1 Hz.  The rerun stream is flushed every 0.5 s of
+    simulated time, so that at most that much is queued, as at real time.
+
+    Returns ((simulated minute, RSS MB) every minute, then (nan, RSS) after ``close()``;
+    number of chunks sent with ``send_columns``).  ``series_batch_s`` None: the Recorder's
+    default (so that the script also runs against a tree without the option).
     """
-    cfg = RigConfig({'noise_std': 1e-6, 'eccentricity': 1e-5, 'crack_depth_ratio': 0.3})
+    cfg = RigConfig({'eccentricity': 1e-5})
     sim = RigSimulator(cfg)
-    block, fs = 500, cfg.sample_rate
-    pattern = [sim.step(block) for _ in range(20)]
+    block, fs = 100, int(cfg.sample_rate)
+    pattern = [sim.step(block) for _ in range(50)]
     snapshot = sim.snapshot()
+    column = {name: i for i, name in enumerate(CHANNELS)}
+    streams = [(names, [column[c] for c in names]) for names in
+               (('x', 'y'), ('torsion_angle', 'torsion_rate'), ('shaft_angle', 'speed'))]
     orders = np.arange(1, 801) * 0.05
     amplitude = np.random.default_rng(0).random(800) * 1e-6
-    rec = Recorder(rrd_path=os.path.join(tmp, 'memory.rrd'), batch_s=batch_s)
+    options = {} if series_batch_s is None else {'series_batch_s': series_batch_s}
+    rec = Recorder(rrd_path=os.path.join(tmp, 'memory.rrd'), rotor_from_samples=True,
+                   batch_s=batch_s, **options)
     rec.log_setup(cfg)
-    per_minute = int(60 * fs / block)
-    import pyarrow as pa
+    chunks = [0]
+    send_columns = rec.rec.send_columns
 
-    def arrow_mb() -> float:
-        return pa.total_allocated_bytes() / 1e6
-    out = [(0.0, _rss_mb(), arrow_mb())]
+    def counted(*args, **kwargs):
+        chunks[0] += 1
+        return send_columns(*args, **kwargs)
+    rec.rec.send_columns = counted
+    per_second = fs // block
+    per_minute = 60 * per_second
+    out = [(0.0, _rss_mb())]
     for k in range(int(minutes * per_minute)):
-        b, t = pattern[k % 20], k * block / fs
-        rec.log_sensor_array(t, fs, b.data, CHANNELS, start_index=k * block)
-        rec.log_rotor_snapshot(t, snapshot, crack_depth_ratio=0.3)
-        rec.log_truth(t, speed_rpm=2900.0, crack_depth_ratio=0.3, crack_blades=(0,))
-        if k % 10 == 0:
-            for channel in ('x', 'y', 'torsion_angle'):
+        b, t = pattern[k % len(pattern)], k * block / fs
+        for names, columns in streams:
+            rec.log_sensor_array(t, fs, b.data[:, columns], names, start_index=k * block)
+        if k % (per_second // 25) == 0:
+            rec.log_rotor_snapshot(t, snapshot)
+        if k % (per_second // 10) == 0:
+            rec.log_truth(t, speed_rpm=2900.0 + 0.01 * (k % 7), crack_depth_ratio=0.0,
+                          crack_open_fraction=0.0, eccentricity=1e-5)
+        if k % (per_second // 2) == 0:
+            for channel in ('x', 'y', 'torsion_angle', 'torsion_rate'):
                 rec.log_spectrum(t, channel, orders, amplitude)
-            rec.log_detector(t, 'healthy', {'x_6x': 1.0, 'y_8x': 2.0})
+        if k % per_second == 0:
+            rec.log_detector(t, 'healthy', {name: 0.1 * (k % 5) for name in _MEMORY_INDICATORS})
+        if k % (per_second // 2) == 0:
+            rec.rec.flush(timeout_sec=60.0)
         if (k + 1) % per_minute == 0:
-            out.append(((k + 1) / per_minute, _rss_mb(), arrow_mb()))
+            out.append(((k + 1) / per_minute, _rss_mb()))
     rec.close()
-    out.append((math.nan, _rss_mb(), arrow_mb()))
-    return out
+    out.append((math.nan, _rss_mb()))
+    return out, chunks[0]
 
 
 def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) -> dict:
@@ -388,6 +415,9 @@ def main() -> None:
                         help='only measure the RSS of a Recorder fed MINUTES of sim time')
     parser.add_argument('--batch-s', type=float, default=0.5,
                         help='Recorder(batch_s=...) of --memory (0.5)')
+    parser.add_argument('--series-batch-s', type=float, default=None,
+                        help="Recorder(series_batch_s=...) of --memory (the Recorder's "
+                        'default)')
     parser.add_argument('--ros-seconds', type=float, default=20.0)
     parser.add_argument('--domain-id', type=int, default=61)
     args = parser.parse_args()
@@ -413,12 +443,21 @@ def main() -> None:
         return
     if args.memory:
         with tempfile.TemporaryDirectory() as tmp:
-            rows = bench_memory(args.memory, tmp, args.batch_s)
-        print(f'== RSS of a Recorder fed {args.memory:g} simulated minutes offline '
-              f'(batch_s {args.batch_s:g}) ==')
-        for minute, rss, arrow in rows:
+            rows, chunks = bench_memory(args.memory, tmp, args.series_batch_s, args.batch_s)
+        batch = 'default' if args.series_batch_s is None else f'{args.series_batch_s:g} s'
+        print(f'== RSS of a Recorder fed {args.memory:g} simulated minutes at the recorder '
+              f"node's rates (batch_s {args.batch_s:g} s, series_batch_s {batch}) ==")
+        for minute, rss in rows:
             print(f'{"after close" if math.isnan(minute) else f"minute {minute:g}"}: '
-                  f'RSS {rss:.1f} MB (pyarrow pool {arrow:.1f} MB)')
+                  f'RSS {rss:.1f} MB')
+        by_minute = {minute: rss for minute, rss in rows if not math.isnan(minute)}
+        last = max(by_minute)
+        if 2 in by_minute and last > 2:
+            minutes = [m for m in by_minute if m >= 2]
+            slope = np.polyfit(minutes, [by_minute[m] for m in minutes], 1)[0]
+            print(f'minute 2 -> {last:g}: {100 * (by_minute[last] / by_minute[2] - 1):+.1f} %; '
+                  f'fitted slope {slope:.2f} MB per simulated minute; {chunks} chunks '
+                  f'({chunks / (60 * args.memory):.1f} per simulated second)')
         return
     with tempfile.TemporaryDirectory() as tmp:
         print(f'== offline, fs = 10 kHz, {args.duration:g} s of sim time, median of '

@@ -40,8 +40,10 @@ The timeline is the simulated time carried in the messages (block header ``t0_s`
 ``time``, spectrum window end), so ``use_sim_time`` does not matter.  The callbacks only
 decode (``bladerotor_ros.messages``) and hand the arrays to the
 :class:`~bladerotor_ros.recording.Recorder`, which copies them into its batch buffers and
-sends them to rerun every ``batch_s`` of simulated time (0.5 s), so the per-message cost
-stays small at the rig's default 100 blocks a second.  The recording is
+sends them to rerun every :data:`RRD_BATCH_S` of simulated time (1 s; the spectra, the
+truth and the indicators every :data:`RRD_SERIES_BATCH_S`, 10 s), so the per-message cost
+stays small at the rig's default 100 blocks a second and the memory of the open .rrd stays
+flat over a long session (doc/recording.md, "Memory over a long session").  The recording is
 closed (flushed, footer written) when the node shuts down, on SIGINT or SIGTERM.  If rerun
 is missing or the file cannot be written the node logs one error and keeps running without
 a recording, so the rig and the monitor are never held up.
@@ -81,6 +83,14 @@ from .params import one_line, run_node
 __all__ = ['RECORDER_PARAMETERS', 'RecorderNode', 'main', 'parse_crack_status']
 #: Wall-clock period of the recorder's /diagnostics (s).
 DIAGNOSTICS_PERIOD_S = 1.0
+#: Simulated time per batch of samples, orbit and rotor (s), ``Recorder(batch_s=...)``: a
+#: live viewer sees them up to about that late.
+RRD_BATCH_S = 1.0
+#: Simulated time per batch of spectra, truth and indicators (s), ``Recorder(series_batch_s=
+#: ...)``: up to that late in a live viewer (states, events and alarms at once).  Every chunk
+#: written costs ~2.5 kB of memory until the .rrd is closed (rerun's footer index); these
+#: two give ~7 chunks per simulated second instead of ~56 (bench_recording.py --memory).
+RRD_SERIES_BATCH_S = 10.0
 #: Sample rates recorded: the rig's sample_rate range (Hz).
 _MIN_FS_HZ, _MAX_FS_HZ = next((float(p.minimum), float(p.maximum)) for p in PARAMETERS
                               if p.name == 'sample_rate')
@@ -162,7 +172,8 @@ class RecorderNode(Node):
                            web_port=s['web_port'], grpc_port=s['grpc_port'],
                            recording_name=s['recording_name'] or None,
                            raw_decimation=s['raw_decimation'],
-                           warn=self.get_logger().warning, rotor_from_samples=True)
+                           warn=self.get_logger().warning, rotor_from_samples=True,
+                           batch_s=RRD_BATCH_S, series_batch_s=RRD_SERIES_BATCH_S)
         except RecordingError as exc:
             self.get_logger().error(f'no recording, the session goes on without one: {exc}')
             return None

@@ -33,17 +33,15 @@ from .arguments import check_options
 from .blueprint import build_blueprint
 from .layout import ENTITY_PATHS, LEVELS, RAW_COLUMNS, SPECTRUM_CHANNELS, TIMELINE
 from .markdown import config_markdown, config_values, crack_state, law_for
+from .pending import SeriesBatch
 from .scene import RotorGeometry, RotorScene
 from .sdk import check_version, default_warn, path_part, RecordingError, require_rerun, rr
 from .sensors import array_runs, check_block_array, block_runs, send_orbit, send_sensor_rows
-from .series import declare_series, ScalarRows, StateLog
+from .series import declare_series, StateLog
 from .sink import _OPEN, Sink
 from .spectra import SpectrumLog
 
 __all__ = ['Recorder']
-
-#: Largest number of buffered truth rows or rotor snapshots before they go out by themselves.
-_MAX_PENDING_ROWS = 64
 
 
 class Recorder:
@@ -93,6 +91,12 @@ class Recorder:
         sample grid (batch k holds samples ``k * round(batch_s * f_s)`` and on).  A live
         viewer sees the data up to one batch late; :meth:`flush` and :meth:`close` send what
         is buffered.
+    series_batch_s : float
+        Simulated time per batch of the low-rate series (s): spectrum frames (bars and
+        waterfall lines), ground truth and indicators go out as one chunk per entity this
+        often, so a live viewer sees them up to that late (states, events and alarms go
+        out at once).  Fewer chunks keep the memory of an open .rrd flat
+        (doc/recording.md, "Memory over a long session"); 0 sends each frame at once.
     orbit_period_s : float
         Simulated time covered by one orbit strip (s); the batch is a whole number of them.
     raw_decimation : int
@@ -122,7 +126,7 @@ class Recorder:
                  warn: Callable[[str], None] | None = None,
                  flush_interval_s: float = 2.0, rotor_rate_hz: float = 30.0,
                  orbit_points: int = 400, spectrum_rate_hz: float = 2.0,
-                 max_order: float = 40.0, batch_s: float = 0.5,
+                 max_order: float = 40.0, batch_s: float = 0.5, series_batch_s: float = 5.0,
                  orbit_period_s: float = 0.05, raw_decimation: int = 1,
                  rotor_from_samples: bool = False) -> None:
         require_rerun()
@@ -146,8 +150,7 @@ class Recorder:
         self._samples = batching.SampleBuffer(batch_s, orbit_period_s, self.raw_decimation)
         self._spectra = SpectrumLog(spectrum_rate_hz, max_order)
         self._states = StateLog()
-        self._truth = ScalarRows(_MAX_PENDING_ROWS)
-        self._indicators = ScalarRows(_MAX_PENDING_ROWS, count_values=True)
+        self._series = SeriesBatch(series_batch_s)
         self._scene: RotorScene | None = None
         self._snapshot_mode = False
         self._crack: tuple[float, tuple[int, ...]] = (0.0, ())
@@ -303,11 +306,14 @@ class Recorder:
             self._send_window(window)
         self._send_pending()
 
-    def _send_pending(self) -> None:
+    def _send_pending(self, time_s: float | None = None) -> None:
+        """Send the rotor snapshots, and the series when due at ``time_s`` (None: all)."""
         if self._scene is not None:
             self._scene.send_snapshots(self.rec)
-        self._truth.send(self.rec)
-        self._indicators.send(self.rec)
+        if time_s is None:
+            self._series.send(self.rec)
+        else:
+            self._series.send_if_due(self.rec, time_s)
 
     def _send_window(self, window: batching.SampleWindow) -> None:
         buf = self._samples
@@ -317,7 +323,7 @@ class Recorder:
         send_orbit(self.rec, buf, window, self._orbit_points)
         if self.rotor_from_samples and not self._snapshot_mode and self._scene is not None:
             self._send_sample_poses(window)
-        self._send_pending()
+        self._send_pending((window.index + 1) * buf.length / buf.fs_hz)
 
     def _send_sample_poses(self, window: batching.SampleWindow) -> None:
         """Rotor poses at rotor_rate_hz on the absolute sample grid, from the samples."""
@@ -338,7 +344,7 @@ class Recorder:
                   eccentricity: float | None = None) -> None:
         """Log the rig's ground truth at ``time_s`` (s); crack changes become events.
 
-        The values go out with the next batch (see ``batch_s``); a crack change is logged
+        The values go out with the series (see ``series_batch_s``); a crack change is logged
         at once, as a state change and a text event.  The crack also colours the blades of
         the 3D view.
 
@@ -364,7 +370,8 @@ class Recorder:
             if v is not None and math.isfinite(float(v))}
 
         def go() -> None:
-            full = self._truth.add(time_s, values)
+            self._series.truth.add(time_s, values)
+            self._series.mark(time_s)
             self._states.change(self.rec, ENTITY_PATHS['truth_crack'],
                                 'crack' if crack_depth_ratio > 0 else 'no crack', time_s,
                                 event_path=ENTITY_PATHS['rig_events'],
@@ -372,8 +379,7 @@ class Recorder:
                                 f'{crack_state(crack_depth_ratio, crack_blades)} at '
                                 f'{speed_rpm:.0f} rpm')
             self._set_crack(time_s, crack_depth_ratio, crack_blades)
-            if full:
-                self._truth.send(self.rec)
+            self._series.send_if_due(self.rec, time_s)
         self._sink.guard('logging ground truth', go)
 
     def log_truth_columns(self, times_s: np.ndarray, *, speed_rpm: np.ndarray,
@@ -449,8 +455,11 @@ class Recorder:
         if not self.active or not self._spectra.accept(time_s, channel, force):
             return False
         keep = self._spectra.keep(orders)
-        self._sink.guard('logging a spectrum', lambda: self._spectra.log(
-            self.rec, time_s, channel, orders[keep], amplitude[keep]))
+        def go() -> None:
+            self._spectra.log(self.rec, self._series, time_s, channel, orders[keep],
+                              amplitude[keep])
+            self._series.send_if_due(self.rec, time_s)
+        self._sink.guard('logging a spectrum', go)
         return True
 
     def log_spectra(self, times_s: Sequence[float], channel: str, orders: np.ndarray,
@@ -465,17 +474,18 @@ class Recorder:
         """Log the detector state (a state change only when it changes) and its indicators.
 
         ``indicators`` (name -> value) become time series ``monitor/indicators/<name>``,
-        sent with the next batch (see ``batch_s``).
+        sent with the series (see ``series_batch_s``).
         """
         base = ENTITY_PATHS['indicators']
         values = {f'{base}/{path_part(name)}': value
                   for name, value in (indicators or {}).items()}
 
         def go() -> None:
-            full = self._indicators.add(time_s, values) if values else False
+            if values:
+                self._series.indicators.add(time_s, values)
+                self._series.mark(time_s)
             self._states.change(self.rec, ENTITY_PATHS['detector_state'], str(state), time_s)
-            if full:
-                self._indicators.send(self.rec)
+            self._series.send_if_due(self.rec, time_s)
         self._sink.guard('logging the detector state', go)
 
     def log_indicator_columns(self, times_s: np.ndarray,

@@ -20,9 +20,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .columns import Column, TimeNs, strip_lists, tensor_f32_lists
+from .columns import Column, strip_lists, tensor_f32_lists
 from .layout import AERO, CHANNEL_COLORS, CRACK, ENTITY_PATHS, GREY, LATERAL_CHANNELS, \
     RAW_CHANNELS, TIMELINE
+from .pending import SeriesBatch
 from .sdk import rr
 
 __all__ = ['MIN_ORDER', 'SpectrumLog', 'peak_near']
@@ -95,9 +96,13 @@ class SpectrumLog:
         """Return the mask of the bins recorded (order 0.5, no DC bin, to ``max_order``)."""
         return (orders >= MIN_ORDER) & (orders <= self.max_order)
 
-    def log(self, rec: Any, time_s: float, channel: str, orders: np.ndarray,
-            amplitude: np.ndarray) -> None:
-        """Log one frame: bars, marker bars and a waterfall line (bins already kept)."""
+    def log(self, rec: Any, pending: SeriesBatch, time_s: float, channel: str,
+            orders: np.ndarray, amplitude: np.ndarray) -> None:
+        """Log one frame: bars, marker bars and a waterfall line (bins already kept).
+
+        The first frame of a channel is logged at once (with the order axis); later frames
+        are buffered in ``pending`` (values only) and go out with its next send.
+        """
         if len(orders) == 0:
             return
         scale, _unit = SPECTRUM_DISPLAY.get(channel, (1.0, ''))
@@ -118,7 +123,7 @@ class SpectrumLog:
                 shown.astype(np.float32), abscissa=orders.astype(np.float32), color=GREY,
                 widths=np.full(len(orders), width, dtype=np.float32)))
         else:  # values only, as a ready column (rr.BarChart converts at ~0.2 ms a call)
-            self._send_bars(rec, f'{base}/amplitude', time_s, shown)
+            self._add_bars(pending, f'{base}/amplitude', time_s, shown)
         for name, marks, color in (('aero_orders', aero, AERO), ('crack_orders', crack, CRACK)):
             if not len(marks):
                 continue
@@ -128,19 +133,18 @@ class SpectrumLog:
                     peaks, abscissa=marks.astype(np.float32), color=color,
                     widths=np.full(len(marks), max(3 * width, 0.2), dtype=np.float32)))
             else:
-                self._send_bars(rec, f'{base}/{name}', time_s, peaks)
+                self._add_bars(pending, f'{base}/{name}', time_s, peaks)
         if first:
             self._log_waterfall_axes(rec, channel, aero, crack)
-        self._log_waterfall(rec, time_s, channel, orders, amplitude, first)
+        self._log_waterfall(rec, pending, time_s, channel, orders, amplitude, first)
 
     @staticmethod
-    def _send_bars(rec: Any, path: str, time_s: float, values: np.ndarray) -> None:
-        rec.send_columns(path, indexes=[TimeNs(np.array([round(time_s * 1e9)]))],
-                         columns=[Column(rr.BarChart.descriptor_values(),
-                                         tensor_f32_lists(values))])
+    def _add_bars(pending: SeriesBatch, path: str, time_s: float, values: np.ndarray) -> None:
+        pending.add(path, time_s, [Column(rr.BarChart.descriptor_values(),
+                                          tensor_f32_lists(values))])
 
-    def _log_waterfall(self, rec: Any, time_s: float, channel: str, orders: np.ndarray,
-                       amplitude: np.ndarray, first: bool) -> None:
+    def _log_waterfall(self, rec: Any, pending: SeriesBatch, time_s: float, channel: str,
+                       orders: np.ndarray, amplitude: np.ndarray, first: bool) -> None:
         # waterfall: order on x, time on y (0.5 unit a second), level on z (1 unit / 10 dB)
         pool = max(1, int(math.ceil(len(orders) / WATERFALL_POINTS)))
         m = (len(orders) // pool) * pool
@@ -160,9 +164,8 @@ class SpectrumLog:
             rec.log(path, rr.LineStrips3D(
                 [strip], colors=[CHANNEL_COLORS.get(channel, GREY)], radii=[-1.0]))
         else:
-            rec.send_columns(path, indexes=[TimeNs(np.array([round(time_s * 1e9)]))],
-                             columns=[Column(rr.LineStrips3D.descriptor_strips(),
-                                             strip_lists(strip, len(strip), 1, rows=1))])
+            pending.add(path, time_s, [Column(rr.LineStrips3D.descriptor_strips(),
+                                              strip_lists(strip, len(strip), 1, rows=1))])
 
     @staticmethod
     def _log_waterfall_axes(rec: Any, channel: str, aero: np.ndarray, crack: np.ndarray) -> None:
