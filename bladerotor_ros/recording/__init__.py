@@ -34,6 +34,8 @@ Its parts, one concern each (doc/recording.md):
 - ``columns``: the encoder, ready Arrow columns for ``send_columns``;
 - ``sensors``, ``spectra``, ``series``, ``scene``: what goes to which entity (samples and
   orbit; spectra and waterfall; scalar series, states and events; the 3D rotor);
+- ``pending``: the slow batch of the low-rate series (one chunk per entity every
+  ``series_batch_s``: an open .rrd keeps an index entry per chunk in memory);
 - ``blueprint``: the layout and the alarm link; ``markdown``: the configuration text;
 - ``sink``: the stream, its sinks and failure containment; ``arguments``: CLI options;
 - ``recovery``: a complete .rrd from one whose writer was killed (:func:`recover_rrd`);
