@@ -35,6 +35,8 @@ Its parts, one concern each (doc/recording.md):
 - ``columns``: the encoder, ready Arrow columns for ``send_columns``;
 - ``sensors``, ``spectra``, ``series``, ``scene``: what goes to which entity (samples and
   orbit; spectra and waterfall; scalar series, states and events; the 3D rotor);
+- ``pending``: the slow batch of the low-rate series (one chunk per entity every
+  ``series_batch_s``: an open .rrd keeps an index entry per chunk in memory);
 - ``blueprint``: the layout; ``viewer``: a recording served so that the viewer opens at
   its alarm (:class:`ServedRecording`, :func:`alarm_url`); ``markdown``: the configuration;
 - ``sink``: the stream, its sinks and failure containment; ``arguments``: CLI options;
