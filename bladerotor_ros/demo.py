@@ -382,6 +382,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
     crack_seen: list[float] = []
     foreign_seen: list[float] = []  # wall time a foreign publisher was first seen
     sim_time = [0.0]
+    analysed = [0.0]  # sim time up to which the monitor has reported (its last window's end)
     children: list[NodeChild] = []
     cpu: dict[str, float] = {}
     run_wall = 0.0
@@ -406,6 +407,7 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                     if st.name.endswith(CRACK_STATUS_SUFFIX):
                         crack = parse_crack_status(st)
                         if crack is not None:
+                            analysed[0] = max(analysed[0], crack.time_s)
                             log.crack_status(crack)
 
             def on_clock(msg: Any) -> None:
@@ -467,7 +469,9 @@ def run_ros_demo(config: RigConfig, duration_s: float, *, rrd_path: str | None =
                              f'crack_depth_ratio {crack_depth_ratio:g}')
                 injected = crack_seen[0] if crack_seen else injector.sent_at
                 end = duration_s if injected is None else max(duration_s, injected + 4.0)
-                return now >= end
+                # the monitor may lag behind the rig on a loaded machine: its verdict on the
+                # data up to the end, not the rig's clock, ends the demo
+                return now >= end and (log.first_alarm_s is not None or analysed[0] >= end)
             wait_for(done, f'{duration_s:g} s of sim time', remaining, True)
             if injector.error:
                 raise RuntimeError(injector.error)

@@ -33,7 +33,9 @@ def test_monitor_node_scored_on_the_smoke_suite(tmp_path):
     proc = run(str(SUITES / 'smoke.yaml'), '--node',
                f'{sys.executable} -m bladerotor_ros.nodes.monitor --ros-args '
                f'-p baseline_duration:={SMOKE_BASELINE_S} -p vector_averages:=4',
-               '--parallel', '2',
+               # real time, not the default 5x: on a loaded machine a node that lags behind
+               # the rig alarms after its scenario's end (a node's lag counts, by contract)
+               '--parallel', '2', '--real-time-factor', '1',
                '--json', str(out), '--plots', str(tmp_path / 'card'), '--logs',
                str(tmp_path / 'logs'))
     assert proc.returncode == 0, proc.stderr + proc.stdout

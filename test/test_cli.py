@@ -162,9 +162,12 @@ def test_a_signal_during_simulate_leaves_the_previous_file_intact(tmp_path, sig,
     import signal
     out = tmp_path / 'run.npz'
     out.write_bytes(b'previous result')
+    # a shell script's background job (`pytest ... &`) ignores SIGINT, and so would the
+    # child: give it the default disposition, as an interactive shell does
     proc = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.cli', 'simulate', '--out',
                              str(out), '--duration', '3000', '--settle', '0', '--quiet'],
-                            stderr=subprocess.PIPE, text=True, env=os.environ.copy())
+                            stderr=subprocess.PIPE, text=True, env=os.environ.copy(),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         # evidence that the writer runs: its spool folder beside the target
         _wait_for(lambda: any(p.name.startswith('.run.npz.') for p in tmp_path.iterdir()),

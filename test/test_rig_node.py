@@ -801,6 +801,10 @@ def test_a_fault_stops_the_stepping_as_error_until_reset_or_a_change_revives_it(
             def level() -> bytes | None:
                 return diagnostics[-1]['level'] if diagnostics else None
 
+            def revived() -> bool:
+                # OK, or WARN where a loaded machine cannot keep RTF 5; never the fault
+                return level() in (b'\x00', b'\x01') and diagnostics[-1]['fault'] == ''
+
             def reports(count: int) -> None:
                 start = len(diagnostics)
                 spin_until(executor, lambda: len(diagnostics) >= start + count, 30.0,
@@ -826,7 +830,7 @@ def test_a_fault_stops_the_stepping_as_error_until_reset_or_a_change_revives_it(
                                 Trigger.Request(), 20.0).success
             spin_until(executor, lambda: any(b.start_index == 0 for b in blocks[stopped_at:]),
                        30.0, 'a block at index 0 after the reset')
-            spin_until(executor, lambda: level() == b'\x00', 30.0, 'OK after the reset')
+            spin_until(executor, revived, 30.0, 'the fault cleared after the reset')
             # a non-finite sample is a fault and is never published
             faults.mode = 'nan'
             spin_until(executor, lambda: level() == b'\x02', 30.0, 'ERROR on a NaN block')
@@ -839,7 +843,7 @@ def test_a_fault_stops_the_stepping_as_error_until_reset_or_a_change_revives_it(
             assert result.successful, result.reason
             spin_until(executor, lambda: len(blocks) > stopped_at + 3, 30.0,
                        'blocks after the change')
-            spin_until(executor, lambda: level() == b'\x00', 30.0, 'OK after the change')
+            spin_until(executor, revived, 30.0, 'the fault cleared after the change')
             assert blocks[-1].start_index > 0
             assert all(np.isfinite(b.samples).all() for b in blocks)
         finally:
