@@ -158,42 +158,71 @@ def wander_scenario(hours: float, span_rpm: float = 50.0, seed: int = 0,
     return '; '.join(frames)
 
 
-def _stream(rig: dict, seconds: float, onset: float | None = None, **monitor) -> dict:
-    """Run rig and monitor block by block; stop at the first alarm after ``onset``."""
+def _stream(rig: dict, seconds: float, onset: float | None = None,
+            variants: dict[str, dict] | None = None, **monitor) -> dict:
+    """Run rig and monitor(s) block by block; stop when every variant alarmed after ``onset``.
+
+    ``variants`` maps a name to monitor settings; each gets its own detector on the same
+    spectra (one simulation).  Without it, one detector with ``monitor``.  Returns the
+    result of the first variant, and all of them under ``'variants'``.
+    """
     sim = RigSimulator(RigConfig(rig))
-    mon = MonitorConfig({'vane_count': sim.config.vane_count,
-                         'blade_count': sim.config.blade_count, **monitor})
-    tracker = make_tracker(mon, 4, sim.config.sample_rate)
-    detector = CrackDetector(mon, CHANNELS)
+    variants = variants or {'default': monitor}
+    mons = {name: MonitorConfig({'vane_count': sim.config.vane_count,
+                                 'blade_count': sim.config.blade_count, **m})
+            for name, m in variants.items()}
+    tracker = make_tracker(next(iter(mons.values())), 4, sim.config.sample_rate)
+    runs = {name: {'detector': CrackDetector(mon, CHANNELS), 'alarms': [], 'warns': 0,
+                   'prev': 'OK', 'joint_alarms': 0, 'max_joint_ratio': 0.0}
+            for name, mon in mons.items()}
     n_total = int(seconds * sim.config.sample_rate)
-    alarms, warns, spectra, prev = [], 0, 0, 'OK'
+    spectra = 0
     while sim.sample_index < n_total:
         b = sim.step(min(int(sim.config.sample_rate), n_total - sim.sample_index))
         for s in tracker.push(b.start_index, b.data[:, :4], b.data[:, 4]):
-            a = detector.update(s, CHANNELS)
             spectra += 1
-            if a.level != prev:
-                if a.level == 'ERROR':
-                    alarms.append(a.time_s)
-                elif a.level == 'WARN' and prev == 'OK':
-                    warns += 1
-                prev = a.level
-        if onset is not None and alarms and alarms[-1] >= onset:
+            for run in runs.values():
+                a = run['detector'].update(s, CHANNELS)
+                if a.joint is not None and a.joint.threshold > 0:
+                    run['max_joint_ratio'] = max(run['max_joint_ratio'],
+                                                 a.joint.statistic / a.joint.threshold)
+                if a.level != run['prev']:
+                    if a.level == 'ERROR':
+                        run['alarms'].append(a.time_s)
+                        run['joint_alarms'] += int(a.joint_active)
+                    elif a.level == 'WARN' and run['prev'] == 'OK':
+                        run['warns'] += 1
+                    run['prev'] = a.level
+        if onset is not None and all(r['alarms'] and r['alarms'][-1] >= onset
+                                     for r in runs.values()):
             break
-    return {'alarms': alarms, 'warns': warns, 'spectra': spectra,
-            'seconds': sim.sample_index / sim.config.sample_rate}
+    out = {name: {k: v for k, v in r.items() if k not in ('detector', 'prev')}
+           for name, r in runs.items()}
+    for r in out.values():
+        r.update(spectra=spectra, seconds=sim.sample_index / sim.config.sample_rate)
+    first = dict(next(iter(out.values())))
+    first['variants'] = out
+    return first
 
 
 def _latency(rig: dict, depth: float, onset: float = 65.0, limit: float = 60.0,
-             **monitor) -> float | None:
-    """Seconds from a crack's onset to the alarm (None: none within ``limit``; -1: early)."""
+             variants: dict[str, dict] | None = None, **monitor) -> float | None | dict:
+    """Seconds from a crack's onset to the alarm (None: none within ``limit``; -1: early).
+
+    With ``variants``, a dict of those per variant name (one simulation).
+    """
     rig = dict(rig, scenario=f'{onset}: crack_depth_ratio=0; {onset + 0.001}: '
                f'crack_depth_ratio={depth}')
-    run = _stream(rig, onset + limit, onset, **monitor)
-    if not run['alarms']:
-        return None
-    first = run['alarms'][0]
-    return -1.0 if first < onset else first - onset
+    run = _stream(rig, onset + limit, onset, variants, **monitor)
+
+    def latency(r: dict) -> float | None:
+        if not r['alarms']:
+            return None
+        first = r['alarms'][0]
+        return -1.0 if first < onset else first - onset
+    if variants:
+        return {name: latency(r) for name, r in run['variants'].items()}
+    return latency(run)
 
 
 def bench_amplitudes() -> None:
@@ -238,30 +267,44 @@ def bench_detection_table(quick: bool) -> None:
         print(f'  {vanes}/5{"":4s} {noise * 1e6:9.1f} um {torsion:10.0e} rad '
               f'{(f"{smallest:g}" if smallest else "none"):>9s} '
               f'{(f"{flagged[smallest]:.2f}" if smallest else "-"):>10s} {lat03:>14s}  {text}')
-    print('\n== 4b. latency after onset of a 0.3 crack at the defaults, seeds 0-2 (quick: 0-1; '
-          'mistuning '
-          'and noise drawn per seed), by vector_averages')
+
+
+def bench_latency(quick: bool) -> None:
+    seeds = range(6) if not quick else range(5)
+    print(f'\n== 4b. latency after onset of a 0.3 crack at the defaults, seeds '
+          f'{seeds.start}-{seeds.stop - 1} (mistuning, runout pattern and noise drawn per seed): '
+          'default monitor (joint test over all crack lines on) and the per-order tests alone '
+          '(joint_false_alarms_per_hour 0, as before), by vector_averages')
+    variants = {f'{name} va {va}': {'vector_averages': va, 'joint_false_alarms_per_hour': rate}
+                for va in ((128, 256) if not quick else (128,))
+                for name, rate in (('joint', 1e-3), ('orders only', 0.0))}
     for vanes in (7, 5):
-        for averages in ((4, 32, 128, 512) if not quick else (32, 128)):
-            lat = [_latency({'vane_count': vanes, 'seed': seed}, 0.3,
-                            vector_averages=averages) for seed in range(3 if not quick else 2)]
-            text = ', '.join('miss' if v is None else f'{v:.2f}' for v in lat)
-            print(f'  {vanes}/5  vector_averages {averages:3d}: {text} s')
+        lat = [_latency({'vane_count': vanes, 'seed': seed}, 0.3, variants=variants)
+               for seed in seeds]
+        for name in variants:
+            values = [d[name] for d in lat]
+            text = ', '.join('miss' if v is None else f'{v:.1f}' for v in values)
+            worst = ('miss' if any(v is None for v in values)
+                     else f'{max(values):.1f}')
+            print(f'  {vanes}/5  {name:22s}: {text} s  (worst {worst})')
 
 
-def bench_false_alarms(hours: float, vanes_list: tuple[int, ...] = (7, 5)) -> None:
+def bench_false_alarms(hours: float, cases: tuple[tuple[int, int], ...] = ((7, 0), (5, 0))
+                       ) -> None:
     print(f'\n== 4c. false alarms on healthy data at the realistic defaults: {hours:g} '
           'simulated hour(s) per case, with a 50 rpm speed wander (2875-2925 rpm set points '
-          'every 20-60 s, 5 s ramps), default monitor settings')
+          'every 20-60 s, 5 s ramps), default monitor settings (joint test budget 1e-3/h); '
+          'max T/thr: the largest joint statistic over its threshold in the whole run')
     print(f'  {"N_s/N_d":8s} {"seed":>5s} {"sim h":>6s} {"spectra":>8s} {"alarms/h":>9s} '
-          f'{"warn/h":>8s} {"CPU s":>7s}')
-    for vanes, seed in ((v, 0) for v in vanes_list):
+          f'{"warn/h":>8s} {"max T/thr":>10s} {"CPU s":>7s}')
+    for vanes, seed in cases:
         t0 = time.process_time()
         rig = {'vane_count': vanes, 'seed': seed, 'scenario': wander_scenario(hours, seed=seed)}
         run = _stream(rig, hours * 3600.0)
         cpu = time.process_time() - t0
         print(f'  {vanes}/5{"":4s} {seed:5d} {hours:6.2f} {run["spectra"]:8d} '
-              f'{len(run["alarms"]) / hours:9.2f} {run["warns"] / hours:8.2f} {cpu:7.0f}')
+              f'{len(run["alarms"]) / hours:9.2f} {run["warns"] / hours:8.2f} '
+              f'{run["max_joint_ratio"]:10.2f} {cpu:7.0f}', flush=True)
 
 
 def main() -> None:
@@ -271,10 +314,12 @@ def main() -> None:
                         help='simulated hours of healthy data per case (default 1, quick 0.25)')
     parser.add_argument('--skip-node', action='store_true', help='skip the ROS node benchmark')
     parser.add_argument('--node-seconds', type=float, default=20.0)
-    parser.add_argument('--false-vanes', default='7,5',
-                        help='vane counts (N_d = 5) of the false-alarm runs, e.g. 7 or 7,5')
-    parser.add_argument('--sections', default='analysis,node,amplitudes,table,false',
-                        help='comma-separated subset of analysis,node,amplitudes,table,false')
+    parser.add_argument('--false-cases', default='7:0,5:0',
+                        help='vane count (N_d = 5) and seed of each false-alarm run, e.g. '
+                             '7:0,5:0,7:1')
+    parser.add_argument('--sections', default='analysis,node,amplitudes,table,latency,false',
+                        help='comma-separated subset of analysis,node,amplitudes,table,latency,'
+                             'false')
     args = parser.parse_args()
     sections = set(args.sections.split(','))
     if args.skip_node:
@@ -290,8 +335,11 @@ def main() -> None:
         bench_amplitudes()
     if 'table' in sections:
         bench_detection_table(args.quick)
+    if 'latency' in sections:
+        bench_latency(args.quick)
     if 'false' in sections:
-        bench_false_alarms(hours, tuple(int(v) for v in args.false_vanes.split(',')))
+        bench_false_alarms(hours, tuple(tuple(int(x) for x in c.split(':'))
+                                        for c in args.false_cases.split(',')))
 
 
 if __name__ == '__main__':

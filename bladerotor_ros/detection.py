@@ -61,6 +61,8 @@ import numpy as np
 
 from . import diagnostic_keys as status_keys
 from .config import ConfigError, ParameterSpec
+from .joint_change import (joint_decision, JointDecision, MeanVariance, overlap_correlation,
+                           RAYLEIGH_MEDIAN_POWER)
 from .laws import order_law, OrderLaw
 from .spectral import (amplitude_db, main_lobe_bins, noise_floor_bins, OrderSpectrum,
                        OrderTracker, WINDOW_NAMES)
@@ -127,6 +129,11 @@ MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
        'is taken on the mean of the last vector_averages keyphasor-referred phasors '
        '(synchronous averaging over vector_averages * hop_revolutions revolutions, 21 s at '
        '2900 rpm: non-synchronous noise drops, the order lines do not)', False, 'detection'),
+    _P('joint_false_alarms_per_hour', 1e-3, float, 0.0, 1.0, '1/h', 'False-alarm budget of '
+       'the joint test: the crack alarm is also raised when the vector changes of all crack '
+       'lines together (chi-square over lines and channels, noise from the floor and the '
+       "baseline's measured scatter) exceed the quantile this rate gives per spectrum, with "
+       'evidence from alarm_min_indicators orders; 0: off', False, 'detection'),
     _P('baseline_duration', 60.0, float, 0.0, 36000.0, 's', 'Sim time at the start of the data '
        'over which the healthy baseline is learned (0 with no baseline_file: noise floor '
        'only)', True, 'detection'),
@@ -339,6 +346,8 @@ class CrackAssessment:
     active_keys: tuple[tuple[str, int], ...]
     one_x: Mapping[str, float]
     message: str
+    joint: JointDecision | None = None   # the joint test over all crack lines (None: off)
+    joint_active: bool = False           # it raised the alarm (after persistence)
 
     def key_values(self) -> list[tuple[str, str]]:
         """Return ``(key, value)`` pairs for a DiagnosticStatus (see :mod:`.diagnostic_keys`)."""
@@ -366,7 +375,10 @@ class CrackAssessment:
 class Baseline:
     """Healthy reference amplitude and noise floor of each indicator.
 
-    ``amplitude[(channel, order)]`` and ``floor[(channel, order)]`` in the channel's unit.
+    ``amplitude[(channel, order)]`` and ``floor[(channel, order)]`` in the channel's unit;
+    ``phasor`` the median phasor (real and imaginary parts), ``phasor_mean`` the mean phasor
+    and ``noise_ratio`` the measured scatter of the phasors around it over the floor's noise
+    model (see :mod:`.joint_change`), both for the joint test.
     """
 
     vane_count: int
@@ -376,6 +388,8 @@ class Baseline:
     spectra: int = 0
     speed_rad_s: float = float('nan')
     phasor: dict[tuple[str, int], complex] = dataclasses.field(default_factory=dict)
+    phasor_mean: dict[tuple[str, int], complex] = dataclasses.field(default_factory=dict)
+    noise_ratio: dict[tuple[str, int], float] = dataclasses.field(default_factory=dict)
 
     def reference(self, channel: str, order: int) -> float | None:
         """Return the level an indicator is compared with: max(median amplitude, floor)."""
@@ -391,7 +405,11 @@ class Baseline:
                 'indicators': [{'channel': c, 'order': o, 'amplitude': a,
                                 'floor': self.floor.get((c, o), 0.0),
                                 'phasor': [self.phasor.get((c, o), 0j).real,
-                                           self.phasor.get((c, o), 0j).imag]}
+                                           self.phasor.get((c, o), 0j).imag],
+                                **({'phasor_mean': [self.phasor_mean[(c, o)].real,
+                                                    self.phasor_mean[(c, o)].imag],
+                                    'noise_ratio': self.noise_ratio.get((c, o), 1.0)}
+                                   if (c, o) in self.phasor_mean else {})}
                                for (c, o), a in sorted(self.amplitude.items())]}
 
     def save(self, path: str | Path) -> None:
@@ -411,7 +429,7 @@ class Baseline:
             return ConfigError(f'baseline_file={source!r} is not a baseline file: {reason}')
 
         try:
-            amp, floor, phasor = {}, {}, {}
+            amp, floor, phasor, mean, ratio = {}, {}, {}, {}, {}
             for entry in data['indicators']:
                 key = (str(entry['channel']), int(entry['order']))
                 amp[key] = float(entry['amplitude'])
@@ -424,9 +442,19 @@ class Baseline:
                     if len(re_im) != 2:
                         raise refuse(f'indicator {key}: phasor must be [real, imag]')
                     phasor[key] = complex(float(re_im[0]), float(re_im[1]))
+                if entry.get('phasor_mean') is not None:  # absent: joint test on the median
+                    re_im = entry['phasor_mean']
+                    if len(re_im) != 2:
+                        raise refuse(f'indicator {key}: phasor_mean must be [real, imag]')
+                    mean[key] = complex(float(re_im[0]), float(re_im[1]))
+                    ratio[key] = float(entry.get('noise_ratio', 1.0))
+                    if not (np.isfinite(mean[key]) and math.isfinite(ratio[key])
+                            and ratio[key] > 0):
+                        raise refuse(f'indicator {key} needs a finite phasor_mean and '
+                                     'noise_ratio > 0')
             return cls(int(data['vane_count']), int(data['blade_count']), amp, floor,
                        int(data.get('spectra', 0)),
-                       float(data.get('speed_rad_s', float('nan'))), phasor)
+                       float(data.get('speed_rad_s', float('nan'))), phasor, mean, ratio)
         except ConfigError:
             raise
         except (KeyError, TypeError, ValueError, OverflowError) as exc:
@@ -508,6 +536,18 @@ class CrackDetector:
         self._learn_floor: dict[tuple[str, int], list[float]] = {}
         self._learn_phasor: dict[tuple[str, int], list[complex]] = {}
         self._recent_phasor: dict[tuple[str, int], list[complex]] = {}
+        self._recent_power: dict[tuple[str, int], list[float]] = {}
+        # joint test: the rate is the derivative of the same measured angle (doc/sensors.md),
+        # so it is no independent evidence when the angle is analysed too
+        self._joint_channels = {c for c in self.channels
+                                if not (c == 'torsion_rate' and 'torsion_angle' in self.channels)}
+        self._mean_variance = MeanVariance(overlap_correlation(
+            config.window, config.window_revolutions, config.hop_revolutions,
+            config.samples_per_revolution), config.averages)
+        self._joint_z2: dict[tuple[str, int], tuple[tuple[str, int], float]] = {}
+        self._joint_state = _IndicatorState()
+        self._groups: set[tuple[str, ...]] = set()
+        self.joint: JointDecision | None = None
         self._learn_speed: list[float] = []
         self._state = {(i.channel, i.order): _IndicatorState() for i in self.indicators}
         self._readings: dict[tuple[str, int], IndicatorReading] = {}
@@ -625,12 +665,17 @@ class CrackDetector:
                    if self.baseline is not None and not learning_now else None)
             change = change_snr = None
             test_snr = snr_db
+            joint_line = (cfg.joint_false_alarms_per_hour > 0
+                          and ind.channel in self._joint_channels)
+            average = None
+            if ref is not None and phasor is not None and (cfg.baseline_mode == 'vector'
+                                                           or joint_line):
+                average, count = self._vector_average(key, phasor, floor)
             if ref is not None and cfg.baseline_mode == 'vector':
                 base_phasor = self.baseline.phasor.get(key)
-                if phasor is None or base_phasor is None or not np.isfinite(base_phasor):
+                if average is None or base_phasor is None or not np.isfinite(base_phasor):
                     raise ValueError('baseline_mode=vector needs spectra with phasors and a '
                                      'baseline with phasors')
-                average, count = self._vector_average(key, phasor)
                 change = abs(average - base_phasor)
                 # noise of the change: the averaged phasor's and the baseline's, each the
                 # single-spectrum floor over the root of the independent windows averaged
@@ -643,6 +688,14 @@ class CrackDetector:
                 over = amplitude_db((ref_vector + change) / ref_vector)
             else:
                 over = None if ref is None else amplitude_db(amplitude / ref)
+            if joint_line and average is not None and usable:
+                z2 = self._joint_z2_of(key, average, count)
+                if z2 is None:
+                    self._joint_z2.pop(key, None)
+                else:
+                    self._joint_z2[key] = (ind.key, z2)
+            else:
+                self._joint_z2.pop(key, None)
             state = self._state[key]
             if learning_now or not usable:
                 candidate = False
@@ -668,19 +721,72 @@ class CrackDetector:
                 candidate, state.active, time_s)
         if learning_rows:
             self._learn_speed.append(spectrum.mean_speed_rad_s)
+        self._groups.add(tuple(channels))
+        self._joint_update(spectrum)
         self.last = self._assess(time_s, self.learning)
         return self.last
 
-    def _vector_average(self, key: tuple[str, int], phasor: complex) -> tuple[complex, int]:
+    def _vector_average(self, key: tuple[str, int], phasor: complex,
+                        floor: float) -> tuple[complex, int]:
         """Return the mean of the last ``vector_averages`` phasors of ``key`` and their count.
 
         Every spectrum's phasor is referred to the keyphasor, so the order lines add in
-        phase while non-synchronous noise averages down (see :meth:`_windows`).
+        phase while non-synchronous noise averages down (see :meth:`_windows`).  The noise
+        power of each spectrum (``floor^2 / ln 2``) is kept over the same spectra.
         """
         recent = self._recent_phasor.setdefault(key, [])
         recent.append(phasor)
         del recent[:-self.config.vector_averages]
+        power = self._recent_power.setdefault(key, [])
+        power.append(floor * floor / RAYLEIGH_MEDIAN_POWER)
+        del power[:-self.config.vector_averages]
         return complex(np.mean(recent)), len(recent)
+
+    def _joint_z2_of(self, key: tuple[str, int], average: complex, count: int) -> float | None:
+        """Return ``|z|^2`` of one line: its averaged change over its noise (joint_change)."""
+        base = self.baseline
+        mean = base.phasor_mean.get(key)
+        # a baseline file without the mean: the median's variance is pi/2 times the mean's
+        median_penalty = 1.0
+        if mean is None:
+            mean, median_penalty = base.phasor.get(key), math.pi / 2
+        if mean is None or not np.isfinite(mean):
+            return None
+        g_base = self._mean_variance(max(1, base.spectra)) * median_penalty
+        power = self._recent_power[key]
+        variance = max(1.0, base.noise_ratio.get(key, 1.0)) * (
+            self._mean_variance(count) * float(np.mean(power))
+            + g_base * base.floor.get(key, 0.0) ** 2 / RAYLEIGH_MEDIAN_POWER)
+        if not variance > 0:
+            return None
+        return abs(average - mean) ** 2 / variance
+
+    def _joint_update(self, spectrum: OrderSpectrum) -> None:
+        """Decide the joint test after this spectrum (persistence and hysteresis as lines)."""
+        cfg = self.config
+        state = self._joint_state
+        decision = None
+        if cfg.joint_false_alarms_per_hour > 0 and self._joint_z2:
+            z2: dict[tuple[str, int], list[float]] = {}
+            for ikey, value in self._joint_z2.values():
+                z2.setdefault(ikey, []).append(value)
+            # one decision per spectrum of each channel group: the budget per decision is
+            # the rate times the hours between decisions
+            hop_s = cfg.hop_revolutions * 2.0 * math.pi / max(spectrum.mean_speed_rad_s, 1e-9)
+            probability = (cfg.joint_false_alarms_per_hour * hop_s / 3600.0
+                           / max(1, len(self._groups)))
+            decision = joint_decision(z2, probability, cfg.alarm_min_indicators)
+        self.joint = decision
+        if decision is None:
+            state.active, state.up, state.down = False, 0, 0
+        elif not state.active:
+            state.up = state.up + 1 if decision.passed else 0
+            if state.up >= cfg.persistence:
+                state.active, state.down = True, 0
+        else:
+            state.down = state.down + 1 if decision.below(cfg.hysteresis_db) else 0
+            if state.down >= cfg.persistence:
+                state.active, state.up = False, 0
 
     def _windows(self, spectra: int) -> float:
         """Return the independent windows in ``spectra`` successive spectra (at least 1).
@@ -699,15 +805,34 @@ class CrackDetector:
             if ind.channel != channel or key not in self._learn:
                 continue
             base.amplitude[key] = float(np.median(self._learn.pop(key)))
-            base.floor[key] = float(np.median(self._learn_floor.pop(key)))
+            floors = np.asarray(self._learn_floor.pop(key))
+            base.floor[key] = float(np.median(floors))
             phasors = self._learn_phasor.pop(key, None)
             if phasors:
                 base.phasor[key] = complex(np.median(np.real(phasors)),
                                            np.median(np.imag(phasors)))
+                base.phasor_mean[key], base.noise_ratio[key] = self._scatter(
+                    np.asarray(phasors), floors)
         base.spectra = max(base.spectra, self._learn_count.get(channel, 0))
         if self._learn_speed:
             base.speed_rad_s = float(np.median(self._learn_speed))
         self._learned.add(channel)
+
+    def _scatter(self, phasors: np.ndarray, floors: np.ndarray) -> tuple[complex, float]:
+        """Return the mean phasor and the measured scatter over the floor's noise model.
+
+        ``sum |X_i - mean|^2 / s_i^2`` over ``n`` correlated spectra has expectation
+        ``n * (1 - G(n))`` when the floor's model ``s^2 = floor^2 / ln 2`` is right
+        (:mod:`.joint_change`); the ratio is 1 then, larger when the line scatters more.
+        """
+        mean = complex(np.mean(phasors))
+        power = floors * floors / RAYLEIGH_MEDIAN_POWER
+        n = phasors.size
+        unbiased = 1.0 - self._mean_variance(n)
+        if n < 2 or unbiased <= 0 or not np.all(power > 0):
+            return mean, 1.0
+        ratio = float(np.mean(np.abs(phasors - mean) ** 2 / power)) / unbiased
+        return mean, ratio if math.isfinite(ratio) and ratio > 0 else 1.0
 
     def finish_learning(self) -> None:
         """End learning now for every channel that has data (e.g. end of a baseline file)."""
@@ -721,16 +846,20 @@ class CrackDetector:
         active_keys = tuple(sorted({r.indicator.key for r in readings if r.active},
                                    key=lambda k: (k[0] != 'lateral', k[1])))
         n_active = len(active_keys)
-        if n_active >= self.config.alarm_min_indicators:
+        joint_active = self._joint_state.active and self.joint is not None
+        if n_active >= self.config.alarm_min_indicators or joint_active:
             level: Level = 'ERROR'
         elif n_active:
             level = 'WARN'
         else:
             level = 'OK'
+        joint = ((self.joint, self.config.joint_false_alarms_per_hour, self.indicators)
+                 if joint_active else None)
         message = explain(self.law, readings, active_keys, level, learning_now, self._one_x,
-                          self.learning_progress(time_s))
+                          self.learning_progress(time_s), joint)
         return CrackAssessment(level, level == 'ERROR', learning_now, time_s, readings,
-                               active_keys, dict(self._one_x), message)
+                               active_keys, dict(self._one_x), message, self.joint,
+                               joint_active)
 
     def learning_progress(self, time_s: float) -> tuple[float, float]:
         """Return (seconds learned, seconds to learn) of the channel that started first."""
@@ -746,10 +875,24 @@ def _orders_text(orders: Sequence[int]) -> str:
     return ', '.join(names[:-1]) + ' and ' + names[-1]
 
 
+def _joint_text(decision: JointDecision, budget_per_h: float,
+                indicators: Sequence[Indicator]) -> str:
+    names = {i.key: indicator_label(i.harmonic, i.sideband) for i in indicators}
+    top = [f'{kind} {order}x ({names.get((kind, order), "?")})'
+           for (kind, order), _ in decision.contributions[:3]]
+    return (f'the crack lines changed together from baseline (chi-square {decision.statistic:.0f}'
+            f' over {decision.threshold:.0f}, {decision.dof} dof, false-alarm budget '
+            f'{budget_per_h:g}/h), most in {", ".join(top)}')
+
+
 def explain(law: OrderLaw, readings: Sequence[IndicatorReading],
             active_keys: Sequence[tuple[str, int]], level: Level, learning: bool,
-            one_x: Mapping[str, float], progress: tuple[float, float]) -> str:
-    """Return the one-line explanation of a crack status in the paper's terms."""
+            one_x: Mapping[str, float], progress: tuple[float, float],
+            joint: tuple[JointDecision, float, Sequence[Indicator]] | None = None) -> str:
+    """Return the one-line explanation of a crack status in the paper's terms.
+
+    ``joint``: (decision, budget per hour, indicators) when the joint test raised the alarm.
+    """
     n_s = law.vanes
     lcm = law.vanes * law.blades // law.gcd
     if learning:
@@ -784,6 +927,8 @@ def explain(law: OrderLaw, readings: Sequence[IndicatorReading],
         else:
             parts.append(f'{head}: the cracked blade\'s vane-passing torque no longer cancels '
                          f'between the blades (not a multiple of lcm(N_s, N_d)={lcm})')
+    if joint is not None:
+        parts.append(_joint_text(*joint))
     if parts:
         tail = 'crack suspected' if level == 'ERROR' else 'watching (below the alarm count)'
         return '; '.join(parts) + '; ' + tail

@@ -155,10 +155,16 @@ def test_vector_mode_sees_a_change_of_phase_that_amplitude_misses():
     after = {k: v * np.exp(2.5j) for k, v in before.items()}    # same size, new phase
     results = {}
     for mode in ('amplitude', 'vector'):
-        det = CrackDetector(config(baseline_mode=mode), CHANNELS)
-        feed(det, 25, before)
-        results[mode] = feed(det, 4, after, start=25)[-1].level
-    assert results == {'amplitude': 'OK', 'vector': 'ERROR'}
+        # the per-order tests only: the joint test is a vector test in either mode
+        for budget in (0.0, 1e-3):
+            det = CrackDetector(config(baseline_mode=mode, joint_false_alarms_per_hour=budget),
+                                CHANNELS)
+            feed(det, 25, before)
+            results[mode, budget] = feed(det, 4, after, start=25)[-1]
+    assert {mode: results[mode, 0.0].level for mode in ('amplitude', 'vector')} == {
+        'amplitude': 'OK', 'vector': 'ERROR'}
+    assert results['amplitude', 1e-3].level == 'ERROR'
+    assert results['amplitude', 1e-3].joint_active
 
 
 def test_vector_average_moves_over_vector_averages_spectra_and_cuts_the_noise():
