@@ -35,6 +35,13 @@ amplitude and the baseline floor: a crack line adds to a mistuned disk's own lin
 as a vector, and with any other phase than the healthy line's the amplitude alone may
 hardly move (or even drop).
 
+The crack alarm is also raised by the *joint test* (:mod:`.joint_change`): the vector
+changes of all crack lines on the independent channels (x, y and the torsion angle; the rate
+is derived from the same angle measurement) are normalised by their noise and summed into
+one chi-square statistic, whose threshold comes from a stated false-alarm budget per hour
+(``joint_false_alarms_per_hour``).  At realistic signal levels each line alone may stay in
+its noise while their sum does not.
+
 An indicator turns *active* when both excesses pass their thresholds (dB) in
 ``persistence`` successive spectra, and clears when either falls below its threshold
 minus ``hysteresis_db`` for as many spectra.  The crack status is ``ERROR`` (crack
@@ -45,8 +52,9 @@ active, ``WARN`` for fewer, ``OK`` otherwise.  A mistuned healthy disk has small
 :data:`MONITOR_PARAMETERS` describes every setting (node parameters and CLI), validated by
 :class:`MonitorConfig` with the same messages as the rig's :class:`~.config.RigConfig`.
 
-Why one module of ~800 lines: the indicators, the baseline, the vector averaging and the
-explanation text share one state machine (:class:`CrackDetector`); about 40 % is docstrings.
+Why one module of ~950 lines: the indicators, the baseline, the vector averaging, the joint
+test's state and the explanation text share one state machine (:class:`CrackDetector`);
+about 40 % is docstrings (the joint test's statistics live in :mod:`.joint_change`).
 """
 
 from __future__ import annotations
@@ -510,8 +518,12 @@ class CrackDetector:
     ``baseline_duration`` of the channel's first analysed sample (and at least
     :data:`MIN_BASELINE_SPECTRA`) are collected; the baseline of an indicator is the median
     of its amplitudes, floors and phasors over them (robust to a few outliers), fixed by
-    the first spectrum after that.  While any channel learns, the status says so and no
-    indicator of a learning channel can be active.
+    the first spectrum after that (and the mean phasor and measured scatter for the joint
+    test).  While any channel learns, the status says so and no indicator of a learning
+    channel can be active.
+
+    Why one class of ~430 lines: learning, the per-order tests and the joint test read and
+    update the same per-line state (phasor history, baseline, persistence counters).
     """
 
     def __init__(self, config: MonitorConfig, channels: Sequence[str],

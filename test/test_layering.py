@@ -25,7 +25,7 @@ LAYERS = {
     'contract': ['__init__', 'diagnostic_keys', 'domains', 'outputs', 'child_status'],
     'physics': ['config', 'elements', 'rotor', 'excitation', 'faults', 'laws', 'modal',
                 'simulation', 'results', 'checks', 'sensors'],
-    'analysis': ['spectral', 'detection'],
+    'analysis': ['spectral', 'joint_change', 'detection'],
     'adapters': ['session', 'recording', 'messages', 'contract', 'node_parameters'],
     'nodes': ['nodes'],
     'apps': ['cli', 'analyze', 'demo', 'launcher', 'suite', 'dataset', 'scorecard', 'bench_node'],

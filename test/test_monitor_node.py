@@ -139,10 +139,13 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
                 assert 'lcm(N_s, N_d)=35' in status.message or 'N_s' in status.message
                 values = _values(status)
                 assert values['crack_detected'] == 'true'
-                active = values['active_orders'].split(',')
-                assert active and all(
+                # the alarm comes from two active orders, or from the joint test over all
+                # crack lines (then no order needs to be active on its own)
+                active = [a for a in values['active_orders'].split(',') if a]
+                assert all(
                     a in ('lateral:6', 'lateral:8', 'lateral:13', 'torsion:7', 'torsion:14')
                     for a in active), active
+                assert len(active) >= 2 or 'the crack lines changed together' in status.message
                 # one status per channel plus the crack status
                 names = {s.name.split(': ', 1)[1] for s in probe.diagnostics[-1].status}
                 assert {'channel x', 'channel y', 'channel torsion_angle',
