@@ -9,7 +9,8 @@ hogs=${2:-2}
 bash scripts/install.sh > /dev/null
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done; }
-trap cleanup EXIT INT TERM
+trap cleanup EXIT
+trap 'exit 143' INT TERM  # a trap alone would let the loop go on
 for _ in $(seq "$hogs"); do
   python3 -c 'while 1: pass' &
   pids+=($!)
