@@ -31,12 +31,28 @@ def _signal_self_with_a_second_thread_alive(signum):
 
 def test_a_ctrl_c_inside_a_deferred_block_is_raised_after_it():
     done = []
-    with pytest.raises(KeyboardInterrupt):
+    # Python's own Ctrl-C handler, also where this runs as a script's background job (which
+    # starts with SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with outputs._signals_deferred():
+                _signal_self_with_a_second_thread_alive(signal.SIGINT)
+                done.append('block finished')
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert done == ['block finished']
+
+
+def test_an_ignored_signal_stays_ignored():
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
         with outputs._signals_deferred():
             _signal_self_with_a_second_thread_alive(signal.SIGINT)
-            done.append('block finished')
-    assert done == ['block finished']
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_a_sigterm_handler_runs_after_the_block():
