@@ -403,8 +403,11 @@ def test_rig_parameter_services_refuse_bad_values_with_a_reason_and_run_on():
                 assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
                                     Trigger.Request(), 20.0, rig).success
                 seen = len(blocks)
-                spin_until(executor, lambda: any(b.start_index == 0 for b in blocks[seen:]),
-                           30.0, 'blocks from index 0 after the reset', rig)
+                before = blocks[-1].start_index
+                # time went back to 0 (the block at index 0 itself may be dropped: best
+                # effort, and a loaded machine lets more than the queue's depth pile up)
+                spin_until(executor, lambda: any(b.start_index < before for b in blocks[seen:]),
+                           30.0, 'blocks from the start after the reset', rig)
                 count_now = len(diagnostics)
                 spin_until(executor, lambda: len(diagnostics) > count_now + 1, 30.0,
                            'diagnostics after the reset', rig)

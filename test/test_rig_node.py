@@ -828,8 +828,9 @@ def test_a_fault_stops_the_stepping_as_error_until_reset_or_a_change_revives_it(
             faults.mode = None
             assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
                                 Trigger.Request(), 20.0).success
-            spin_until(executor, lambda: any(b.start_index == 0 for b in blocks[stopped_at:]),
-                       30.0, 'a block at index 0 after the reset')
+            last = blocks[stopped_at - 1].start_index
+            spin_until(executor, lambda: any(b.start_index < last for b in blocks[stopped_at:]),
+                       30.0, 'blocks from the start after the reset')
             spin_until(executor, revived, 30.0, 'the fault cleared after the reset')
             # a non-finite sample is a fault and is never published
             faults.mode = 'nan'
