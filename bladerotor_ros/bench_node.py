@@ -55,7 +55,6 @@ from typing import Any, Sequence
 
 from .config import ConfigError
 from .domains import claim_domain
-from .outputs import OutputError
 from .scorecard import build_scorecard, DetectorTrace, emit
 from .suite import load_suite, Scenario
 
@@ -371,14 +370,9 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m bladerotor_ros.bench_node``; return the exit status."""
-    from .dataset import fail
+    from .dataset import run_standalone
 
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ConfigError, OutputError) as exc:
-        fail(str(exc))
-    return 2
+    return run_standalone(build_parser(), argv)
 
 
 if __name__ == '__main__':

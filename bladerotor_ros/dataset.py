@@ -402,6 +402,19 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+def run_standalone(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
+    """Run a test-bench subcommand as ``python -m``: bad input is one line and status 2.
+
+    Shared by ``dataset``, ``score`` and ``bench-node``, whose ``main`` is this call.
+    """
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, OutputError) as exc:
+        fail(str(exc))
+    return 2
+
+
 def fail(message: str) -> None:
     """Print ``message`` as one error line and exit with status 2 (as ``bladerotor``)."""
     print(f'bladerotor: error: {message}', file=sys.stderr)
@@ -464,12 +477,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m bladerotor_ros.dataset``; return the exit status."""
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ConfigError, OutputError) as exc:
-        fail(str(exc))
-    return 2
+    return run_standalone(build_parser(), argv)
 
 
 if __name__ == '__main__':

@@ -55,7 +55,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from .config import ConfigError
-from .outputs import atomic_path, OutputError
+from .outputs import atomic_path
 
 __all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'build_scorecard',
            'add_subparser', 'load_detector', 'main', 'run', 'run_detector', 'score_dataset']
@@ -561,14 +561,9 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m bladerotor_ros.scorecard``; return the exit status."""
-    from .dataset import fail
+    from .dataset import run_standalone
 
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ConfigError, OutputError) as exc:
-        fail(str(exc))
-    return 2
+    return run_standalone(build_parser(), argv)
 
 
 if __name__ == '__main__':
