@@ -29,7 +29,7 @@ Speed, crack, eccentricity, load and sensor changes take effect at the next samp
 physical state is kept and re-expressed on the new system.  The sensor models (noise,
 runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
 
-Why one module of ~650 lines: the stepper's state (modal coordinates, crack force, scheduled
+Why one module of ~700 lines: the stepper's state (modal coordinates, crack force, scheduled
 segments, sensor chain) is one object, with the segment that prepares the kernel's operands.
 """
 
