@@ -295,7 +295,8 @@ _MEMORY_INDICATORS = ('x_6x', 'y_6x', 'x_8x', 'y_8x', 'torsion_angle_6x', 'torsi
 
 
 def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
-                 batch_s: float = 0.5) -> tuple[list[tuple[float, float]], int]:
+                 batch_s: float = 0.5,
+                 split_s: float | None = None) -> tuple[list[tuple[float, float]], int]:
     """Feed a Recorder ``minutes`` of simulated time at the recorder node's rates.
 
     What the node gets from the soak's rig and monitor (defaults): 100 blocks a second of
@@ -307,7 +308,8 @@ def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
 
     Returns ((simulated minute, RSS MB) every minute, then (nan, RSS) after ``close()``;
     number of chunks sent with ``send_columns``).  ``series_batch_s`` None: the Recorder's
-    default (so that the script also runs against a tree without the option).
+    default (so that the script also runs against a tree without the option); likewise
+    ``split_s`` (the Recorder's default is one file).
     """
     cfg = RigConfig({'eccentricity': 1e-5})
     sim = RigSimulator(cfg)
@@ -320,6 +322,8 @@ def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
     orders = np.arange(1, 801) * 0.05
     amplitude = np.random.default_rng(0).random(800) * 1e-6
     options = {} if series_batch_s is None else {'series_batch_s': series_batch_s}
+    if split_s is not None:
+        options['split_s'] = split_s
     rec = Recorder(rrd_path=os.path.join(tmp, 'memory.rrd'), rotor_from_samples=True,
                    batch_s=batch_s, **options)
     rec.log_setup(cfg)
@@ -418,6 +422,9 @@ def main() -> None:
     parser.add_argument('--series-batch-s', type=float, default=None,
                         help="Recorder(series_batch_s=...) of --memory (the Recorder's "
                         'default)')
+    parser.add_argument('--split-s', type=float, default=None,
+                        help="Recorder(split_s=...) of --memory: simulated time per part of "
+                             "the file (the node's rrd_split_s is 120; default one file)")
     parser.add_argument('--ros-seconds', type=float, default=20.0)
     parser.add_argument('--domain-id', type=int, default=61)
     args = parser.parse_args()
@@ -443,10 +450,15 @@ def main() -> None:
         return
     if args.memory:
         with tempfile.TemporaryDirectory() as tmp:
-            rows, chunks = bench_memory(args.memory, tmp, args.series_batch_s, args.batch_s)
+            rows, chunks = bench_memory(args.memory, tmp, args.series_batch_s, args.batch_s,
+                                        args.split_s)
+            parts = sorted(Path(tmp).glob('memory*.rrd'))
+            megabytes = sum(p.stat().st_size for p in parts) / 1e6
         batch = 'default' if args.series_batch_s is None else f'{args.series_batch_s:g} s'
+        split = 'one file' if not args.split_s else f'split_s {args.split_s:g} s'
         print(f'== RSS of a Recorder fed {args.memory:g} simulated minutes at the recorder '
-              f"node's rates (batch_s {args.batch_s:g} s, series_batch_s {batch}) ==")
+              f"node's rates (batch_s {args.batch_s:g} s, series_batch_s {batch}, {split}) ==")
+        print(f'{len(parts)} file(s), {megabytes:.0f} MB')
         for minute, rss in rows:
             print(f'{"after close" if math.isnan(minute) else f"minute {minute:g}"}: '
                   f'RSS {rss:.1f} MB')

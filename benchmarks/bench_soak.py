@@ -45,6 +45,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool, Float64MultiArray
+import rerun_bindings
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / 'test')]
@@ -176,7 +177,7 @@ def main() -> None:
         watcher = Watcher(context, args.depth)
         rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain, params={
             'real_time_factor': args.rtf, 'wait_for_subscribers': 3,
-            'noise_std': 1e-7, 'eccentricity': 1e-5, 'mistuning': 0.02})
+            'eccentricity': 1e-5, 'mistuning': 0.02})
         monitor = NodeProcess.start('bladerotor_ros.nodes.monitor', domain)
         recorder = NodeProcess.start('bladerotor_ros.nodes.recorder', domain,
                                      params={'rrd_path': str(Path(tmp) / 'soak.rrd')})
@@ -220,6 +221,9 @@ def main() -> None:
                             watcher.last_end)
             for name in ('monitor', 'recorder'):
                 nodes[name].stop(signal.SIGINT)
+        parts = sorted(Path(tmp).glob('soak*.rrd'))  # the recorder's rrd_split_s
+        complete = sum(rerun_bindings.check_for_rrd_footer(str(p)) for p in parts)
+        megabytes = sum(p.stat().st_size for p in parts) / 1e6
         watcher.executor.shutdown()
         watcher.node.destroy_node()
     crack = '/monitor: crack'
@@ -249,6 +253,7 @@ def main() -> None:
         growth = 100 * (rss_end[name] - rss_early[name]) / max(rss_early[name], 1e-9)
         print(f'  {name:<9} {rss_early[name]:7.1f} -> {rss_end[name]:7.1f}  {growth:+6.2f} %'
               f'   CPU {cpu[name]:5.1f} %')
+    print(f'recording: {len(parts)} part(s), {megabytes:.0f} MB, {complete} closed with a footer')
     print('(figures from one run on this machine; a loaded machine inflates CPU and lag)')
 
 

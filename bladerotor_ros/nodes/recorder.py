@@ -34,7 +34,7 @@ it records the rig of its namespace):
 
 Parameters (read once; see :data:`RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_viewer``,
 ``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``,
-``raw_decimation``.
+``raw_decimation``, ``rrd_split_s``.
 
 The timeline is the simulated time carried in the messages (block header ``t0_s``, truth
 ``time``, spectrum window end), so ``use_sim_time`` does not matter.  The callbacks only
@@ -42,9 +42,12 @@ decode (``bladerotor_ros.messages``) and hand the arrays to the
 :class:`~bladerotor_ros.recording.Recorder`, which copies them into its batch buffers and
 sends them to rerun every :data:`RRD_BATCH_S` of simulated time (1 s; the spectra, the
 truth and the indicators every :data:`RRD_SERIES_BATCH_S`, 10 s), so the per-message cost
-stays small at the rig's default 100 blocks a second and the memory of the open .rrd stays
-flat over a long session (doc/recording.md, "Memory over a long session").  The recording is
-closed (flushed, footer written) when the node shuts down, on SIGINT or SIGTERM.  If rerun
+stays small at the rig's default 100 blocks a second.  Every ``rrd_split_s`` of simulated
+time (120 s) the file is closed and the recording goes on in its next part
+(``session.001.rrd``, ...), so that the memory stays flat over a long session: an open .rrd
+holds an index entry per chunk (doc/recording.md, "Memory over a long session").  The
+recording is closed (flushed, footer written) when the node shuts down, on SIGINT or
+SIGTERM.  If rerun
 is missing or the file cannot be written the node logs one error and keeps running without
 a recording, so the rig and the monitor are never held up.
 
@@ -173,11 +176,14 @@ class RecorderNode(Node):
                            recording_name=s['recording_name'] or None,
                            raw_decimation=s['raw_decimation'],
                            warn=self.get_logger().warning, rotor_from_samples=True,
-                           batch_s=RRD_BATCH_S, series_batch_s=RRD_SERIES_BATCH_S)
+                           batch_s=RRD_BATCH_S, series_batch_s=RRD_SERIES_BATCH_S,
+                           split_s=s['rrd_split_s'])
         except RecordingError as exc:
             self.get_logger().error(f'no recording, the session goes on without one: {exc}')
             return None
         where = s['rrd_path'] or 'viewer'
+        if rec.split_s:
+            where += f' (a new part every {rec.split_s:g} s of sim time)'
         if rec.web_url:
             where += f', web viewer {rec.web_url}'
         self.get_logger().info(f'recording to {where}')
@@ -253,6 +259,8 @@ class RecorderNode(Node):
                   ('truths', str(self.truths)), ('snapshots', str(self.snapshots)),
                   ('monitor_messages', str(self.monitor_messages)),
                   ('sim_time_s', f'{self.last_time_s:.6f}'), ('dropped_total', str(total))]
+        if self._recorder is not None and self._recorder.rrd_part_path:
+            values.append(('rrd_part', self._recorder.rrd_part_path))
         values += [(f'samples.{k}', str(v)) for k, v in self.samples.items()]
         values += [(f'dropped.{topic}.{reason}', str(count))
                    for topic, counts in self.drops.items()

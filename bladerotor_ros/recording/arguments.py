@@ -70,7 +70,7 @@ def add_sink_arguments(parser: Any, rrd_default: str | None = None) -> None:
 
 def check_options(rotor_rate_hz: float, spectrum_rate_hz: float, max_order: float,
                    orbit_points: int, orbit_period_s: float, raw_decimation: int,
-                   batch_s: float) -> None:
+                   batch_s: float, split_s: float = 0.0) -> None:
     """Raise ValueError naming the first Recorder option out of its range."""
     if rotor_rate_hz <= 0:
         raise ValueError(f'rotor_rate_hz={rotor_rate_hz!r} must be > 0 (Hz)')
@@ -89,3 +89,6 @@ def check_options(rotor_rate_hz: float, spectrum_rate_hz: float, max_order: floa
     if not (math.isfinite(batch_s) and batch_s >= orbit_period_s):
         raise ValueError(f'batch_s={batch_s!r} must be >= orbit_period_s='
                          f'{orbit_period_s!r} (s)')
+    if not (math.isfinite(split_s) and split_s >= 0):
+        raise ValueError(f'split_s={split_s!r} must be >= 0 (s of simulated time per .rrd '
+                         'part; 0 = one file)')

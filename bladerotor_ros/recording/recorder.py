@@ -105,6 +105,16 @@ class Recorder:
         (doc/recording.md, "Memory over a long session"); 0 sends each frame at once.
     orbit_period_s : float
         Simulated time covered by one orbit strip (s); the batch is a whole number of them.
+    split_s : float
+        0 (default): one file.  > 0: after this much simulated time recorded into the
+        file, close it and go on in the next part, ``session.rrd``, ``session.001.rrd``,
+        ``session.002.rrd``, ... (at the end of a sample batch, so parts cover whole
+        batches; rows of the low-rate series near a split may be in either part).  Each
+        part is a complete .rrd of the same recording (``rerun session*.rrd`` opens them
+        as one); an open .rrd keeps ~2.5 kB of index per chunk in memory until it is
+        closed, so parts keep a long session's memory bounded (doc/recording.md).  Parts
+        an earlier session left at ``rrd_path`` are deleted at the start.  Only when the
+        file is the only sink (rerun cannot keep a viewer connection across parts).
     raw_decimation : int
         1 (default): every sample is a row of ``rig/sensors``.  K > 1: each group of K
         samples (on the absolute sample grid) becomes two rows, the group's minimum of each
@@ -134,7 +144,7 @@ class Recorder:
                  orbit_points: int = 400, spectrum_rate_hz: float = 2.0,
                  max_order: float = 40.0, batch_s: float = 0.5, series_batch_s: float = 5.0,
                  orbit_period_s: float = 0.05, raw_decimation: int = 1,
-                 rotor_from_samples: bool = False) -> None:
+                 rotor_from_samples: bool = False, split_s: float = 0.0) -> None:
         require_rerun()
         warn = warn or default_warn
         check_version(warn)
@@ -142,7 +152,7 @@ class Recorder:
             raise RecordingError('no recording sink: give rrd_path, spawn, connect_url or '
                                  'serve_web')
         check_options(rotor_rate_hz, spectrum_rate_hz, max_order, orbit_points,
-                       orbit_period_s, raw_decimation, batch_s)
+                       orbit_period_s, raw_decimation, batch_s, split_s)
         self.spectrum_channels = tuple(spectrum_channels)
         self.max_order = float(max_order)
         self.raw_decimation = int(raw_decimation)
@@ -168,6 +178,12 @@ class Recorder:
                           flush_interval_s=flush_interval_s,
                           server_memory_limit=server_memory_limit)
         self.web_url = self._sink.web_url
+        #: simulated time per part of the file (s); 0: one file (also with a viewer sink)
+        self.split_s = float(split_s) if self._sink.splittable else 0.0
+        if split_s and not self._sink.splittable and self.rrd_path:
+            warn(f'split_s={split_s:g} ignored: the file is not split while a viewer sink is '
+                 'open; its index memory grows with the session (~2.5 kB per chunk)')
+        self._part_sim_s = 0.0  # simulated time sent into the current part (s)
         _OPEN.add(self)  # closed at interpreter exit if the caller does not
 
     # ------------------------------------------------------------------ life cycle
@@ -175,6 +191,11 @@ class Recorder:
     def rec(self) -> Any:
         """The ``rerun.RecordingStream`` (None after :meth:`close`)."""
         return self._sink.stream
+
+    @property
+    def rrd_part_path(self) -> str | None:
+        """The part of the file being written (``rrd_path`` until the first split)."""
+        return self._sink.rrd_path
 
     @property
     def active(self) -> bool:
@@ -330,6 +351,22 @@ class Recorder:
         if self.rotor_from_samples and not self._snapshot_mode and self._scene is not None:
             self._send_sample_poses(window)
         self._send_pending((window.index + 1) * buf.length / buf.fs_hz)
+        if self.split_s:
+            self._part_sim_s += buf.length / buf.fs_hz
+            if self._part_sim_s >= self.split_s:
+                self._next_part()
+
+    def _next_part(self) -> None:
+        """Close this part of the file and go on in the next (``split_s``)."""
+        self._send_pending()  # what is buffered belongs to the part it was logged in
+        if self._sink.split() is None:
+            return
+        self._part_sim_s = 0.0
+        # what later rows join latest-at is logged again, so that the new part stands alone
+        self._spectra.restart()
+        self._states.last.clear()
+        if self._scene is not None:
+            self._scene.blades_signature = None
 
     def _send_sample_poses(self, window: batching.SampleWindow) -> None:
         """Rotor poses at rotor_rate_hz on the absolute sample grid, from the samples."""

@@ -76,6 +76,10 @@ class SpectrumLog:
         self._abscissa: dict[str, tuple[int, float, float]] = {}
         self._waterfall_ref: dict[str, float] = {}
 
+    def restart(self) -> None:
+        """Log the next frame of every channel whole again (a new part of the file)."""
+        self._abscissa.clear()
+
     def set_law(self, law: Any) -> None:
         """Set the aero and crack orders marked on the spectra (an ``OrderLaw`` or mapping)."""
         get = law.get if isinstance(law, Mapping) else lambda k: getattr(law, k)
