@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ros_helpers import (domain, NodeProcess, REPO_ROOT, ros_context, ros_env, running,  # noqa
                          spin_until)
 from test_recording import (blade_tip_heights, blueprint_views, column_values,  # noqa: E402
-                            sensor_table, SENSORS, temporal_rows)
+                            sensor_table, SENSORS, static_paths, temporal_rows)
 
 from bladerotor_ros import recording  # noqa: E402
 from bladerotor_ros.child_status import last_status, STATUS_FILE_ENV  # noqa: E402
@@ -192,6 +192,38 @@ def test_recorder_closes_a_readable_recording_on_signal(tmp_path, sig):
     # blade deflection from the rig's ground_truth/rotor snapshots (25 Hz by default)
     assert closed['snapshots'] > 0 and rows['/rotor/blades'] > 0
     assert np.any(np.abs(blade_tip_heights(rrd)) > 0)
+
+
+def test_the_recorder_node_writes_a_long_session_in_parts(tmp_path):
+    """rrd_split_s: each part is closed (footer) and the next begins; every sample once."""
+    domain_id = 54
+    rrd = tmp_path / 'session.rrd'
+    status_path = tmp_path / 'recorder.status.jsonl'
+    with ros_context(domain_id):
+        rig = NodeProcess.start('bladerotor_ros.nodes.rig', domain_id,
+                                params={'real_time_factor': 2.0, 'block_rate': 20.0})
+        recorder = NodeProcess.start('bladerotor_ros.nodes.recorder', domain_id,
+                                     params={'rrd_path': str(rrd), 'rrd_split_s': 1.0},
+                                     env={STATUS_FILE_ENV: str(status_path)})
+        with running(rig), running(recorder):
+            # 61 blocks of 0.05 s received span two whole 1 s batches at least: each one
+            # sent completes 1 s of its part, so two parts were closed
+            _wait_for_recorder_status(status_path, recorder, rig, blocks=61)
+            code, log = recorder.stop(signal.SIGINT)
+            rig.stop()
+    assert code == 0, log
+    assert 'a new part every 1 s of sim time' in log, log
+    closed = last_status(status_path, 'recording_closed')
+    assert closed is not None, log
+    parts = sorted(tmp_path.glob('session*.rrd'))
+    assert len(parts) >= 3 and rrd in parts, parts
+    times = [sensor_table(part)[0] for part in parts]  # store(): each part has its footer
+    ns = np.concatenate(times)
+    assert len(np.unique(ns)) == len(ns) == closed['samples_logged'] > 0
+    # the set-up (at the first ground truth) is repeated at the start of every later part
+    assert closed['truths'] > 0
+    last = max(parts, key=lambda p: p.stat().st_mtime_ns)
+    assert {'/session/config', SENSORS, '/rotor/disk'} <= static_paths(last), last
 
 
 def test_unwritable_recording_path_keeps_the_recorder_running(tmp_path):

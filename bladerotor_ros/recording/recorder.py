@@ -108,8 +108,9 @@ class Recorder:
     split_s : float
         0 (default): one file.  > 0: after this much simulated time recorded into the
         file, close it and go on in the next part, ``session.rrd``, ``session.001.rrd``,
-        ``session.002.rrd``, ... (at the end of a sample batch, so parts cover whole
-        batches; rows of the low-rate series near a split may be in either part).  Each
+        ``session.002.rrd``, ... (after a full sample batch, so parts cover whole
+        batches; rows of the low-rate series near a split may be in either part; a
+        batch cut by :meth:`flush` does not count).  :meth:`close` never starts a part.  Each
         part is a complete .rrd of the same recording (``rerun session*.rrd`` opens them
         as one); an open .rrd keeps ~2.5 kB of index per chunk in memory until it is
         closed, so parts keep a long session's memory bounded (doc/recording.md).  Parts
@@ -324,8 +325,12 @@ class Recorder:
         if buf.needs_restart(first, fs_hz):  # a new rate, or the rig was reset
             self._send_buffered()
             buf.restart(fs_hz, first)
-        for window in buf.add(first, n, runs):
+        for window in buf.add(first, n, runs):  # full batches (a flush sends the others)
             self._send_window(window)
+            if self.split_s:
+                self._part_sim_s += buf.length / buf.fs_hz
+                if self._part_sim_s >= self.split_s:
+                    self._next_part()
 
     def _send_buffered(self) -> None:
         """Send every buffered batch, complete or not, the rotor snapshots and the truth."""
@@ -351,10 +356,6 @@ class Recorder:
         if self.rotor_from_samples and not self._snapshot_mode and self._scene is not None:
             self._send_sample_poses(window)
         self._send_pending((window.index + 1) * buf.length / buf.fs_hz)
-        if self.split_s:
-            self._part_sim_s += buf.length / buf.fs_hz
-            if self._part_sim_s >= self.split_s:
-                self._next_part()
 
     def _next_part(self) -> None:
         """Close this part of the file and go on in the next (``split_s``)."""
