@@ -121,8 +121,8 @@ RECORDER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Record the raw channels as a min/max envelope of this many samples '
                   '(1: every sample)', False, 'node'),
     ParameterSpec('rrd_split_s', 120.0, float, 0.0, 86400.0, 's',
-                  'Simulated time per part of the recording file: rrd_path, then '
-                  '<rrd_path>.001.rrd, ... (0 = one file; an open file holds ~2.5 kB of '
+                  'Simulated time per part of the recording file: session.rrd, then '
+                  'session.001.rrd, ... (0 = one file; an open file holds ~2.5 kB of '
                   'memory per chunk until it is closed)', False, 'node'),
 )
 
