@@ -451,7 +451,8 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
                         'baseline .json')
     p.add_argument('--baseline-seconds', type=spec_type('baseline_duration', specs),
                    metavar='S',
-                   help='seconds at the start of FILE learned as baseline (default 5)')
+                   help='seconds at the start of FILE learned as baseline (default '
+                        f'{specs["baseline_duration"].default:g}, the monitor\'s)')
     p.add_argument('--save-baseline', metavar='FILE.json', help='write the baseline used')
     p.add_argument('--param', action='append', metavar='NAME=VALUE',
                    help='any monitor parameter (repeatable), e.g. snr_threshold_db=15')

@@ -64,6 +64,8 @@ __all__ = ['ALARM_TOPIC', 'BenchSettings', 'add_subparser', 'build_parser', 'mai
 #: The documented verdict topic (std_msgs/Bool, reliable, transient local, depth 1).
 ALARM_TOPIC = 'monitor/crack_alarm'
 _TAIL_LINES = 3
+#: Longest wall-clock timeout of a scenario or of a node's start (s): one day.
+MAX_TIMEOUT_S = 86400.0
 
 
 class BenchSettings:
@@ -89,8 +91,9 @@ class BenchSettings:
             raise ConfigError(f'block_rate={block_rate!r} is out of range: allowed '
                               '1 <= block_rate <= 1000 (Hz)')
         for name, value in (('timeout', timeout_s), ('start_timeout', start_timeout_s)):
-            if not value > 0:
-                raise ConfigError(f'{name}={value!r} is out of range: allowed {name} > 0 (s)')
+            if not 0 < value <= MAX_TIMEOUT_S:
+                raise ConfigError(f'{name}={value!r} is out of range: allowed 0 < {name} <= '
+                                  f'{MAX_TIMEOUT_S:g} (s)')
         self.argv = argv
         self.real_time_factor = float(real_time_factor)
         self.block_rate = float(block_rate)

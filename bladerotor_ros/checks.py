@@ -29,7 +29,7 @@ import numpy as np
 from .config import RigConfig
 from .laws import order_law
 
-__all__ = ['configuration_warnings', 'amplitude_warnings', 'RESONANCE_BAND',
+__all__ = ['configuration_warnings', 'amplitude_warnings', 'peak_orbit_m', 'RESONANCE_BAND',
            'LIGHT_DAMPING']
 
 #: An excitation this close (relative) to a natural frequency counts as on resonance.
@@ -115,6 +115,11 @@ def _resonance_warnings(cfg: RigConfig, rotor) -> list[str]:
                            f"'{mode.label}' ({mode.frequency_hz:.4g} Hz): the resonant "
                            'response is bounded only by the damping')
     return out
+
+
+def peak_orbit_m(x_m: np.ndarray, y_m: np.ndarray) -> float:
+    """Return the largest probe displacement ``|x + i y|`` of a record (m); 0 if empty."""
+    return float(np.max(np.hypot(x_m, y_m))) if len(x_m) else 0.0
 
 
 def amplitude_warnings(config: RigConfig, max_displacement_m: float,

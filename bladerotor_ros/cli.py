@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 import signal
 import sys
 from typing import Any, Callable, Sequence
 
-from .config import ConfigError, PARAMETERS, RigConfig
+from .config import bounded, ConfigError, PARAMETERS, RigConfig
 from .outputs import OutputError
 
 __all__ = ['main', 'build_parser', 'config_from_args', 'fail', 'one_line', 'LIMITS',
@@ -111,45 +110,7 @@ def spec_type(name: str, specs: dict | None = None) -> Callable[[str], Any]:
 
     The refusal names the parameter, the value and its range; argparse adds the flag.
     """
-    spec = (specs or _SPECS)[name]
-
-    def convert(text: str) -> Any:
-        try:
-            value = int(text) if spec.kind in (int, list) else float(text)
-        except ValueError:
-            value = text
-        try:
-            return spec.validate(value)
-        except ConfigError as exc:
-            message = str(exc)
-            if 'allowed' not in message:
-                message += f': allowed {spec.describe_range()}' + (
-                    f' ({spec.unit})' if spec.unit else '')
-            raise argparse.ArgumentTypeError(message) from None
-    convert.__name__ = name
-    return convert
-
-
-def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
-            low_open: bool = False) -> Callable[[str], Any]:
-    """Return an argparse ``type`` for a number in ``[low, high]`` (``(low, high]``)."""
-    rule = f'{low:g} {"<" if low_open else "<="} {name} <= {high:g}' + (
-        f' ({unit})' if unit else '')
-
-    def convert(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f'{name}={text!r} is not {"an integer" if kind is int else "a number"}: '
-                f'allowed {rule}') from None
-        ok = math.isfinite(value) and (value > low if low_open else value >= low) and \
-            value <= high
-        if not ok:
-            raise argparse.ArgumentTypeError(f'{name}={value!r} is out of range: allowed {rule}')
-        return value
-    convert.__name__ = name
-    return convert
+    return (specs or _SPECS)[name].parse_argument
 
 
 def _rrd_decimation(text: str) -> int:
@@ -273,6 +234,7 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     """
     import numpy as np
 
+    from .checks import peak_orbit_m as peak_orbit
     from .outputs import atomic_path, NpzStreamWriter
     from .simulation import recorded_blocks
     fs = cfg.sample_rate
@@ -280,7 +242,7 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     pulses = []  # keyphasor pulse times: ~50 per simulated second, kept in memory
     with atomic_path(out, 'out') as tmp, NpzStreamWriter(tmp, SIMULATE_COLUMNS) as writer:
         for first, d, times in recorded_blocks(cfg, duration_s, settle_s, progress, block_s):
-            peak_orbit_m = max(peak_orbit_m, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
+            peak_orbit_m = max(peak_orbit_m, peak_orbit(d[:, 0], d[:, 1]))
             pulses.append(times)
             writer.append({'t': (first + np.arange(len(d))) / fs, 'x': d[:, 0], 'y': d[:, 1],
                            'torsion': d[:, 2], 'torsion_rate': d[:, 3],

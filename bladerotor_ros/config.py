@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
@@ -120,6 +121,29 @@ class ParameterSpec:
         self._check_range(value)
         return value
 
+    def parse_argument(self, text: str) -> Any:
+        """Parse and validate a command-line value of this setting (an argparse ``type``).
+
+        Raises
+        ------
+        argparse.ArgumentTypeError
+            Naming the parameter, the value and its range (argparse adds the flag).
+        """
+        import argparse
+
+        try:
+            value = int(text) if self.kind in (int, list) else float(text)
+        except ValueError:
+            value = text
+        try:
+            return self.validate(value)
+        except ConfigError as exc:
+            message = str(exc)
+            if 'allowed' not in message:
+                message += f': allowed {self.describe_range()}' + (
+                    f' ({self.unit})' if self.unit else '')
+            raise argparse.ArgumentTypeError(message) from None
+
     def _check_range(self, value: float, shown: Any = None) -> None:
         shown = value if shown is None else shown
         if (self.minimum is not None and value < self.minimum) or (
@@ -127,6 +151,34 @@ class ParameterSpec:
             raise ConfigError(
                 f'{self.name}={shown!r} is out of range: allowed {self.describe_range()}'
                 + (f' ({self.unit})' if self.unit else ''))
+
+
+def bounded(name: str, kind: type, low: float, high: float, unit: str = '',
+            low_open: bool = False) -> Callable[[str], Any]:
+    """Return an argparse ``type`` for a number in ``[low, high]`` (``(low, high]``).
+
+    For command-line options that are not parameters of the table (durations, limits,
+    ports of a tool); the refusal names ``name``, the value and the rule.
+    """
+    import argparse
+
+    rule = f'{low:g} {"<" if low_open else "<="} {name} <= {high:g}' + (
+        f' ({unit})' if unit else '')
+
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f'{name}={text!r} is not {"an integer" if kind is int else "a number"}: '
+                f'allowed {rule}') from None
+        ok = math.isfinite(value) and (value > low if low_open else value >= low) and \
+            value <= high
+        if not ok:
+            raise argparse.ArgumentTypeError(f'{name}={value!r} is out of range: allowed {rule}')
+        return value
+    convert.__name__ = name
+    return convert
 
 
 def _fmt(x: float) -> str:
@@ -545,9 +597,13 @@ def read_yaml(path: str | Path, what: str = 'config') -> Any:
     source = f'{what}={str(path)!r}'
     try:
         with open(path, 'rb') as f:
-            text = f.read(MAX_YAML_BYTES + 1)
+            text = f.read(MAX_YAML_BYTES + 1)  # no more: the size alone refuses a larger one
+            size = max(len(text), os.fstat(f.fileno()).st_size)
     except OSError as exc:
         raise ConfigError(f'{source} cannot be read: {exc.strerror}') from None
+    if size > MAX_YAML_BYTES:
+        raise ConfigError(f'{source}: {size} bytes is too large: allowed at most '
+                          f'{MAX_YAML_BYTES} bytes of YAML')
     return parse_yaml(text, source)
 
 

@@ -48,8 +48,6 @@ import sys
 import time
 from typing import Any, Callable, Iterable, Sequence
 
-import numpy as np
-
 from .config import ConfigError
 from .outputs import atomic_path, check_output_path, OutputError
 from .simulation import CHANNEL_UNITS, CHANNELS, RigSimulator, SCENARIO_TICK_S
@@ -68,6 +66,8 @@ LONG_NAMES = {
 }
 #: Default chunk of the stores and of the streaming (s of signal): ~2.4 MB at 10 kHz.
 DEFAULT_CHUNK_S = 5.0
+#: Longest chunk (s): a worker holds one chunk, ~290 MB at 10 kHz.
+MAX_CHUNK_S = 600.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -305,8 +305,9 @@ def generate(suite: Suite, out_dir: str | Path, *, client=None, scheduler: str |
     from dask.distributed import as_completed
 
     out_dir = Path(out_dir)
-    if not (chunk_s > 0 and np.isfinite(chunk_s)):
-        raise ConfigError(f'chunk_s={chunk_s!r} is out of range: allowed chunk_s > 0 (s)')
+    if not 0 < chunk_s <= MAX_CHUNK_S:
+        raise ConfigError(f'chunk_s={chunk_s!r} is out of range: allowed 0 < chunk_s <= '
+                          f'{MAX_CHUNK_S:g} (s)')
     _check_out_dir(out_dir, suite)
     if not out_dir.is_dir():
         check_output_path(out_dir)  # its parent exists and is writable
@@ -383,7 +384,8 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--workers', type=int, metavar='N',
                    help='LocalCluster worker processes (default: one per core)')
     p.add_argument('--chunk', type=float, default=DEFAULT_CHUNK_S, metavar='S',
-                   help=f'streaming and store chunk in seconds (default {DEFAULT_CHUNK_S:g})')
+                   help=f'streaming and store chunk in seconds (default {DEFAULT_CHUNK_S:g}, '
+                        f'at most {MAX_CHUNK_S:g})')
     p.add_argument('--quiet', action='store_true', help='print only errors')
     p.set_defaults(func=run)
 

@@ -59,7 +59,7 @@ import time
 from typing import Any, Callable, Mapping, Sequence
 
 
-from .config import ConfigError, RigConfig
+from .config import bounded, ConfigError, RigConfig
 # the pipeline lives in .session; these names stay importable from here for old callers
 from .session import (ANALYSIS_CHANNELS, log_analysis_file, log_simulation_file,  # noqa: F401
                       MonitorFeed, open_recorder, SessionLog, state_of, Transition)
@@ -87,6 +87,8 @@ DEMO_MONITOR_SETTINGS: dict[str, Any] = {'baseline_duration': 5.0, 'vector_avera
 DEMO_DURATION_S = 16.0
 DEMO_CRACK_AT_S = 9.0
 DEMO_CRACK_DEPTH = 0.3
+#: Longest demo run (s of sim time): the command line's limit.
+MAX_DEMO_DURATION_S = 3600.0
 #: Samples per block: 50 ms at 10 kHz, the rig node's default block rate of 20 Hz.
 _BLOCK_S = 0.05
 
@@ -539,21 +541,10 @@ def _depth(config: RigConfig) -> float:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    for name in ('duration', 'crack_at', 'rtf'):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            args._parser.error(f'{name.replace("_", "-")}={value!r} is out of range: allowed '
-                               f'{name.replace("_", "-")} > 0')
     if not args.crack_at < args.duration:
         args._parser.error(f'crack-at={args.crack_at!r} is out of range: allowed '
                            f'baseline ({DEMO_MONITOR_SETTINGS["baseline_duration"]:g} s) < '
                            f'crack-at < duration={args.duration:g} (s)')
-    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        args._parser.error(f'domain-id={args.domain_id!r} is out of range: allowed '
-                           '0 <= domain-id <= 232')
-    if not 0 < args.crack_depth <= 0.9:
-        args._parser.error(f'crack-depth={args.crack_depth!r} is out of range: allowed '
-                           '0 < crack-depth <= 0.9')
     from .recording import sink_options_from_args
     sink = sink_options_from_args(args)
     rrd = sink.pop('rrd_path')
@@ -596,18 +587,24 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument('--mode', choices=('ros', 'offline'), default='ros',
                    help='ros: three ROS processes on sim time (default); offline: one '
                         'process, no ROS')
-    p.add_argument('--duration', type=float, default=DEMO_DURATION_S, metavar='S',
+    p.add_argument('--duration', type=bounded('duration', float, 0.0, MAX_DEMO_DURATION_S, 's',
+                                              low_open=True), default=DEMO_DURATION_S, metavar='S',
                    help=f'sim time to run (default {DEMO_DURATION_S:g} s)')
-    p.add_argument('--crack-at', type=float, default=DEMO_CRACK_AT_S, metavar='S',
+    p.add_argument('--crack-at', type=bounded('crack-at', float, 0.0, MAX_DEMO_DURATION_S, 's',
+                                              low_open=True), default=DEMO_CRACK_AT_S, metavar='S',
                    help=f'sim time of the crack injection (default {DEMO_CRACK_AT_S:g} s)')
-    p.add_argument('--crack-depth', type=float, default=DEMO_CRACK_DEPTH, metavar='A_H',
+    p.add_argument('--crack-depth', type=bounded('crack-depth', float, 0.0, 0.9, low_open=True),
+                   default=DEMO_CRACK_DEPTH, metavar='A_H',
                    help=f'crack depth ratio a/h injected (default {DEMO_CRACK_DEPTH:g})')
-    p.add_argument('--rtf', type=float, default=3.0, metavar='X',
+    p.add_argument('--rtf', type=bounded('rtf', float, 0.0, 1000.0, low_open=True), default=3.0,
+                   metavar='X',
                    help='real-time factor of the rig in ros mode (default 3)')
-    p.add_argument('--domain-id', type=int, default=None, metavar='N',
+    p.add_argument('--domain-id', type=bounded('domain-id', int, 0, 232), default=None,
+                   metavar='N',
                    help='ROS_DOMAIN_ID for the demo graph (default: claim a free one, so '
                         'that other ROS processes on the machine are not disturbed)')
-    p.add_argument('--timeout', type=float, default=90.0, metavar='S',
+    p.add_argument('--timeout', type=bounded('timeout', float, 0.0, 86400.0, 's', low_open=True),
+                   default=90.0, metavar='S',
                    help='give up after this wall time in ros mode (default 90 s)')
     add_sink_arguments(p, rrd_default='demo.rrd')
     p.set_defaults(func=_cmd_demo, _parser=p)

@@ -2,13 +2,16 @@
 # Licensed under the Apache License, Version 2.0 (see package.xml).
 """Atomic output files: a result appears at its path complete, or not at all.
 
-Every file the package writes for a user (``.npz``, baselines, plots, datasets' tables,
-recordings) goes through :func:`atomic_path`: the writer fills a temporary file in the
-target's own directory (same file system, so the final ``os.replace`` is atomic), which is
+Every file the package writes for a user in one go (``.npz``, baselines, plots, datasets'
+tables, recovered recordings) goes through :func:`atomic_path`: the writer fills a temporary
+file in the target's own directory (same file system, so the final ``os.replace`` is atomic),
+which is
 flushed to disk and renamed over the target only when the writer finished without an
 exception.  On any failure or interruption (KeyboardInterrupt, SIGTERM turned into an
 exception, a full disk) the temporary file is removed and a previous file at the target
-path is left intact.  After SIGKILL only a hidden ``.NAME.*.part`` file can remain.
+path is left intact.  After SIGKILL only a hidden ``.NAME.*.part`` file can remain.  (A
+live recording is the exception: rerun streams it to its path as it goes; doc/recording.md,
+"After a crash", says what survives.)
 
 No rclpy or rerun import: physics, analysis and adapters all use it.
 """

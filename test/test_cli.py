@@ -33,6 +33,17 @@ def test_simulate_writes_the_npz(tmp_path):
     assert int(data['vanes']) == 7 and int(data['blades']) == 5
 
 
+@pytest.mark.parametrize('depth', ['1e-20', '5e-324'])
+def test_a_vanishing_crack_depth_simulates_as_no_crack(tmp_path, depth):
+    """Inside the range, so it must work (it once raised ZeroDivisionError in the kernel)."""
+    out = tmp_path / 'run.npz'
+    proc = run('simulate', '--out', str(out), '--crack-depth', depth, '--duration', '0.05',
+               '--settle', '0')
+    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
+    with np.load(out) as data:
+        assert np.isfinite(data['x']).all() and len(data['x']) == 500
+
+
 @pytest.mark.parametrize('args, fragment', [
     (['--vanes', '0'], 'vane_count=0 is out of range'),
     (['--rpm', '-100'], 'speed_rpm=-100.0 is out of range'),

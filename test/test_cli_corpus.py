@@ -71,6 +71,9 @@ def inputs(tmp_path_factory):
     (root / 'range.yaml').write_text('/**:\n  ros__parameters:\n    crack_depth_ratio: 2.5\n')
     (root / 'typo.yaml').write_text('/**:\n  ros__parameters:\n    vane_cout: 7\n')
     (root / 'long.yaml').write_text('scenario: "' + 'x' * 500_000 + '"\n')
+    (root / 'singular.yaml').write_text(
+        '/**:\n  ros__parameters:\n    disk_outer_radius: 5.0\n    disk_thickness: 1.0\n'
+        '    shaft_radius: 0.001\n    shaft_length: 2.0\n    disk_position: 1.0\n')
     (root / 'dir.npz').mkdir()
     return root
 
@@ -169,6 +172,10 @@ CASES = [
     ('bladerotor', ['laws', '--vanes', '7'], ['--blades', 'required']),
     ('bladerotor', ['modes', '--rpm', '1e9'], ['--rpm', 'speed_rpm=1000000000.0', 'allowed']),
     ('bladerotor', ['modes', '--config', '{in}/bomb.yaml'], ['bomb.yaml', 'not allowed']),
+    ('bladerotor', ['modes', '--config', '{in}/singular.yaml'],
+     ['shaft_radius=0.001', 'disk_outer_radius=5.0', 'numerically singular']),
+    ('bladerotor', ['simulate', '--out', '{out}/a.npz', '--config', '{in}/singular.yaml'],
+     ['shaft_radius=0.001', 'disk_outer_radius=5.0', 'numerically singular']),
     ('bladerotor', ['campbell', '--rpm-max', '6000', '--points', '100000000'],
      ['--points', 'points=100000000', '2 <= points <= 2001']),
     ('bladerotor', ['campbell', '--rpm-max', '6000', '--points', '1'],

@@ -310,8 +310,14 @@ def test_demo_names_a_foreign_publisher_and_claims_a_free_domain(tmp_path):
     assert 'ALARM at t=' in done.stdout
 
 
-@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGKILL])
 def test_demo_nodes_stop_when_the_demo_is_stopped_or_killed(tmp_path, sig):
+    """The nodes stop with the demo; the recording is closed even when the demo is killed.
+
+    After SIGKILL the recorder gets SIGTERM from the kernel (PR_SET_PDEATHSIG) and closes
+    its file.  The demo sets its own SIGINT handler, so SIGINT stops it even where it was
+    started with SIGINT ignored (a background job of a script).
+    """
     rrd = tmp_path / 'demo.rrd'
     demo = subprocess.Popen(
         [sys.executable, '-m', 'bladerotor_ros.demo', 'demo', '--domain-id', str(domain(62)),
@@ -334,7 +340,7 @@ def test_demo_nodes_stop_when_the_demo_is_stopped_or_killed(tmp_path, sig):
     if sig != signal.SIGKILL:
         assert demo.returncode == 128 + sig, out
         assert f'stopped by {signal.Signals(sig).name}' in out, out
-        assert temporal_rows(rrd)[SENSORS] >= 0  # closed with its footer: store() reads it
+    assert temporal_rows(rrd)[SENSORS] >= 0  # closed with its footer: store() reads it
 
 
 def test_launcher_nodes_stop_when_the_launcher_is_killed(tmp_path):

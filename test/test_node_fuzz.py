@@ -430,3 +430,24 @@ def test_snapshot_message_round_trip_still_works():
     assert decoded['sample_index'] == 1000 and decoded['time'] == pytest.approx(0.1)
     np.testing.assert_array_equal(decoded['blade_tip_deflection'], np.arange(5) * 1e-6)
 
+
+
+def test_any_exception_of_a_recorder_callback_drops_the_message_as_record_error():
+    """The recorder's last line of defence: an unforeseen error is a counted drop, not a crash."""
+    from bladerotor_ros.nodes.recorder import _guarded
+
+    class Callbacks:
+        def __init__(self):
+            self.drops = []
+
+        def drop(self, topic, reason, text):
+            self.drops.append((topic, reason, text))
+
+        @_guarded('sensors/{}')
+        def on_block(self, name):
+            raise ZeroDivisionError('float division by zero')
+
+    callbacks = Callbacks()
+    callbacks.on_block('lateral')                       # returns: nothing escapes
+    assert callbacks.drops == [('sensors/lateral', 'record_error',
+                                'ZeroDivisionError: float division by zero')]

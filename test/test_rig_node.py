@@ -45,8 +45,9 @@ from bladerotor_ros.laws import order_law
 from bladerotor_ros.messages import (ground_truth_qos, LATERAL, msg_to_block, msg_to_snapshot,
                                      msg_to_truth, SENSOR_STREAMS)
 from bladerotor_ros.simulation import RigSimulator
-from ros_helpers import (call_service, CONFIG_DIR, get_parameters, NodeProcess, ros_context,
-                         running, set_parameters, spin_until, wait_for_subscriptions_matched)
+from ros_helpers import (call_service, CONFIG_DIR, domain, get_parameters, NodeProcess,
+                         ros_context, running, set_parameters, spin_until,
+                         wait_for_subscriptions_matched)
 
 RIG_MODULE = 'bladerotor_ros.nodes.rig'
 ASYNCHRONOUS = CONFIG_DIR / 'paper_asynchronous.yaml'
@@ -217,8 +218,10 @@ def test_refused_parameters_keep_old_values_and_reset_restarts(tmp_path):
         # reset: the next blocks start again at sample index 0
         assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
                             Trigger.Request(), 20.0, rig).success
-        seen = len(blocks)
-        spin_until(executor, lambda: 0 in blocks[seen:], 20.0, 'a block at index 0', rig)
+        seen, before = len(blocks), blocks[-1]
+        # time went back to 0 (the block at index 0 itself may be dropped: best effort)
+        spin_until(executor, lambda: any(b < before for b in blocks[seen:]), 20.0,
+                   'blocks from the start after the reset', rig)
         code, log = rig.stop(signal.SIGTERM)
     assert_clean_exit(code, log)
     assert 'parameters applied: speed_rpm=3100.0' in log
@@ -624,6 +627,36 @@ def test_executor_choice_single_fallback_runs_and_a_bad_choice_exits_2():
     assert_clean_exit(code, log)
 
 
+def test_an_error_of_the_executor_itself_is_logged_and_the_node_spins_on(monkeypatch, capfd):
+    """One failed event (the EventsExecutor raised RuntimeError once, under load) is survived."""
+    import rclpy
+    from bladerotor_ros.nodes import params
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain(67)))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+    class FlakyExecutor:
+        calls = 0
+
+        def add_node(self, node):
+            pass
+
+        def spin_once(self, timeout_sec=None):
+            FlakyExecutor.calls += 1
+            if FlakyExecutor.calls == 1:
+                raise RuntimeError("Unable to convert call argument '0' to Python object")
+            if FlakyExecutor.calls == 3:
+                rclpy.shutdown()                        # as a signal would
+
+        def shutdown(self):
+            pass
+
+    monkeypatch.setattr(params, 'make_executor', lambda choice=None: (FlakyExecutor(), 'x'))
+    status = params.run_node(lambda: rclpy.create_node('executor_error_probe'), args=[])
+    assert status == 0 and FlakyExecutor.calls == 3
+    log = capfd.readouterr().err
+    assert "executor error, event dropped (RuntimeError: Unable to convert call argument" in log
+
+
 @pytest.mark.parametrize('block_length, interval', [(130, 400), (100, 400), (1000, 333),
                                                     (50, 0)])
 def test_step_with_snapshots_keeps_the_stream_and_takes_exact_snapshots(block_length,
@@ -693,19 +726,31 @@ def test_help_prints_the_parameter_table_and_exits_without_ros(tmp_path, module,
     assert list(tmp_path.iterdir()) == []                   # recorder: no session.rrd
 
 
+ALIAS_BOMB = 'a: &a ["x","x","x","x","x","x","x","x","x"]\n' + ''.join(
+    f'{c}: &{c} [*{p},*{p},*{p},*{p},*{p},*{p},*{p},*{p},*{p}]\n'
+    for p, c in zip('abcdefgh', 'bcdefghi'))
+
+
 @pytest.mark.parametrize('content, expected', [
-    (None, 'no such file'),
-    ('a: [\n', 'not valid YAML'),
-])
+    (None, ': no such file'),
+    ('a: [\n', "' is not valid YAML"),
+    (ALIAS_BOMB, "' is not valid YAML: YAML anchors (&a) are not allowed"),
+    ('# padding\n' * 200_000,
+     "': 2000000 bytes is too large: allowed at most 1048576 bytes of YAML"),
+    (b'rig:\n  ros__parameters: {speed_rpm: \xff\xfe}\n', "' is not UTF-8 text"),
+], ids=['missing', 'broken', 'alias-bomb', 'too-large', 'binary'])
 def test_missing_or_broken_params_file_exits_2_with_one_line(tmp_path, content, expected):
+    """Checked before rcl reads it: one line naming the file, as the CLI's --config."""
     path = tmp_path / 'params.yaml'
-    if content is not None:
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
         path.write_text(content)
     rig = NodeProcess.start(RIG_MODULE, 21, params_file=path)
     code, log = rig.wait(START_TIMEOUT)
     assert code == 2, log
-    assert log.strip().count('\n') == 0, log                # one line
-    assert f'--params-file {path}: {expected}' in log, log
+    assert log.strip().count('\n') == 0 and len(log) < 400, log      # one short line
+    assert '--params-file' in log and str(path) in log and expected in log, log
 
 
 @pytest.mark.parametrize('name, value, expected', [
@@ -714,12 +759,16 @@ def test_missing_or_broken_params_file_exits_2_with_one_line(tmp_path, content, 
     ('block_rate', 1.0, 'block_rate=1.0 is out of range for sample_rate=1e+06'),
     ('crack_depth_ratio', 1.5, 'crack_depth_ratio=1.5 is out of range: allowed 0 <= '
                                'crack_depth_ratio <= 0.9'),
+    ('shaft_radius', 0.001, 'the mass matrix is numerically singular'),
 ])
 def test_bad_start_up_value_is_one_line_naming_it_with_status_2(name, value, expected):
     # rcl reads 1e-300 (no dot) and any subnormal as a string: write 1.0e-300
     ros_args = ['-p', f'{name}:={value:.1e}' if value < 1e-200 else f'{name}:={value!r}']
     if name == 'block_rate':
         ros_args += ['-p', 'sample_rate:=1000000.0']   # 1e6 samples per block: over the limit
+    if name == 'shaft_radius':                         # a 617 t disk on a 49 g shaft
+        ros_args += ['-p', 'disk_outer_radius:=5.0', '-p', 'disk_thickness:=1.0',
+                     '-p', 'shaft_length:=2.0', '-p', 'disk_position:=1.0']
     rig = NodeProcess.start(RIG_MODULE, 21, ros_args=ros_args)
     code, log = rig.wait(START_TIMEOUT)
     assert code == 2, log
@@ -914,6 +963,26 @@ def test_an_aliasing_configuration_is_a_warn_on_diagnostics():
         code, log = rig.stop()
     assert code == 0, log
     assert '[WARN]' in log and 'configuration: sample_rate=100 Hz' in log, log
+
+
+def test_an_orbit_larger_than_the_shaft_is_a_warn_on_diagnostics():
+    """Probe noise of 1 mm on a 2 mm shaft: the published orbit is beyond the model's geometry."""
+    diagnostics: list = []
+    with rig_session(27, params={'shaft_radius': 2e-3, 'probe_noise_m': 1e-3,
+                                 'probe_range_m': 1e-2, 'diagnostics_period': 0.2}) as (
+            rig, node, executor):
+        sub = rig_diagnostics(node, diagnostics)
+        wait_for_subscriptions_matched(executor, [sub], START_TIMEOUT, rig)
+        spin_until(executor, lambda: any('more than shaft_radius' in d['message']
+                                         for d in diagnostics), 30.0,
+                   'a WARN naming the orbit beyond the shaft', rig)
+        warned = next(d for d in diagnostics if 'more than shaft_radius' in d['message'])
+        assert warned['level'] == b'\x01', warned
+        assert float(warned['peak_orbit_m']) > 2e-3, warned
+        assert 'shaft_radius=0.002 m' in warned['config_warnings'], warned
+        code, log = rig.stop()
+    assert code == 0, log
+    assert log.count('amplitude: the probe displacement reaches') == 1, log
 
 
 def test_without_numba_the_rig_warns_at_start_up_that_it_cannot_keep_real_time():

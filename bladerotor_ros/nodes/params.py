@@ -55,7 +55,7 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..config import ConfigError, PARAMETERS, ParameterSpec, RigConfig
+from ..config import ConfigError, PARAMETERS, ParameterSpec, read_yaml, RigConfig
 
 __all__ = ['EXECUTOR_ENV', 'SpecParameters', 'config_from_values', 'descriptor_for',
            'make_executor', 'node_help', 'normalise_value', 'one_line', 'run_node',
@@ -68,6 +68,8 @@ EXECUTOR_CHOICES = ('events', 'single')
 #: :func:`run_node` returns to Python at least this often (s): rclpy's EventsExecutor.spin()
 #: does not return on SIGINT/SIGTERM (Kilted wheels), a loop of spin_once() does.
 SPIN_POLL_S = 0.1
+#: Errors of the executor itself in a row after which :func:`run_node` gives up (status 1).
+MAX_EXECUTOR_ERRORS = 100
 
 
 def one_line(exc: BaseException) -> str:
@@ -112,25 +114,19 @@ def _wants_help(argv: Sequence[str]) -> bool:
 def _params_file_problem(argv: Sequence[str]) -> str | None:
     """Return one line on the first ``--params-file`` of ``argv`` that cannot be read, or None.
 
-    Checks existence, readability and YAML syntax (rcl would raise a 20-line RCLError).
+    Checks existence, size, encoding and YAML syntax as :func:`bladerotor_ros.config.read_yaml`
+    does for the CLI (at most 1 MiB, no aliases): rcl would raise a 20-line RCLError, or
+    expand an alias bomb.
     """
-    import yaml
-
     for flag, path in zip(argv, argv[1:]):
         if flag != '--params-file':
             continue
         if not os.path.isfile(path):
             return f'--params-file {path}: no such file'
         try:
-            with open(path, 'rb') as handle:
-                yaml.safe_load(handle)
-        except OSError as exc:
-            return f'--params-file {path}: cannot be read ({exc.strerror or exc})'
-        except yaml.YAMLError as exc:
-            where = getattr(exc, 'problem_mark', None)
-            at = f' at line {where.line + 1}' if where is not None else ''
-            return (f'--params-file {path}: not valid YAML{at} '
-                    f'({getattr(exc, "problem", None) or type(exc).__name__})')
+            read_yaml(path, what='--params-file')
+        except ConfigError as exc:
+            return str(exc)
     return None
 
 
@@ -369,6 +365,31 @@ def make_executor(choice: str | None = None) -> tuple[Executor, str]:
     return SingleThreadedExecutor(), 'single'
 
 
+def _spin(executor: Executor, node: Node) -> None:
+    """Spin ``executor`` until rclpy shuts down; an error of the executor itself is survived.
+
+    The node's callbacks catch their own errors; what reaches here is rclpy's (the
+    experimental EventsExecutor once raised ``RuntimeError: Unable to convert call argument
+    '0' to Python object`` for one event under load).  It is logged with its reason and the
+    spinning goes on; after :data:`MAX_EXECUTOR_ERRORS` in a row it is raised.
+    """
+    errors = 0
+    while rclpy.ok():
+        try:
+            executor.spin_once(timeout_sec=SPIN_POLL_S)
+            errors = 0
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: B902 - one bad event must not stop the node
+            if not rclpy.ok():
+                raise
+            errors += 1
+            if errors >= MAX_EXECUTOR_ERRORS:
+                raise
+            node.get_logger().error(f'executor error, event dropped ({one_line(exc)})',
+                                    throttle_duration_sec=5.0)
+
+
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None,
              specs: Sequence[ParameterSpec] = (), prog: str = '', summary: str = '') -> int:
     """Create and spin a node; return the process exit status.
@@ -413,8 +434,7 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None,
         executor, _ = make_executor(choice)
         node = node_factory()
         executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_POLL_S)
+        _spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, InvalidParameterValueException, InvalidParameterTypeException,

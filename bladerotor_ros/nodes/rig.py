@@ -77,7 +77,7 @@ from .pacing import Pacer, PacingStats, raise_thread_priority, reset_thread_prio
 from .params import config_from_values, one_line, run_node, SpecParameters, split_values
 from .rig_step import (check_finite, rig_status, step_with_snapshots, StepRecord, time_msg,
                        warm_up)
-from ..checks import configuration_warnings
+from ..checks import amplitude_warnings, configuration_warnings, peak_orbit_m
 from ..config import ConfigError, PARAMETERS, RigConfig
 from ..node_parameters import RIG_NODE_PARAMETERS
 from ..messages import (block_to_msg, CLOCK_TOPIC, DIAGNOSTICS_TOPIC, ground_truth_qos,
@@ -209,6 +209,8 @@ class RigNode(Node):
         if self._capacity_warning:
             self.get_logger().warning(self._capacity_warning)
         self._config_warnings = self._check_configuration(self._settings.config)
+        self._peak_orbit_m = 0.0  # largest |x + i y| published since the model (re)started
+        self._amplitude_warnings: list[str] = []
         self._pacer = Pacer(self.get_logger().info)
         self._columns = {s.name: [CHANNELS.index(c) for c in s.channels]
                          for s in SENSOR_STREAMS}
@@ -269,6 +271,7 @@ class RigNode(Node):
             self._wait_pending = True
             self._revive = fault is not None
             self._open_fraction_known = False
+            self._peak_orbit_m = 0.0
             self._publish_truth_locked()
         self._pacer.clear_demotion()
         response.success = True
@@ -289,13 +292,16 @@ class RigNode(Node):
         with self._lock:
             truth = self._truth_now()
             fault = self._fault
+            peak_orbit = self._peak_orbit_m
+        self._check_amplitudes(settings.config, peak_orbit)
         waiting = self._waiting
         target = settings.real_time_factor
         achieved = window['sim_seconds'] / wall
         block_wall_s = (settings.block_length / settings.config.sample_rate / target
                         if target > 0 else 0.0)
         level, message = rig_status(window, achieved, target, fault, waiting,
-                                    self._capacity_warning, self._config_warnings)
+                                    self._capacity_warning,
+                                    self._config_warnings + self._amplitude_warnings)
         values = {
             'target_rtf': f'{target:g}',
             'achieved_rtf': f'{achieved:.4f}',
@@ -322,7 +328,8 @@ class RigNode(Node):
             'waiting_for_subscribers': 'true' if waiting else 'false',
             'scheduling': self._pacer.scheduling,
             'cracked_model_rtf': f'{self._capacity_rtf:.3g}',
-            'config_warnings': ' | '.join(self._config_warnings),
+            'config_warnings': ' | '.join(self._config_warnings + self._amplitude_warnings),
+            'peak_orbit_m': f'{peak_orbit:.6g}',
         }
         fqn = self.get_fully_qualified_name()
         status = DiagnosticStatus(level=level, name=f'{fqn}: simulation', message=message,
@@ -346,6 +353,7 @@ class RigNode(Node):
             if new.config != old.config:
                 self._sim = self._tried(new.config, changed)
                 self._config_warnings = self._check_configuration(new.config)
+                self._peak_orbit_m = 0.0
                 self._open_fraction_known = False
                 if new.config.sample_rate != old.config.sample_rate:
                     self._reanchor = True
@@ -368,6 +376,14 @@ class RigNode(Node):
         for line in warnings:
             self.get_logger().warning(f'configuration: {line}')
         return warnings
+
+    def _check_amplitudes(self, config: RigConfig, peak_orbit: float) -> None:
+        """Keep the warnings of amplitudes beyond the model's geometry (logged as they appear)."""
+        warnings = amplitude_warnings(config, peak_orbit)
+        if not self._amplitude_warnings:
+            for line in warnings:
+                self.get_logger().warning(f'amplitude: {line}')
+        self._amplitude_warnings = warnings
 
     def _tried(self, config: RigConfig, changed: frozenset[str]) -> RigSimulator:
         """Return a copy of the simulator with ``config``, once a trial step of it worked."""
@@ -550,6 +566,8 @@ class RigNode(Node):
                                                    settings.snapshot_interval)
             check_finite(block, snapshots)
             step_s = time.perf_counter() - start
+            self._peak_orbit_m = max(self._peak_orbit_m,
+                                     peak_orbit_m(block.data[:, 0], block.data[:, 1]))
             self._open_fraction_known = True
             if self._reanchor:
                 self._pacer.reanchor(block.start_index)

@@ -23,11 +23,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..node_parameters import parse_raw_decimation
+from ..node_parameters import parse_raw_decimation, RECORDER_PARAMETERS
 from .layout import MAX_RAW_DECIMATION
 
 __all__ = ['add_decimation_argument', 'add_sink_arguments', 'check_options',
            'sink_options_from_args']
+
+#: The viewer ports' specs (the recorder node's table): their ranges check the flags too.
+_PORTS = {spec.name: spec for spec in RECORDER_PARAMETERS if spec.name.endswith('_port')}
 
 
 def sink_options_from_args(args: Any) -> dict[str, Any]:
@@ -37,8 +40,8 @@ def sink_options_from_args(args: Any) -> dict[str, Any]:
         'spawn': bool(getattr(args, 'spawn_viewer', False)),
         'connect_url': getattr(args, 'connect', None),
         'serve_web': bool(getattr(args, 'serve_web', False)),
-        'web_port': int(getattr(args, 'web_port', 9090)),
-        'grpc_port': int(getattr(args, 'grpc_port', 9876)),
+        'web_port': int(getattr(args, 'web_port', _PORTS['web_port'].default)),
+        'grpc_port': int(getattr(args, 'grpc_port', _PORTS['grpc_port'].default)),
         'raw_decimation': int(getattr(args, 'rrd_decimation', 1) or 1),
     }
 
@@ -62,9 +65,13 @@ def add_sink_arguments(parser: Any, rrd_default: str | None = None) -> None:
                        help='stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy')
     group.add_argument('--serve-web', action='store_true',
                        help='serve the web viewer on localhost (see --web-port)')
-    group.add_argument('--web-port', type=int, default=9090, help='web viewer port (9090)')
-    group.add_argument('--grpc-port', type=int, default=9876,
-                       help='gRPC port of the spawned or served viewer (9876)')
+    group.add_argument('--web-port', type=_PORTS['web_port'].parse_argument,
+                       default=_PORTS['web_port'].default,
+                       help=f'web viewer port ({_PORTS["web_port"].default})')
+    group.add_argument('--grpc-port', type=_PORTS['grpc_port'].parse_argument,
+                       default=_PORTS['grpc_port'].default,
+                       help='gRPC port of the spawned or served viewer '
+                            f'({_PORTS["grpc_port"].default})')
     add_decimation_argument(group)
 
 
