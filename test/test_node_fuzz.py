@@ -400,10 +400,10 @@ def test_rig_parameter_services_refuse_bad_values_with_a_reason_and_run_on():
                         assert back.successful, (spec.name, back.reason)
                 assert refused >= 20, refused
                 # good settings again: a reset gives blocks from 0 and no ERROR
+                # taken before the reset: blocks from 0 may arrive while the call is answered
+                seen, before = len(blocks), blocks[-1].start_index
                 assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
                                     Trigger.Request(), 20.0, rig).success
-                seen = len(blocks)
-                before = blocks[-1].start_index
                 # time went back to 0 (the block at index 0 itself may be dropped: best
                 # effort, and a loaded machine lets more than the queue's depth pile up)
                 spin_until(executor, lambda: any(b.start_index < before for b in blocks[seen:]),

@@ -215,10 +215,11 @@ def test_refused_parameters_keep_old_values_and_reset_restarts(tmp_path):
         rebuilt_at = truths[-1]['sample_index']
         spin_until(executor, lambda: blocks[-1] > rebuilt_at, 20.0, 'blocks after rebuild', rig)
         assert rebuilt_at > 0 and blocks == sorted(blocks)
-        # reset: the next blocks start again at sample index 0
+        # reset: the next blocks start again at sample index 0.  Taken before the reset: blocks
+        # from 0 may arrive while the call is answered (the busy check's run 3 failed so)
+        seen, before = len(blocks), blocks[-1]
         assert call_service(executor, node.create_client(Trigger, '/rig/reset'),
                             Trigger.Request(), 20.0, rig).success
-        seen, before = len(blocks), blocks[-1]
         # time went back to 0 (the block at index 0 itself may be dropped: best effort)
         spin_until(executor, lambda: any(b < before for b in blocks[seen:]), 20.0,
                    'blocks from the start after the reset', rig)
