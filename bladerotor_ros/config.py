@@ -31,8 +31,10 @@ YAML files use the ROS 2 params-file layout so that one file serves
 
 A plain mapping of parameter names is accepted as well.
 
-Why one module of ~630 lines: the parameter table itself is ~200 lines; the YAML reader (as
-ROS reads a params file) belongs with the validation it feeds.
+Why one module of ~690 lines: the parameter table itself is ~200 lines; the YAML reader (as
+ROS reads a params file) belongs with the validation it feeds, and so do the argparse types
+(:meth:`ParameterSpec.parse_argument`, :func:`bounded`) that the CLI, the demo and the
+recording options share: one home for what a value may be.
 """
 
 from __future__ import annotations

@@ -60,6 +60,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 
 from .config import bounded, ConfigError, RigConfig
+from .node_parameters import NODE_PARAMETERS
 # the pipeline lives in .session; these names stay importable from here for old callers
 from .session import (ANALYSIS_CHANNELS, log_analysis_file, log_simulation_file,  # noqa: F401
                       MonitorFeed, open_recorder, SessionLog, state_of, Transition)
@@ -89,6 +90,8 @@ DEMO_CRACK_AT_S = 9.0
 DEMO_CRACK_DEPTH = 0.3
 #: Longest demo run (s of sim time): the command line's limit.
 MAX_DEMO_DURATION_S = 3600.0
+#: The rig's table: the demo's --crack-depth and --rtf go to the rig, so its ranges bound them.
+_RIG_SPECS = {spec.name: spec for spec in NODE_PARAMETERS['rig']}
 #: Samples per block: 50 ms at 10 kHz, the rig node's default block rate of 20 Hz.
 _BLOCK_S = 0.05
 
@@ -593,11 +596,14 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument('--crack-at', type=bounded('crack-at', float, 0.0, MAX_DEMO_DURATION_S, 's',
                                               low_open=True), default=DEMO_CRACK_AT_S, metavar='S',
                    help=f'sim time of the crack injection (default {DEMO_CRACK_AT_S:g} s)')
-    p.add_argument('--crack-depth', type=bounded('crack-depth', float, 0.0, 0.9, low_open=True),
+    p.add_argument('--crack-depth', type=bounded('crack-depth', float, 0.0,
+                                                 _RIG_SPECS['crack_depth_ratio'].maximum,
+                                                 low_open=True),
                    default=DEMO_CRACK_DEPTH, metavar='A_H',
                    help=f'crack depth ratio a/h injected (default {DEMO_CRACK_DEPTH:g})')
-    p.add_argument('--rtf', type=bounded('rtf', float, 0.0, 1000.0, low_open=True), default=3.0,
-                   metavar='X',
+    p.add_argument('--rtf', type=bounded('rtf', float, 0.0,
+                                         _RIG_SPECS['real_time_factor'].maximum, low_open=True),
+                   default=3.0, metavar='X',
                    help='real-time factor of the rig in ros mode (default 3)')
     p.add_argument('--domain-id', type=bounded('domain-id', int, 0, 232), default=None,
                    metavar='N',

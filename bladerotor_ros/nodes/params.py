@@ -378,7 +378,7 @@ def _spin(executor: Executor, node: Node) -> None:
         try:
             executor.spin_once(timeout_sec=SPIN_POLL_S)
             errors = 0
-        except (KeyboardInterrupt, ExternalShutdownException):
+        except ExternalShutdownException:
             raise
         except Exception as exc:  # noqa: B902 - one bad event must not stop the node
             if not rclpy.ok():

@@ -294,14 +294,14 @@ class RigNode(Node):
             fault = self._fault
             peak_orbit = self._peak_orbit_m
         self._check_amplitudes(settings.config, peak_orbit)
+        warnings = self._config_warnings + self._amplitude_warnings
         waiting = self._waiting
         target = settings.real_time_factor
         achieved = window['sim_seconds'] / wall
         block_wall_s = (settings.block_length / settings.config.sample_rate / target
                         if target > 0 else 0.0)
         level, message = rig_status(window, achieved, target, fault, waiting,
-                                    self._capacity_warning,
-                                    self._config_warnings + self._amplitude_warnings)
+                                    self._capacity_warning, warnings)
         values = {
             'target_rtf': f'{target:g}',
             'achieved_rtf': f'{achieved:.4f}',
@@ -328,7 +328,7 @@ class RigNode(Node):
             'waiting_for_subscribers': 'true' if waiting else 'false',
             'scheduling': self._pacer.scheduling,
             'cracked_model_rtf': f'{self._capacity_rtf:.3g}',
-            'config_warnings': ' | '.join(self._config_warnings + self._amplitude_warnings),
+            'config_warnings': ' | '.join(warnings),
             'peak_orbit_m': f'{peak_orbit:.6g}',
         }
         fqn = self.get_fully_qualified_name()
