@@ -46,12 +46,10 @@ import zipfile
 
 import numpy as np
 
-from .config import ConfigError, PARAMETERS as _RIG_PARAMETERS, parse_scenario, scenario_values
+from .config import ConfigError, PARAMETERS_BY_NAME, parse_scenario, scenario_values
 from .detection import (Baseline, CHANNEL_UNITS, CrackAssessment, CrackDetector,
-                        make_tracker, MONITOR_PARAMETERS, MonitorConfig)
+                        make_tracker, MONITOR_PARAMETERS_BY_NAME, MonitorConfig)
 from .spectral import OrderSpectrum, OrderTracker
-
-_RIG_SPECS = {p.name: p for p in _RIG_PARAMETERS}
 
 __all__ = ['ANALYSIS_CHANNELS', 'AnalysisResult', 'add_subparser', 'analyze_arrays',
            'fault_in_learning_window', 'learn_baseline', 'load_recording']
@@ -111,7 +109,7 @@ class AnalysisResult:
 
 
 #: The sample rate a file may declare (Hz): the rig's own ``sample_rate`` range.
-_FS_SPEC = _RIG_SPECS['sample_rate']
+_FS_SPEC = PARAMETERS_BY_NAME['sample_rate']
 
 
 def load_recording(path: str | Path, what: str = 'file') -> dict[str, Any]:
@@ -332,7 +330,7 @@ def _parse_param(text: str) -> tuple[str, Any]:
     if '=' not in text:
         raise ConfigError(f'--param {text!r} must be NAME=VALUE')
     name, value = (s.strip() for s in text.split('=', 1))
-    specs = {p.name: p for p in MONITOR_PARAMETERS}
+    specs = MONITOR_PARAMETERS_BY_NAME
     if name not in specs:
         raise ConfigError(f'--param {name!r} is not a monitor parameter: allowed '
                           + ', '.join(sorted(specs)))
@@ -435,7 +433,7 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``analyze`` on the ``bladerotor`` subcommand parsers."""
     from .cli import spec_type
     from .recording import add_decimation_argument
-    specs = {p.name: p for p in MONITOR_PARAMETERS}
+    specs = MONITOR_PARAMETERS_BY_NAME
     p = subparsers.add_parser(
         'analyze', help='run the crack monitor offline on a simulate file',
         description='Order-track a bladerotor simulate file and run the law-aware crack '

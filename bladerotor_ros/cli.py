@@ -32,7 +32,7 @@ import signal
 import sys
 from typing import Any, Callable, Sequence
 
-from .config import bounded, ConfigError, PARAMETERS, RigConfig
+from .config import bounded, ConfigError, PARAMETERS_BY_NAME, RigConfig
 from .outputs import OutputError
 
 __all__ = ['main', 'build_parser', 'config_from_args', 'fail', 'one_line', 'LIMITS',
@@ -68,9 +68,6 @@ MAX_ERROR_CHARS = 1000
 #: File types ``campbell --out`` writes (matplotlib's Agg canvas).
 PLOT_SUFFIXES = ('.png', '.pdf', '.svg', '.svgz', '.eps', '.ps', '.jpg', '.jpeg', '.tif',
                  '.tiff', '.webp')
-
-_SPECS = {p.name: p for p in PARAMETERS}
-
 
 class Terminated(BaseException):
     """SIGTERM, raised in the main thread so that ``finally`` blocks clean up."""
@@ -110,7 +107,7 @@ def spec_type(name: str, specs: dict | None = None) -> Callable[[str], Any]:
 
     The refusal names the parameter, the value and its range; argparse adds the flag.
     """
-    return (specs or _SPECS)[name].parse_argument
+    return (specs or PARAMETERS_BY_NAME)[name].parse_argument
 
 
 def _rrd_decimation(text: str) -> int:
@@ -169,7 +166,7 @@ def config_from_args(args: argparse.Namespace) -> RigConfig:
 
 
 def _crack_blade(text: str) -> int:
-    return bounded('crack_blades', int, 0, _SPECS['crack_blades'].maximum)(text)
+    return bounded('crack_blades', int, 0, PARAMETERS_BY_NAME['crack_blades'].maximum)(text)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -425,7 +422,7 @@ def _add_campbell(sub: Any) -> None:
                        description='Mode frequencies vs speed and their crossings with the '
                                    'excitation orders.')
     add_config_arguments(p)
-    rpm_top = _SPECS['speed_rpm'].maximum
+    rpm_top = PARAMETERS_BY_NAME['speed_rpm'].maximum
     p.add_argument('--rpm-max', type=bounded('rpm_max', float, 0.0, rpm_top, 'rpm',
                                              low_open=True),
                    required=True, metavar='R', help=f'top speed (rpm, at most {rpm_top:g})')

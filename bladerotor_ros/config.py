@@ -47,8 +47,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 __all__ = [
-    'ConfigError', 'IDEALISED', 'MAX_YAML_BYTES', 'ParameterSpec', 'PARAMETERS', 'RigConfig',
-    'load_yaml', 'parse_scenario', 'parse_yaml', 'read_yaml',
+    'ConfigError', 'IDEALISED', 'MAX_YAML_BYTES', 'ParameterSpec', 'PARAMETERS',
+    'PARAMETERS_BY_NAME', 'RigConfig', 'bounded', 'load_yaml', 'parse_scenario', 'parse_yaml',
+    'read_yaml',
 ]
 
 
@@ -310,7 +311,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
        False, 'operation'),
 )
 
-_BY_NAME = {p.name: p for p in PARAMETERS}
+#: Name -> spec of :data:`PARAMETERS`: the one lookup of a model setting by its name.
+PARAMETERS_BY_NAME = {p.name: p for p in PARAMETERS}
 #: The paper's idealised machine and sensors: no unbalance, a tuned disk, perfect sensors.
 #: The defaults are a plausible real machine (doc/sensors.md); ``RigConfig(IDEALISED)`` and
 #: ``config/paper_*.yaml`` give the paper's cases.
@@ -341,11 +343,11 @@ class RigConfig:
         for spec in PARAMETERS:
             raw = self.values.get(spec.name, spec.default)
             merged[spec.name] = spec.validate(raw)
-        unknown = sorted(set(self.values) - set(_BY_NAME))
+        unknown = sorted(set(self.values) - set(PARAMETERS_BY_NAME))
         if unknown:
             raise ConfigError(
                 f'unknown parameter {unknown[0]!r}: allowed names are '
-                + ', '.join(sorted(_BY_NAME)))
+                + ', '.join(sorted(PARAMETERS_BY_NAME)))
         _check_relations(merged)
         object.__setattr__(self, 'values', merged)
 
@@ -491,7 +493,7 @@ def parse_scenario(text: str) -> list[tuple[float, dict[str, float]]]:
             except ValueError:
                 raise ConfigError(f'scenario={text!r}: value {value_text!r} of {name} is not '
                                   'a number') from None
-            values[name] = _BY_NAME[name].validate(value)
+            values[name] = PARAMETERS_BY_NAME[name].validate(value)
         frames.append((time_s, values))
     frames.sort(key=lambda f: f[0])
     return frames

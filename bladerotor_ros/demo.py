@@ -60,7 +60,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 
 from .config import bounded, ConfigError, RigConfig
-from .node_parameters import NODE_PARAMETERS
+from .node_parameters import NODE_PARAMETERS_BY_NAME
 # the pipeline lives in .session; these names stay importable from here for old callers
 from .session import (ANALYSIS_CHANNELS, log_analysis_file, log_simulation_file,  # noqa: F401
                       MonitorFeed, open_recorder, SessionLog, state_of, Transition)
@@ -90,8 +90,6 @@ DEMO_CRACK_AT_S = 9.0
 DEMO_CRACK_DEPTH = 0.3
 #: Longest demo run (s of sim time): the command line's limit.
 MAX_DEMO_DURATION_S = 3600.0
-#: The rig's table: the demo's --crack-depth and --rtf go to the rig, so its ranges bound them.
-_RIG_SPECS = {spec.name: spec for spec in NODE_PARAMETERS['rig']}
 #: Samples per block: 50 ms at 10 kHz, the rig node's default block rate of 20 Hz.
 _BLOCK_S = 0.05
 
@@ -581,6 +579,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``demo`` on the ``bladerotor`` subcommand parsers."""
     from .recording import add_sink_arguments
+    rig = NODE_PARAMETERS_BY_NAME['rig']  # --crack-depth and --rtf go to the rig: its ranges
     p = subparsers.add_parser(
         'demo', help='rig + monitor + recorder: learn, inject a crack, raise the alarm',
         description='Run the rig, the crack monitor and the recorder on embedded defaults '
@@ -597,12 +596,12 @@ def add_subparser(subparsers: Any) -> argparse.ArgumentParser:
                                               low_open=True), default=DEMO_CRACK_AT_S, metavar='S',
                    help=f'sim time of the crack injection (default {DEMO_CRACK_AT_S:g} s)')
     p.add_argument('--crack-depth', type=bounded('crack-depth', float, 0.0,
-                                                 _RIG_SPECS['crack_depth_ratio'].maximum,
+                                                 rig['crack_depth_ratio'].maximum,
                                                  low_open=True),
                    default=DEMO_CRACK_DEPTH, metavar='A_H',
                    help=f'crack depth ratio a/h injected (default {DEMO_CRACK_DEPTH:g})')
     p.add_argument('--rtf', type=bounded('rtf', float, 0.0,
-                                         _RIG_SPECS['real_time_factor'].maximum, low_open=True),
+                                         rig['real_time_factor'].maximum, low_open=True),
                    default=3.0, metavar='X',
                    help='real-time factor of the rig in ros mode (default 3)')
     p.add_argument('--domain-id', type=bounded('domain-id', int, 0, 232), default=None,

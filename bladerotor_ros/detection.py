@@ -76,9 +76,9 @@ from .spectral import (amplitude_db, main_lobe_bins, noise_floor_bins, OrderSpec
                        OrderTracker, WINDOW_NAMES)
 
 __all__ = [
-    'MONITOR_PARAMETERS', 'MonitorConfig', 'CHANNEL_KINDS', 'Indicator', 'crack_indicators',
-    'IndicatorReading', 'CrackAssessment', 'Baseline', 'CrackDetector', 'Level',
-    'make_tracker', 'indicator_label',
+    'MONITOR_PARAMETERS', 'MONITOR_PARAMETERS_BY_NAME', 'MonitorConfig', 'CHANNEL_KINDS',
+    'Indicator', 'crack_indicators', 'IndicatorReading', 'CrackAssessment', 'Baseline',
+    'CrackDetector', 'Level', 'make_tracker', 'indicator_label',
 ]
 
 Level = Literal['OK', 'WARN', 'ERROR']
@@ -153,7 +153,8 @@ MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
     _P('spectrum_max_order', 60.0, float, 1.0, 2048.0, '', 'Largest order published on the '
        'spectrum topics', False, 'node'),
 )
-_BY_NAME = {p.name: p for p in MONITOR_PARAMETERS}
+#: Name -> spec of :data:`MONITOR_PARAMETERS`.
+MONITOR_PARAMETERS_BY_NAME = {p.name: p for p in MONITOR_PARAMETERS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,10 +172,10 @@ class MonitorConfig:
     values: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        unknown = sorted(set(self.values) - set(_BY_NAME))
+        unknown = sorted(set(self.values) - set(MONITOR_PARAMETERS_BY_NAME))
         if unknown:
             raise ConfigError(f'unknown parameter {unknown[0]!r}: allowed names are '
-                              + ', '.join(sorted(_BY_NAME)))
+                              + ', '.join(sorted(MONITOR_PARAMETERS_BY_NAME)))
         merged = {spec.name: spec.validate(self.values.get(spec.name, spec.default))
                   for spec in MONITOR_PARAMETERS}
         _check_monitor_relations(merged)

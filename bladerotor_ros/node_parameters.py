@@ -40,7 +40,8 @@ from .config import (ConfigError, load_yaml, PARAMETERS, ParameterSpec, ROS_BUIL
 from .detection import MONITOR_PARAMETERS
 
 __all__ = [
-    'MAX_RAW_DECIMATION', 'NODE_ONLY_PARAMETERS', 'NODE_PARAMETERS', 'RECORDER_PARAMETERS',
+    'MAX_RAW_DECIMATION', 'NODE_ONLY_PARAMETERS', 'NODE_PARAMETERS', 'NODE_PARAMETERS_BY_NAME',
+    'RECORDER_PARAMETERS',
     'RIG_NODE_PARAMETERS', 'ROS_BUILTIN_PARAMETERS', 'check_params_file', 'load_rig_yaml',
     'parse_raw_decimation',
 ]
@@ -132,6 +133,9 @@ NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     'monitor': MONITOR_PARAMETERS,
     'recorder': RECORDER_PARAMETERS,
 }
+#: Node name -> parameter name -> spec, for the options that pass a value on to a node.
+NODE_PARAMETERS_BY_NAME = {node: {p.name: p for p in specs}
+                           for node, specs in NODE_PARAMETERS.items()}
 _MODEL_NAMES = frozenset(p.name for p in PARAMETERS)
 #: Names a params file may hold for the ROS nodes that are not model settings.
 NODE_ONLY_PARAMETERS = frozenset(

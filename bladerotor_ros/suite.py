@@ -50,12 +50,12 @@ import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from .config import ConfigError, PARAMETERS, read_yaml, RigConfig, unwrap_ros_params
+from .config import (ConfigError, PARAMETERS, PARAMETERS_BY_NAME, read_yaml, RigConfig,
+                     unwrap_ros_params)
 
 __all__ = ['SPECIAL_KEYS', 'Scenario', 'Suite', 'load_suite', 'noise_parameters',
            'parse_suite']
 
-_BY_NAME = {p.name: p for p in PARAMETERS}
 #: Suite keys that are not rig parameters: (meaning, unit).
 SPECIAL_KEYS: dict[str, tuple[str, str]] = {
     'crack_onset_s': ('time at which the crack of crack_depth_ratio appears (before it the '
@@ -173,7 +173,8 @@ class Suite:
 
     def _scenario(self, index: int, settings: dict[str, Any]) -> Scenario:
         params = {k: v for k, v in settings.items() if k not in SPECIAL_KEYS}
-        depth = float(params.get('crack_depth_ratio', _BY_NAME['crack_depth_ratio'].default))
+        depth = float(params.get('crack_depth_ratio',
+                                 PARAMETERS_BY_NAME['crack_depth_ratio'].default))
         if depth == 0:  # the cracked blade of a healthy rotor does not matter
             params.pop('crack_blades', None)
             params.pop('crack_position', None)
@@ -195,7 +196,7 @@ class Suite:
         if scale is not None:
             for name in noise_parameters():
                 if name not in params:
-                    params[name] = _BY_NAME[name].default * scale
+                    params[name] = PARAMETERS_BY_NAME[name].default * scale
         try:
             config = RigConfig(params)
         except ConfigError as exc:
@@ -231,7 +232,7 @@ def _check_special(key: str, value: Any, where: str) -> Any:
                               '0 <= noise_scale <= 1e+06')
         return float(value)
     # speed_ramp: a list of [time_s, speed_rpm] pairs, times increasing
-    spec = _BY_NAME['speed_rpm']
+    spec = PARAMETERS_BY_NAME['speed_rpm']
     if value is None:
         return ()
     ok = isinstance(value, (list, tuple)) and all(
@@ -255,10 +256,11 @@ def _check_special(key: str, value: Any, where: str) -> Any:
 def _check_value(key: str, value: Any, where: str) -> Any:
     if key in SPECIAL_KEYS:
         return _check_special(key, value, where)
-    spec = _BY_NAME.get(key)
+    spec = PARAMETERS_BY_NAME.get(key)
     if spec is None:
         raise ConfigError(f'{where}: unknown key {key!r}: allowed are the rig parameters ('
-                          + ', '.join(sorted(_BY_NAME)) + ') and ' + ', '.join(SPECIAL_KEYS))
+                          + ', '.join(sorted(PARAMETERS_BY_NAME)) + ') and '
+                          + ', '.join(SPECIAL_KEYS))
     if key == 'seed':
         raise ConfigError(f'{where}: seed is set by the suite\'s top-level seeds, not here')
     try:
@@ -299,7 +301,7 @@ def parse_suite(data: Any, source: str = 'suite') -> Suite:
         raise ConfigError(f'{source}: duration_s={duration!r} is out of range: allowed '
                           f'0 < duration_s <= {_MAX_DURATION_S:g} (s)')
     seeds_raw = data.get('seeds', 1)
-    seed_spec = _BY_NAME['seed']
+    seed_spec = PARAMETERS_BY_NAME['seed']
     if isinstance(seeds_raw, int) and not isinstance(seeds_raw, bool):
         if not 1 <= seeds_raw <= 10000:
             raise ConfigError(f'{source}: seeds={seeds_raw!r} is out of range: allowed '

@@ -23,14 +23,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..node_parameters import parse_raw_decimation, RECORDER_PARAMETERS
+from ..node_parameters import NODE_PARAMETERS_BY_NAME, parse_raw_decimation
 from .layout import MAX_RAW_DECIMATION
 
 __all__ = ['add_decimation_argument', 'add_sink_arguments', 'check_options',
            'sink_options_from_args']
 
-#: The viewer ports' specs (the recorder node's table): their ranges check the flags too.
-_PORTS = {spec.name: spec for spec in RECORDER_PARAMETERS if spec.name.endswith('_port')}
+#: The recorder node's table: the viewer ports' ranges check the flags too.
+_PORTS = NODE_PARAMETERS_BY_NAME['recorder']
 
 
 def sink_options_from_args(args: Any) -> dict[str, Any]:
