@@ -55,11 +55,11 @@ def test_layout_is_the_documented_one():
     assert msg.layout.data_offset == 4
     assert isinstance(msg.data, array) and msg.data.typecode == 'd'
     assert len(msg.data) == 4 + 200
-    assert list(msg.data[:4]) == [12_300.0, 1.23, 1e-4, 4.0]  # contract version 4
-    assert CONTRACT_VERSION == 4
+    assert list(msg.data[:4]) == [12_300.0, 1.23, 1e-4, 5.0]  # contract version 5
+    assert CONTRACT_VERSION == 5
     # row-major: data[4 + i * c + j] = sample i, channel j
     assert msg.data[4 + 7 * 2 + 1] == samples[7, 1]
-    assert msg_to_block(msg).contract_version == 4
+    assert msg_to_block(msg).contract_version == 5
 
 
 def test_round_trip_through_serialisation_without_copies():
@@ -137,7 +137,7 @@ def test_longer_header_is_skipped():
     msg.data = array('d', list(msg.data[:4]) + [99.0] + list(msg.data[4:]))
     msg.layout.data_offset = 5
     view = msg_to_block(msg)
-    assert view.start_index == 5 and view.contract_version == 4
+    assert view.start_index == 5 and view.contract_version == 5
     npt.assert_array_equal(view.samples, samples)
 
 
@@ -174,12 +174,12 @@ def test_truth_round_trip():
     received = deserialize_message(serialize_message(msg), DiagnosticArray)
     assert received.status[0].name == GROUND_TRUTH_STATUS_NAME
     assert received.status[0].hardware_id == '/rig'
-    assert msg_to_truth(received) == {'contract_version': 4, 'time': 1.5, 'speed_rpm': 2900.0,
+    assert msg_to_truth(received) == {'contract_version': 5, 'time': 1.5, 'speed_rpm': 2900.0,
                                       'crack_present': True, 'crack_blades': [0, 3], 'seed': 7,
                                       'scenario': ''}
     # the first value, readable as JSON without this package
     assert (received.status[0].values[0].key, received.status[0].values[0].value) == (
-        'contract_version', '4')
+        'contract_version', '5')
     with pytest.raises(ValueError, match='ground truth'):
         msg_to_truth(DiagnosticArray())
 
@@ -188,7 +188,7 @@ def test_the_truth_always_carries_this_contract_version_and_checks_a_received_on
     # a caller's own contract_version does not replace the sender's
     msg = truth_to_msg({'contract_version': 99, 'time': 0.5})
     assert [(kv.key, kv.value) for kv in msg.status[0].values] == [
-        ('contract_version', '4'), ('time', '0.5')]
+        ('contract_version', '5'), ('time', '0.5')]
     # contract 1 (no version value) still decodes; a malformed version is refused
     del msg.status[0].values[0]
     assert msg_to_truth(msg) == {'time': 0.5}
@@ -215,7 +215,7 @@ def test_snapshot_round_trip_and_layout():
     assert msg.layout.dim[1].label == ('shaft_angle[rad],torsion_angle[rad],disk_x[m],'
                                        'disk_y[m],tip_0[m],tip_1[m],tip_2[m],tip_3[m],tip_4[m]')
     assert msg.layout.dim[1].size == 9 and msg.layout.data_offset == 4
-    assert list(msg.data[:4]) == [20_000.0, 2.0, 1e-4, 4.0]
+    assert list(msg.data[:4]) == [20_000.0, 2.0, 1e-4, 5.0]
     received = deserialize_message(serialize_message(msg), Float64MultiArray)
     # it is a valid sensor block too
     assert msg_to_block(received).start_index == 20_000

@@ -129,7 +129,7 @@ def test_table_subscriber_gets_gapless_blocks_equal_to_offline(tmp_path):
             assert b['names'] == names and b['units'] == units, topic
             assert b['sample_period_s'] == 1.0 / fs, topic
             assert b['t0_s'] == b['start_index'] / fs, topic
-            assert b['contract_version'] == 4, topic  # doc/topics.md's Contract changes
+            assert b['contract_version'] == 5, topic  # doc/topics.md's Contract changes
         samples = np.concatenate([b['samples'] for b in blocks])[:total]
         for j, name in enumerate(names):
             expected = offline[OFFLINE_KEYS[name]][:total]
@@ -874,7 +874,7 @@ def test_blade_tip_timing_topics_carry_the_stream_its_truth_and_the_latched_conf
     config = configs[0]
     assert config['probe_angles_rad'] == cfg.btt_probe_angles_rad
     assert config['tip_radius_m'] == pytest.approx(0.18) and config['blade_count'] == 5
-    assert config['clock_hz'] == 5e7 and config['contract_version'] == 4
+    assert config['clock_hz'] == 5e7 and config['contract_version'] == 5
     # blocks received back to back: every blade at every probe once per revolution
     starts = sorted(set(arrivals) & set(truths) & set(oprs))
     run = max((starts[i:j] for i in range(len(starts)) for j in range(i + 1, len(starts) + 1)

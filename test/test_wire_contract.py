@@ -155,3 +155,91 @@ def test_crack_status_keys_round_trip():
     assert diagnostic_keys.split_indicator_key('time_s') is None
     no_time = DiagnosticStatus(name='/monitor: crack')
     assert parse_crack_status(no_time) is None
+
+
+def test_the_fingerprint_follows_every_documented_diagnostics_key(monkeypatch):
+    """A key of the crack or BTT status, a judgement value or a BTT phase changes it."""
+    base = contract_fingerprint()
+    seen = {base}
+    for name in ('CRACK_KEYS', 'TRANSIENT_KEYS', 'JUDGEMENT_MODES', 'INDICATOR_FIELDS',
+                 'BTT_KEYS', 'BTT_BLADE_FIELDS', 'BTT_PHASES'):
+        with monkeypatch.context() as m:
+            m.setattr(diagnostic_keys, name, getattr(diagnostic_keys, name)[:-1])
+            changed = contract_fingerprint()
+        assert changed not in seen, name
+        seen.add(changed)
+    with monkeypatch.context() as m:  # a renamed key, not only a dropped one
+        m.setattr(diagnostic_keys, 'TRANSIENT_KEYS',
+                  ('judgment',) + diagnostic_keys.TRANSIENT_KEYS[1:])
+        assert contract_fingerprint() not in seen
+    assert contract_fingerprint() == base
+
+
+def _contract_key(key: str, per_item: str, fields: tuple[str, ...], plain: set) -> bool:
+    if key in plain:
+        return True
+    head, _, field = key.rpartition('.')
+    return field in fields and re.fullmatch(per_item, head) is not None
+
+
+def test_the_crack_status_writes_only_contract_keys_and_judgements():
+    """Every key the analysis writes in the crack status is a key of the contract."""
+    import typing
+
+    from bladerotor_ros.analysis.indicators import CrackAssessment
+    from bladerotor_ros.analysis.transients import DetectorState, JudgingMode
+
+    assert typing.get_args(JudgingMode) == diagnostic_keys.JUDGEMENT_MODES
+    plain = set(diagnostic_keys.CRACK_KEYS) | set(diagnostic_keys.TRANSIENT_KEYS)
+    for mode in typing.get_args(JudgingMode):
+        state = DetectorState(mode, 'speed changing at +50.0 rpm/s', 2900.0, 50.0, 2900.0,
+                              (2900.0, 4900.0))
+        assessment = CrackAssessment(
+            level='OK', crack_detected=False,
+            learning=mode == 'learning', time_s=12.5, readings=(), active_keys=(),
+            one_x={'x': 1e-5}, message='healthy', state=state)
+        kv = dict(assessment.key_values())
+        assert set(diagnostic_keys.TRANSIENT_KEYS) <= set(kv)
+        assert kv[diagnostic_keys.JUDGEMENT_KEY] == mode
+        for key in kv:
+            assert _contract_key(key, r'[a-z_]+\.\d+x', diagnostic_keys.INDICATOR_FIELDS,
+                                 plain), key
+
+
+def test_the_btt_status_writes_only_contract_keys_and_phases():
+    import types
+    import typing
+
+    import numpy as np
+
+    from bladerotor_ros.analysis.btt_monitor import btt_status, BttBladeResults, BttPhase
+
+    assert typing.get_args(BttPhase) == diagnostic_keys.BTT_PHASES
+    plain = set(diagnostic_keys.BTT_KEYS)
+    _, _, waiting = btt_status(None)
+    assert dict(waiting) == {'btt_phase': 'waiting'}
+    blades = 3
+    nan = np.full(blades, np.nan)
+    result = BttBladeResults(
+        phase='judging', time_s=4.0, speed_rad_s=303.7, revolutions=48,
+        static_deflection_m=np.full(blades, 1e-5), static_deflection_se_m=nan,
+        static_change_m=nan, static_z=nan, frequency_change_rel=nan, frequency_z=nan,
+        cracked=np.array([True, False, False]), decision=None, message='blade 0')
+    monitor = types.SimpleNamespace(latest=result, phase='judging', baseline=None,
+                                    progress=lambda: '48 revolutions')
+    _, _, values = btt_status(monitor)
+    kv = dict(values)
+    assert kv['btt_phase'] in diagnostic_keys.BTT_PHASES
+    assert kv['btt_cracked_blades'] == '0'
+    for key in kv:
+        assert _contract_key(key, r'blade\.\d+', diagnostic_keys.BTT_BLADE_FIELDS, plain), key
+
+
+def test_every_diagnostics_key_of_the_contract_is_documented():
+    text = DOC.read_text().split('\n## Contract (', 1)[1].split('\n## ', 1)[0]
+    for key in (*diagnostic_keys.CRACK_KEYS, *diagnostic_keys.TRANSIENT_KEYS,
+                *diagnostic_keys.JUDGEMENT_MODES, *diagnostic_keys.BTT_KEYS,
+                *diagnostic_keys.BTT_PHASES):
+        assert f'`{key}`' in text, key
+    for field in diagnostic_keys.BTT_BLADE_FIELDS:  # written `blade.<b>.f` or `.f`
+        assert f'.{field}`' in text, field

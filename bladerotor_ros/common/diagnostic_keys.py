@@ -61,6 +61,7 @@ __all__ = [
     'CRACK_STATUS_SUFFIX', 'INDICATOR_FIELDS', 'JUDGEMENT_KEY', 'JUDGEMENT_REASON_KEY',
     'SPEED_KEY', 'SPEED_RATE_KEY', 'LEARNING_BASELINE_KEY', 'LEVEL_NAMES',
     'SIMULATION_STATUS_SUFFIX', 'TIME_KEY', 'BTT_STATUS_SUFFIX', 'BTT_KEYS', 'BTT_BLADE_FIELDS',
+    'BTT_PHASES', 'CRACK_KEYS', 'JUDGEMENT_MODES', 'TRANSIENT_KEYS',
     'channel_status_suffix', 'indicator_key', 'split_indicator_key',
 ]
 
@@ -88,6 +89,16 @@ SPEED_KEY = 'speed_rpm'
 SPEED_RATE_KEY = 'speed_rate_rpm_s'
 BASELINE_SPEED_KEY = 'baseline_speed_rpm'
 BASELINE_BANDS_KEY = 'baseline_bands_rpm'
+#: Keys of the crack status that every monitor writes, in order.
+CRACK_KEYS = (CRACK_DETECTED_KEY, LEARNING_BASELINE_KEY, TIME_KEY, ACTIVE_ORDERS_KEY)
+#: Keys of the crack status through speed transients (the detector's judgement, its speed
+#: and its speed bands), in the order the analysis writes them.
+TRANSIENT_KEYS = (JUDGEMENT_KEY, JUDGEMENT_REASON_KEY, SPEED_KEY, SPEED_RATE_KEY,
+                  BASELINE_SPEED_KEY, BASELINE_BANDS_KEY)
+#: Values of :data:`JUDGEMENT_KEY` (``analysis.transients.JudgingMode``).
+JUDGEMENT_MODES = ('judging', 'learning', 'paused')
+#: Values of ``btt_phase`` (``analysis.btt_monitor.BttPhase``).
+BTT_PHASES = ('waiting', 'learning', 'judging', 'paused')
 #: Per-indicator fields, keyed ``'<channel>.<order>x.<field>'`` (see :func:`indicator_key`).
 INDICATOR_FIELDS = ('amplitude', 'snr_db', 'change_snr_db', 'over_baseline_db', 'active')
 

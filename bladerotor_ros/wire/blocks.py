@@ -42,7 +42,7 @@ __all__ = [
 #: ``contract_version`` value; ``test/test_wire_contract.py`` fails when the contract
 #: (:func:`bladerotor_ros.wire.contract.contract_description`) changes and this version
 #: and the changelog do not.
-CONTRACT_VERSION = 4
+CONTRACT_VERSION = 5
 
 #: Values stored in front of the samples (``layout.data_offset`` of them).
 BLOCK_HEADER_FIELDS = ('start_index', 't0_s', 'sample_period_s', 'contract_version')

@@ -152,7 +152,8 @@ def contract_description(version: int = CONTRACT_VERSION) -> str:
 
     The version, the rows of the contract table (:func:`contract_rows`), the sensor-block
     layout and header, the ground-truth keys with the rules of their values
-    (:data:`~.ground_truth.TRUTH_RULES`) and the monitor's crack-status keys, one line each.
+    (:data:`~.ground_truth.TRUTH_RULES`), the monitor's ``/diagnostics`` keys (crack status,
+    its transient keys and judgement values, BTT status and phases), one line each.
     A change of any of them changes :func:`contract_fingerprint`.
     """
     lines = [f'contract version {version}', *contract_rows(),
@@ -161,12 +162,15 @@ def contract_description(version: int = CONTRACT_VERSION) -> str:
              'block header ' + ','.join(BLOCK_HEADER_FIELDS)
              + f' (data_offset {len(BLOCK_HEADER_FIELDS)}; decoders take >= {MIN_DATA_OFFSET})']
     lines += [f'ground truth {key}: {rule}' for key, rule in TRUTH_RULES.items()]
-    lines.append('crack status keys ' + ','.join((
-        status_keys.CRACK_DETECTED_KEY, status_keys.LEARNING_BASELINE_KEY, status_keys.TIME_KEY,
-        status_keys.ACTIVE_ORDERS_KEY)) + '; per indicator <channel>.<order>x.'
-        + ','.join(status_keys.INDICATOR_FIELDS))
+    lines.append('crack status keys ' + ','.join(status_keys.CRACK_KEYS)
+                 + '; per indicator <channel>.<order>x.'
+                 + ','.join(status_keys.INDICATOR_FIELDS))
+    lines.append('crack status transient keys ' + ','.join(status_keys.TRANSIENT_KEYS)
+                 + f'; {status_keys.JUDGEMENT_KEY} one of '
+                 + ','.join(status_keys.JUDGEMENT_MODES))
     lines.append('btt status keys ' + ','.join(status_keys.BTT_KEYS) + '; per blade blade.<b>.'
-                 + ','.join(status_keys.BTT_BLADE_FIELDS))
+                 + ','.join(status_keys.BTT_BLADE_FIELDS) + '; btt_phase one of '
+                 + ','.join(status_keys.BTT_PHASES))
     return '\n'.join(lines) + '\n'
 
 
