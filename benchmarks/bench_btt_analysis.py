@@ -1,6 +1,6 @@
 # Copyright 2026 The bladerotor_ros authors
 # Licensed under the Apache License, Version 2.0 (see package.xml).
-"""BTT analysis (analysis/btt.py): CPU cost, and the resonance fit on a transient sweep.
+"""BTT analysis (analysis/btt/): CPU cost, and the resonance fit on a transient sweep.
 
 Streams are synthesised here from the arrival condition (doc/btt.md): 5 blades, the default
 4 probes, R = 0.18 m.

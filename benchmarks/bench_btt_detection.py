@@ -20,7 +20,7 @@ noise), the 7 vanes putting EO 7 of the blades' first bending at ~3430 rpm::
     180-190 s    -> 3700 rpm     the run-up with the crack: the BTT EO 7 test
     190-250 s    3700 rpm        the shaft detector watched for 60 s more
 
-The BTT detector (analysis/btt.py, from arrivals and OPR only) compares the test run-up's
+The BTT detector (analysis/btt/, from arrivals and OPR only) compares the test run-up's
 state (static deflection at 3200 rpm, EO 7 natural frequency) with the healthy one of the
 same record (one run as the baseline) by :func:`detect_cracks` at its default false-alarm
 probability 1e-6 per decision; it decides once, 1 s after the test run-up ends (latency =

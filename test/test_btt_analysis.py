@@ -1,6 +1,6 @@
 # Copyright 2026 The bladerotor_ros authors
 # Licensed under the Apache License, Version 2.0 (see package.xml).
-"""BTT analysis (analysis/btt.py) on tip-timing streams synthesised by hand in this file.
+"""BTT analysis (analysis/btt/) on tip-timing streams synthesised by hand in this file.
 
 The streams are built here from the definition of an arrival (doc/btt.md): blade ``b`` at
 probe ``p`` arrives when ``theta(t) + alpha_b + s_b(t) / R = psi_p + 2 pi n``, with

@@ -1,6 +1,6 @@
 # Copyright 2026 The bladerotor_ros authors
 # Licensed under the Apache License, Version 2.0 (see package.xml).
-"""The BTT analysis (analysis/btt.py) on the rig's own BTT stream (model/btt.py).
+"""The BTT analysis (analysis/btt/) on the rig's own BTT stream (model/btt.py).
 
 The analysis gets the stream only. The sensor's truth (blade, exact deflection per arrival)
 is used here to judge the result:

@@ -1,0 +1,393 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""BTT crack detection: each blade against its own healthy baseline.
+
+Step 4 of :mod:`bladerotor_ros.analysis.btt`: the per-blade indicators of one run
+(:class:`BladeState`, :func:`blade_state`), a baseline of several healthy runs
+(:func:`combine_states`) and the decision (:func:`detect_cracks`, :class:`BttCrackDecision`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+import warnings
+
+import numpy as np
+from scipy.stats import norm
+
+from bladerotor_ros.model.parameters import ConfigError
+
+from .deflections import _fail
+from .resonance import ResonanceFit
+from .response import StaticDeflection
+
+__all__ = ['blade_state', 'BladeState', 'BttCrackDecision', 'combine_states', 'COMMON_SCREEN_Z',
+           'detect_cracks', 'LINE_MIN_SPREAD']
+
+
+
+@dataclasses.dataclass(frozen=True)
+class BladeState:
+    """Per blade (arrays of ``B``, NaN where unknown): what the crack detector compares.
+
+    Attributes
+    ----------
+    engine_order : int
+        The resonance crossing the frequencies belong to (0: none).
+    natural_frequency_hz, natural_frequency_se_hz : numpy.ndarray
+        Fitted at that crossing, and the standard error of one measurement.
+    damping_ratio, damping_ratio_se : numpy.ndarray
+    static_deflection_m, static_deflection_se_m : numpy.ndarray
+    static_speed_rad_s : float
+        Speed of the static deflection (NaN: none).
+    runs : int
+        Measurements averaged (a baseline from several healthy runs).
+    """
+
+    engine_order: int
+    natural_frequency_hz: np.ndarray
+    natural_frequency_se_hz: np.ndarray
+    damping_ratio: np.ndarray
+    static_deflection_m: np.ndarray
+    static_deflection_se_m: np.ndarray
+    static_speed_rad_s: float
+    runs: int = 1
+    damping_ratio_se: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.damping_ratio_se is None:
+            object.__setattr__(self, 'damping_ratio_se',
+                               np.full(np.shape(self.damping_ratio), np.nan))
+
+    #: The per-blade array fields, in their file order.
+    ARRAYS = ('natural_frequency_hz', 'natural_frequency_se_hz', 'damping_ratio',
+              'damping_ratio_se', 'static_deflection_m', 'static_deflection_se_m')
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict (NaN as ``None``)."""
+        def plain(values):
+            return [float(v) if math.isfinite(v) else None for v in np.asarray(values)]
+        return {'engine_order': self.engine_order, 'runs': self.runs,
+                'static_speed_rad_s': plain([self.static_speed_rad_s])[0],
+                **{name: plain(getattr(self, name)) for name in self.ARRAYS}}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = 'btt baseline') -> 'BladeState':
+        """Return the state written by :meth:`to_dict` (ConfigError if the layout is wrong)."""
+        try:
+            arrays = {name: np.array([np.nan if v is None else float(v) for v in data[name]])
+                      for name in cls.ARRAYS if name in data or name != 'damping_ratio_se'}
+            sizes = {a.size for a in arrays.values()}
+            if len(sizes) != 1 or not sizes.pop():
+                raise ValueError('the per-blade lists differ in length or are empty')
+            speed = data.get('static_speed_rad_s')
+            state = cls(engine_order=int(data['engine_order']), runs=int(data.get('runs', 1)),
+                        static_speed_rad_s=math.nan if speed is None else float(speed),
+                        **arrays)
+            if state.runs < 1 or state.engine_order < 0:
+                raise ValueError('runs must be >= 1 and engine_order >= 0')
+            return state
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f'btt_baseline_file={source!r} is not a BTT baseline: '
+                              f'{type(exc).__name__}: {exc}') from None
+
+    def save(self, path: str | Path) -> None:
+        """Write the state as JSON."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + '\n')
+
+    @classmethod
+    def load(cls, path: str | Path) -> 'BladeState':
+        """Read a state written by :meth:`save` (ConfigError if unreadable)."""
+        try:
+            data = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise ConfigError(f'btt_baseline_file={str(path)!r} cannot be read: '
+                              f'{exc.strerror}') from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ConfigError(f'btt_baseline_file={str(path)!r} is not JSON: '
+                              f'{type(exc).__name__}') from None
+        return cls.from_dict(data, str(path))
+
+
+def blade_state(resonances: Sequence[ResonanceFit] = (), static: StaticDeflection | None = None,
+                *, blade_count: int, engine_order: int | None = None) -> BladeState:
+    """Collect one run's per-blade indicators.
+
+    ``engine_order``: the crossing to use (default: the engine order found for most blades);
+    a blade with several crossings of it keeps the one with the largest amplitude.
+    """
+    nan = np.full(blade_count, np.nan)
+    fn, fn_se, zeta, zeta_se = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    if resonances and engine_order is None:
+        orders = [f.engine_order for f in resonances]
+        engine_order = max(set(orders), key=orders.count)
+    best = {}
+    for f in resonances:
+        if f.engine_order == engine_order and 0 <= f.blade < blade_count and (
+                f.blade not in best or f.amplitude_m > best[f.blade].amplitude_m):
+            best[f.blade] = f
+    for b, f in best.items():
+        fn[b], fn_se[b], zeta[b], zeta_se[b] = (f.natural_frequency_hz,
+                                                f.natural_frequency_se_hz, f.damping_ratio,
+                                                f.damping_ratio_se)
+    if static is not None:
+        st, st_se = static.static_deflection_m.copy(), static.standard_error_m.copy()
+        speed = static.speed_rad_s
+    else:
+        st, st_se, speed = nan.copy(), nan.copy(), math.nan
+    return BladeState(engine_order=int(engine_order or 0), natural_frequency_hz=fn,
+                      natural_frequency_se_hz=fn_se, damping_ratio=zeta,
+                      static_deflection_m=st, static_deflection_se_m=st_se,
+                      static_speed_rad_s=speed, damping_ratio_se=zeta_se)
+
+
+def combine_states(states: Sequence[BladeState]) -> BladeState:
+    """Average several healthy runs into a baseline.
+
+    Each ``*_se`` field of the result is the standard error of **one** run: the larger of the
+    runs' own (the fits' standard errors, the static means') and, with two or more runs, the
+    measured run-to-run scatter.  A repeatability worse than the fit's noise (temperature, a
+    different sweep) thus raises the thresholds by itself.  ``runs`` is set, and
+    :func:`detect_cracks` takes the baseline mean's variance as ``se^2 / runs``.
+    """
+    if not states:
+        raise _fail('states', 0, 'at least one BladeState')
+    n = len(states)
+
+    def pooled(values, ses):
+        values, ses = np.array(values), np.array(ses)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', RuntimeWarning)
+            mean = np.nanmean(values, axis=0)
+            fit_var = np.nanmean(ses ** 2, axis=0)
+            scatter = np.nanvar(values, axis=0, ddof=1) if n > 1 else np.zeros_like(mean)
+        return mean, np.sqrt(np.fmax(fit_var, np.nan_to_num(scatter)))
+
+    fn, fn_se = pooled([s.natural_frequency_hz for s in states],
+                       [s.natural_frequency_se_hz for s in states])
+    st, st_se = pooled([s.static_deflection_m for s in states],
+                       [s.static_deflection_se_m for s in states])
+    zeta, zeta_se = pooled([s.damping_ratio for s in states],
+                           [s.damping_ratio_se for s in states])
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        speed = float(np.nanmean([s.static_speed_rad_s for s in states]))
+    return BladeState(engine_order=states[0].engine_order, natural_frequency_hz=fn,
+                      natural_frequency_se_hz=fn_se, damping_ratio=zeta,
+                      static_deflection_m=st, static_deflection_se_m=st_se,
+                      static_speed_rad_s=speed, runs=n, damping_ratio_se=zeta_se)
+
+
+@dataclasses.dataclass(frozen=True)
+class BttCrackDecision:
+    """The blade-by-blade decision.
+
+    Attributes
+    ----------
+    cracked_blades : tuple of int
+        The blades flagged (sorted).
+    frequency_change_rel, frequency_z : numpy.ndarray
+        ``(B,)`` relative natural-frequency change from the baseline (the part common to the
+        other blades removed) and its normalised size (signed like the change).
+    static_change_m, static_z : numpy.ndarray
+        ``(B,)`` static-deflection change (m, common part removed) and its normalised size.
+    damping_change_rel, damping_z : numpy.ndarray
+        ``(B,)`` relative damping-ratio change at the crossing (common part removed) and its
+        normalised rise: reported, an alarm only with ``damping_alarm`` (friction at the
+        crack faces adds damping, but the fitted damping also follows the sweep rate and the
+        aerodynamic damping).
+    threshold_z : float
+        The normal quantile both are compared with.
+    explanation : str
+        The decision in words: which blade, which mechanism.
+    """
+
+    cracked_blades: tuple[int, ...]
+    frequency_change_rel: np.ndarray
+    frequency_z: np.ndarray
+    static_change_m: np.ndarray
+    static_z: np.ndarray
+    threshold_z: float
+    explanation: str
+    damping_change_rel: np.ndarray
+    damping_z: np.ndarray
+
+
+def _repeated_median_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Return Siegel's repeated-median line ``(offset, slope)`` through ``(x, y)``."""
+    dx = x[:, None] - x[None, :]
+    dy = y[:, None] - y[None, :]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        slopes = np.where(np.abs(dx) > 0, dy / dx, np.nan)
+    np.fill_diagonal(slopes, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        slope = float(np.nanmedian(np.nanmedian(slopes, axis=1)))
+    if not math.isfinite(slope):
+        slope = 0.0
+    return float(np.median(y - slope * x)), slope
+
+
+#: The line ``mu + lambda level`` is fitted only when the other blades' levels spread by at
+#: least this fraction of their mean size; closer together the slope is not determined (a
+#: load change then moves them all alike, which the constant ``mu`` takes).
+LINE_MIN_SPREAD = 0.2
+#: The other blades' changes further than this many standard deviations from their robust
+#: common part are left out of the weighted fit of the common part (a second cracked blade).
+COMMON_SCREEN_Z = 4.0
+
+
+def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
+                    level: np.ndarray | None = None):
+    """Return each blade's change less the part common to the *other* blades, and its variance.
+
+    Leave-one-out, so that a healthy blade's normalised change is standard normal whether or
+    not another blade is cracked.  The common part: without ``level``, a constant (a
+    temperature moves every blade's frequency by the same fraction); with ``level`` (the
+    blades' baseline static deflections, 5 or more blades, spread by at least
+    :data:`LINE_MIN_SPREAD`) ``mu + lambda level_b``, a load change scaling every deflection
+    by ``1 + lambda`` plus an offset ``mu`` seen alike by all (an OPR or probe shift).  It
+    is first found robustly (median, or Siegel's repeated median line; the rig's blades all
+    deflect ~259 um, where a line's slope is noise), the other blades further than
+    :data:`COMMON_SCREEN_Z` standard
+    deviations from it are left out, and the rest give the weighted least-squares fit
+    (weights ``1 / var``), whose prediction variance at blade ``b`` is added to the
+    blade's own: exact for healthy blades.
+    """
+    ok = np.isfinite(change) & np.isfinite(var) & (var > 0)
+    if not common_mode or np.count_nonzero(ok) < 3:
+        return change, var
+    use_line = level is not None and np.count_nonzero(ok) >= 5 \
+        and np.all(np.isfinite(level[ok]))
+    out, out_var = np.full(change.shape, np.nan), np.full(change.shape, np.nan)
+    for b in np.flatnonzero(ok):
+        others = ok.copy()
+        others[b] = False
+        y, v = change[others], var[others]
+        x = level[others] if use_line else None
+        if use_line and np.ptp(x) >= LINE_MIN_SPREAD * np.mean(np.abs(x)):
+            offset, slope = _repeated_median_line(x, y)
+            near = np.abs(y - offset - slope * x) <= COMMON_SCREEN_Z * np.sqrt(v)
+            if np.count_nonzero(near) < 3:
+                near[:] = True
+            design = np.stack([np.ones(x.size), x], axis=1)[near]
+            point = np.array([1.0, level[b]])
+        else:
+            near = np.abs(y - np.median(y)) <= COMMON_SCREEN_Z * np.sqrt(v)
+            if np.count_nonzero(near) < 2:
+                near[:] = True
+            design = np.ones((np.count_nonzero(near), 1))
+            point = np.array([1.0])
+        w = 1.0 / v[near]
+        normal = design.T @ (design * w[:, None])
+        try:
+            cov = np.linalg.inv(normal)
+        except np.linalg.LinAlgError:
+            cov = np.linalg.pinv(normal)
+        coef = cov @ (design.T @ (w * y[near]))
+        out[b] = change[b] - point @ coef
+        out_var[b] = var[b] + point @ cov @ point
+    return out, out_var
+
+
+def detect_cracks(baseline: BladeState, current: BladeState, *,
+                  false_alarm_probability: float = 1e-6,
+                  common_mode: bool = True, damping_alarm: bool = False) -> BttCrackDecision:
+    """Compare each blade with its own baseline; name the blades whose change is significant.
+
+    Indicators (each blade ``b``, the change common to the other blades removed when
+    ``common_mode``: a temperature or a load moves every blade alike, a crack one):
+
+    * natural frequency at the resonance crossing: ``z_f = (df_b - common) / sigma_f``,
+      ``df_b = f_b / f0_b - 1``, ``sigma_f^2 = (se_b^2 + se0_b^2 / runs) / f0_b^2`` (+ the
+      common part's variance), the common part a constant over the other blades (a
+      temperature).  Two-sided, and only the blade with the largest ``|z_f|`` is named:
+      a crack lowers its blade's stiffness, but through the disk's coupling a mistuned
+      disk's blades share modes, so the fitted frequencies of the other blades move too and
+      the cracked blade's own may even rise (the rig at crack depth 0.3: blade 0 +0.77 %,
+      its neighbours -0.6 to +0.3 %; bench_btt_analysis.py ``crack``);
+    * static deflection: ``z_s = |ds_b - mu - lambda s0_b| / sigma_s``, ``sigma_s^2 = se_b^2
+      + se0_b^2`` (+ the common part's variance), ``mu + lambda s0_b`` the change common to
+      the other blades (a load change scales them, :func:`_common_removed`): the same load
+      deflects a softened blade more (two-sided, the load's sign is not assumed).  The
+      static deflection is the blade's own (the rig at depth 0.3: +8.6 um on blade 0, the
+      others within 1 um), so every blade beyond the threshold is named;
+    * damping ratio at the crossing, ``z_d = (dzeta_b - common) / sigma_d`` (relative, like
+      the frequency; one-sided, a rise): reported, part of the alarm only with
+      ``damping_alarm``.
+
+    The frequency and damping indicators need the same engine order in both states (else
+    they are NaN and the explanation says so).
+
+    ``se`` are the stated noise models: the fit's least-squares standard error, or the
+    measured run-to-run scatter if larger (:func:`combine_states`), and the standard error of
+    the static mean.  The threshold is the two-sided normal quantile ``1 - p / (2 n B)``
+    (``p`` per decision shared by the ``n`` indicators that can alarm, 2 or 3 with
+    ``damping_alarm``, of the ``B`` blades: a union bound; 5.33 at p = 1e-6 and 5 blades).
+    """
+    if not 0 < false_alarm_probability < 0.5:
+        raise _fail('false_alarm_probability', false_alarm_probability, '0 to 0.5')
+    B = baseline.natural_frequency_hz.size
+    if current.natural_frequency_hz.size != B:
+        raise _fail('current', f'{current.natural_frequency_hz.size} blades',
+                    f'{B} blades like the baseline')
+    threshold = float(norm.isf(false_alarm_probability
+                               / (2 * (3 if damping_alarm else 2) * B)))
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        f0 = baseline.natural_frequency_hz
+        df = current.natural_frequency_hz / f0 - 1.0
+        var_f = (current.natural_frequency_se_hz ** 2
+                 + baseline.natural_frequency_se_hz ** 2 / baseline.runs) / f0 ** 2
+        same_order = baseline.engine_order == current.engine_order
+        if not same_order:
+            df = np.full(B, np.nan)
+        df, var_f = _common_removed(df, var_f, common_mode)
+        z_f = df / np.sqrt(var_f)
+        d0 = baseline.damping_ratio
+        dd = current.damping_ratio / d0 - 1.0 if same_order else np.full(B, np.nan)
+        var_d = (current.damping_ratio_se ** 2 + baseline.damping_ratio_se ** 2
+                 / baseline.runs) / d0 ** 2
+        dd, var_d = _common_removed(dd, var_d, common_mode)
+        z_d = dd / np.sqrt(var_d)
+        ds = current.static_deflection_m - baseline.static_deflection_m
+        var_s = (current.static_deflection_se_m ** 2
+                 + baseline.static_deflection_se_m ** 2 / baseline.runs)
+        ds, var_s = _common_removed(ds, var_s, common_mode, baseline.static_deflection_m)
+        z_s = np.abs(ds) / np.sqrt(var_s)
+    # the frequency: the blade that moved most, if beyond the threshold (coupling through
+    # the disk spreads a crack's change over the other blades' fitted frequencies)
+    by_f = np.zeros(B, dtype=bool)
+    size_f = np.nan_to_num(np.abs(z_f), nan=-np.inf)
+    if np.max(size_f, initial=-np.inf) > threshold:
+        by_f[int(np.argmax(size_f))] = True
+    by_s = np.nan_to_num(z_s, nan=-np.inf) > threshold
+    by_d = (np.nan_to_num(z_d, nan=-np.inf) > threshold) & damping_alarm
+    cracked = tuple(int(b) for b in np.flatnonzero(by_f | by_s | by_d))
+    words = []
+    for b in cracked:
+        why = []
+        if by_f[b]:
+            why.append(f'natural frequency {100 * df[b]:+.2f} % at EO {current.engine_order} '
+                       f'(z = {z_f[b]:.1f})')
+        if by_s[b]:
+            why.append(f'static deflection {1e6 * ds[b]:+.2f} um (z = {z_s[b]:.1f})')
+        if by_d[b]:
+            why.append(f'damping {100 * dd[b]:+.1f} % (z = {z_d[b]:.1f})')
+        words.append(f'blade {b}: ' + ', '.join(why))
+    if words:
+        explanation = ('crack suspected on ' + '; '.join(words)
+                       + f' against its own healthy baseline (threshold z = {threshold:.2f})')
+    else:
+        explanation = (f'no blade changed beyond z = {threshold:.2f} from its healthy '
+                       'baseline')
+    if not same_order:
+        explanation += (f' (natural frequency not compared: baseline at EO '
+                        f'{baseline.engine_order}, this run at EO {current.engine_order})')
+    return BttCrackDecision(cracked_blades=cracked, frequency_change_rel=df, frequency_z=z_f,
+                            static_change_m=ds, static_z=z_s, threshold_z=threshold,
+                            explanation=explanation, damping_change_rel=dd, damping_z=z_d)
