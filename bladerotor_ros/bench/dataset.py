@@ -28,10 +28,28 @@ process per core, or an existing cluster with ``--scheduler tcp://host:8786``) a
 
 Each store holds the channels of :data:`bladerotor_ros.model.simulation.CHANNELS` as float64
 variables along ``time`` (s), each with ``units`` and ``long_name`` attributes, and the
-scenario's parameters and ground truth as store attributes.  A scenario streams to its
-store in chunks of ``chunk_s`` (memory per worker is one chunk, whatever the duration),
-written by :class:`bladerotor_ros.bench.zarr_store.ZarrV2Writer` (a quarter of zarr-python's
-CPU cost per chunk, same files); a scenario whose marker exists is not redone when a run
+scenario's parameters and ground truth as store attributes.  The blade tip timing (BTT)
+records of the run (:meth:`bladerotor_ros.model.btt.BttBlock.records`, the same arrays as
+``bladerotor simulate`` writes) are two sub-groups, plain 1-D arrays in SI units:
+
+* ``btt``: what a BTT system measures, ``arrival_times_s`` (s) and ``arrival_probes``
+  (probe index, int64) along ``btt_arrival``, sorted by time, no blade index;
+  ``opr_times_s`` (s, the BTT's once-per-revolution pulses) along ``btt_opr``; its
+  attributes are the configuration a BTT tool needs (:data:`BTT_CONFIG_KEYS`):
+  ``probe_angles_rad`` (nominal, from the OPR in the direction of rotation), ``tip_radius_m``,
+  ``blade_count``, ``clock_hz``;
+* ``btt_truth``: the ground truth per physical arrival, kept apart from the stream for
+  scoring only: ``time_s``, ``probe``, ``blade``, ``deflection_m`` and its parts
+  (``bending_m``, ``axial_m``, ``torsion_m``, ``lateral_m``), ``missed`` (bool) along
+  ``btt_truth_arrival``, and the exact ``opr_times_s`` along ``btt_truth_opr``.
+
+Readers of the channels (``xarray.open_zarr(store)``, ``zarr.Group.array_keys``) do not see
+the sub-groups; ``xarray.open_zarr(store, group='btt')`` reads the stream.
+
+A scenario streams to its store in chunks of ``chunk_s`` (memory per worker is one chunk,
+whatever the duration; the BTT arrays are buffered up to 65536 values each), written by
+:class:`bladerotor_ros.bench.zarr_store.ZarrV2Writer` (a quarter of zarr-python's CPU cost
+per chunk, same files); a scenario whose marker exists is not redone when a run
 is restarted.
 """
 
@@ -50,6 +68,8 @@ import time
 from typing import Any, Callable, Iterable, Sequence
 
 from bladerotor_ros.common.outputs import atomic_path, check_output_path, OutputError
+from bladerotor_ros.model.btt import RECORDS as BTT_RECORDS
+from bladerotor_ros.model.btt import tip_radius_m
 from bladerotor_ros.model.parameters import ConfigError
 from bladerotor_ros.model.schedule import SCENARIO_TICK_S
 from bladerotor_ros.model.simulation import CHANNEL_UNITS, CHANNELS, RigSimulator
@@ -57,8 +77,10 @@ from bladerotor_ros.model.simulation import CHANNEL_UNITS, CHANNELS, RigSimulato
 from .suite import load_suite, Scenario, Suite
 from .zarr_store import ZarrV2Writer
 
-__all__ = ['DATASET_FORMAT', 'GenerationReport', 'LONG_NAMES', 'ScenarioResult',
-           'add_subparser', 'generate', 'main', 'open_client', 'run', 'write_scenario']
+__all__ = ['BTT_CONFIG_KEYS', 'BTT_GROUP', 'BTT_TRUTH_GROUP', 'DATASET_FORMAT',
+           'GenerationReport', 'btt_store_arrays', 'btt_store_config', 'LONG_NAMES',
+           'ScenarioResult', 'add_subparser', 'generate', 'main', 'open_client', 'run',
+           'write_scenario']
 
 DATASET_FORMAT = 'bladerotor-dataset/1'
 LONG_NAMES = {
@@ -67,6 +89,21 @@ LONG_NAMES = {
     'torsion_angle': 'disk torsion angle', 'torsion_rate': 'disk torsion rate',
     'shaft_angle': 'shaft angle (keyphasor), wrapped to [0, 2 pi)', 'speed': 'shaft speed',
 }
+#: Sub-groups of a store holding the BTT stream and its ground truth.
+BTT_GROUP, BTT_TRUTH_GROUP = 'btt', 'btt_truth'
+#: Attributes of the ``btt`` group: the BTT configuration (as on ``sensors/btt_config``).
+BTT_CONFIG_KEYS = ('probe_angles_rad', 'tip_radius_m', 'blade_count', 'clock_hz')
+_BTT_LONG_NAMES = {
+    'arrival_times_s': 'blade tip arrival time at a casing probe',
+    'arrival_probes': 'probe index of the arrival (no blade index: a BTT system does not '
+                      'know which blade arrived)',
+    'opr_times_s': 'BTT once-per-revolution reference pulse time',
+    'time_s': 'exact arrival time', 'probe': 'probe index', 'blade': 'blade index',
+    'deflection_m': 'seen tangential tip deflection (positive in the direction of rotation)',
+    'bending_m': 'part of deflection_m: blade bending', 'axial_m': 'part of deflection_m: '
+    'axial tip motion through the setting angle', 'torsion_m': 'part of deflection_m: disk '
+    'torsion times the tip radius', 'lateral_m': 'part of deflection_m: disk centre motion',
+    'missed': 'the sensor did not report this arrival'}
 #: Default chunk of the stores and of the streaming (s of signal): ~2.4 MB at 10 kHz.
 DEFAULT_CHUNK_S = 5.0
 #: Longest chunk (s): a worker holds one chunk, ~290 MB at 10 kHz.
@@ -112,6 +149,37 @@ def _paths(out_dir: Path, scenario_id: str) -> tuple[Path, Path, Path]:
 def is_done(out_dir: str | Path, scenario_id: str) -> bool:
     """Return True when the scenario's completion marker exists."""
     return _paths(Path(out_dir), scenario_id)[2].exists()
+
+
+def btt_store_arrays() -> list[tuple[str, str, dict[str, Any]]]:
+    """Return the BTT arrays of a store: (``GROUP/NAME``, dtype, attributes), see the module.
+
+    The names map to the records of :data:`bladerotor_ros.model.btt.RECORDS`:
+    ``btt/<name>`` for the stream's, ``btt_truth/<field>`` for ``btt_truth_<field>``.
+    """
+    out = []
+    for record, dtype in BTT_RECORDS.items():
+        truth = record.startswith('btt_truth_')
+        name = record[len('btt_truth_'):] if truth else record
+        group = BTT_TRUTH_GROUP if truth else BTT_GROUP
+        dim = ('btt_opr' if name == 'opr_times_s' else 'btt_arrival')
+        dim = f'btt_truth_{dim[4:]}' if truth else dim
+        unit = 's' if name.endswith('_s') else 'm' if name.endswith('_m') else '1'
+        long_name = ('exact (jitter-free) once-per-revolution time' if truth and
+                     name == 'opr_times_s' else _BTT_LONG_NAMES[name])
+        out.append((f'{group}/{name}', dtype, {'_ARRAY_DIMENSIONS': [dim], 'units': unit,
+                                               'long_name': long_name, 'record': record}))
+    return out
+
+
+def btt_store_config(config: Any) -> dict[str, Any]:
+    """Return the ``btt`` group's attributes (:data:`BTT_CONFIG_KEYS`) of a RigConfig."""
+    return {'probe_angles_rad': [float(a) for a in config.btt_probe_angles_rad],
+            'tip_radius_m': tip_radius_m(config), 'blade_count': int(config.blade_count),
+            'clock_hz': float(config.btt_clock_hz),
+            'description': 'blade tip timing stream: arrival times (s) and probe indices, '
+                           'OPR times (s); probe angles nominal (rad, from the OPR in the '
+                           'direction of rotation); ground truth in the btt_truth group'}
 
 
 def _attrs(scenario: Scenario) -> dict[str, Any]:
@@ -165,8 +233,14 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
               for name, unit, long_name in [('time', 's', 'simulated time')] + [
                   (ch, u, LONG_NAMES[ch]) for ch, u in zip(CHANNELS, CHANNEL_UNITS)]]
     simulate_s = 0.0
+    btt_arrays = btt_store_arrays()
+    btt_names = {attrs['record']: name for name, _, attrs in btt_arrays}
     try:
-        writer = ZarrV2Writer(part, n, chunk, arrays, _attrs(scenario))
+        writer = ZarrV2Writer(part, n, chunk, arrays, _attrs(scenario),
+                              groups={BTT_GROUP: btt_store_config(scenario.config),
+                                      BTT_TRUTH_GROUP: {'description': 'ground truth of the '
+                                                        'btt group, for scoring only'}},
+                              appended=btt_arrays)
         c0 = time.process_time()
         sim = RigSimulator(scenario.config)
         build_s = time.process_time() - c0
@@ -177,6 +251,7 @@ def write_scenario(scenario: Scenario, out_dir: str | Path,
             columns = {ch: block.data[:, j] for j, ch in enumerate(CHANNELS)}
             columns['time'] = block.times
             writer.write(block.start_index, columns)
+            writer.extend({btt_names[k]: v for k, v in block.btt.records().items()})
         writer.close()
     except BaseException:
         shutil.rmtree(part, ignore_errors=True)  # a failed scenario leaves no partial store
@@ -322,6 +397,10 @@ def generate(suite: Suite, out_dir: str | Path, *, client=None, scheduler: str |
         'channels': list(CHANNELS), 'units': dict(zip(CHANNELS, CHANNEL_UNITS)),
         'stores': 'scenarios/<scenario_id>.zarr (zarr v2, xarray)',
         'labels': 'labels.parquet', 'scenarios': len(suite.scenarios()),
+        'btt': {'stream': f'group {BTT_GROUP}: ' + ', '.join(
+                    f'{n.split("/")[1]} ({a["units"]})' for n, _, a in btt_store_arrays()
+                    if n.startswith(BTT_GROUP + '/')) + '; configuration in its attributes',
+                'truth': f'group {BTT_TRUTH_GROUP} (per arrival, incl. the blade index)'},
         'detector': dict(suite.detector)})
     if suite_text is not None:
         with atomic_path(out_dir / 'suite.yaml', 'out') as tmp:

@@ -26,6 +26,14 @@ identical in layout and metadata to what ``zarr.open_group(..., zarr_format=2)``
 Layout (zarr v2 spec): ``.zgroup``, ``.zattrs``, ``.zmetadata`` (consolidated) at the
 root; per array ``NAME/.zarray``, ``NAME/.zattrs`` and one file per chunk, ``NAME/K``
 (chunk index ``K``; the last chunk is padded to the full chunk length, as zarr does).
+
+Besides the arrays along the time axis, a writer can hold *appended* 1-D arrays of any
+length known only at the end (events: blade tip timing arrivals), of any fixed dtype, in
+sub-groups (``GROUP/NAME``, each group with its own ``.zgroup`` and ``.zattrs``): they are
+buffered up to one chunk of :data:`EVENT_CHUNK` values and written chunk by chunk, their
+shape set by :meth:`ZarrV2Writer.close`.  Readers of the root's arrays do not see them
+(``zarr.Group.array_keys`` lists the root's arrays; ``xarray.open_zarr(store, group=GROUP)``
+reads a sub-group).
 """
 
 from __future__ import annotations
@@ -36,7 +44,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ['ZarrV2Writer']
+__all__ = ['EVENT_CHUNK', 'ZarrV2Writer']
+
+#: Values per chunk of an appended array (512 kB of float64).
+EVENT_CHUNK = 65536
 
 
 class ZarrV2Writer:
@@ -57,6 +68,13 @@ class ZarrV2Writer:
     cname, clevel, shuffle
         Blosc settings (numcodecs.Blosc): compressor name, level 0-9, 0/1/2 = none, byte,
         bit shuffle.
+    groups : mapping of str to mapping, optional
+        Sub-groups (name without ``/``) and their attributes.
+    appended : sequence of (str, str, mapping), optional
+        Appended arrays: path (``GROUP/NAME``, the group in ``groups``), numpy dtype string
+        (``'<f8'``, ``'<i8'``, ``'|b1'``) and attributes; filled by :meth:`extend`.
+    event_chunk : int
+        Values per chunk of the appended arrays.
 
     Notes
     -----
@@ -67,7 +85,10 @@ class ZarrV2Writer:
 
     def __init__(self, path: str | Path, length: int, chunk: int,
                  arrays: Sequence[tuple[str, Mapping[str, Any]]], attrs: Mapping[str, Any],
-                 cname: str = 'lz4', clevel: int = 5, shuffle: int = 1) -> None:
+                 cname: str = 'lz4', clevel: int = 5, shuffle: int = 1,
+                 groups: Mapping[str, Mapping[str, Any]] | None = None,
+                 appended: Sequence[tuple[str, str, Mapping[str, Any]]] = (),
+                 event_chunk: int = EVENT_CHUNK) -> None:
         import numcodecs
 
         if not (isinstance(length, int) and length >= 1):
@@ -81,8 +102,18 @@ class ZarrV2Writer:
         self._attrs = dict(attrs)
         self._codec = numcodecs.Blosc(cname=cname, clevel=clevel, shuffle=shuffle)
         self._pad = np.zeros(chunk, dtype='<f8')
+        self._groups = {str(g): dict(a) for g, a in (groups or {}).items()}
+        self._event_chunk = int(event_chunk)
+        self._events: dict[str, dict[str, Any]] = {}
+        for name, dtype, attrs in appended:
+            group = name.rpartition('/')[0]
+            if group not in self._groups or '/' in group:
+                raise ValueError(f'appended array {name!r} must be GROUP/NAME with GROUP one '
+                                 f'of groups {sorted(self._groups)}')
+            self._events[name] = {'dtype': np.dtype(dtype), 'attrs': dict(attrs),
+                                  'buffer': [], 'buffered': 0, 'written': 0}
         self._path.mkdir()
-        for name in self._names:
+        for name in (*self._names, *self._groups, *self._events):
             (self._path / name).mkdir()
 
     @property
@@ -130,6 +161,44 @@ class ZarrV2Writer:
                 col = padded
             (self._path / name / key).write_bytes(self._codec.encode(col))
 
+    def extend(self, columns: Mapping[str, np.ndarray]) -> None:
+        """Append values to appended arrays (any of them, any lengths).
+
+        Raises
+        ------
+        ValueError
+            For a name that is not an appended array or a column that is not 1-D.
+        """
+        for name, values in columns.items():
+            entry = self._events.get(name)
+            if entry is None:
+                raise ValueError(f'{name!r} is not an appended array: allowed '
+                                 + ', '.join(self._events))
+            col = np.asarray(values)
+            if col.ndim != 1:
+                raise ValueError(f'columns[{name!r}] has shape {col.shape}, expected 1-D')
+            entry['buffer'].append(col.astype(entry['dtype'], copy=False))
+            entry['buffered'] += col.size
+            if entry['buffered'] >= self._event_chunk:
+                self._flush(name, entry, final=False)
+
+    def _flush(self, name: str, entry: dict[str, Any], final: bool) -> None:
+        values = np.concatenate(entry['buffer']) if entry['buffer'] else \
+            np.empty(0, entry['dtype'])
+        size = self._event_chunk
+        whole = values.size - values.size % size if not final else values.size
+        for k in range(0, whole, size):
+            piece = values[k:k + size]
+            if piece.size < size:  # the last chunk, padded as zarr does
+                piece = np.concatenate([piece, np.zeros(size - piece.size, entry['dtype'])])
+            key = str(entry['written'] // size)
+            (self._path / name / key).write_bytes(
+                self._codec.encode(np.ascontiguousarray(piece)))
+            entry['written'] += min(size, values.size - k)
+        rest = values[whole:]
+        entry['buffer'] = [rest] if rest.size else []
+        entry['buffered'] = rest.size
+
     def close(self) -> None:
         """Write the metadata of the group and arrays, and the consolidated metadata."""
         meta: dict[str, Any] = {'.zgroup': {'zarr_format': 2}, '.zattrs': self._attrs}
@@ -137,6 +206,15 @@ class ZarrV2Writer:
         for name in self._names:
             meta[f'{name}/.zattrs'] = self._array_attrs[name]
             meta[f'{name}/.zarray'] = zarray
+        for group, attrs in self._groups.items():
+            meta[f'{group}/.zgroup'] = {'zarr_format': 2}
+            meta[f'{group}/.zattrs'] = attrs
+        for name, entry in self._events.items():
+            self._flush(name, entry, final=True)
+            meta[f'{name}/.zattrs'] = entry['attrs']
+            meta[f'{name}/.zarray'] = {**zarray, 'shape': [entry['written']],
+                                       'chunks': [self._event_chunk],
+                                       'dtype': entry['dtype'].str}
         for key, value in meta.items():
             (self._path / key).write_text(json.dumps(value, indent=2, allow_nan=True))
         (self._path / '.zmetadata').write_text(
