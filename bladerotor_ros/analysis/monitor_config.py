@@ -25,7 +25,8 @@ from bladerotor_ros.model.parameters import (
 from .spectral import main_lobe_bins, OrderTracker, WINDOW_NAMES
 
 __all__ = [
-    'BaselineMode', 'CHANNEL_KINDS', 'CHANNEL_UNITS', 'make_tracker', 'MONITOR_PARAMETERS',
+    'BaselineMode', 'CHANNEL_KINDS', 'CHANNEL_UNITS', 'make_btt_monitor', 'make_tracker',
+    'MONITOR_PARAMETERS',
     'MONITOR_PARAMETERS_BY_NAME', 'MonitorConfig',
 ]
 
@@ -221,3 +222,25 @@ def make_tracker(config: MonitorConfig, n_channels: int, fs_hz: float,
                         hop_revolutions=config.hop_revolutions, window=config.window,
                         averages=config.averages, min_speed_rad_s=config.min_speed_rad_s,
                         chunk_samples=chunk_samples)
+
+
+def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
+    """Return the :class:`~.btt_monitor.BttMonitor` of ``config`` for a BTT ``layout``.
+
+    What the monitor node judges the rig's BTT stream with, and what ``bladerotor score``
+    runs offline on a dataset's stored stream (one place for the settings of both).
+
+    Parameters
+    ----------
+    config : MonitorConfig
+        The ``btt_*`` settings are used.
+    layout : BttConfig
+        Probe angles, tip radius and blade count (``sensors/btt_config``).
+    """
+    import math
+
+    from .btt_monitor import BttMonitor
+
+    return BttMonitor(layout, baseline_revolutions=config.btt_baseline_revolutions,
+                      speed_tolerance_rad_s=config.btt_speed_tolerance_rpm * math.pi / 30,
+                      false_alarm_probability=config.btt_false_alarm_probability)

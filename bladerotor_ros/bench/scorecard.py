@@ -66,6 +66,8 @@ from bladerotor_ros.model.config import PARAMETERS_BY_NAME
 from bladerotor_ros.model.parameters import ConfigError
 from bladerotor_ros.model.scenario import parse_scenario
 
+from .traces import DetectorTrace
+
 __all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'build_scorecard',
            'add_subparser', 'dataset_detector_settings', 'load_detector', 'main',
            'not_judged', 'parse_params', 'refuse_if_nothing_judged', 'run', 'run_detector',
@@ -87,35 +89,6 @@ class ScenarioInfo:
     vane_count: int | None
     blade_count: int | None
     duration_s: float
-
-
-@dataclasses.dataclass(frozen=True)
-class DetectorTrace:
-    """A detector's alarm state changes over one scenario."""
-
-    scenario_id: str
-    duration_s: float
-    changes: tuple[tuple[float, bool], ...]   # (time_s, alarm on?) in time order
-
-    def rising_edges(self) -> list[float]:
-        """Return the times (s) at which the alarm went on."""
-        state, out = False, []
-        for t, on in self.changes:
-            if on and not state:
-                out.append(t)
-            state = on
-        return out
-
-    def first_on_after(self, time_s: float) -> float | None:
-        """Return the first time >= ``time_s`` at which the alarm is on, or None."""
-        state = False
-        for t, on in self.changes:
-            if t > time_s and state:
-                return time_s  # already on at time_s
-            if t >= time_s and on:
-                return t
-            state = on
-        return time_s if state else None
 
 
 class BuiltinDetector:
@@ -255,6 +228,12 @@ class Scorecard:
     failed: Mapping[str, str]
     not_judged: Mapping[str, str] = dataclasses.field(default_factory=dict)  # id -> reason
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)    # detector's
+    # latency in revolutions (median, p90, max; None without revolution times)
+    latency_revolutions: Mapping[str, float | None] = dataclasses.field(default_factory=dict)
+    # detectors naming blades: cracked scenarios alarmed after the onset, right blade named
+    # (first), exactly the cracked blades, and another blade named (before or instead)
+    right_blade: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    companions: Mapping[str, 'Scorecard'] = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON object."""
@@ -301,7 +280,9 @@ def build_scorecard(traces: Iterable[DetectorTrace], labels: Any, detector: str 
     per, cracked = [], []
     tp = fn = fp = tn = false_alarms = early = 0
     healthy_s = 0.0
-    latencies = []
+    latencies, revolutions = [], []
+    naming = {'alarmed': 0, 'right': 0, 'exact': 0, 'wrong': 0}
+    names_blades = False
     for trace in sorted(traces, key=lambda t: t.scenario_id):
         row = lab[trace.scenario_id]
         edges = trace.rising_edges()
@@ -315,12 +296,32 @@ def build_scorecard(traces: Iterable[DetectorTrace], labels: Any, detector: str 
             entry.update(outcome='false alarm' if edges else 'true negative')
         else:
             onset = float(row['crack_onset_s'])
-            hit = trace.first_on_after(onset)
+            blades = _true_blades(row)
+            found = trace.first_detection(onset, blades)
+            hit = None if found is None else found[0]
             early_here = sum(t < onset for t in edges)
             early += early_here
+            revs = None if hit is None else trace.revolutions_between(onset, hit)
             entry.update(outcome='detected' if hit is not None else 'missed',
                          latency_s=None if hit is None else hit - onset,
                          early_alarms=early_here, depth=float(row['true_crack_depth_ratio']))
+            if revs is not None:
+                entry['latency_revolutions'] = revs
+                revolutions.append(revs)
+            if trace.named is not None:
+                names_blades = True
+                wrong = trace.wrong_blade_alarms(
+                    onset, trace.duration_s if hit is None else hit, blades)
+                named = None if found is None else found[1]
+                entry.update(true_blades=list(blades), named_blades=(
+                    None if named is None else list(named)),
+                    wrong_blades_named=[list(w) for w in wrong])
+                if named is not None or wrong:
+                    naming['alarmed'] += 1
+                    naming['wrong'] += bool(wrong)
+                    naming['right'] += named is not None and not wrong
+                    naming['exact'] += named is not None and not wrong and \
+                        set(named) == set(blades)
             if hit is None:
                 fn += 1
             else:
@@ -342,6 +343,14 @@ def build_scorecard(traces: Iterable[DetectorTrace], labels: Any, detector: str 
     stats = {'median': float(np.median(lat)) if lat.size else None,
              'p90': float(np.percentile(lat, 90)) if lat.size else None,
              'max': float(lat.max()) if lat.size else None}
+    rev = np.asarray(revolutions, dtype=float)
+    rev_stats = {} if not rev.size else {'median': float(np.median(rev)),
+                                         'p90': float(np.percentile(rev, 90)),
+                                         'max': float(rev.max())}
+    right = {}
+    if names_blades:
+        right = {**naming, 'rate': naming['right'] / naming['alarmed'] if naming['alarmed']
+                 else None}
     breakdown = {}
     for column in by:
         rows = []
@@ -352,7 +361,20 @@ def build_scorecard(traces: Iterable[DetectorTrace], labels: Any, detector: str 
     return Scorecard(detector, tp + fn + fp + tn, {'tp': tp, 'fn': fn, 'fp': fp, 'tn': tn},
                      _pod_rows(cracked) if cracked else [], breakdown, false_alarms, hours,
                      rate, upper, early, latencies, stats, per, dict(failed or {}),
-                     dict(not_judged or {}), dict(settings or {}))
+                     dict(not_judged or {}), dict(settings or {}), rev_stats, right)
+
+
+def _true_blades(row: Mapping[str, Any]) -> tuple[int, ...]:
+    """Return the cracked blades of a labels row (``true_crack_blades``, JSON; () if none)."""
+    value = row.get('true_crack_blades')
+    if isinstance(value, str):
+        try:
+            value = json.loads(value)
+        except ValueError:
+            return ()
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ()
+    return tuple(int(b) for b in value)
 
 
 def format_table(card: Scorecard) -> str:
@@ -382,13 +404,25 @@ def format_table(card: Scorecard) -> str:
                     f'{card.false_alarms_per_hour_upper95:.3g}/h)')
                  + f'; early alarms before a crack onset: {card.early_alarms}')
     s = card.latency_s
+    r = card.latency_revolutions
     lines.append('  detection latency: ' + ('none detected' if s['median'] is None else
                  f'median {s["median"]:.2f} s, p90 {s["p90"]:.2f} s, max {s["max"]:.2f} s '
-                 f'(n = {len(card.latencies_s)})'))
+                 f'(n = {len(card.latencies_s)})' + (
+                     f'; in revolutions median {r["median"]:.0f}, p90 {r["p90"]:.0f}, max '
+                     f'{r["max"]:.0f}' if r else '')))
+    b = card.right_blade
+    if b:
+        lines.append(f'  right blade named: {b["right"]} of {b["alarmed"]} cracked scenarios '
+                     'alarmed after the onset' + (f' ({b["rate"]:.2f})' if b['rate'] is not None
+                                                  else '')
+                     + f', exactly the cracked blade(s) {b["exact"]}; another blade named '
+                     f'{b["wrong"]} (not a detection)')
     for sid, reason in card.failed.items():
         lines.append(f'  FAILED {sid}: {reason}')
     for sid, reason in card.not_judged.items():
         lines.append(f'  NOT JUDGED {sid}: {reason}')
+    for companion in card.companions.values():
+        lines.append(format_table(companion))
     return '\n'.join(lines)
 
 
@@ -551,32 +585,87 @@ def score_dataset(dataset: str | Path, detector: str = 'builtin',
         params = {**dataset_detector_settings(dataset), **params}
         skipped = not_judged(labels.to_dict('records'), params)
         refuse_if_nothing_judged(len(labels), skipped, f'dataset={str(dataset)!r}')
+    from .btt_score import has_btt_records, run_btt_detector
+
+    rows = labels.to_dict('records')
+    btt = detector == 'builtin' and bool(rows) and has_btt_records(dataset / rows[0]['store'])
     own = client is None
     client = open_client(scheduler, workers) if own else client
     traces, failed = [], {}
+    btt_runs, btt_failed = {}, {}
     try:
         futures, ids = [], {}
-        for row in labels.to_dict('records'):
-            if str(row['scenario_id']) in skipped:
-                continue
+        for row in rows:
+            sid = str(row['scenario_id'])
             label = {k: (v.item() if hasattr(v, 'item') else v) for k, v in row.items()}
-            f = client.submit(run_detector, detector, params, str(dataset / row['store']),
-                              label, key=f'score-{row["scenario_id"]}', pure=False)
+            store = str(dataset / row['store'])
+            if btt:
+                f = client.submit(run_btt_detector, params, store, label,
+                                  key=f'score-btt-{sid}', pure=False)
+                futures.append(f)
+                ids[f.key] = ('btt', sid)
+            if sid in skipped:
+                continue
+            f = client.submit(run_detector, detector, params, store, label,
+                              key=f'score-{sid}', pure=False)
             futures.append(f)
-            ids[f.key] = str(row['scenario_id'])
+            ids[f.key] = ('shaft', sid)
         for future in as_completed(futures):
-            sid = ids[future.key]
+            which, sid = ids[future.key]
             if future.status == 'finished':
-                traces.append(future.result())
+                if which == 'btt':
+                    btt_runs[sid] = future.result()
+                else:
+                    traces.append(future.result())
             else:
                 exc = future.exception()
-                failed[sid] = f'{type(exc).__name__}: {exc}'.splitlines()[0]
+                (btt_failed if which == 'btt' else failed)[sid] = \
+                    f'{type(exc).__name__}: {exc}'.splitlines()[0]
     finally:
         if own:
             _close_client(client)
     if by is None:
         by = default_breakdown(labels)
-    return build_scorecard(traces, labels, detector, by, failed, skipped, params)
+    if not btt:
+        return build_scorecard(traces, labels, detector, by, failed, skipped, params)
+    return _with_btt(traces, btt_runs, labels, by, failed, btt_failed, skipped, params)
+
+
+def _with_btt(traces: list[DetectorTrace], runs: Mapping[str, Any], labels: Any,
+              by: Sequence[str], failed: Mapping[str, str], btt_failed: Mapping[str, str],
+              skipped: Mapping[str, str], params: Mapping[str, Any]) -> Scorecard:
+    """Return the shaft detector's scorecard with the BTT one and the combination's."""
+    from .btt_score import (
+        BTT_DETECTOR,
+        btt_not_judged,
+        btt_settings,
+        combine_traces,
+        COMBINED_DETECTOR,
+    )
+
+    rows = {str(r['scenario_id']): r for r in labels.to_dict('records')}
+    settings = btt_settings(params)
+    btt_skipped = btt_not_judged(runs, rows, settings['btt_baseline_revolutions'])
+    btt_traces = {sid: run.trace for sid, run in runs.items() if sid not in btt_skipped}
+    # the shaft detector's latency in revolutions too: the stream's OPR times
+    shaft = [dataclasses.replace(t, revolution_times_s=runs[t.scenario_id].trace.
+                                 revolution_times_s)
+             if t.scenario_id in runs and runs[t.scenario_id].trace is not None else t
+             for t in traces]
+    btt_card = build_scorecard(btt_traces.values(), labels, BTT_DETECTOR, by, btt_failed,
+                               btt_skipped, settings)
+    both = [combine_traces(t, btt_traces[t.scenario_id]) for t in shaft
+            if t.scenario_id in btt_traces]
+    combined_skipped = {**{k: f'BTT: {v}' for k, v in btt_skipped.items()},
+                        **{k: f'shaft: {v}' for k, v in skipped.items()}}
+    combined_failed = {**{k: f'BTT: {v}' for k, v in btt_failed.items()},
+                       **{k: f'shaft: {v}' for k, v in failed.items()}}
+    combined_skipped = {k: v for k, v in combined_skipped.items() if k not in combined_failed}
+    combined = build_scorecard(both, labels, COMBINED_DETECTOR, by, combined_failed,
+                               combined_skipped, {**params, **settings})
+    card = build_scorecard(shaft, labels, 'builtin', by, failed, skipped, params)
+    return dataclasses.replace(card, companions={BTT_DETECTOR: btt_card,
+                                                 COMBINED_DETECTOR: combined})
 
 
 def parse_params(texts: Sequence[str]) -> dict[str, Any]:

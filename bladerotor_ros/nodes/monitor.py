@@ -68,6 +68,7 @@ from bladerotor_ros.analysis.detector import CrackDetector
 from bladerotor_ros.analysis.indicators import CrackAssessment
 from bladerotor_ros.analysis.monitor_config import (
     CHANNEL_UNITS,
+    make_btt_monitor,
     make_tracker,
     MONITOR_PARAMETERS,
     MonitorConfig,
@@ -335,11 +336,7 @@ class MonitorNode(Node):
         if self._btt_layout is None:
             self._btt = None
             return
-        cfg = self._config
-        self._btt = BttMonitor(self._btt_layout,
-                               baseline_revolutions=cfg.btt_baseline_revolutions,
-                               speed_tolerance_rad_s=cfg.btt_speed_tolerance_rpm * math.pi / 30,
-                               false_alarm_probability=cfg.btt_false_alarm_probability)
+        self._btt = make_btt_monitor(self._config, self._btt_layout)
 
     def _btt_block(self, topic: str, index: int, value: Any) -> None:
         if self._btt_last_index is not None and index < self._btt_last_index - _JOIN_DEPTH:
