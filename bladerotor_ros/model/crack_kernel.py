@@ -304,6 +304,12 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                 if change <= 1e-14 * scale:
                     break
             # z <- e z + w_a u + w_b u_new, one crack at a time (each loop vectorises)
+            if nc == 0:   # a healthy ramp's segment: the free response, one product
+                for s in range(n_states):
+                    a = er[s] * zr[s] - ei[s] * zi[s]
+                    zi[s] = er[s] * zi[s] + ei[s] * zr[s]
+                    zr[s] = a
+                continue
             for s in range(n_states):
                 a = er[s] * zr[s] - ei[s] * zi[s]
                 b = er[s] * zi[s] + ei[s] * zr[s]

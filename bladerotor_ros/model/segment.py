@@ -91,10 +91,13 @@ class Segment:
             lam, vec, vec_inv, m_inv = (band.eigenvalues(self.omega), band.vec,
                                         band.vec_inv, band.m_inv)
         self._vec_full = vec                         # all modes: the periodic solution
-        self.vec_inv = vec_inv
-        self.lam_h = lam * h
+        # The deviation from the periodic solution is real, so its modal coordinates come in
+        # conjugate pairs: keep one of each pair (weight 2) and the real modes (weight 1).
+        keep = lam.imag >= 0.0
+        lam_kept = lam[keep]
+        self.lam_h = lam_kept * h
         self.e = np.exp(self.lam_h)                  # one sample, exact (no crack)
-        self.e_sub, phi1, phi2 = _phi_functions(lam, h / CRACK_SUBSTEPS)
+        self.e_sub, phi1, phi2 = _phi_functions(lam_kept, h / CRACK_SUBSTEPS)
         proj = cache.projected(vec, vec_inv, m_inv, cfg, cracks)
         # output rows on the state [q, q']: probe x, y (rotating), disk torsion, its rate
         self.c_out_modal = proj.c_out_modal
@@ -137,8 +140,8 @@ class Segment:
         self.cracks = cracks
         nc = len(cracks)
         self.c_kappa_modal = np.zeros((nc, 2 * n), dtype=complex)
-        self.w_a = np.zeros((2 * n, nc), dtype=complex)
-        self.w_b = np.zeros((2 * n, nc), dtype=complex)
+        self.w_a = np.zeros((len(lam_kept), nc), dtype=complex)
+        self.w_b = np.zeros((len(lam_kept), nc), dtype=complex)
         self.kc_inv = np.zeros(nc)
         self.gain = np.zeros(nc)
         self.sigma_d = np.zeros(nc)
@@ -149,7 +152,7 @@ class Segment:
             blade = rotor.blades[crack.blade]
             kc = proj.crack_stiffness[j]
             self.c_kappa_modal[j] = proj.c_kappa_modal[j]
-            w = proj.crack_input[j]
+            w = proj.crack_input[j][keep]
             # linear interpolation of the crack force over a sub-step, u_n -> u_{n+1}
             self.w_a[:, j], self.w_b[:, j] = w * (phi1 - phi2), w * phi2
             self.kc_inv[j] = 1.0 / kc
@@ -164,21 +167,17 @@ class Segment:
         # and their change per second from the segment's middle (zero at a constant speed)
         self.row_slopes = (rows @ self.modal_slope.T if self.modal_slope is not None
                            else np.zeros_like(self.row_phasors))
-        # The deviation from the periodic solution is real, so its modal coordinates come in
-        # conjugate pairs: keep one of each pair (weight 2) and the real modes (weight 1).
-        keep = lam.imag >= 0.0
-        weight = np.where(lam.imag[keep] > 0.0, 2.0, 1.0)
+        weight = np.where(lam_kept.imag > 0.0, 2.0, 1.0)
         self.kept_modes, self.kept_weights = np.flatnonzero(keep), weight   # vec's columns
-        self.vec_inv = self.vec_inv[keep]
+        self.vec_inv = vec_inv[keep]
         self.vec = vec[:, keep] * weight
-        self.e, self.e_sub, self.lam_h = self.e[keep], self.e_sub[keep], self.lam_h[keep]
         self.c_out_modal = self.c_out_modal[:, keep] * weight
         self.c_kappa_modal = self.c_kappa_modal[:, keep] * weight
-        self.w_a, self.w_b = self.w_a[keep], self.w_b[keep]
         self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
         self.gamma = np.real(self.c_kappa_modal @ self.w_a)                 # (nc, nc)
         # the crack kernel's operands as [real, imag] rows (it vectorises real arithmetic)
         self.e_sub_ri = split_ri(self.e_sub)
+        self.e_ri = split_ri(self.e)
         self.w_a_ri, self.w_b_ri = split_ri(self.w_a.T), split_ri(self.w_b.T)
         self.c_kappa_ri = split_ri(self.c_kappa_modal)
         self.c_kappa_e_ri = split_ri(self.c_kappa_modal * self.e_sub)

@@ -336,14 +336,21 @@ class RigSimulator:
         self._z = self._modal_state()
         self._theta0, self._seg_index0 = theta % TWO_PI, index
 
+    @property
+    def _stepped(self) -> bool:
+        """Whether the segment advances ``_z`` sample by sample (cracked, or a ramp's)."""
+        return bool(self._segment.cracks) or self._segment.alpha != 0.0
+
     def _modal_state(self) -> np.ndarray:
         """Return the modal deviation from the periodic solution at the current sample.
 
-        A cracked segment advances ``_z`` sample by sample; a healthy one keeps ``_z`` at
-        its start and evaluates ``e**k`` from there, so that its samples do not depend on
-        how the segment is cut into blocks.
+        A cracked segment or a ramp's advances ``_z`` sample by sample (the same products
+        whatever the block cuts); a healthy one at a constant speed keeps ``_z`` at its
+        start and evaluates ``e**k`` from there (its ``_z`` may decay for minutes, into
+        subnormal numbers that a product per sample would crawl through), so that its
+        samples do not depend on how the segment is cut into blocks either.
         """
-        if self._segment.cracks:
+        if self._stepped:
             return self._z
         z = self._z * np.exp(self._segment.lam_h * (self._index - self._seg_index0))
         z[np.abs(z) < 1e-300] = 0.0
@@ -406,15 +413,20 @@ class RigSimulator:
         # the samples whose state the BTT needs (none in the periodic state)
         btt_at = self._btt.plan(theta, speed, not seg.cracks and seg.modal_slope is None
                                 and not np.any(self._z))
-        if seg.cracks:
-            sub = CRACK_SUBSTEPS
+        if self._stepped:
+            # the crack's sub-steps; a healthy ramp's segment steps its free response once
+            # per sample in the same loop (5x cheaper than the vectorised path below, whose
+            # per-sample harmonic sums and exponentials made a healthy run-up 6x slower than
+            # steady running: benchmarks/bench_physics.py)
+            sub = CRACK_SUBSTEPS if seg.cracks else 1
             if len(open_sum) != len(seg.cracks):
                 open_sum = np.zeros(len(seg.cracks))
             z = split_ri(self._z)
             angle = np.array([self._theta0, seg.omega0, seg.alpha, 1.0 / (self._fs * sub),
                               seg.t_mid])
             z_btt = np.empty((len(btt_at), 2, len(self._z)))
-            _crack_kernel(z, self._u, self._u_valid, seg.e_sub_ri, seg.w_a_ri, seg.w_b_ri,
+            _crack_kernel(z, self._u, self._u_valid,
+                          seg.e_sub_ri if seg.cracks else seg.e_ri, seg.w_a_ri, seg.w_b_ri,
                           seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
                           seg.p_kappa_ri, seg.p_out_ri, seg.p_kappa_slope_ri,
                           seg.p_out_slope_ri, angle,
