@@ -32,9 +32,9 @@ SCENARIO_TICK_S = 0.01
 #: 50 rpm/s).  The dynamics of a segment are taken at its mid speed, so they are off by at
 #: most half of this (0.52 rad/s, 10 % of the default rotor's half-power bandwidth at its
 #: first critical, zeta Omega_c = 5 rad/s): 1x amplitude within 0.7 % of the peak and phase
-#: within 0.03 rad of a 2 ms update (doc/model.md section 6, test/test_speed_model.py); 5 rpm
-#: halves the error and costs 1.4x the time of a cracked run-up (77x instead of 103x real
-#: time, bench_physics).
+#: within 0.03 rad of a 2 ms update (doc/model.md section 6, test/test_speed_model.py).  The
+#: error is second order in this step (at the blades' EO 7 crossing: 0.43 % of the peak at
+#: 10 rpm, 1.6 % at 20, 3.0 % at 30), and each update costs ~1 ms (bench_physics).
 RAMP_UPDATE_RPM = 10.0
 
 
