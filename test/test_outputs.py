@@ -107,9 +107,12 @@ def test_the_stream_writer_round_trips_exactly_what_savez_writes(tmp_path):
             np.testing.assert_array_equal(got[name], value)
 
 
-def test_growing_columns_are_spooled_and_written_as_savez_would(tmp_path):
-    """Event columns of unknown length, spooled: member for member what savez writes.
+@pytest.mark.parametrize('memory_bytes', [0, 20_000, 1 << 30])
+def test_growing_columns_are_spooled_and_written_as_savez_would(tmp_path, memory_bytes):
+    """Event columns of unknown length: member for member what savez writes.
 
+    Spooled at every block (0), spooled then held (20 kB: the first and third blocks'
+    21 kB and 41 kB of events go to the spools, the last 1.6 kB is held), or all held.
     They follow the fixed columns; nothing but the target is left in the directory.
     """
     import zipfile
@@ -125,11 +128,11 @@ def test_growing_columns_are_spooled_and_written_as_savez_would(tmp_path):
               'never': '<f8'}
     extras = {'sample_rate': 1e3, 'config': '{}'}
     target = tmp_path / 'run.npz'
-    with outputs.NpzStreamWriter(target, ['t'], 3000, dtypes) as writer:
+    with outputs.NpzStreamWriter(target, ['t'], 3000, dtypes, memory_bytes) as writer:
         # the events of each block: uneven cuts, some empty, one column never extended
-        cuts = {'arrival_times_s': [0, 1333, 1333, 4001], 'arrival_probes': [0, 1333, 1333, 4001],
-                'missed': [0, 111, 111, 333]}
-        for k, (a, b) in enumerate([(0, 1000), (1000, 1000), (1000, 3000)]):
+        cuts = {'arrival_times_s': [0, 1333, 1333, 3900, 4001],
+                'arrival_probes': [0, 1333, 1333, 3900, 4001], 'missed': [0, 111, 111, 300, 333]}
+        for k, (a, b) in enumerate([(0, 1000), (1000, 1000), (1000, 2500), (2500, 3000)]):
             writer.append({'t': columns['t'][a:b]})
             writer.extend({name: events[name][c[k]:c[k + 1]] for name, c in cuts.items()})
         writer.finish(extras)

@@ -217,11 +217,12 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
             NpzStreamWriter(tmp, SIMULATE_COLUMNS, rows, RECORDS) as writer:
         for first, d, times, btt in recorded_blocks(cfg, duration_s, settle_s, progress,
                                                     block_s):
-            peak_orbit_m = max(peak_orbit_m, peak_orbit(d[:, 0], d[:, 1]))
+            columns = np.ascontiguousarray(d.T)   # one transposing copy, not one per column
+            peak_orbit_m = max(peak_orbit_m, peak_orbit(columns[0], columns[1]))
             pulses.append(times)
-            writer.append({'t': (first + np.arange(len(d))) / fs, 'x': d[:, 0], 'y': d[:, 1],
-                           'torsion': d[:, 2], 'torsion_rate': d[:, 3],
-                           'shaft_angle': d[:, 4], 'speed': d[:, 5]})
+            t = np.arange(first, first + len(d), dtype=np.float64)
+            t /= fs   # (first + k) / fs, as before, without the integer temporary
+            writer.append({'t': t, **dict(zip(SIMULATE_COLUMNS[1:], columns))})
             writer.extend(btt.records())
         writer.finish({'sample_rate': fs, 'keyphasor_times_s': np.concatenate(pulses),
                        'speed_rpm': cfg.speed_rpm, 'vane_count': cfg.vane_count,

@@ -131,11 +131,14 @@ class NpzStreamWriter:
     inside :func:`atomic_path`, which removes the unfinished file, and as a context manager.
 
     Columns whose length is not known up front (``growing``: event records such as the
-    blade tip timing arrivals, a tenth of the samples' bytes) are appended with
-    :meth:`extend` to a spool each, an anonymous temporary file in the target's directory
-    (unlinked at once, so nothing is left on disk whatever happens), and copied into the
-    zip by :meth:`finish`, right after the fixed columns: their bytes are written twice,
-    memory still stays the size of one block.
+    blade tip timing arrivals, a fifth of the samples' bytes with 5 blades) are appended
+    with :meth:`extend` and held in memory up to ``memory_bytes`` in all; past that they go
+    to a spool each, an anonymous temporary file in the target's directory (unlinked at
+    once, so nothing is left on disk whatever happens).  :meth:`finish` writes them into the
+    zip right after the fixed columns.  Held in memory, their bytes are written once (the
+    spool's write, read and copy cost 0.3 ms per simulated second with 5 blades, 3 % of the
+    stepper: doc/benchmarks.md, "simulate"); memory stays bounded whatever the duration:
+    one block plus ``memory_bytes`` (the default keeps ~160 s of 5-blade arrivals).
 
     Parameters
     ----------
@@ -148,16 +151,27 @@ class NpzStreamWriter:
     growing : mapping of str to dtype, optional
         Names and dtypes (``'<f8'``, ``'<i8'``, ``'|b1'``) of the 1-D columns of unknown
         length, in file order.
+    memory_bytes : int, optional
+        Bytes of growing columns held in memory before they are spooled (>= 0).
     """
 
+    #: Default of ``memory_bytes``: 16 MiB.
+    MEMORY_BYTES = 16 << 20
+
     def __init__(self, target: Path, columns: Iterable[str], length: int,
-                 growing: Mapping[str, str] | None = None) -> None:
+                 growing: Mapping[str, str] | None = None,
+                 memory_bytes: int = MEMORY_BYTES) -> None:
         if length < 0:
             raise ValueError(f'length={length!r} must be >= 0 (rows)')
+        if memory_bytes < 0:
+            raise ValueError(f'memory_bytes={memory_bytes!r} must be >= 0 (bytes)')
         self.target = Path(target)
         self.columns = tuple(columns)
         self.growing = dict(growing or {})
         self._spools: dict[str, list] = {}   # name -> [file, rows, dtype]
+        self._held: dict[str, list] = {name: [] for name in self.growing}  # arrays in memory
+        self._held_bytes = 0
+        self._memory_bytes = int(memory_bytes)
         self.length = 0                 # rows written so far
         self._rows = int(length)
         self._fd: int | None = None
@@ -245,14 +259,30 @@ class NpzStreamWriter:
         for name, value in values.items():
             if name not in self.growing:
                 raise ValueError(f'{name!r} is not a growing column of {sorted(self.growing)}')
+            # a copy: a view would keep its (maybe larger) base alive
+            data = np.array(value, dtype=self.growing[name], copy=True).ravel()
+            if data.nbytes:
+                self._held[name].append(data)
+                self._held_bytes += data.nbytes
+        if self._held_bytes > self._memory_bytes:
+            self._spill()
+
+    def _spill(self) -> None:
+        """Append the growing columns held in memory to their spools."""
+        import numpy as np
+
+        for name, held in self._held.items():
+            if not held:
+                continue
             spool = self._spools.get(name)
             if spool is None:
                 spool = self._spools[name] = [
-                    tempfile.TemporaryFile(dir=self.target.parent, prefix='.spool.'), 0,
-                    np.dtype(self.growing[name])]
-            data = np.ascontiguousarray(value, dtype=spool[2]).ravel()
+                    tempfile.TemporaryFile(dir=self.target.parent, prefix='.spool.'), 0]
+            data = np.concatenate(held)
             spool[0].write(memoryview(data).cast('B'))
             spool[1] += len(data)
+            held.clear()
+        self._held_bytes = 0
 
     def close(self) -> None:
         """Close the file (idempotent); an unfinished file is left to :func:`atomic_path`."""
@@ -263,6 +293,8 @@ class NpzStreamWriter:
             for spool in self._spools.values():
                 spool[0].close()
             self._spools = {}
+            self._held = {name: [] for name in self.growing}
+            self._held_bytes = 0
 
     def _copy_spool(self, name: str, offset: int) -> int:
         """Write growing column ``name`` as a member at ``offset``; return the offset after."""
@@ -270,7 +302,8 @@ class NpzStreamWriter:
 
         spool = self._spools.get(name)
         dtype = np.dtype(self.growing[name])
-        rows = spool[1] if spool else 0
+        held = np.concatenate(self._held[name]) if self._held[name] else None
+        rows = (spool[1] if spool else 0) + (len(held) if held is not None else 0)
         buffer = io.BytesIO()
         np.lib.format.write_array_header_1_0(buffer, {
             'descr': np.lib.format.dtype_to_descr(dtype), 'fortran_order': False,
@@ -286,6 +319,10 @@ class NpzStreamWriter:
                 crc = zlib.crc32(chunk, crc)
                 self._pwrite(chunk, position)
                 position += len(chunk)
+        if held is not None:
+            view = memoryview(held).cast('B')
+            crc = zlib.crc32(view, crc)
+            self._pwrite(view, position)
         member.crc = crc
         self._pwrite(member.local_header() + header, offset)
         self._members.append(member)
