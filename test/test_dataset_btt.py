@@ -11,6 +11,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 import xarray as xr
 import zarr
 
@@ -24,12 +25,20 @@ SUITE = {'suite': 'bttrt', 'duration_s': 1.5, 'seeds': [3],
          'sweep': {'crack_depth_ratio': [0.3], 'crack_onset_s': [0.5]}}
 
 
-def test_btt_records_round_trip_and_the_labels_name_the_cracked_blade(tmp_path):
+@pytest.fixture(scope='module')
+def written(tmp_path_factory):
+    """Return (dataset directory, scenario): one cracked scenario's store and labels."""
+    root = tmp_path_factory.mktemp('bttds')
     scenario = parse_suite(SUITE).scenarios()[0]
     # chunks of 0.3 s: the store's BTT arrays are cut other than recorded_blocks' 1 s blocks
-    (tmp_path / 'scenarios').mkdir()
-    write_scenario(scenario, tmp_path, chunk_s=0.3)
-    write_labels(tmp_path, [scenario])
+    (root / 'scenarios').mkdir()
+    write_scenario(scenario, root, chunk_s=0.3)
+    write_labels(root, [scenario])
+    return root, scenario
+
+
+def test_btt_records_round_trip_and_the_labels_name_the_cracked_blade(written):
+    tmp_path, scenario = written
     want = concatenate([b for *_, b in recorded_blocks(scenario.config,
                                                        scenario.duration_s)]).records()
     assert len(want['arrival_times_s']) > 100 and len(want['opr_times_s']) > 50
@@ -68,3 +77,49 @@ def test_a_store_without_arrivals_has_empty_btt_arrays(tmp_path):
     write_scenario(scenario, tmp_path)
     ds = xr.open_zarr(tmp_path / 'scenarios' / f'{scenario.scenario_id}.zarr', group='btt')
     assert ds.sizes['btt_opr'] == 0 and ds['opr_times_s'].values.size == 0
+
+
+def test_a_replayed_store_carries_the_btt_stream_on_the_rigs_topics(written):
+    """The replay's BTT messages, decoded with the wire codecs, give the stored arrays back."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    from bladerotor_ros.bench.dataset_replay import open_scenario, scenario_messages
+    from bladerotor_ros.wire.btt import msg_to_arrivals, msg_to_config, msg_to_opr, msg_to_truth
+
+    root, scenario = written
+    opened = open_scenario(root, scenario.scenario_id, block_rate=100.0)
+    assert opened.btt and opened.block_length == 100
+    got = {'arrivals': [], 'opr': [], 'truth': []}
+    configs = []
+    for m in scenario_messages(opened, chunk_blocks=7):
+        if m.topic == '/sensors/btt_config':
+            configs.append(msg_to_config(deserialize_message(m.data, DiagnosticArray)))
+        elif m.topic in ('/sensors/btt_arrivals', '/sensors/btt_opr', '/ground_truth/btt'):
+            msg = deserialize_message(m.data, Float64MultiArray)
+            kind = m.topic.rsplit('_', 1)[1] if 'sensors' in m.topic else 'truth'
+            decoded = {'arrivals': msg_to_arrivals, 'opr': msg_to_opr,
+                       'truth': msg_to_truth}[kind](msg)
+            index = decoded[0]
+            assert index % 100 == 0 and m.timestamp_ns == round((index + 100) * 1e5)
+            got[kind].append(decoded[1:])
+    n_blocks = round(scenario.duration_s * 100)
+    assert [len(v) for v in got.values()] == [n_blocks] * 3
+    group = zarr.open_group(str(root / 'scenarios' / f'{scenario.scenario_id}.zarr'), mode='r')
+    stream, truth = group['btt'], group['btt_truth']
+    assert configs == [{**{k: stream.attrs[k] for k in ('probe_angles_rad', 'tip_radius_m',
+                                                        'blade_count', 'clock_hz')},
+                        'contract_version': configs[0]['contract_version']}]
+    np.testing.assert_array_equal(np.concatenate([t for t, _ in got['arrivals']]),
+                                  stream['arrival_times_s'][:])
+    np.testing.assert_array_equal(np.concatenate([p for _, p in got['arrivals']]),
+                                  stream['arrival_probes'][:])
+    np.testing.assert_array_equal(np.concatenate([t for t, in got['opr']]),
+                                  stream['opr_times_s'][:])
+    for field in ('time_s', 'blade', 'deflection_m', 'missed'):
+        np.testing.assert_array_equal(np.concatenate([t[field] for t, in got['truth']]),
+                                      truth[field][:])
+    # each block's arrivals lie in its span (the first block's from t = 0)
+    for k, (times, _) in enumerate(got['arrivals']):
+        assert np.all((times >= k / 100) & (times < (k + 1) / 100))

@@ -15,11 +15,18 @@ serialized (CDR) as :class:`~bladerotor_ros.recording.bag.BagMessage` so that th
 player (:class:`bladerotor_ros.nodes.replay.BagPlayer`) publishes and paces them as it does
 a bag's: one player, one pacing.
 
+A store with blade tip timing records (its ``btt`` and ``btt_truth`` groups, :mod:`.dataset`)
+is replayed on the rig's BTT topics too (:mod:`bladerotor_ros.wire.btt`): the latched
+``sensors/btt_config`` at start (from the group's attributes), and after each block's
+keyphasor pulses its ``sensors/btt_arrivals``, ``sensors/btt_opr`` and ``ground_truth/btt``,
+the events whose time lies in the block's span ``[start, end) / sample_rate`` (the rig puts
+an arrival in the block in which it happens; its measured time, noise and clock included,
+can lie up to a few microseconds on the other side of a block edge).
+
 What a dataset does not hold is not invented: the keyphasor pulses are the zero crossings
 of the recorded shaft angle (:func:`bladerotor_ros.model.sensors.wrap_times`), without the
 rig's keyphasor jitter; ``crack_open_fraction`` is null while a crack is present; there are
-no rotor snapshots (``ground_truth/rotor``) and no blade tip timing topics (a dataset stores
-the six channels of :data:`~bladerotor_ros.model.simulation.CHANNELS` only).
+no rotor snapshots (``ground_truth/rotor``).
 
 Cost (measured on the loaded 2-core machine while writing this, 5 s at 2000 Hz): 0.36 s of
 CPU at ``block_rate`` 100 (2502 messages, 145 us each: serialization and block encoding
@@ -33,6 +40,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Iterator
 
 import numpy as np
@@ -45,13 +53,17 @@ from bladerotor_ros.model.simulation import CHANNELS, ground_truth
 from bladerotor_ros.wire.blocks import block_to_msg, MAX_BLOCK_SAMPLES, pulses_to_msg
 from bladerotor_ros.wire.node_parameters import NODE_PARAMETERS_BY_NAME
 from bladerotor_ros.wire.topics import (
+    BTT_ARRIVALS_TOPIC,
+    BTT_CONFIG_TOPIC,
+    BTT_OPR_TOPIC,
+    BTT_TRUTH_TOPIC,
     CLOCK_TOPIC,
     GROUND_TRUTH_TOPIC,
     KEYPHASOR_PULSES_TOPIC,
     SENSOR_STREAMS,
 )
 
-from .dataset import DATASET_FORMAT
+from .dataset import BTT_GROUP, BTT_TRUTH_GROUP, DATASET_FORMAT
 
 __all__ = ['DatasetScenario', 'TRUTH_HARDWARE_ID', 'describe', 'open_scenario',
            'scenario_messages', 'scenario_topics']
@@ -63,7 +75,13 @@ _ARRAY = 'std_msgs/msg/Float64MultiArray'
 _TOPICS: dict[str, str] = {**{'/' + s.topic: _ARRAY for s in SENSOR_STREAMS},
                            '/' + KEYPHASOR_PULSES_TOPIC: _ARRAY,
                            CLOCK_TOPIC: 'rosgraph_msgs/msg/Clock',
-                           '/' + GROUND_TRUTH_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
+                           '/' + GROUND_TRUTH_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray',
+                           **{'/' + t: _ARRAY for t in (BTT_ARRIVALS_TOPIC, BTT_OPR_TOPIC,
+                                                        BTT_TRUTH_TOPIC)},
+                           '/' + BTT_CONFIG_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
+#: The truth fields of a ``ground_truth/btt`` message, as arrays of the ``btt_truth`` group.
+_BTT_TRUTH_FIELDS = ('time_s', 'probe', 'blade', 'deflection_m', 'bending_m', 'axial_m',
+                     'torsion_m', 'lateral_m', 'missed')
 
 
 def scenario_topics() -> dict[str, str]:
@@ -81,6 +99,7 @@ class DatasetScenario:
     sample_rate_hz: float
     samples: int
     block_length: int
+    btt: bool = False     # the store holds blade tip timing records
 
     @property
     def duration_s(self) -> float:
@@ -137,7 +156,54 @@ def open_scenario(dataset: str | Path, scenario_id: str, block_rate: float
                           f'{fs:g}: a block would hold {block_length} samples, allowed at '
                           f'most {MAX_BLOCK_SAMPLES} (block_rate >= '
                           f'{fs / MAX_BLOCK_SAMPLES:g} Hz)')
-    return DatasetScenario(scenario_id, store, config, fs, samples, block_length)
+    btt = BTT_GROUP in group and BTT_TRUTH_GROUP in group
+    return DatasetScenario(scenario_id, store, config, fs, samples, block_length, btt)
+
+
+class _Events:
+    """A store's BTT events: the time arrays held, the others read one chunk at a time.
+
+    :meth:`chunk` reads every array over a span of blocks (a zarr read costs about a
+    millisecond whatever its size: once per chunk, not per block), :meth:`block` cuts it.
+    """
+
+    def __init__(self, group: Any) -> None:
+        stream, truth = group[BTT_GROUP], group[BTT_TRUTH_GROUP]
+        self.attrs = dict(stream.attrs)
+        self._probes, self._truth = stream['arrival_probes'], truth
+        self._times = {'arrivals': np.asarray(stream['arrival_times_s'][:], dtype=np.float64),
+                       'opr': np.asarray(stream['opr_times_s'][:], dtype=np.float64),
+                       'truth': np.asarray(truth['time_s'][:], dtype=np.float64)}
+        self._part: dict[str, Any] = {}
+
+    @staticmethod
+    def _span(times: np.ndarray, t0_s: float, t1_s: float, first: bool, last: bool
+              ) -> tuple[int, int]:
+        lo = 0 if first else int(np.searchsorted(times, t0_s, side='left'))
+        hi = times.size if last else int(np.searchsorted(times, t1_s, side='left'))
+        return lo, hi
+
+    def chunk(self, t0_s: float, t1_s: float, first: bool, last: bool) -> None:
+        """Read the events in ``[t0_s, t1_s)`` (all before/after it at the first/last)."""
+        spans = {k: self._span(v, t0_s, t1_s, first, last) for k, v in self._times.items()}
+        (a0, a1), (o0, o1), (r0, r1) = spans['arrivals'], spans['opr'], spans['truth']
+        self._part = {'arrival_times_s': self._times['arrivals'][a0:a1],
+                      'arrival_probes': np.asarray(self._probes[a0:a1]),
+                      'opr_times_s': self._times['opr'][o0:o1],
+                      **{f'truth.{name}': (self._times['truth'][r0:r1] if name == 'time_s'
+                                           else np.asarray(self._truth[name][r0:r1]))
+                         for name in _BTT_TRUTH_FIELDS}}
+
+    def block(self, t0_s: float, t1_s: float, first: bool, last: bool) -> tuple[Any, ...]:
+        """Return (arrival times, probes, OPR times, truth) in ``[t0_s, t1_s)`` of the chunk."""
+        p = self._part
+        a0, a1 = self._span(p['arrival_times_s'], t0_s, t1_s, first, last)
+        o0, o1 = self._span(p['opr_times_s'], t0_s, t1_s, first, last)
+        r0, r1 = self._span(p['truth.time_s'], t0_s, t1_s, first, last)
+        truth = SimpleNamespace(**{name: p[f'truth.{name}'][r0:r1]
+                                   for name in _BTT_TRUTH_FIELDS})
+        return (p['arrival_times_s'][a0:a1], p['arrival_probes'][a0:a1],
+                p['opr_times_s'][o0:o1], truth)
 
 
 def scenario_messages(scenario: DatasetScenario, chunk_blocks: int = 100
@@ -154,6 +220,8 @@ def scenario_messages(scenario: DatasetScenario, chunk_blocks: int = 100
     from bladerotor_ros.nodes.rig_outputs import truth_due, truth_sent
     from bladerotor_ros.nodes.rig_step import time_msg
     from bladerotor_ros.recording.bag import BagMessage
+    from bladerotor_ros.wire.btt import arrivals_to_msg, config_to_msg, opr_to_msg
+    from bladerotor_ros.wire.btt import truth_to_msg as btt_truth_to_msg
     from bladerotor_ros.wire.ground_truth import truth_to_msg
 
     group = zarr.open_group(str(scenario.store), mode='r')
@@ -184,6 +252,12 @@ def scenario_messages(scenario: DatasetScenario, chunk_blocks: int = 100
         msg = truth_to_msg(truth, time_msg(index, fs), TRUTH_HARDWARE_ID)
         return message('/' + GROUND_TRUTH_TOPIC, msg, index)
 
+    events = _Events(group) if scenario.btt else None
+    if events is not None:  # latched, before the first block (the rig's order)
+        a = events.attrs
+        yield message('/' + BTT_CONFIG_TOPIC, config_to_msg(
+            a['probe_angles_rad'], a['tip_radius_m'], a['blade_count'], a['clock_hz'],
+            stamp=time_msg(0, fs), hardware_id=TRUTH_HARDWARE_ID), 0)
     truth = truth_at(0)  # the rig sends its truth at start
     yield truth_message(truth, 0)
     last_truth, last_time = truth_sent(truth), truth['time']
@@ -191,6 +265,8 @@ def scenario_messages(scenario: DatasetScenario, chunk_blocks: int = 100
     for lo in range(0, n, step):
         hi = min(n, lo + step)
         data = np.stack([np.asarray(a[lo:hi], dtype=np.float64) for a in arrays], axis=1)
+        if events is not None:
+            events.chunk(lo / fs, hi / fs, lo == 0, hi >= n)
         for start in range(lo, hi, length):
             block = data[start - lo:min(hi, start + length) - lo]
             end = start + len(block)
@@ -205,6 +281,15 @@ def scenario_messages(scenario: DatasetScenario, chunk_blocks: int = 100
             prev_angle = float(block[-1, angle])
             yield message('/' + KEYPHASOR_PULSES_TOPIC, pulses_to_msg(pulses, start, 1.0 / fs),
                           end)
+            if events is not None:
+                times, probes, opr, btt_truth = events.block(start / fs, end / fs,
+                                                             start == lo, end >= hi)
+                yield message('/' + BTT_ARRIVALS_TOPIC, arrivals_to_msg(
+                    times, probes, start, 1.0 / fs, t0_s=start / fs), end)
+                yield message('/' + BTT_OPR_TOPIC, opr_to_msg(opr, start, 1.0 / fs,
+                                                              t0_s=start / fs), end)
+                yield message('/' + BTT_TRUTH_TOPIC, btt_truth_to_msg(
+                    btt_truth, start, 1.0 / fs, t0_s=start / fs), end)
             truth = truth_at(end)
             if truth_due(truth, last_truth, last_time):
                 yield truth_message(truth, end)
