@@ -9,6 +9,9 @@ settling), 5 and 12 blades: the real-time factor is the simulated time (duration
 over the wall time of the whole process (imports, model, stepper, file, fsync), median of
 ``--repeats`` runs; also on CPU time, and the marginal factor against a 2 s run (the start-up
 taken out).  The stepper alone (``recorded_blocks``, in this process) is the reference.
+Writing (``--sections writing``, also printed with end_to_end): what ``simulate`` spends
+outside the stepper, ``write_simulation`` around blocks made beforehand (in this process,
+interleaved with the stepper that made them), in CPU ms per simulated s.
 Output codecs: one 60 s record written by each candidate (time including fsync, size on
 disk, per simulated minute).  Memory: peak RSS of each simulate run (it must not grow with
 the duration: the record is streamed to the file).  Children run as separate processes;
@@ -77,10 +80,46 @@ def _stepper_rtf(blades: int, repeats: int, duration: float = 60.0) -> float:
     return (duration + SETTLE_S) / statistics.median(cpus)
 
 
+def _writing_alone(blades: int, repeats: int, duration: float = 40.0) -> tuple[float, float]:
+    """Return CPU ms per simulated s of the writer around ready blocks, and of the stepper.
+
+    ``write_simulation`` around blocks made by ``recorded_blocks``, medians of ``repeats``
+    interleaved runs.
+
+    What ``simulate`` spends outside the stepper (the file: copies, CRC-32, writes, fsync,
+    the BTT records, the peak orbit), measured without the stepper's noise: the blocks are
+    made once, then handed to the writer as ``recorded_blocks`` would.
+    """
+    from bladerotor_ros.apps import cli
+    from bladerotor_ros.model import simulation
+    from bladerotor_ros.model.config import RigConfig
+
+    cfg = RigConfig({'crack_depth_ratio': 0.3, 'blade_count': blades})
+    made = simulation.recorded_blocks
+    list(made(cfg, 1.0))  # the crack kernel loaded (numba cache) before timing
+    steps, writes = [], []
+    with tempfile.TemporaryDirectory(dir='.') as tmp:  # the repository's disk, as a user's
+        for _ in range(repeats):
+            c0 = time.process_time()
+            blocks = list(made(cfg, duration, SETTLE_S))
+            steps.append(time.process_time() - c0)
+            simulation.recorded_blocks = lambda *args, **kwargs: iter(blocks)
+            try:
+                c0 = time.process_time()
+                cli.write_simulation(Path(tmp) / 'run.npz', cfg, duration, SETTLE_S)
+                writes.append(time.process_time() - c0)
+            finally:
+                simulation.recorded_blocks = made
+    simulated = duration + SETTLE_S
+    return (1e3 * statistics.median(writes) / simulated,
+            1e3 * statistics.median(steps) / simulated)
+
+
 def end_to_end(durations: list[float], repeats: int) -> None:
     """Real-time factor of whole ``simulate`` processes, crack at the defaults."""
     print(f'\nsimulate end to end, crack 0.3, settle {SETTLE_S:g} s; medians of {repeats} runs;'
-          ' RTF = (duration + settle) / wall of the whole process')
+          ' RTF = (duration + settle) / wall of the whole process; marginal: against a 2 s run'
+          ' (start-up out), runs interleaved')
     print(f'{"blades":>6} {"duration s":>10} {"wall s":>7} {"cpu s":>7} {"RTF wall":>8} '
           f'{"RTF cpu":>8} {"marginal":>8} {"marg. cpu":>9} {"peak RSS MB":>11} {"file MB":>8}')
     with tempfile.TemporaryDirectory() as tmp:
@@ -90,9 +129,18 @@ def end_to_end(durations: list[float], repeats: int) -> None:
                       '--quiet']
             print(f'{blades:6d} stepper alone (recorded_blocks in this process, 60 s): '
                   f'{_stepper_rtf(blades, repeats):.0f}x on CPU')
-            short_wall, short_cpu, _ = _medians([*common, '--duration', '2'], repeats)
+            writing, stepping = _writing_alone(blades, repeats)
+            print(f'{blades:6d} writing alone (write_simulation around ready blocks, this '
+                  f'process, 42 s): {writing:.2f} CPU ms per simulated s, '
+                  f'{100 * writing / stepping:.0f} % of the stepper ({stepping:.2f} ms/s); '
+                  f'stepper + writing {1e3 / (writing + stepping):.0f}x')
             for duration in durations:
-                wall, cpu, rss = _medians([*common, '--duration', f'{duration:g}'], repeats)
+                runs = [(measure([*common, '--duration', '2']),
+                         measure([*common, '--duration', f'{duration:g}']))
+                        for _ in range(repeats)]
+                short_wall, short_cpu = (statistics.median(r[0][i] for r in runs)
+                                         for i in range(2))
+                wall, cpu, rss = (statistics.median(r[1][i] for r in runs) for i in range(3))
                 simulated = duration + SETTLE_S
                 marginal = (duration - 2.0) / (wall - short_wall)
                 marginal_cpu = (duration - 2.0) / (cpu - short_cpu)
@@ -132,7 +180,7 @@ def codecs(repeats: int) -> None:
     for _ in range(repeats):
         blocks.clear()
         c0 = time.process_time()
-        for first, d, _times in recorded_blocks(cfg, duration, 0.0):
+        for first, d, _times, _btt in recorded_blocks(cfg, duration, 0.0):
             blocks.append({'t': (first + np.arange(len(d))) / fs, 'x': d[:, 0],
                            'y': d[:, 1], 'torsion': d[:, 2], 'torsion_rate': d[:, 3],
                            'shaft_angle': d[:, 4], 'speed': d[:, 5]})
@@ -223,12 +271,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--durations', type=float, nargs='*', default=[60.0, 600.0])
-    parser.add_argument('--sections', default='startup,end_to_end,codecs',
-                        help='comma-separated: startup, end_to_end, codecs')
+    parser.add_argument('--sections', default='startup,writing,end_to_end,codecs',
+                        help='comma-separated: startup, writing, end_to_end, codecs')
     args = parser.parse_args()
     sections = args.sections.split(',')
     if 'startup' in sections:
         startup(max(args.repeats, 5))
+    if 'writing' in sections:
+        print('\nsimulate outside the stepper: write_simulation around ready blocks, crack 0.3,'
+              f' 40 s + {SETTLE_S:g} s; medians of {max(args.repeats, 5)} interleaved runs')
+        for blades in (5, 12):
+            writing, stepping = _writing_alone(blades, max(args.repeats, 5))
+            print(f'{blades:6d} blades: writing {writing:.2f} CPU ms per simulated s, '
+                  f'{100 * writing / stepping:.0f} % of the stepper ({stepping:.2f} ms/s, '
+                  f'{1e3 / stepping:.0f}x); stepper + writing {1e3 / (writing + stepping):.0f}x')
     if 'end_to_end' in sections:
         end_to_end(args.durations, args.repeats)
     if 'codecs' in sections:
