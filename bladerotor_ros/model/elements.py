@@ -181,6 +181,30 @@ def _gauss(a: float, b: float, n: int):
     return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
 
 
+@functools.lru_cache(maxsize=16)
+def _foreshortening(length: float, modes: int, points: int) -> np.ndarray:
+    """:meth:`BladeElement.foreshortening` of a blade of that length, modes and quadrature."""
+    span, _ = _gauss(0.0, length, points)
+    out = np.empty((len(span), modes, modes))
+    for i, li in enumerate(span):
+        s, ws = _gauss(0.0, li, points)
+        _, dv, _ = cantilever_modes(s, modes, length)
+        out[i] = (dv * ws) @ dv.T
+    out.flags.writeable = False
+    return out
+
+
+
+@functools.lru_cache(maxsize=8)
+def _lateral_basis(shaft: 'ShaftElement') -> LateralBasis:
+    """:meth:`ShaftElement.lateral_basis`, once per shaft, with read-only arrays."""
+    basis = shaft._build_lateral_basis()
+    for field in dataclasses.fields(basis):
+        value = getattr(basis, field.name)
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return basis
+
 @dataclasses.dataclass(frozen=True)
 class ShaftElement:
     """Solid circular Timoshenko shaft, pinned at both ends, torsion held at z = 0.
@@ -294,7 +318,14 @@ class ShaftElement:
         ``bending_modes - 2`` modes of the shaft with the disk section held.  Every external
         load acts through the disk, so the static shapes carry its quasi-static response
         exactly and the truncated modes only lose their dynamic amplification.
+
+        It depends on the shaft alone: computed once per shaft (read-only arrays), it was a
+        fifth of the rotor's build time, paid again for every seed of a dataset's mistuning.
         """
+        return _lateral_basis(self)
+
+    def _build_lateral_basis(self) -> LateralBasis:
+        """:meth:`lateral_basis`, computed."""
         if self.bending_modes < 2:
             raise ValueError(f'shaft_modes={self.bending_modes} must be >= 2')
         nodes = self.mesh()
@@ -482,12 +513,8 @@ class BladeElement:
         """Return ``S(l) = int_0^l V' V'^T ds`` at each quadrature point, shape (m, k, k).
 
         The radial shortening of the bent blade is ``-v^T S(l) v / 2``; in the centrifugal
-        field it yields the stiffening of Eq. 5.
+        field it yields the stiffening of Eq. 5.  It depends on the length, the modes and the
+        quadrature only, the same for every blade of a disk: computed once (read-only), it
+        was a sixth of the rotor's build time with 5 blades.
         """
-        span, _ = self.quadrature()
-        out = np.empty((len(span), self.modes, self.modes))
-        for i, li in enumerate(span):
-            s, ws = _gauss(0.0, li, self.quadrature_points)
-            _, dv, _ = cantilever_modes(s, self.modes, self.length)
-            out[i] = (dv * ws) @ dv.T
-        return out
+        return _foreshortening(self.length, self.modes, self.quadrature_points)
