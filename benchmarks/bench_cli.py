@@ -34,7 +34,13 @@ CRACK = ['--crack-depth-ratio', '0.3']
 
 
 def measure(argv: list[str]) -> tuple[float, float, float]:
-    """Return (wall s, cpu s, peak RSS MB) of one child run."""
+    """Return (wall s, cpu s, peak RSS MB) of one child run.
+
+    The ``--out`` file of an earlier run is removed first, here: replacing it would charge
+    the child with freeing the old file (~0.4 ms per simulated s of that file).
+    """
+    if '--out' in argv:
+        Path(argv[argv.index('--out') + 1]).unlink(missing_ok=True)
     start = time.perf_counter()
     proc = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.apps.cli', *argv],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -104,6 +110,7 @@ def _writing_alone(blades: int, repeats: int, duration: float = 40.0) -> tuple[f
             blocks = list(made(cfg, duration, SETTLE_S))
             steps.append(time.process_time() - c0)
             simulation.recorded_blocks = lambda *args, **kwargs: iter(blocks)
+            (Path(tmp) / 'run.npz').unlink(missing_ok=True)  # a new file, as in end_to_end
             try:
                 c0 = time.process_time()
                 cli.write_simulation(Path(tmp) / 'run.npz', cfg, duration, SETTLE_S)
