@@ -7,7 +7,9 @@ The rig runs at 2900 rpm with its realistic BTT sensor; its scenario cracks blad
 The monitor learns every blade's baseline from its first 100 steady revolutions (about 2.4 s
 with the margins), judges the next windows and must name
 blade 0 alone, on ``monitor/btt_blades`` and in its ``<node>: btt`` status; the windows
-judged before the crack name nobody.  The test waits on those messages, never on time.
+judged before the crack name nobody.  The shaft detector learns for 600 s (it cannot alarm
+in this run), so the crack alarm (``monitor/crack_alarm``) and the ``<node>: crack`` status
+naming blade 0 come from the BTT decision.  The test waits on those messages, never on time.
 """
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -15,10 +17,10 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_helpers import NodeProcess, ros_context, running, spin_until
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray
 
 from bladerotor_ros.wire.monitor_outputs import msg_to_btt_blades
-from bladerotor_ros.wire.topics import SENSOR_STREAMS
+from bladerotor_ros.wire.topics import alarm_qos, CRACK_ALARM_TOPIC, SENSOR_STREAMS
 
 MONITOR = 'bladerotor_ros.nodes.monitor'
 RIG = 'bladerotor_ros.nodes.rig'
@@ -33,15 +35,18 @@ def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
         node = rclpy.create_node('btt_probe', context=ctx)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
-        blades, statuses = [], []
+        blades, statuses, crack_statuses, alarms = [], [], [], []
 
         def on_diagnostics(msg):
             statuses.extend(s for s in msg.status if s.name.endswith(': btt'))
+            crack_statuses.extend(s for s in msg.status if s.name.endswith(': crack'))
 
         blades_sub = node.create_subscription(Float64MultiArray, 'monitor/btt_blades',
                                               lambda m: blades.append(msg_to_btt_blades(m)),
                                               50)
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 50)
+        node.create_subscription(Bool, CRACK_ALARM_TOPIC, lambda m: alarms.append(m.data),
+                                 alarm_qos())
         # the rig steps once the monitor and this probe subscribe to its sensor topics; the
         # probe does so only when it has matched the monitor's btt_blades publisher, so that
         # the monitor's first result (learning) cannot go out before the probe listens
@@ -51,7 +56,7 @@ def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
             'scenario': f'{CRACK_AT_S}: crack_depth_ratio=0; {CRACK_AT_S + 0.1}: '
                         'crack_depth_ratio=0.3'})
         monitor = NodeProcess.start(MONITOR, domain, params={
-            'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0,
+            'vane_count': 7, 'blade_count': 5, 'baseline_duration': 600.0,
             'diagnostics_period': 0.2, 'btt_baseline_revolutions': 100})
         with running(rig), running(monitor):
             spin_until(executor, lambda: blades_sub.get_publisher_count() >= 1, 120.0,
@@ -81,6 +86,9 @@ def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
                 spin_until(executor, lambda: any(
                     s.level == DiagnosticStatus.ERROR for s in statuses), 30.0,
                     'the btt status at ERROR', monitor)
+                spin_until(executor, lambda: True in alarms and any(
+                    s.level == DiagnosticStatus.ERROR for s in crack_statuses), 30.0,
+                    'the crack alarm on and the crack status at ERROR', monitor)
             finally:
                 executor.shutdown()
                 node.destroy_node()
@@ -106,3 +114,10 @@ def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
     assert 'blade 0' in error.message and 'static deflection' in error.message, error.message
     # before any stream or while learning the status is never an error
     assert statuses[0].level == DiagnosticStatus.OK
+    # the BTT decision sets the monitor's crack alarm and its crack status names the blade
+    assert alarms[0] is False, alarms
+    crack = next(s for s in crack_statuses if s.level == DiagnosticStatus.ERROR)
+    assert crack.message.startswith('blade tip timing: '), crack.message
+    assert 'blade 0' in crack.message and 'static deflection' in crack.message, crack.message
+    assert {kv.key: kv.value for kv in crack.values}['crack_detected'] == 'true'
+    assert crack_statuses[0].level != DiagnosticStatus.ERROR, crack_statuses[0].message

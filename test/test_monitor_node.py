@@ -59,6 +59,13 @@ def _crack_status(msg):
     return None
 
 
+def _shaft_words(message):
+    """Return the shaft detector's part of the crack status message."""
+    if message.startswith('blade tip timing: '):
+        return message.split('; shaft: ', 1)[1]
+    return message
+
+
 def _channel_status(msg, channel):
     for status in msg.status:
         if status.name.endswith(f': channel {channel}'):
@@ -150,12 +157,15 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
                 assert results[0].successful, results[0].reason
                 probe.spin_until(lambda: True in probe.alarms, 30.0, 'crack alarm on the topic',
                                  monitor)
+                # the shaft detector's own words (blade tip timing, also on this rig, may name
+                # blade 0 first: its words then come first, the shaft's after '; shaft: ')
                 probe.spin_until(
-                    lambda: probe.crack[-1].level == DiagnosticStatus.ERROR, 15.0,
-                    'crack ERROR on /diagnostics', monitor)
+                    lambda: probe.crack[-1].level == DiagnosticStatus.ERROR
+                    and 'crack suspected' in _shaft_words(probe.crack[-1].message), 30.0,
+                    "crack ERROR on /diagnostics with the shaft detector's words", monitor)
                 status = probe.crack[-1]
-                assert 'crack suspected' in status.message
-                assert 'lcm(N_s, N_d)=35' in status.message or 'N_s' in status.message
+                shaft = _shaft_words(status.message)
+                assert 'lcm(N_s, N_d)=35' in shaft or 'N_s' in shaft
                 values = _values(status)
                 assert values['crack_detected'] == 'true'
                 # the alarm comes from two active orders, or from the joint test over all
@@ -164,7 +174,7 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
                 assert all(
                     a in ('lateral:6', 'lateral:8', 'lateral:13', 'torsion:7', 'torsion:14')
                     for a in active), active
-                assert len(active) >= 2 or 'the crack lines changed together' in status.message
+                assert len(active) >= 2 or 'the crack lines changed together' in shaft
                 # one status per channel plus the crack status
                 names = {s.name.split(': ', 1)[1] for s in probe.diagnostics[-1].status}
                 assert {'channel x', 'channel y', 'channel torsion_angle',

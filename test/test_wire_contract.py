@@ -207,12 +207,17 @@ def test_the_crack_status_writes_only_contract_keys_and_judgements():
 
 
 def test_the_btt_status_writes_only_contract_keys_and_phases():
-    import types
     import typing
 
     import numpy as np
 
-    from bladerotor_ros.analysis.btt_monitor import btt_status, BttBladeResults, BttPhase
+    from bladerotor_ros.analysis.btt import blade_state, BttConfig
+    from bladerotor_ros.analysis.btt_monitor import (
+        btt_status,
+        BttBladeResults,
+        BttMonitor,
+        BttPhase,
+    )
 
     assert typing.get_args(BttPhase) == diagnostic_keys.BTT_PHASES
     plain = set(diagnostic_keys.BTT_KEYS)
@@ -225,8 +230,9 @@ def test_the_btt_status_writes_only_contract_keys_and_phases():
         static_deflection_m=np.full(blades, 1e-5), static_deflection_se_m=nan,
         static_change_m=nan, static_z=nan, frequency_change_rel=nan, frequency_z=nan,
         cracked=np.array([True, False, False]), decision=None, message='blade 0')
-    monitor = types.SimpleNamespace(latest=result, phase='judging', baseline=None,
-                                    progress=lambda: '48 revolutions')
+    monitor = BttMonitor(BttConfig(blade_count=blades))
+    monitor.latest, monitor.baseline = result, blade_state(blade_count=blades)
+    assert monitor.phase == 'judging'
     _, _, values = btt_status(monitor)
     kv = dict(values)
     assert kv['btt_phase'] in diagnostic_keys.BTT_PHASES

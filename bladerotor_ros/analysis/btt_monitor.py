@@ -16,9 +16,31 @@ revolutions takes each blade's static deflection (:func:`~.btt.static_deflection
    window at another speed is not judged (``paused``: the static deflection follows the
    speed).
 
-The frequency indicator of :func:`~.btt.detect_cracks` needs a resonance crossing in both the
-baseline and the window; this first version judges steady running only, so the frequency
-columns are NaN.  Pure numpy: no rclpy (the node is a thin adapter).
+3. **Speed sweeps** (the natural-frequency indicator, issue 20 section 3): every revolution
+   from the end of one steady stretch to :data:`SWEEP_SETTLE_REVOLUTIONS` steady ones after
+   the next speed change is a sweep (a run-up or a coast-down; a move of less than
+   :data:`SWEEP_MIN_SPAN_RAD_S` is no sweep).  Its resonance crossings are fitted
+   (:func:`~.btt.find_resonances`, SDOF per blade, engine orders ``engine_orders``); the
+   first ``frequency_baseline_sweeps`` sweeps of an engine order and direction are each
+   blade's healthy natural-frequency baseline, later ones are judged against it with
+   :func:`~.btt.detect_cracks`: ``z_f`` from the fits' clustered standard errors (the stated
+   noise model), the part common to the other blades removed, the blade with the largest
+   ``|z_f|`` named beyond the threshold.  Run-up and coast-down have their own baselines:
+   the fitted frequency of a 50 rpm/s sweep depends on its direction (seed 0: 0.2 %).
+
+The indicator is two-sided and says its direction in words.  In this model a crack of depth
+0.3 **raises** its blade's fitted frequency (+0.81 % run-up, +1.03 % coast-down at 3150 <->
+3750 rpm, 12-15 sigma; doc/btt.md, "Direction of the frequency change"): the eigen-analysis
+with the crack fully open lowers the cracked blade's first bending by 3.3 % (a mode localised
+on it at 386.7 Hz), closed it changes nothing, and the rise comes from Eq. 15's law, whose
+incremental stiffness while the crack is partly open exceeds the healthy blade's.  Healthy
+sweeps give |z_f| <= 1.9 (2 seeds x 5 blades).
+
+The combined verdict (:attr:`BttMonitor.cracked_blades`, :func:`btt_status`,
+:func:`with_btt_crack`, :func:`crack_alarm`) names a blade when the latest steady window or the
+latest judged sweep of each kind names it.  :attr:`BttMonitor.fault` says when the tip-timing
+part is not working (no arrivals, no OPR); the status is then never OK.  Pure numpy: no rclpy
+(the node is a thin adapter).
 """
 
 from __future__ import annotations
@@ -28,6 +50,7 @@ import math
 from typing import Literal
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from bladerotor_ros.common import diagnostic_keys as keys
 from bladerotor_ros.model.parameters import ConfigError
@@ -38,13 +61,17 @@ from .btt import (
     BttConfig,
     BttCrackDecision,
     BttStream,
+    combine_states,
     concatenate,
     detect_cracks,
+    find_resonances,
     static_deflection,
     TipDeflections,
 )
 
-__all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'btt_status', 'MARGIN_REVOLUTIONS']
+__all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'btt_status', 'MARGIN_REVOLUTIONS',
+           'SILENT_BLOCKS', 'SILENT_REVOLUTIONS', 'SWEEP_MAX_REVOLUTIONS', 'SWEEP_MIN_SPAN_RAD_S',
+           'SWEEP_SETTLE_REVOLUTIONS', 'crack_alarm', 'with_btt_crack']
 
 BttPhase = Literal['waiting', 'learning', 'judging', 'paused']
 #: Revolutions kept out at each end of a steady stretch: a step in acceleration (a ramp's
@@ -62,6 +89,24 @@ CHUNK_REVOLUTIONS = 8
 #: single revolutions (measured on the synthesised stream of test/test_btt_monitor.py):
 #: without this rule each of them discarded the window collected so far.
 OUTLIER_REVOLUTIONS = 2
+#: A speed sweep is judged when the speed moved by at least this between two steady
+#: stretches (rad/s, 50 rpm): less holds no resolved crossing at the rig's damping (a
+#: crossing's half-power band is 2 zeta Omega_r = 140 rpm at zeta 0.02 and 3500 rpm).
+SWEEP_MIN_SPAN_RAD_S = 50.0 * math.pi / 30.0
+#: Revolutions steady (within the tolerance) that end a sweep; as many before its start are
+#: kept as its lead-in (the fit's static trend on either side of a crossing).
+SWEEP_SETTLE_REVOLUTIONS = 40
+#: A sweep longer than this (revolutions; 80 s at 2900 rpm, a 2000 rpm ramp at 25 rpm/s) is
+#: judged at this length and a new one starts (memory and the fit's cost are bounded).
+SWEEP_MAX_REVOLUTIONS = 4000
+#: OPR pulses in a row without a blade arrival, or arrivals (per blade and probe) without an
+#: OPR pulse, that mean the tip-timing part is not working (a probe chain or the OPR down):
+#: a healthy stream has B P arrivals per OPR pulse.
+SILENT_REVOLUTIONS = 3
+#: Shaft-sensor blocks (10 ms each at the rig's defaults) received since the last BTT block
+#: that mean the BTT topics are not arriving (1 s: the BTT blocks come with every sensor
+#: block).
+SILENT_BLOCKS = 100
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,6 +138,16 @@ class BttBladeResults:
         The full decision when judging.
     message : str
         The result in words (names the cracked blade and the mechanism).
+    source : str
+        ``'static'`` (a steady window's static deflection) or ``'resonance'`` (a speed
+        sweep's resonance crossings: the natural-frequency indicator).
+    natural_frequency_hz, natural_frequency_se_hz, resonance_speed_rpm : numpy.ndarray
+        ``(B,)`` a sweep's fitted natural frequency at its crossing, its standard error and
+        the crossing's speed (NaN: no crossing, and for static windows).
+    engine_order : int
+        The sweep's crossing (0: none, and for static windows).
+    sweep : str
+        A sweep's direction and speeds in words (``'run-up 2900 -> 4900 rpm'``).
     """
 
     phase: str
@@ -108,6 +163,17 @@ class BttBladeResults:
     cracked: np.ndarray
     decision: BttCrackDecision | None
     message: str
+    source: str = 'static'
+    natural_frequency_hz: np.ndarray | None = None
+    natural_frequency_se_hz: np.ndarray | None = None
+    resonance_speed_rpm: np.ndarray | None = None
+    engine_order: int = 0
+    sweep: str = ''
+
+    def __post_init__(self):
+        for name in ('natural_frequency_hz', 'natural_frequency_se_hz', 'resonance_speed_rpm'):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(np.shape(self.cracked), np.nan))
 
     @property
     def cracked_blades(self) -> tuple[int, ...]:
@@ -143,6 +209,13 @@ class BttMonitor:
         Per decision, passed to :func:`~.btt.detect_cracks` (0 to 0.5).
     margin_revolutions : int
         Revolutions kept out at each end of a steady stretch (>= 0).
+    engine_orders : iterable of int
+        Candidate engine orders of the resonance crossings a sweep is searched for
+        (:func:`~.btt.find_resonances`; the node passes the vane count: the vanes excite
+        ``k N_s``, and the rig's first-bending crossings in 2900-4900 rpm are at EO N_s).
+    frequency_baseline_sweeps : int
+        Sweeps of one engine order and direction (run-up, coast-down) averaged into each
+        blade's natural-frequency baseline (:func:`~.btt.combine_states`; >= 1).
 
     Raises
     ------
@@ -152,7 +225,8 @@ class BttMonitor:
 
     def __init__(self, config: BttConfig, *, baseline_revolutions: int = 500,
                  speed_tolerance_rad_s: float = 1.0, false_alarm_probability: float = 1e-6,
-                 margin_revolutions: int = MARGIN_REVOLUTIONS) -> None:
+                 margin_revolutions: int = MARGIN_REVOLUTIONS,
+                 engine_orders=tuple(range(1, 13)), frequency_baseline_sweeps: int = 1) -> None:
         if int(baseline_revolutions) != baseline_revolutions or baseline_revolutions < 20:
             raise ConfigError(f'btt_baseline_revolutions={baseline_revolutions!r} is out of '
                               'range: allowed an integer >= 20 (rev)')
@@ -165,6 +239,17 @@ class BttMonitor:
         if int(margin_revolutions) != margin_revolutions or margin_revolutions < 0:
             raise ConfigError(f'margin_revolutions={margin_revolutions!r} is out of range: '
                               'allowed an integer >= 0')
+        orders = tuple(int(e) for e in np.atleast_1d(engine_orders))
+        if not orders or min(orders) < 1 or any(e != o for e, o in
+                                                zip(np.atleast_1d(engine_orders), orders)):
+            raise ConfigError(f'engine_orders={engine_orders!r} is out of range: allowed one '
+                              'or more integers >= 1')
+        if int(frequency_baseline_sweeps) != frequency_baseline_sweeps \
+                or frequency_baseline_sweeps < 1:
+            raise ConfigError(f'frequency_baseline_sweeps={frequency_baseline_sweeps!r} is out '
+                              'of range: allowed an integer >= 1')
+        self.engine_orders = orders
+        self.frequency_baseline_sweeps = int(frequency_baseline_sweeps)
         self.config = config
         self.baseline_revolutions = int(baseline_revolutions)
         self.tolerance = float(speed_tolerance_rad_s)
@@ -182,6 +267,24 @@ class BttMonitor:
         self.latest: BttBladeResults | None = None
         self.revolutions = 0
         self.windows = 0
+        # speed sweeps: every revolution since the last steady stretch (and its lead-in)
+        self._anchor: float | None = None          # speed the current steady run started at
+        self._steady_run = 0                       # revolutions within the tolerance of it
+        self._sweeping = False
+        self._sweep: list[tuple[TipDeflections, float]] = []
+        #: (engine order, direction) -> the healthy states learned, then their baseline
+        self.frequency_learning: dict[tuple[int, str], list[BladeState]] = {}
+        self.frequency_baselines: dict[tuple[int, str], BladeState] = {}
+        #: (engine order, direction) -> the latest judged sweep of that kind
+        self.sweep_results: dict[tuple[int, str], BttBladeResults] = {}
+        self.latest_sweep: BttBladeResults | None = None
+        self.sweeps = 0
+        # the stream's health: evidence that the tip-timing part works
+        self.blocks = 0
+        self.arrivals_seen = 0
+        self.oprs_seen = 0
+        self._oprs_since_arrival = 0
+        self._arrivals_since_opr = 0
 
     # ------------------------------------------------------------------ state
     @property
@@ -207,8 +310,9 @@ class BttMonitor:
         analysed together (the same revolutions as block by block, at a fraction of the cost).
         """
         opr = np.asarray(opr_times_s, dtype=float).ravel()
-        self._chunk.append((np.asarray(arrival_times_s, dtype=float).ravel(),
-                            np.asarray(arrival_probes).ravel(), opr))
+        arrivals = np.asarray(arrival_times_s, dtype=float).ravel()
+        self._health(arrivals.size, opr.size)
+        self._chunk.append((arrivals, np.asarray(arrival_probes).ravel(), opr))
         self._chunk_oprs += opr.size
         if self._chunk_oprs < CHUNK_REVOLUTIONS:
             return []
@@ -221,10 +325,138 @@ class BttMonitor:
         speeds = defl.revolution_speed_rad_s()
         for row, speed in enumerate(speeds):
             self.revolutions += 1
-            result = self._revolution(_one_row(defl, row), float(speed))
-            if result is not None:
-                out.append(result)
+            one = _one_row(defl, row)
+            for result in (self._revolution(one, float(speed)),
+                           self._sweep_revolution(one, float(speed))):
+                if result is not None:
+                    out.append(result)
         return out
+
+    # ------------------------------------------------------------------ health
+    def _health(self, arrivals: int, oprs: int) -> None:
+        self.blocks += 1
+        self.arrivals_seen += arrivals
+        self.oprs_seen += oprs
+        self._oprs_since_arrival = 0 if arrivals else self._oprs_since_arrival + oprs
+        self._arrivals_since_opr = 0 if oprs else self._arrivals_since_opr + arrivals
+
+    @property
+    def fault(self) -> str | None:
+        """Return why the tip-timing part is not working (in words), or None.
+
+        Evidence from the blocks pushed: :data:`SILENT_REVOLUTIONS` OPR pulses in a row
+        without a blade arrival (the probes silent), or ``SILENT_REVOLUTIONS B P`` arrivals
+        without an OPR pulse (the OPR silent).
+        """
+        cfg = self.config
+        if self._oprs_since_arrival >= SILENT_REVOLUTIONS:
+            return (f'no blade arrival in the last {self._oprs_since_arrival} revolutions '
+                    '(OPR pulses without arrivals: the tip-timing probes are silent)')
+        if self._arrivals_since_opr >= SILENT_REVOLUTIONS * cfg.blade_count * cfg.probe_count:
+            return (f'no OPR pulse for the last {self._arrivals_since_opr} arrivals (the BTT '
+                    'once-per-revolution sensor is silent)')
+        return None
+
+    # ------------------------------------------------------------------ sweeps
+    def _sweep_revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
+        """Collect a speed sweep; judge its resonance crossings once the speed is steady."""
+        if not math.isfinite(speed):
+            return None
+        moved = self._anchor is not None and abs(speed - self._anchor) > self.tolerance
+        if self._anchor is None or moved:
+            self._anchor, self._steady_run = speed, 0
+            self._sweeping = self._sweeping or moved
+        else:
+            self._steady_run += 1
+        self._sweep.append((rev, speed))
+        if not self._sweeping:
+            del self._sweep[:-SWEEP_SETTLE_REVOLUTIONS]     # the lead-in of the next one
+            return None
+        if self._steady_run < SWEEP_SETTLE_REVOLUTIONS \
+                and len(self._sweep) < SWEEP_MAX_REVOLUTIONS:
+            return None
+        sweep = self._sweep
+        self._sweep = sweep[-SWEEP_SETTLE_REVOLUTIONS:]
+        self._sweeping = self._steady_run < SWEEP_SETTLE_REVOLUTIONS   # cut: goes on
+        # outliers (a lost OPR: 0.55 % off, more after a stall) are no sweep: the span of
+        # the running median over 2 OUTLIER_REVOLUTIONS + 1 revolutions
+        speeds = median_filter(np.array([s for _, s in sweep]),
+                               size=2 * OUTLIER_REVOLUTIONS + 1, mode='nearest')
+        if np.ptp(speeds) < SWEEP_MIN_SPAN_RAD_S or \
+                abs(speeds[-1] - speeds[0]) < SWEEP_MIN_SPAN_RAD_S / 2:
+            return None     # an outlier, or there and back within the tolerance
+        return self._judge_sweep(concatenate([r for r, _ in sweep]), speeds)
+
+    def _judge_sweep(self, defl: TipDeflections, speeds: np.ndarray) -> BttBladeResults:
+        """Fit every blade's crossings; learn or judge each blade's natural frequency."""
+        self.sweeps += 1
+        B = self.config.blade_count
+        nan = np.full(B, np.nan)
+        lo, hi = speeds[0] * 30 / math.pi, speeds[-1] * 30 / math.pi
+        direction = 'run-up' if hi > lo else 'coast-down'
+        sweep = f'{direction} {lo:.0f} -> {hi:.0f} rpm'
+        fits = find_resonances(defl, self.engine_orders)
+        common = dict(time_s=float(np.nanmax(defl.time_s)), revolutions=int(speeds.size),
+                      static_deflection_m=nan, static_deflection_se_m=nan,
+                      static_change_m=nan, static_z=nan, source='resonance', sweep=sweep)
+        if not fits:
+            result = BttBladeResults(
+                phase='paused', speed_rad_s=float(np.mean(speeds)), frequency_change_rel=nan,
+                frequency_z=nan, cracked=np.zeros(B, dtype=bool), decision=None,
+                message=f'{sweep}: no resonance crossing of EO '
+                        f'{",".join(map(str, self.engine_orders))} found', **common)
+            self.latest_sweep = result
+            return result
+        state = blade_state(fits, blade_count=B)
+        eo = state.engine_order
+        key = (eo, direction)
+        speed = float(np.nanmean(state.resonance_speed_rpm)) * math.pi / 30
+        found = dict(natural_frequency_hz=state.natural_frequency_hz,
+                     natural_frequency_se_hz=state.natural_frequency_se_hz,
+                     resonance_speed_rpm=state.resonance_speed_rpm, engine_order=eo)
+        baseline = self.frequency_baselines.get(key)
+        if baseline is None:
+            learned = self.frequency_learning.setdefault(key, [])
+            learned.append(state)
+            if len(learned) >= self.frequency_baseline_sweeps:
+                self.frequency_baselines[key] = combine_states(learned)
+            fn = ', '.join(f'blade {b} {f:.2f} +- {s:.2f} Hz' for b, (f, s) in enumerate(
+                zip(state.natural_frequency_hz, state.natural_frequency_se_hz)))
+            result = BttBladeResults(
+                phase='learning', speed_rad_s=speed, frequency_change_rel=nan,
+                frequency_z=nan, cracked=np.zeros(B, dtype=bool), decision=None,
+                message=f'{sweep}: healthy natural frequencies at the EO {eo} crossing near '
+                        f'{speed * 30 / math.pi:.0f} rpm learned ({len(learned)} of '
+                        f'{self.frequency_baseline_sweeps} sweeps): {fn}', **common, **found)
+        else:
+            decision = detect_cracks(baseline, state,
+                                     false_alarm_probability=self.false_alarm_probability)
+            cracked = np.zeros(B, dtype=bool)
+            cracked[list(decision.cracked_blades)] = True
+            result = BttBladeResults(
+                phase='judging', speed_rad_s=speed,
+                frequency_change_rel=decision.frequency_change_rel,
+                frequency_z=decision.frequency_z, cracked=cracked, decision=decision,
+                message=f'{sweep}: {decision.explanation}', **common, **found)
+            self.sweep_results[key] = result
+        self.latest_sweep = result
+        return result
+
+    # ------------------------------------------------------------------ combined
+    def judged(self) -> list[BttBladeResults]:
+        """Return the latest judged results: the static window and each kind of sweep."""
+        out = [self.latest] if self.latest is not None and self.latest.phase == 'judging' \
+            else []
+        return out + list(self.sweep_results.values())
+
+    @property
+    def cracked_blades(self) -> tuple[int, ...]:
+        """Return the blades named by the static or the natural-frequency indicator."""
+        return tuple(sorted({b for r in self.judged() for b in r.cracked_blades}))
+
+    def crack_words(self) -> str:
+        """Return what names the cracked blades, in words ('' when none is named)."""
+        return '; '.join(r.message for r in self.judged() if r.cracked_blades)
 
     def _revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
         if not math.isfinite(speed):
@@ -300,38 +532,96 @@ def _rpm(speed_rad_s: float) -> str:
     return f'{speed_rad_s * 30.0 / math.pi:.1f}' if math.isfinite(speed_rad_s) else ''
 
 
-def btt_status(monitor: BttMonitor | None) -> tuple[str, str, list[tuple[str, str]]]:
+def btt_status(monitor: BttMonitor | None, *, blocks_without_btt: int = 0
+               ) -> tuple[str, str, list[tuple[str, str]]]:
     """Return ``(level, message, key values)`` of the ``<node>: btt`` status.
 
     ``monitor`` None: no BTT configuration received yet (a rig without BTT): level OK, phase
-    ``waiting``.  Level ERROR while the latest judged window names a blade, else OK.  Keys
+    ``waiting``.  Level ERROR while a judged result names a blade (the latest steady window's
+    static deflection, or the latest judged sweep of each engine order and direction: its
+    natural frequencies), else WARN while the tip-timing part is not working
+    (:attr:`BttMonitor.fault`, or ``blocks_without_btt``: the shaft sensors' blocks received
+    since the last BTT block, :data:`SILENT_BLOCKS` or more), else OK.  Keys
     :data:`~bladerotor_ros.common.diagnostic_keys.BTT_KEYS` and per blade
-    ``blade.<b>.<field>`` (:data:`~bladerotor_ros.common.diagnostic_keys.BTT_BLADE_FIELDS`).
+    ``blade.<b>.<field>`` (:data:`~bladerotor_ros.common.diagnostic_keys.BTT_BLADE_FIELDS`;
+    the frequency fields from the latest judged sweep).
     """
     if monitor is None:
         return 'OK', 'no blade tip timing stream (sensors/btt_config not received)', [
             ('btt_phase', 'waiting')]
     r = monitor.latest
     phase = monitor.phase
+    cracked = monitor.cracked_blades
     base = '' if monitor.baseline is None else _rpm(monitor.baseline.static_speed_rad_s)
+    shown = r if r is not None else monitor.latest_sweep
     values = [('btt_phase', phase),
-              ('btt_cracked_blades', '' if r is None else ','.join(map(str, r.cracked_blades))),
-              ('btt_time_s', '' if r is None else f'{r.time_s:.3f}'),
-              ('btt_speed_rpm', '' if r is None else _rpm(r.speed_rad_s)),
+              ('btt_cracked_blades', ','.join(map(str, cracked))),
+              ('btt_time_s', '' if shown is None else f'{shown.time_s:.3f}'),
+              ('btt_speed_rpm', '' if shown is None else _rpm(shown.speed_rad_s)),
               ('btt_baseline_speed_rpm', base), ('btt_progress', monitor.progress())]
     assert tuple(k for k, _ in values) == keys.BTT_KEYS
-    if r is None:
-        return 'OK', ('learning the healthy baseline: ' if phase == 'learning'
-                      else 'waiting for blade tip timing revolutions: ') + monitor.progress(), \
+    fault = monitor.fault
+    if fault is None and blocks_without_btt >= SILENT_BLOCKS:
+        fault = (f'no blade tip timing block while the shaft sensors delivered '
+                 f'{blocks_without_btt} blocks (sensors/btt_arrivals or sensors/btt_opr '
+                 'not received)')
+    sweeps = [s for s in monitor.sweep_results.values()]
+    latest_sweep = max(sweeps, key=lambda s: s.time_s) if sweeps else None
+    B = monitor.config.blade_count
+    if r is None and latest_sweep is None:
+        message = ('learning the healthy baseline: ' if phase == 'learning'
+                   else 'waiting for blade tip timing revolutions: ') + monitor.progress()
+    else:
+        nan = np.full(B, np.nan)
+        static = r if r is not None else None
+        columns = (nan if static is None else static.static_deflection_m,
+                   nan if static is None else static.static_change_m,
+                   nan if static is None else static.static_z,
+                   nan if latest_sweep is None else latest_sweep.frequency_change_rel,
+                   nan if latest_sweep is None else latest_sweep.frequency_z)
+        for b in range(B):
+            for field, column in zip(keys.BTT_BLADE_FIELDS, columns):
+                fmt = '.4g' if field.endswith('_m') else '.3g'
+                values.append((f'blade.{b}.{field}', format(float(column[b]), fmt)))
+            values.append((f'blade.{b}.cracked', 'true' if b in cracked else 'false'))
+        if cracked:
+            message = monitor.crack_words()
+        else:
+            message = r.message if r is not None else ''
+            if phase == 'learning' or (r is not None and r.phase == 'learning'
+                                       and monitor.baseline is not None):
+                message += '; judging from the next window: ' + monitor.progress()
+            if latest_sweep is not None:
+                message += ('; ' if message else '') + latest_sweep.message
+    if monitor.latest_sweep is not None and monitor.latest_sweep.phase != 'judging':
+        message += '; ' + monitor.latest_sweep.message
+    if cracked:
+        return 'ERROR', message + (f'; blade tip timing not working: {fault}' if fault else ''), \
             values
-    columns = (r.static_deflection_m, r.static_change_m, r.static_z, r.frequency_change_rel,
-               r.frequency_z)
-    for b in range(r.cracked.size):
-        for field, column in zip(keys.BTT_BLADE_FIELDS, columns):
-            fmt = '.4g' if field.endswith('_m') else '.3g'
-            values.append((f'blade.{b}.{field}', format(float(column[b]), fmt)))
-        values.append((f'blade.{b}.cracked', 'true' if r.cracked[b] else 'false'))
-    message = r.message
-    if phase == 'learning' or (r.phase == 'learning' and monitor.baseline is not None):
-        message += '; judging from the next window: ' + monitor.progress()
-    return ('ERROR' if r.cracked_blades else 'OK'), message, values
+    if fault is not None:
+        return 'WARN', f'blade tip timing not working: {fault}; ' + message, values
+    return 'OK', message, values
+
+
+def with_btt_crack(level: str, message: str, values: list[tuple[str, str]],
+                   monitor: BttMonitor | None) -> tuple[str, str, list[tuple[str, str]]]:
+    """Return the monitor's crack status ``(level, message, key values)`` with the BTT verdict.
+
+    The shaft detector's status (``level``, ``message``, ``values`` with
+    :data:`~bladerotor_ros.common.diagnostic_keys.CRACK_DETECTED_KEY`) is kept; when the
+    blade tip timing names a blade (:attr:`BttMonitor.cracked_blades`) the level is ERROR,
+    ``crack_detected`` is ``'true'`` and the message gains ``blade tip timing: ...`` naming
+    the blade and the mechanism (:meth:`BttMonitor.crack_words`).
+    """
+    if monitor is None or not monitor.cracked_blades:
+        return level, message, values
+    words = f'blade tip timing: {monitor.crack_words()}'
+    values = [(k, 'true' if k == keys.CRACK_DETECTED_KEY else v) for k, v in values]
+    if not any(k == keys.CRACK_DETECTED_KEY for k, _ in values):
+        values.insert(0, (keys.CRACK_DETECTED_KEY, 'true'))
+    return 'ERROR', f'{words}; shaft: {message}', values
+
+
+def crack_alarm(shaft_detected: bool, monitor: BttMonitor | None) -> bool:
+    """Return the monitor's crack alarm: the shaft detector's or a blade named by BTT."""
+    return bool(shaft_detected) or bool(monitor is not None and monitor.cracked_blades)

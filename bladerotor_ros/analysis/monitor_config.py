@@ -236,6 +236,9 @@ def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
         The ``btt_*`` settings are used.
     layout : BttConfig
         Probe angles, tip radius and blade count (``sensors/btt_config``).
+
+    The sweeps' resonance crossings are searched at the engine order of the vane count (the
+    vanes excite ``k N_s``; the rig's first-bending crossings of 2900-4900 rpm are at EO N_s).
     """
     import math
 
@@ -243,4 +246,5 @@ def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
 
     return BttMonitor(layout, baseline_revolutions=config.btt_baseline_revolutions,
                       speed_tolerance_rad_s=config.btt_speed_tolerance_rpm * math.pi / 30,
-                      false_alarm_probability=config.btt_false_alarm_probability)
+                      false_alarm_probability=config.btt_false_alarm_probability,
+                      engine_orders=(config.vane_count,))

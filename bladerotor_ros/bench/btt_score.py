@@ -123,9 +123,11 @@ def run_btt_detector(params: Mapping[str, Any], store: str, label: Mapping[str, 
         results = monitor.push(times[a_cut[k]:a_cut[k + 1]], probes[a_cut[k]:a_cut[k + 1]],
                                opr[o_cut[k]:o_cut[k + 1]])
         for result in results:
-            if result.phase == 'learning' and learned is None:
+            if result.phase == 'learning' and learned is None and result.source == 'static':
                 learned = float(result.time_s)
-            blades = tuple(result.cracked_blades) if result.phase == 'judging' else ()
+            # the monitor's verdict (its crack alarm): the latest steady window while judged,
+            # and the latest judged sweep of each engine order and direction
+            blades = monitor.cracked_blades
             now = (bool(blades), blades)
             if now != state:
                 state = now

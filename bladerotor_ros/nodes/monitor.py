@@ -63,7 +63,7 @@ from rclpy.node import Node
 from std_msgs.msg import Bool, Float64MultiArray
 
 from bladerotor_ros.analysis.btt import BttConfig
-from bladerotor_ros.analysis.btt_monitor import btt_status, BttMonitor
+from bladerotor_ros.analysis.btt_monitor import btt_status, BttMonitor, crack_alarm, with_btt_crack
 from bladerotor_ros.analysis.detector import CrackDetector
 from bladerotor_ros.analysis.indicators import CrackAssessment
 from bladerotor_ros.analysis.monitor_config import (
@@ -190,6 +190,7 @@ class MonitorNode(Node):
                                                         BTT_OPR_TOPIC: {}}
         self._btt_last_index: int | None = None
         self._btt_named: tuple[int, ...] = ()
+        self._blocks_without_btt = 0    # keyphasor blocks since the last BTT block
         self._btt_subscriptions = [
             self.create_subscription(Float64MultiArray, topic, callback, qos,
                                      event_callbacks=sub_events)
@@ -269,6 +270,8 @@ class MonitorNode(Node):
                 for index in [i for i in state.pending if i > block.start_index]:
                     del state.pending[index]
         self._last_key_index = block.start_index
+        if self._btt is not None:
+            self._blocks_without_btt += 1
         self._keyphasor[block.start_index] = block
         _trim(self._keyphasor)
         for state in self._streams.values():
@@ -333,6 +336,7 @@ class MonitorNode(Node):
 
     def _restart_btt(self) -> None:
         self._btt_named = ()
+        self._blocks_without_btt = 0
         if self._btt_layout is None:
             self._btt = None
             return
@@ -363,6 +367,7 @@ class MonitorNode(Node):
                              f'{self._btt_last_index} dropped')
             return
         self._btt_last_index = index
+        self._blocks_without_btt = 0
         try:
             results = self._btt.push(arrivals[0], arrivals[1], opr)
         except Exception as exc:  # noqa: B902 - no message may stop the monitor
@@ -373,15 +378,17 @@ class MonitorNode(Node):
             return
         for result in results:
             self._btt_publisher.publish(btt_blades_to_msg(result))
-            if result.phase == 'judging' and result.cracked_blades != self._btt_named:
-                self._btt_named = result.cracked_blades
-                log = self.get_logger().error if result.cracked_blades \
-                    else self.get_logger().info
+            named = self._btt.cracked_blades
+            if result.phase == 'judging' and named != self._btt_named:
+                self._btt_named = named
+                log = self.get_logger().error if named else self.get_logger().info
                 log(f'blade tip timing at t={result.time_s:.2f} s: {result.message}')
+                self._update_alarm(result.time_s, self._btt.crack_words() or result.message)
                 self.diagnostics_callback()
 
     def _btt_status(self) -> DiagnosticStatus:
-        level, message, values = btt_status(self._btt)
+        level, message, values = btt_status(self._btt,
+                                            blocks_without_btt=self._blocks_without_btt)
         return DiagnosticStatus(level=_LEVELS[level], name=f'{self._fqn}{BTT_STATUS_SUFFIX}',
                                 message=message, hardware_id=self._fqn,
                                 values=[KeyValue(key=k, value=v) for k, v in values])
@@ -488,14 +495,19 @@ class MonitorNode(Node):
         a = self._assessment
         if a is None:
             return
-        if a.crack_detected != self._alarm_state:
-            self._publish_alarm(a.crack_detected)
-            log = self.get_logger().error if a.crack_detected else self.get_logger().info
-            log(f'crack alarm {"ON" if a.crack_detected else "off"} at t={a.time_s:.2f} s: '
-                f'{a.message}')
+        self._update_alarm(a.time_s, a.message)
         if a.level != self._last_level:
             self._last_level = a.level
             self.diagnostics_callback()
+
+    def _update_alarm(self, time_s: float, why: str) -> None:
+        """Publish the crack alarm when it changes: the shaft detector's or a BTT blade."""
+        shaft = self._assessment is not None and self._assessment.crack_detected
+        on = crack_alarm(shaft, self._btt)
+        if on != self._alarm_state:
+            self._publish_alarm(on)
+            log = self.get_logger().error if on else self.get_logger().info
+            log(f'crack alarm {"ON" if on else "off"} at t={time_s:.2f} s: {why}')
 
     def _publish_alarm(self, on: bool) -> None:
         self._alarm_state = on
@@ -514,12 +526,12 @@ class MonitorNode(Node):
     def _crack_status(self) -> DiagnosticStatus:
         a = self._assessment
         if a is None:
-            status = DiagnosticStatus(level=DiagnosticStatus.OK, message='no spectrum yet',
-                                      values=[KeyValue(key='crack_detected', value='false')])
+            level, message, values = 'OK', 'no spectrum yet', [('crack_detected', 'false')]
         else:
-            status = DiagnosticStatus(level=_LEVELS[a.level], message=a.message,
-                                      values=[KeyValue(key=k, value=v)
-                                              for k, v in a.key_values()])
+            level, message, values = a.level, a.message, list(a.key_values())
+        level, message, values = with_btt_crack(level, message, values, self._btt)
+        status = DiagnosticStatus(level=_LEVELS[level], message=message,
+                                  values=[KeyValue(key=k, value=v) for k, v in values])
         status.name = f'{self._fqn}{CRACK_STATUS_SUFFIX}'
         status.hardware_id = self._fqn
         return status

@@ -62,7 +62,9 @@ from .detection import (
     combine_states,
     COMMON_SCREEN_Z,
     detect_cracks,
+    frequency_words,
     LINE_MIN_SPREAD,
+    RISE_NOTE,
 )
 from .resonance import (
     CLUSTER_REVOLUTIONS,
@@ -87,10 +89,11 @@ from .response import (
 __all__ = ['blade_state', 'BladeState', 'BttConfig', 'BttCrackDecision', 'BttStream',
            'CLUSTER_REVOLUTIONS', 'combine_states', 'COMMON_SCREEN_Z', 'concatenate',
            'DEFAULT_PROBE_ANGLES_RAD', 'detect_cracks', 'engine_order_condition',
-           'find_resonances', 'fit_resonance', 'GATE_FLOOR_M', 'GATE_SIGMAS', 'LINE_MIN_SPREAD',
-           'MAX_CONDITION', 'MAX_DAMPING_RATIO', 'MAX_PROBES', 'MIN_BAND_REVOLUTIONS',
-           'opr_spline_noise_gain', 'PEAK_FLOOR_SIGMAS', 'predicted_deflection_noise_m',
-           'RECENTRE_HALF_WIDTHS', 'REFERENCE_HALF_WINDOW', 'ResonanceFit', 'SCATTER_HALF_WINDOW',
-           'ShaftAngle', 'static_deflection', 'StaticDeflection', 'steady_stretches',
-           'STREAM_LEAD_REVOLUTIONS', 'synchronous_response', 'SynchronousResponse',
-           'tip_deflections', 'TipDeflections', 'TWO_PI']
+           'find_resonances', 'fit_resonance', 'frequency_words', 'GATE_FLOOR_M', 'GATE_SIGMAS',
+           'LINE_MIN_SPREAD', 'MAX_CONDITION', 'MAX_DAMPING_RATIO', 'MAX_PROBES',
+           'MIN_BAND_REVOLUTIONS', 'opr_spline_noise_gain', 'PEAK_FLOOR_SIGMAS',
+           'predicted_deflection_noise_m', 'RECENTRE_HALF_WIDTHS', 'REFERENCE_HALF_WINDOW',
+           'ResonanceFit', 'RISE_NOTE', 'SCATTER_HALF_WINDOW', 'ShaftAngle', 'static_deflection',
+           'StaticDeflection', 'steady_stretches', 'STREAM_LEAD_REVOLUTIONS',
+           'synchronous_response', 'SynchronousResponse', 'tip_deflections', 'TipDeflections',
+           'TWO_PI']

@@ -26,7 +26,7 @@ from .resonance import ResonanceFit
 from .response import StaticDeflection
 
 __all__ = ['blade_state', 'BladeState', 'BttCrackDecision', 'combine_states', 'COMMON_SCREEN_Z',
-           'detect_cracks', 'LINE_MIN_SPREAD']
+           'detect_cracks', 'frequency_words', 'LINE_MIN_SPREAD', 'RISE_NOTE']
 
 
 
@@ -46,6 +46,8 @@ class BladeState:
         Speed of the static deflection (NaN: none).
     runs : int
         Measurements averaged (a baseline from several healthy runs).
+    resonance_speed_rpm : numpy.ndarray
+        Shaft speed (rpm) of each blade's crossing (NaN: none), for the words of a decision.
     """
 
     engine_order: int
@@ -57,15 +59,19 @@ class BladeState:
     static_speed_rad_s: float
     runs: int = 1
     damping_ratio_se: np.ndarray | None = None
+    resonance_speed_rpm: np.ndarray | None = None
 
     def __post_init__(self):
-        if self.damping_ratio_se is None:
-            object.__setattr__(self, 'damping_ratio_se',
-                               np.full(np.shape(self.damping_ratio), np.nan))
+        for name in self.OPTIONAL:
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(np.shape(self.damping_ratio), np.nan))
 
     #: The per-blade array fields, in their file order.
     ARRAYS = ('natural_frequency_hz', 'natural_frequency_se_hz', 'damping_ratio',
-              'damping_ratio_se', 'static_deflection_m', 'static_deflection_se_m')
+              'damping_ratio_se', 'static_deflection_m', 'static_deflection_se_m',
+              'resonance_speed_rpm')
+    #: Array fields a file may lack (older files): NaN.
+    OPTIONAL = ('damping_ratio_se', 'resonance_speed_rpm')
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-ready dict (NaN as ``None``)."""
@@ -80,7 +86,7 @@ class BladeState:
         """Return the state written by :meth:`to_dict` (ConfigError if the layout is wrong)."""
         try:
             arrays = {name: np.array([np.nan if v is None else float(v) for v in data[name]])
-                      for name in cls.ARRAYS if name in data or name != 'damping_ratio_se'}
+                      for name in cls.ARRAYS if name in data or name not in cls.OPTIONAL}
             sizes = {a.size for a in arrays.values()}
             if len(sizes) != 1 or not sizes.pop():
                 raise ValueError('the per-blade lists differ in length or are empty')
@@ -121,7 +127,7 @@ def blade_state(resonances: Sequence[ResonanceFit] = (), static: StaticDeflectio
     a blade with several crossings of it keeps the one with the largest amplitude.
     """
     nan = np.full(blade_count, np.nan)
-    fn, fn_se, zeta, zeta_se = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    fn, fn_se, zeta, zeta_se, rpm = (nan.copy() for _ in range(5))
     if resonances and engine_order is None:
         orders = [f.engine_order for f in resonances]
         engine_order = max(set(orders), key=orders.count)
@@ -131,9 +137,9 @@ def blade_state(resonances: Sequence[ResonanceFit] = (), static: StaticDeflectio
                 f.blade not in best or f.amplitude_m > best[f.blade].amplitude_m):
             best[f.blade] = f
     for b, f in best.items():
-        fn[b], fn_se[b], zeta[b], zeta_se[b] = (f.natural_frequency_hz,
-                                                f.natural_frequency_se_hz, f.damping_ratio,
-                                                f.damping_ratio_se)
+        fn[b], fn_se[b], zeta[b], zeta_se[b], rpm[b] = (
+            f.natural_frequency_hz, f.natural_frequency_se_hz, f.damping_ratio,
+            f.damping_ratio_se, f.resonance_speed_rpm)
     if static is not None:
         st, st_se = static.static_deflection_m.copy(), static.standard_error_m.copy()
         speed = static.speed_rad_s
@@ -142,7 +148,8 @@ def blade_state(resonances: Sequence[ResonanceFit] = (), static: StaticDeflectio
     return BladeState(engine_order=int(engine_order or 0), natural_frequency_hz=fn,
                       natural_frequency_se_hz=fn_se, damping_ratio=zeta,
                       static_deflection_m=st, static_deflection_se_m=st_se,
-                      static_speed_rad_s=speed, damping_ratio_se=zeta_se)
+                      static_speed_rad_s=speed, damping_ratio_se=zeta_se,
+                      resonance_speed_rpm=rpm)
 
 
 def combine_states(states: Sequence[BladeState]) -> BladeState:
@@ -176,10 +183,12 @@ def combine_states(states: Sequence[BladeState]) -> BladeState:
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', RuntimeWarning)
         speed = float(np.nanmean([s.static_speed_rad_s for s in states]))
+        rpm = np.nanmean([s.resonance_speed_rpm for s in states], axis=0)
     return BladeState(engine_order=states[0].engine_order, natural_frequency_hz=fn,
                       natural_frequency_se_hz=fn_se, damping_ratio=zeta,
                       static_deflection_m=st, static_deflection_se_m=st_se,
-                      static_speed_rad_s=speed, runs=n, damping_ratio_se=zeta_se)
+                      static_speed_rad_s=speed, runs=n, damping_ratio_se=zeta_se,
+                      resonance_speed_rpm=rpm)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -294,6 +303,26 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
     return out, out_var
 
 
+#: Why a crack can raise the fitted frequency in this model (doc/btt.md, "Direction").
+RISE_NOTE = ('a rise: in this model the breathing crack, partly open under centrifugal '
+             'tension, closes as the blade bends, so its incremental stiffness exceeds the '
+             "healthy blade's; a real crack lowers it")
+
+
+def frequency_words(change_rel: float, z: float, engine_order: int,
+                    speed_rpm: float = math.nan) -> str:
+    """Return a natural-frequency change in words, honest about its direction.
+
+    E.g. ``first-bending natural frequency 1.80 % below its own baseline at the EO 7
+    crossing near 4150 rpm (4.6 sigma)``; a rise adds :data:`RISE_NOTE` in the parentheses.
+    """
+    where = f'at the EO {engine_order} crossing' + (
+        f' near {speed_rpm:.0f} rpm' if math.isfinite(speed_rpm) else '')
+    return (f'first-bending natural frequency {abs(100 * change_rel):.2f} % '
+            f'{"below" if change_rel < 0 else "above"} its own baseline {where} '
+            f'({abs(z):.1f} sigma' + ('' if change_rel < 0 else f'; {RISE_NOTE}') + ')')
+
+
 def detect_cracks(baseline: BladeState, current: BladeState, *,
                   false_alarm_probability: float = 1e-6,
                   common_mode: bool = True, damping_alarm: bool = False) -> BttCrackDecision:
@@ -372,8 +401,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
     for b in cracked:
         why = []
         if by_f[b]:
-            why.append(f'natural frequency {100 * df[b]:+.2f} % at EO {current.engine_order} '
-                       f'(z = {z_f[b]:.1f})')
+            why.append(frequency_words(df[b], z_f[b], current.engine_order,
+                                       current.resonance_speed_rpm[b]))
         if by_s[b]:
             why.append(f'static deflection {1e6 * ds[b]:+.2f} um (z = {z_s[b]:.1f})')
         if by_d[b]:
@@ -381,7 +410,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
         words.append(f'blade {b}: ' + ', '.join(why))
     if words:
         explanation = ('crack suspected on ' + '; '.join(words)
-                       + f' against its own healthy baseline (threshold z = {threshold:.2f})')
+                       + f', each blade against its own healthy baseline (threshold z = '
+                       f'{threshold:.2f})')
     else:
         explanation = (f'no blade changed beyond z = {threshold:.2f} from its healthy '
                        'baseline')

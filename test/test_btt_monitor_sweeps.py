@@ -1,0 +1,226 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""The monitor's natural-frequency indicator (analysis/btt_monitor.py) on the rig's BTT stream.
+
+The rig (realistic sensor defaults, 1.5 % mistuning, seed 0, 1.5 rpm speed wander) runs
+3150 -> 3750 -> 3150 -> 3750 rpm at 50 rpm/s through the blades' EO 7 first-bending crossing
+(near 3430 rpm), with 2 s steady between the ramps.  The monitor learns each blade's natural
+frequency from the first run-up and the first coast-down and judges the second run-up:
+
+* healthy: every blade's fitted frequency is within 0.5 % of the rotor's eigen-analysis
+  (``bladerotor modes``: the blade modes of the nodal diameter EO 7 excites on 5 blades,
+  ND 2, at the crossing's speed), and no blade is named;
+* blade 0 cracked (depth 0.3) from 29 s, between the learning sweeps and the judged one:
+  the sweep names blade 0 alone by its natural frequency, and the words say the direction.
+
+Measured (seed 0): healthy |z_f| <= 1.4 in the judged run-up; cracked blade 0 +0.81 %
+(12.3 sigma), the other blades' |z_f| <= 8.8 (the disk's coupling spreads the change; only
+the largest is named).  The eigen-analysis tests show where the direction comes from: the
+fully open crack lowers blade 0's first bending (a mode localised on it, 3.3 % below the
+healthy ND 2 modes), the closed crack is the healthy rotor, and Eq. 15's law has a negative
+incremental stiffness loss while the crack is partly open.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from bladerotor_ros.analysis.btt import BttConfig
+from bladerotor_ros.analysis.btt_monitor import (
+    btt_status,
+    BttMonitor,
+    crack_alarm,
+    SILENT_BLOCKS,
+    with_btt_crack,
+)
+from bladerotor_ros.model.config import RigConfig
+from bladerotor_ros.model.faults import BreathingCrack, open_fraction
+from bladerotor_ros.model.modal import modal_analysis
+from bladerotor_ros.model.parameters import ConfigError
+from bladerotor_ros.model.rotor import Rotor
+from bladerotor_ros.model.simulation import RigSimulator
+
+SWEEPS = ('0: speed_rpm=3150; 2: speed_rpm=3150; 14: speed_rpm=3750; 16: speed_rpm=3750; '
+          '28: speed_rpm=3150; 30: speed_rpm=3150; 42: speed_rpm=3750')
+SECONDS = 43.5
+RIG = dict(speed_rpm=3150.0, mistuning=0.015, seed=0, speed_wander_rpm=1.5,
+           speed_wander_bandwidth_hz=0.05)
+CRACK = '; 29: crack_depth_ratio=0; 29.1: crack_depth_ratio=0.3'
+
+
+def layout(cfg):
+    return BttConfig(probe_angles_rad=tuple(cfg.btt_probe_angles_rad),
+                     tip_radius_m=cfg.disk_outer_radius + cfg.blade_length,
+                     blade_count=cfg.blade_count)
+
+
+def run(scenario):
+    """Return (config, monitor, sweep results) of the rig's stream fed in 10 ms blocks."""
+    cfg = RigConfig(dict(RIG, scenario=scenario))
+    sim = RigSimulator(cfg)
+    monitor = BttMonitor(layout(cfg), engine_orders=(7,))
+    sweeps = []
+    for _ in range(int(SECONDS / 0.01)):
+        b = sim.step(int(cfg.sample_rate * 0.01)).btt
+        sweeps += [r for r in monitor.push(b.arrival_times_s, b.arrival_probes, b.opr_times_s)
+                   if r.source == 'resonance']
+    return cfg, monitor, sweeps
+
+
+@pytest.fixture(scope='module')
+def healthy():
+    return run(SWEEPS)
+
+
+@pytest.fixture(scope='module')
+def cracked():
+    return run(SWEEPS + CRACK)
+
+
+def nd2_modes_hz(cfg, speed_rpm):
+    """Return the blade first-bending modes of nodal diameter 2 at ``speed_rpm`` (Hz)."""
+    rig = RigConfig(dict(RIG, speed_rpm=speed_rpm))
+    return [m.frequency_hz for m in modal_analysis(Rotor.from_config(rig), rig.omega)
+            if m.kind == 'blade' and m.nodal_diameter == 2 and m.frequency_hz < 600]
+
+
+def test_healthy_sweeps_learn_each_blade_at_the_eigen_analysis_and_name_none(healthy):
+    cfg, monitor, sweeps = healthy
+    assert [(r.phase, r.sweep.split()[0]) for r in sweeps] == [
+        ('learning', 'run-up'), ('learning', 'coast-down'), ('judging', 'run-up')]
+    for r in sweeps:
+        assert r.engine_order == 7
+        for b in range(cfg.blade_count):
+            modes = nd2_modes_hz(cfg, r.resonance_speed_rpm[b])
+            assert len(modes) == 2, modes
+            near = min(modes, key=lambda f: abs(f - r.natural_frequency_hz[b]))
+            assert r.natural_frequency_hz[b] == pytest.approx(near, rel=0.005), (b, modes)
+            # the crossing: EO 7 times the shaft speed meets the blade's frequency
+            assert r.resonance_speed_rpm[b] == pytest.approx(near / 7 * 60, rel=0.005)
+    judged = sweeps[-1]
+    assert judged.cracked_blades == ()
+    assert np.all(np.abs(judged.frequency_z) < judged.decision.threshold_z)
+    assert 'no blade changed' in judged.message
+    level, message, values = btt_status(monitor)
+    assert level == 'OK' and monitor.fault is None, message
+    assert crack_alarm(False, monitor) is False
+
+
+def test_a_cracked_blade_is_named_by_its_natural_frequency_and_its_direction(cracked):
+    cfg, monitor, sweeps = cracked
+    learned, judged = sweeps[:2], sweeps[2]
+    assert [r.phase for r in learned] == ['learning', 'learning']
+    assert judged.phase == 'judging' and judged.source == 'resonance'
+    # the sweep's decision has no static part: blade 0 is named by its frequency
+    assert np.all(np.isnan(judged.static_z))
+    assert judged.cracked_blades == (0,)
+    z = judged.frequency_z
+    assert abs(z[0]) > judged.decision.threshold_z and abs(z[0]) == np.nanmax(np.abs(z))
+    change = judged.frequency_change_rel[0]
+    direction = 'below' if change < 0 else 'above'
+    words = judged.message
+    assert 'blade 0' in words and 'first-bending natural frequency' in words
+    assert f'% {direction} its own baseline at the EO 7 crossing near' in words
+    crossing = int(words.split('crossing near ')[1].split()[0])
+    # the healthy EO 7 crossing of the eigen-analysis, moved by the crack (+1.1 % measured)
+    assert crossing == pytest.approx(min(nd2_modes_hz(cfg, crossing)) / 7 * 60, rel=0.02)
+    if change > 0:      # the model's direction (see the eigen-analysis tests below)
+        assert 'a real crack lowers it' in words
+    # the monitor's verdict: the BTT status, the crack status and the crack alarm
+    level, message, values = btt_status(monitor)
+    assert level == 'ERROR' and 'blade 0' in message
+    assert dict(values)['btt_cracked_blades'].split(',')[0] == '0'
+    level, message, values = with_btt_crack('OK', 'no crack indication', [
+        ('crack_detected', 'false')], monitor)
+    assert level == 'ERROR' and dict(values)['crack_detected'] == 'true'
+    assert message.startswith('blade tip timing: ') and 'natural frequency' in message
+    assert crack_alarm(False, monitor) is True
+
+
+def _cracked_blade_modes(factor, rpm=3450.0):
+    """Return [(f Hz, blade 0's share)] of the blade modes with ``factor`` of the open crack."""
+    cfg = RigConfig(dict(RIG, speed_rpm=rpm, crack_depth_ratio=0.3, crack_blades=[0]))
+    rotor = Rotor.from_config(cfg)
+    blade = rotor.blades[0]
+    crack = BreathingCrack(0, 0.3, cfg.crack_position)
+    row = rotor.curvature_row(0, crack.position * blade.length)
+    drop = blade.bending_rigidity ** 2 / crack.open_stiffness(
+        blade.bending_rigidity, blade.thickness, cfg.poisson_ratio)
+    a, _ = rotor.state_matrix(cfg.omega, -factor * drop * np.outer(row, row))
+    lam, vec = np.linalg.eig(a)
+    n, out = rotor.n_dof, []
+    for k in np.flatnonzero(lam.imag > 0):
+        energy = [np.linalg.norm(vec[:n, k][s]) ** 2 for s in rotor.blade_slices]
+        f = lam[k].imag / (2 * math.pi)
+        if 300 < f < 600 and sum(energy) > 0.5 * np.linalg.norm(vec[:n, k]) ** 2:
+            out.append((f, energy[0] / sum(energy)))
+    return sorted(out)
+
+
+def test_eigen_analysis_the_open_crack_lowers_the_cracked_blades_first_bending():
+    closed = [f for f, _ in _cracked_blade_modes(0.0)]
+    rig = RigConfig(dict(RIG, speed_rpm=3450.0))
+    modes = sorted(m.frequency_hz for m in modal_analysis(Rotor.from_config(rig), rig.omega)
+                   if m.kind == 'blade' and m.frequency_hz < 600)
+    np.testing.assert_allclose(closed, modes, rtol=1e-9)   # closed: the healthy rotor
+    healthy = nd2_modes_hz(None, 3450.0)
+    f_open, share = min(_cracked_blade_modes(1.0))
+    assert share > 0.8                                    # localised on the cracked blade
+    drop = f_open / min(healthy) - 1
+    assert -0.045 < drop < -0.025, drop                   # measured -3.1 % (386.7 Hz)
+
+
+def test_eq15_law_stiffens_the_blade_while_the_crack_is_partly_open():
+    """The crack force ``xi(kappa)^3 kappa``: its slope is negative once the crack closes.
+
+    Open fraction ``xi = (y0 - y_tip) / a``, ``y0 = sigma_d / (E kappa)``, so the slope is
+    ``xi^2 (-2 xi - 3 y_tip / a)`` < 0: a partly open crack's force falls as the blade bends,
+    the blade's incremental stiffness is above the healthy one (the fitted frequency rises).
+    """
+    cfg = RigConfig(dict(RIG, speed_rpm=3450.0))
+    crack = BreathingCrack(0, 0.3, cfg.crack_position)
+    sigma_d = crack.centrifugal_stress(cfg.omega, cfg.density, cfg.disk_outer_radius,
+                                       cfg.blade_length)
+    youngs, h, depth = cfg.youngs_modulus, cfg.blade_thickness, 0.3
+    kappa_closing = sigma_d / (youngs * h / 2)           # the crack starts to close
+    kappa = np.linspace(0.5, 3.0, 200) * kappa_closing
+
+    def force(k):
+        return open_fraction(k, sigma_d, youngs, h, depth) ** 3 * k
+
+    slope = (force(kappa * (1 + 1e-7)) - force(kappa * (1 - 1e-7))) / (2e-7 * kappa)
+    xi = open_fraction(kappa, sigma_d, youngs, h, depth)
+    partly = (xi > 0.01) & (xi < 0.99)
+    open_part = kappa < 0.99 * kappa_closing
+    assert np.count_nonzero(partly) > 50 and np.all(xi[open_part] == 1.0)
+    assert np.all(slope[open_part] == pytest.approx(1.0))
+    assert np.all(slope[partly] < 0)
+
+
+def test_the_status_is_never_ok_while_tip_timing_is_not_working():
+    cfg = RigConfig(RIG)
+    config = layout(cfg)
+    period = 60 / 3150
+    fresh = BttMonitor(config)
+    assert btt_status(fresh)[0] == 'OK'                  # nothing received yet: waiting
+    level, message, _ = btt_status(fresh, blocks_without_btt=SILENT_BLOCKS)
+    assert level == 'WARN' and 'not working' in message
+    silent_probes = BttMonitor(config)
+    for k in range(10):                                  # OPR pulses, no arrival
+        silent_probes.push([], [], [k * period])
+    level, message, _ = btt_status(silent_probes)
+    assert level == 'WARN' and 'no blade arrival' in message, message
+    silent_opr = BttMonitor(config)
+    arrivals = np.arange(3 * config.blade_count * config.probe_count) * period / 20
+    silent_opr.push(arrivals, np.arange(arrivals.size) % config.probe_count, [])
+    level, message, _ = btt_status(silent_opr)
+    assert level == 'WARN' and 'no OPR pulse' in message, message
+
+
+def test_new_inputs_are_validated_with_one_line_errors():
+    config = layout(RigConfig(RIG))
+    with pytest.raises(ConfigError, match='engine_orders'):
+        BttMonitor(config, engine_orders=(0,))
+    with pytest.raises(ConfigError, match='frequency_baseline_sweeps'):
+        BttMonitor(config, frequency_baseline_sweeps=0)
