@@ -205,3 +205,47 @@ def test_a_baseline_without_btt_gives_no_decision_and_another_layout_is_refused(
         cli.main(['analyze', str(files['cracked']), '--baseline', str(other)])
     err = capsys.readouterr().err
     assert 'differs from the file' in err and 'tip radius 0.2 m' in err
+
+
+RUN_UP = '0: speed_rpm=3150; 2: speed_rpm=3150; 14: speed_rpm=3750'
+
+
+@pytest.fixture(scope='module')
+def run_ups(tmp_path_factory):
+    """Return a healthy and a blade-0-cracked (0.3) run-up 3150 -> 3750 rpm through EO 7."""
+    root = tmp_path_factory.mktemp('analyze_btt_runup')
+    out = {}
+    for name, depth in (('healthy', '0'), ('cracked', '0.3')):
+        out[name] = root / f'{name}.npz'
+        assert cli.main(['simulate', '--out', str(out[name]), '--vanes', '7', '--blades', '5',
+                         '--duration', '15.5', '--settle', '0', '--rpm', '3150',
+                         '--scenario', RUN_UP, '--crack-depth', depth, '--crack-blades', '0',
+                         '--quiet']) == 0
+    return out
+
+
+def test_a_run_up_names_the_cracked_blade_by_its_natural_frequency_in_words(run_ups, capsys):
+    """Offline, the same words as the monitor's (measured: blade 0 +0.76 %, 13.1 sigma)."""
+    from bladerotor_ros.model.config import RigConfig
+    from bladerotor_ros.model.modal import modal_analysis
+    from bladerotor_ros.model.rotor import Rotor
+
+    out = analyze_json(capsys, run_ups['cracked'], '--baseline', run_ups['healthy'])
+    b = out['btt']
+    assert b['cracked_blades'][:1] == [0] and b['crack_detected'] is True
+    z = np.array(b['decision']['frequency_z'], dtype=float)
+    assert abs(z[0]) > b['decision']['threshold_z'] and abs(z[0]) == np.nanmax(np.abs(z))
+    words = b['explanation']
+    assert 'blade 0: first-bending natural frequency' in words
+    direction = 'below' if b['decision']['frequency_change_rel'][0] < 0 else 'above'
+    assert f'% {direction} its own baseline at the EO 7 crossing near' in words
+    # near the EO 7 crossing of the eigen-analysis's ND 2 blade modes (the crack moves it)
+    rpm = int(words.split('crossing near ')[1].split()[0])
+    cfg = RigConfig({'vane_count': 7, 'blade_count': 5, 'speed_rpm': float(rpm)})
+    nd2 = [m.frequency_hz for m in modal_analysis(Rotor.from_config(cfg), cfg.omega)
+           if m.kind == 'blade' and m.nodal_diameter == 2 and m.frequency_hz < 600]
+    assert rpm == pytest.approx(min(nd2) / 7 * 60, rel=0.02)
+    # the printed report has the same words
+    assert cli.main(['analyze', str(run_ups['cracked']), '--baseline',
+                     str(run_ups['healthy'])]) == 0
+    assert f'BTT CRACK DETECTED: {words}' in capsys.readouterr().out

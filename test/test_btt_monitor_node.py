@@ -121,3 +121,43 @@ def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
     assert 'blade 0' in crack.message and 'static deflection' in crack.message, crack.message
     assert {kv.key: kv.value for kv in crack.values}['crack_detected'] == 'true'
     assert crack_statuses[0].level != DiagnosticStatus.ERROR, crack_statuses[0].message
+
+
+def test_the_btt_status_is_never_ok_while_the_probes_are_silent():
+    """Every BTT pulse missed (``btt_missed_pulse_fraction`` 1): OPR pulses, no arrival.
+
+    The ``<node>: btt`` status turns WARN naming the cause, and once a block was analysed it
+    is never OK again (evidence: the statuses received, not time).
+    """
+    domain = 84
+    with ros_context(domain) as ctx:
+        node = rclpy.create_node('btt_silent_probe', context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        statuses = []
+        node.create_subscription(
+            DiagnosticArray, '/diagnostics',
+            lambda msg: statuses.extend(s for s in msg.status if s.name.endswith(': btt')), 50)
+        rig = NodeProcess.start(RIG, domain, params={
+            'vane_count': 7, 'blade_count': 5, 'real_time_factor': 2.0,
+            'btt_missed_pulse_fraction': 1.0, 'wait_for_subscribers': 1,
+            'wait_for_subscribers_timeout': 120.0})
+        monitor = NodeProcess.start(MONITOR, domain, params={
+            'vane_count': 7, 'blade_count': 5, 'diagnostics_period': 0.2})
+        with running(rig), running(monitor):
+            try:
+                spin_until(executor, lambda: any(
+                    s.level == DiagnosticStatus.WARN for s in statuses), 120.0,
+                    'the btt status at WARN', monitor)
+                first = next(i for i, s in enumerate(statuses)
+                             if s.level == DiagnosticStatus.WARN)
+                count = len(statuses)
+                spin_until(executor, lambda: len(statuses) >= count + 5, 30.0,
+                           'five more btt statuses', monitor)
+            finally:
+                executor.shutdown()
+                node.destroy_node()
+    warn = statuses[first]
+    assert 'not working' in warn.message and 'no blade arrival' in warn.message, warn.message
+    assert all(s.level != DiagnosticStatus.OK for s in statuses[first:]), [
+        (s.level, s.message) for s in statuses[first:]]
