@@ -33,7 +33,9 @@ The indicator is two-sided and says its direction in words.  In this model a cra
 3750 rpm, 12-15 sigma; doc/btt.md, "Direction of the frequency change"): the eigen-analysis
 with the crack fully open lowers the cracked blade's first bending by 3.3 % (a mode localised
 on it at 386.7 Hz), closed it changes nothing, and the rise comes from Eq. 15's law, whose
-incremental stiffness while the crack is partly open exceeds the healthy blade's.  Healthy
+incremental stiffness while the crack is partly open exceeds the healthy blade's: the crack
+breathes with the crossing's own vibration, and the law's first-harmonic describing function
+there is -0.7 to +0.2 of the open crack's stiffness loss (linear estimates).  Healthy
 sweeps give |z_f| <= 1.9 (2 seeds x 5 blades).
 
 The combined verdict (:attr:`BttMonitor.cracked_blades`, :func:`btt_status`,
