@@ -367,3 +367,43 @@ def test_analyze_slow_roll_flag(run_up_file, tmp_path, capsys):
         assert exc.value.code == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and fragment in err and 'allowed' in err
+
+
+def test_the_one_x_stream_gives_the_offline_vectors_block_by_block():
+    """OneXStream in 10 ms blocks = one_x_vectors over the whole run-up (but the last ones)."""
+    from bladerotor_ros.analysis.transient import OneXStream
+
+    cfg = RigConfig({'sample_rate': 2000.0, 'speed_rpm': 2100.0,
+                     'scenario': '0: speed_rpm=2100; 6: speed_rpm=2700'})
+    rec = simulate(cfg, 6.0, settle_s=0.5)
+    fs = rec.sample_rate_hz
+    data = np.stack([rec.x_m, rec.y_m], axis=1)
+    start = int(round(rec.time_s[0] * fs))
+    whole = one_x_vectors(data, fs, rec.keyphasor_times_s, channels=('x', 'y'),
+                          start_index=start)
+    stream = OneXStream(('x', 'y'))
+    pulses = rec.keyphasor_times_s
+    times, amps, lags = [], [], []
+    for i in range(0, data.shape[0], 20):
+        lo, hi = (start + i) / fs, (start + i + 20) / fs
+        v, lag = stream.push(start + i, data[i:i + 20], fs,
+                             pulses[(pulses >= lo) & (pulses < hi)])
+        times.append(v.time_s)
+        amps.append(v.amplitude_m)
+        lags.append(lag)
+    t = np.concatenate(times)
+    amp, lag = np.concatenate(amps, axis=1), np.concatenate(lags, axis=1)
+    assert np.all(np.diff(t) > 0)                       # each revolution once, in order
+    # all but the last few (a revolution is out once 2 more pulses follow, every 8 pulses)
+    assert whole.time_s.size - 12 <= t.size < whole.time_s.size
+    k = np.argmin(np.abs(whole.time_s[None, :] - t[:, None]), axis=1)
+    assert np.max(np.abs(whole.time_s[k] - t)) < 1e-9
+    np.testing.assert_allclose(amp, whole.amplitude_m[:, k], rtol=1e-4)
+    # unwrapped along the stream from its first vector; the offline unwrap is anchored at
+    # the peak: the same curve up to whole turns
+    offline = whole.unwrapped_phase_lag_deg()[:, k]
+    shift = np.round((lag - offline)[:, :1] / 360.0) * 360.0
+    np.testing.assert_allclose(lag - shift, offline, atol=0.05)
+    # a gap in the samples starts the buffer again: no vector spans it
+    v, _ = stream.push(start + data.shape[0] + 500, data[:20], fs, np.empty(0))
+    assert v.time_s.size == 0

@@ -31,6 +31,13 @@ it records the rig of its namespace):
   state, indicators in dB over the baseline, explanation), recorded as a state and, on each
   change, as a text event;
 * ``monitor/crack_alarm`` (std_msgs/Bool, transient local): each change as an event.
+* ``sensors/keyphasor_pulses`` (sensor-data QoS) with ``sensors/lateral``: the live Bode
+  (1x amplitude and phase lag against the ``speed_rpm`` timeline) and polar views, each
+  revolution's 1x vector once it is complete (:mod:`bladerotor_ros.recording.live`).
+* ``sensors/btt_arrivals``, ``sensors/btt_opr`` (sensor-data QoS) and ``sensors/btt_config``
+  (latched): each blade's tip deflection per revolution, against time, speed and revolution,
+  from the stream (never ``ground_truth/btt``); ``monitor/btt_blades``: the monitor's
+  per-blade results and the flagged blade.
 
 Parameters (read once; see
 :data:`~bladerotor_ros.wire.node_parameters.RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_viewer``,
@@ -81,17 +88,29 @@ from bladerotor_ros.common.diagnostic_keys import CRACK_STATUS_SUFFIX
 from bladerotor_ros.model.config import PARAMETERS, RigConfig
 from bladerotor_ros.model.parameters import ConfigError
 from bladerotor_ros.recording import Recorder, RecordingError
+from bladerotor_ros.recording.live import LiveViews
 from bladerotor_ros.recording.session import SessionLog
-from bladerotor_ros.wire.blocks import MessageError, msg_to_block
+from bladerotor_ros.wire.blocks import MessageError, msg_to_block, msg_to_pulses
+from bladerotor_ros.wire.btt import msg_to_arrivals, msg_to_config, msg_to_opr
 from bladerotor_ros.wire.ground_truth import msg_to_snapshot, msg_to_truth
-from bladerotor_ros.wire.monitor_outputs import msg_to_spectrum, parse_crack_status
+from bladerotor_ros.wire.monitor_outputs import (
+    msg_to_btt_blades,
+    msg_to_spectrum,
+    parse_crack_status,
+)
 from bladerotor_ros.wire.node_parameters import RECORDER_PARAMETERS, RecorderSettings
 from bladerotor_ros.wire.topics import (
     alarm_qos,
+    BTT_ARRIVALS_TOPIC,
+    BTT_BLADES_TOPIC,
+    BTT_CONFIG_TOPIC,
+    BTT_OPR_TOPIC,
     CRACK_ALARM_TOPIC,
     DIAGNOSTICS_TOPIC,
     ground_truth_qos,
     GROUND_TRUTH_TOPIC,
+    KEYPHASOR_PULSES_TOPIC,
+    latched_qos,
     ROTOR_SNAPSHOT_TOPIC,
     sensor_qos,
     SENSOR_STREAMS,
@@ -164,6 +183,17 @@ class RecorderNode(Node):
             DiagnosticArray, GROUND_TRUTH_TOPIC, self.truth_callback, ground_truth_qos())
         self._snapshot_subscription = self.create_subscription(
             Float64MultiArray, ROTOR_SNAPSHOT_TOPIC, self.snapshot_callback, sensor_qos(50))
+        self.live = None if self._recorder is None else LiveViews(self._recorder)
+        self._live_subscriptions = [
+            self.create_subscription(Float64MultiArray, topic, callback, sensor_qos(100))
+            for topic, callback in ((KEYPHASOR_PULSES_TOPIC, self.pulses_callback),
+                                    (BTT_ARRIVALS_TOPIC, self.btt_arrivals_callback),
+                                    (BTT_OPR_TOPIC, self.btt_opr_callback))]
+        self._live_subscriptions += [
+            self.create_subscription(DiagnosticArray, BTT_CONFIG_TOPIC,
+                                     self.btt_config_callback, latched_qos()),
+            self.create_subscription(Float64MultiArray, BTT_BLADES_TOPIC,
+                                     self.btt_blades_callback, 10)]
         # last: a matched sensor subscription means the node is ready to spin (the demo
         # starts the rig when it sees it)
         self._sensor_subscriptions = [
@@ -260,9 +290,12 @@ class RecorderNode(Node):
               flush=True)
 
     def _counts(self) -> dict[str, Any]:
-        return {'blocks': self.blocks, 'samples': dict(self.samples), 'gaps': self.gaps,
-                'truths': self.truths, 'snapshots': self.snapshots,
-                'monitor_messages': self.monitor_messages}
+        out = {'blocks': self.blocks, 'samples': dict(self.samples), 'gaps': self.gaps,
+               'truths': self.truths, 'snapshots': self.snapshots,
+               'monitor_messages': self.monitor_messages}
+        if self.live is not None:
+            out.update(self.live.counts())
+        return out
 
     def _ensure_setup(self, vane_count: int, blade_count: int) -> None:
         key = (int(vane_count), int(blade_count))
@@ -348,6 +381,45 @@ class RecorderNode(Node):
         if rec is not None:
             rec.log_sensor_array(view.t0_s, view.fs_hz, view.samples, view.channels,
                                  start_index=view.start_index)
+        if self.live is not None and stream == 'lateral':
+            self.live.lateral(view.start_index, view.fs_hz, view.samples)
+
+    @_guarded(KEYPHASOR_PULSES_TOPIC)
+    def pulses_callback(self, msg: Float64MultiArray) -> None:
+        """Join the keyphasor pulses of a block with its lateral block (live Bode, polar)."""
+        index, times = msg_to_pulses(msg)
+        if self.live is not None:
+            self.live.pulses(index, times)
+
+    @_guarded(BTT_ARRIVALS_TOPIC)
+    def btt_arrivals_callback(self, msg: Float64MultiArray) -> None:
+        """Join the BTT arrivals of a block with its OPR block (live tip deflections)."""
+        index, times, probes = msg_to_arrivals(msg)
+        if self.live is not None:
+            self.live.btt_arrivals(index, times, probes)
+
+    @_guarded(BTT_OPR_TOPIC)
+    def btt_opr_callback(self, msg: Float64MultiArray) -> None:
+        """Join the BTT OPR times of a block with its arrivals block."""
+        index, times = msg_to_opr(msg)
+        if self.live is not None:
+            self.live.btt_opr(index, times)
+
+    @_guarded(BTT_CONFIG_TOPIC)
+    def btt_config_callback(self, msg: DiagnosticArray) -> None:
+        """Set up (or restart) the live BTT analysis from the rig's latched configuration."""
+        values = msg_to_config(msg)
+        if self.live is not None and self.live.btt_config(values):
+            self.get_logger().info(f"blade tip timing: {values['blade_count']} blades, "
+                                   f"{len(values['probe_angles_rad'])} probes recorded")
+
+    @_guarded(BTT_BLADES_TOPIC)
+    def btt_blades_callback(self, msg: Float64MultiArray) -> None:
+        """Record the monitor's per-blade BTT results of one window and the flagged blade."""
+        result = msg_to_btt_blades(msg)
+        self.monitor_messages += 1
+        if self.live is not None:
+            self.live.btt_blades(result)
 
     @_guarded(ROTOR_SNAPSHOT_TOPIC)
     def snapshot_callback(self, msg: Float64MultiArray) -> None:

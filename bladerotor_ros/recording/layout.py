@@ -75,6 +75,8 @@ ENTITY_PATHS = {
     'btt_resonance': 'monitor/btt/resonance',    # + /blade_<b>: Scalars at each fitted crossing
     'btt_static_z': 'monitor/btt/static_z',      # BarChart per blade, static (|z_s|)
     'btt_events': 'monitor/btt/events',          # TextLog: resonance fits, crack decision
+    'btt_blades': 'monitor/btt/blades',          # + /<quantity>: Scalars, one per blade (live)
+    'btt_flagged': 'monitor/btt/flagged',        # StateChange: the blades named (live)
     'rotor': 'rotor',                            # Transform3D: orbit + rotation
     'disk': 'rotor/disk',                        # static geometry (rotor frame)
     'blades': 'rotor/blades',                    # LineStrips3D per snapshot

@@ -33,11 +33,10 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import batching
+from . import batching, views
 from .arguments import check_options
 from .blueprint import build_blueprint
 from .layout import (
-    BTT_TIMELINE,
     CHANNEL_COLORS,
     CRACK,
     ENTITY_PATHS,
@@ -177,6 +176,12 @@ class Recorder:
         self._spectra = SpectrumLog(spectrum_rate_hz, max_order)
         self._states = StateLog()
         self._series = SeriesBatch(series_batch_s)
+        self._views = views.TimelineRows(series_batch_s)  # Bode, polar, BTT rows
+        self._one_x_declared: set[str] = set()
+        self._polar_last: dict[str, np.ndarray] = {}
+        self._btt_declared: set[int] = set()
+        self._btt_flagged: tuple[int, ...] = ()
+        self._btt_blade_paths: set[str] = set()
         self.rrd_path = None if rrd_path is None else os.fspath(rrd_path)
         self._sink = Sink(rrd_path=self.rrd_path, spawn=spawn, connect_url=connect_url,
                           serve_web=serve_web, web_port=web_port, grpc_port=grpc_port,
@@ -356,8 +361,10 @@ class Recorder:
         self._rotor.send_snapshots(self.rec)
         if time_s is None:
             self._series.send(self.rec)
+            self._views.send(self.rec)
         else:
             self._series.send_if_due(self.rec, time_s)
+            self._views.send_if_due(self.rec, time_s)
 
     def _send_window(self, window: batching.SampleWindow) -> None:
         buf = self._samples
@@ -559,28 +566,55 @@ class Recorder:
         times_s = np.asarray(times_s, float)
         if times_s.size == 0 or not self.active:
             return
-        speed = np.rint(np.asarray(speed_rpm, float)).astype(np.int64)
-        base, polar = ENTITY_PATHS['bode'], ENTITY_PATHS['polar']
 
-        def go() -> None:  # rerun's own column API, two timelines per row
-            index = [rr.TimeColumn(TIMELINE, duration=times_s),
-                     rr.TimeColumn(SPEED_TIMELINE, sequence=speed)]
+        def go() -> None:  # rerun's own column API, two timelines per row (views.py)
+            rows = views.TimelineRows(0.0)
+            views.one_x_rows(rows, times_s, speed_rpm, amplitude_m, phase_lag_deg)
             for ch, amp in amplitude_m.items():
-                colour = [CHANNEL_COLORS.get(ch, (120, 120, 120, 255))]
-                amp_um = np.asarray(amp, float) * 1e6
-                lag = np.asarray(phase_lag_deg[ch], float)
-                for what, values, unit in (('amplitude', amp_um, 'um, 0-peak'),
-                                           ('phase_lag', lag, 'deg')):
-                    path = f'{base}/{what}/{ch}'
-                    self.rec.log(path, rr.SeriesLines(names=[f'1x {what} {ch} ({unit})'],
-                                                      colors=colour), static=True)
-                    self.rec.send_columns(path, indexes=index,
-                                          columns=rr.Scalars.columns(scalars=values))
-                rad = np.radians(lag)   # y down in the 2D view: 0 deg up, lag clockwise
-                points = np.column_stack([amp_um * np.sin(rad), -amp_um * np.cos(rad)])
-                self.rec.log(f'{polar}/{ch}', rr.LineStrips2D([points], colors=colour,
-                                                               labels=[f'1x {ch}']),
-                             static=True)
+                views.declare_one_x(self.rec, ch)
+                points = views.polar_points(np.asarray(amp, float) * 1e6, phase_lag_deg[ch])
+                self.rec.log(f"{ENTITY_PATHS['polar']}/{ch}", rr.LineStrips2D(
+                    [points], colors=[CHANNEL_COLORS.get(ch, (120, 120, 120, 255))],
+                    labels=[f'1x {ch}']), static=True)
+            rows.send(self.rec)
+        self._sink.guard('logging the 1x vectors', go)
+
+    def log_one_x_live(self, times_s: np.ndarray, speed_rpm: np.ndarray,
+                       amplitude_m: Mapping[str, np.ndarray],
+                       phase_lag_deg: Mapping[str, np.ndarray]) -> None:
+        """Append 1x vectors during a session (the recorder node: Bode and polar, live).
+
+        The entities of :meth:`log_one_x`; the rows go out with the series (every
+        ``series_batch_s`` of simulated time, one chunk per entity).  The polar loop is a
+        strip per send on ``sim_time``, each joined to the last (the polar view shows the
+        whole past).  Parameters as :meth:`log_one_x` (the phase lag unwrapped along the
+        session by the caller).
+        """
+        times_s = np.asarray(times_s, float)
+        if times_s.size == 0 or not self.active:
+            return
+
+        def go() -> None:
+            views.one_x_rows(self._views, times_s, speed_rpm, amplitude_m, phase_lag_deg)
+            for ch, amp in amplitude_m.items():
+                if ch not in self._one_x_declared:
+                    self._one_x_declared.add(ch)
+                    views.declare_one_x(self.rec, ch)
+                    self.rec.log(f"{ENTITY_PATHS['polar']}/{ch}", rr.LineStrips2D.from_fields(
+                        colors=[CHANNEL_COLORS.get(ch, (120, 120, 120, 255))],
+                        labels=[f'1x {ch}']), static=True)
+                points = views.polar_points(np.asarray(amp, float) * 1e6, phase_lag_deg[ch])
+                points = points[np.isfinite(points).all(axis=1)]
+                if not points.size:
+                    continue
+                last = self._polar_last.get(ch)
+                self._polar_last[ch] = points[-1]
+                if last is not None:
+                    points = np.vstack([last, points])
+                if points.shape[0] >= 2:
+                    self._views.add(f"{ENTITY_PATHS['polar']}/{ch}", times_s[-1:], points,
+                                    strip=True)
+            self._views.send_if_due(self.rec, float(times_s[-1]))
         self._sink.guard('logging the 1x vectors', go)
 
     def log_btt(self, time_s: np.ndarray, revolution: np.ndarray, speed_rpm: np.ndarray,
@@ -624,23 +658,13 @@ class Recorder:
         end_s = float(t[-1]) if t.size else 0.0
 
         def colour(b: int) -> list:
-            return [CRACK if b in flagged else CHANNEL_COLORS.get(
-                ('x', 'y', 'torsion_angle', 'torsion_rate', 'speed')[b % 5])]
+            return views.blade_colour(b, flagged)
 
-        def go() -> None:  # rerun's own column API, three timelines per row
-            for b in range(defl.shape[1] if defl.ndim == 2 else 0):
-                path = f"{ENTITY_PATHS['btt_deflection']}/blade_{b}"
-                mark = ' (flagged)' if b in flagged else ''
-                self.rec.log(path, rr.SeriesLines(names=[f'blade {b}{mark} tip deflection '
-                                                         '(um)'], colors=colour(b)),
-                             static=True)
-                good = np.isfinite(defl[:, b])
-                if np.any(good):
-                    self.rec.send_columns(
-                        path, indexes=[rr.TimeColumn(TIMELINE, duration=t[good]),
-                                       rr.TimeColumn(SPEED_TIMELINE, sequence=speed[good]),
-                                       rr.TimeColumn(BTT_TIMELINE, sequence=rev[good])],
-                        columns=rr.Scalars.columns(scalars=defl[good, b] * 1e6))
+        def go() -> None:  # rerun's own column API, three timelines per row (views.py)
+            rows = views.TimelineRows(0.0)
+            blades = views.btt_rows(rows, t, rev, speed, defl)
+            views.declare_btt_blades(self.rec, blades, tuple(flagged))
+            rows.send(self.rec)
             for f in resonances:
                 b = int(f['blade'])
                 path = f"{ENTITY_PATHS['btt_resonance']}/blade_{b}"
@@ -668,6 +692,97 @@ class Recorder:
                                   f'BTT crack decision: {explanation}',
                                   'ERROR' if flagged else 'INFO')
         self._sink.guard('logging the BTT analysis', go)
+
+    def log_btt_revolutions(self, time_s: np.ndarray, revolution: np.ndarray,
+                            speed_rpm: np.ndarray, deflection_m: np.ndarray) -> None:
+        """Append tip deflections per revolution during a session (the recorder node).
+
+        The entities ``monitor/btt/deflection/blade_<b>`` of :meth:`log_btt`, on the same
+        three timelines; the rows go out with the series (every ``series_batch_s``).
+
+        Parameters
+        ----------
+        time_s, revolution, speed_rpm : numpy.ndarray, shape (n,)
+            Time (s), revolution number and shaft speed (rpm) of each revolution.
+        deflection_m : numpy.ndarray, shape (n, B)
+            Tip deflection per revolution and blade (m, NaN: none).
+        """
+        time_s = np.asarray(time_s, float)
+        if time_s.size == 0 or not self.active:
+            return
+
+        def go() -> None:
+            blades = views.btt_rows(self._views, time_s, revolution, speed_rpm, deflection_m)
+            new = [b for b in blades if b not in self._btt_declared]
+            if new:
+                self._btt_declared.update(new)
+                views.declare_btt_blades(self.rec, new, self._btt_flagged)
+            finite = time_s[np.isfinite(time_s)]
+            if finite.size:
+                self._views.send_if_due(self.rec, float(finite[-1]))
+        self._sink.guard('logging the BTT tip deflections', go)
+
+    def log_btt_blades(self, time_s: float, phase: str, speed_rpm: float,
+                       values: Mapping[str, np.ndarray], cracked: np.ndarray,
+                       message: str = '') -> None:
+        """Log the monitor's per-blade BTT results of one window (``monitor/btt_blades``).
+
+        ``monitor/btt/blades/<quantity>`` one series per blade (``static_deflection`` and
+        ``static_change`` in um, ``static_z``, ``frequency_change`` (relative),
+        ``frequency_z``), ``monitor/btt/static_z`` the bar chart of ``|static_z|`` at the
+        window's time, ``monitor/btt/flagged`` the flagged blades as a state (``none`` or
+        ``blade 0``, ...), and on each change of the flagged blades a text event (ERROR
+        while one is named) and the blades' deflection series recoloured (flagged red).
+
+        Parameters
+        ----------
+        time_s : float
+            Last arrival of the window (s).
+        phase : str
+            ``learning``, ``judging`` or ``paused``.
+        speed_rpm : float
+            Mean speed of the window (rpm).
+        values : mapping of str -> numpy.ndarray (B,)
+            The columns of ``monitor/btt_blades`` (``static_deflection``,
+            ``static_change``, ``static_z``, ``frequency_change``, ``frequency_z``; SI).
+        cracked : numpy.ndarray of bool, shape (B,)
+            The blades named.
+        message : str
+            The result in words (the event's text).
+        """
+        if not self.active or not math.isfinite(float(time_s)):
+            return
+        flagged = tuple(int(b) for b in np.flatnonzero(np.asarray(cracked, bool)))
+        base = ENTITY_PATHS['btt_blades']
+
+        def go() -> None:
+            self.rec.set_time(TIMELINE, duration=float(time_s))
+            for name, column in values.items():
+                v = np.asarray(column, float)
+                scale = 1e6 if name in ('static_deflection', 'static_change') else 1.0
+                unit = ' (um)' if scale != 1.0 else ''
+                path = f'{base}/{name}'
+                if path not in self._btt_blade_paths:
+                    self._btt_blade_paths.add(path)
+                    self.rec.log(path, rr.SeriesLines(
+                        names=[f'blade {b} {name}{unit}' for b in range(v.size)],
+                        colors=[views.blade_colour(b)[0] for b in range(v.size)]),
+                        static=True)
+                self.rec.log(path, rr.Scalars(v * scale))
+            z = np.asarray(values.get('static_z', ()), float)
+            if z.size:
+                self.rec.log(ENTITY_PATHS['btt_static_z'], rr.BarChart(
+                    np.nan_to_num(np.abs(z), nan=0.0), color=CRACK if flagged else None))
+            self.rec.reset_time()
+            state = 'none' if not flagged else ', '.join(f'blade {b}' for b in flagged)
+            self._states.change(self.rec, ENTITY_PATHS['btt_flagged'], state, float(time_s))
+            if flagged != self._btt_flagged:
+                self._btt_flagged = flagged
+                views.declare_btt_blades(self.rec, sorted(self._btt_declared), flagged)
+                self._states.text(self.rec, ENTITY_PATHS['btt_events'], float(time_s),
+                                  f'BTT {phase} at {speed_rpm:.1f} rpm: flagged {state}; '
+                                  f'{message}', 'ERROR' if flagged else 'INFO')
+        self._sink.guard('logging the BTT blade results', go)
 
     def log_alarm(self, time_s: float, level: str, message: str,
                   explanation: str = '') -> None:
