@@ -41,7 +41,12 @@ Prints figures, asserts nothing (timings are no test).  Run::
    recorder node's rates (samples, rotor snapshots, truth, spectra, detector), printed every
    simulated minute, with the growth from minute 2 on and the chunks sent
    (``--series-batch-s 0``: every spectrum frame and every truth row a chunk of its own).
-6. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
+6. ``--live``: the recorder node's live views (:class:`~bladerotor_ros.recording.live.
+   LiveViews`: the BTT tip deflections from the arrivals and OPR through ``BttStream``, the
+   1x vectors of the Bode and polar views from x, y and the keyphasor pulses) fed the rig's
+   blocks of 10 ms at the defaults (BTT on) during a run-up, against the Recorder's samples
+   alone: process CPU per simulated second, the runs interleaved, medians.
+7. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
 
@@ -218,6 +223,44 @@ def bench_cost(duration_s: float, tmp: str, repeats: int, block_s: float = 0.05
             c0 = time.process_time()
             fn()
             runs[name].append((time.process_time() - c0) / n)
+    return {name: _median(values) for name, values in runs.items()}
+
+
+def bench_live(duration_s: float, tmp: str, repeats: int) -> dict[str, float]:
+    """Return the median process CPU per simulated second (s): samples, samples + live views."""
+    from bladerotor_ros.recording.live import LiveViews
+
+    cfg = RigConfig({'speed_rpm': 2100.0, 'scenario': f'0: speed_rpm=2100; {duration_s}: '
+                     'speed_rpm=2900'})
+    sim = RigSimulator(cfg)
+    fs = cfg.sample_rate
+    blocks = [sim.step(int(round(0.01 * fs))) for _ in range(int(round(duration_s / 0.01)))]
+    xy = [CHANNELS.index('x'), CHANNELS.index('y')]
+    layout = {'probe_angles_rad': cfg.btt_probe_angles_rad, 'blade_count': cfg.blade_count,
+              'tip_radius_m': cfg.disk_outer_radius + cfg.blade_length}
+    path = os.path.join(tmp, 'live.rrd')
+
+    def run(live: bool) -> None:
+        rec = Recorder(rrd_path=path, batch_s=1.0, series_batch_s=10.0)
+        views = LiveViews(rec) if live else None
+        if views is not None:
+            views.btt_config(layout)
+        for b in blocks:
+            rec.log_sensor_array(b.t0, fs, b.data, CHANNELS, start_index=b.start_index)
+            if views is not None:
+                views.lateral(b.start_index, fs, b.data[:, xy])
+                views.pulses(b.start_index, b.keyphasor_times_s)
+                views.btt_arrivals(b.start_index, b.btt.arrival_times_s, b.btt.arrival_probes)
+                views.btt_opr(b.start_index, b.btt.opr_times_s)
+        rec.close()
+    runs: dict[str, list[float]] = {'samples': [], 'live': []}
+    for live in (False, True):  # warm-up
+        run(live)
+    for _ in range(repeats):
+        for name, live in (('samples', False), ('live', True)):
+            c0 = time.process_time()
+            run(live)
+            runs[name].append((time.process_time() - c0) / duration_s)
     return {name: _median(values) for name, values in runs.items()}
 
 
@@ -414,6 +457,8 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=5,
                         help='runs per offline figure, the median is printed (5)')
     parser.add_argument('--ros', action='store_true', help='also measure the recorder node')
+    parser.add_argument('--live', action='store_true',
+                        help="the cost of the recorder node's live BTT and Bode views")
     parser.add_argument('--encoder', action='store_true',
                         help="only compare the hand-built columns with rerun's column API")
     parser.add_argument('--cost', action='store_true',
@@ -442,6 +487,17 @@ def main() -> None:
                   f'{rate * ours * 1e2:.3f} vs {rate * theirs * 1e2:.3f} us per sample at 10 kHz')
         print(f'all kinds: ours {total[0] * 1e2:.3f}, rerun API {total[1] * 1e2:.3f} us per '
               'sample at 10 kHz')
+        return
+    if args.live:
+        with tempfile.TemporaryDirectory() as tmp:
+            r = bench_live(args.duration, tmp, args.repeats)
+        print(f'== live views, 10 ms blocks of a run-up 2100 -> 2900 rpm, {args.duration:g} s '
+              f'of sim time, median of {args.repeats} ==')
+        print(f"Recorder, samples only: {r['samples'] * 1e3:.1f} ms CPU per simulated s; with "
+              f"the live BTT and Bode views {r['live'] * 1e3:.1f} ms "
+              f"({100 * (r['live'] / r['samples'] - 1):+.0f} %; the views "
+              f"{(r['live'] - r['samples']) * 1e3:.1f} ms, "
+              f"{100 * (r['live'] - r['samples']):.1f} % of one core at RTF 1)")
         return
     if args.cost:
         with tempfile.TemporaryDirectory() as tmp:

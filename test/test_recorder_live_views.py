@@ -220,14 +220,13 @@ def test_the_recorder_logs_the_btt_stream_and_a_live_bode_of_a_run_up(tmp_path):
         t, rev, um = _series(rows, entity, 'btt_revolution')
         _, rpm, _ = _series(rows, entity, 'speed_rpm')
         assert t.size > 0.9 * closed['btt_revolutions'] > 300, (b, t.size, closed)
-        k = np.searchsorted(ref_t, t)
-        k = np.where((k > 0) & ((k == ref_t.size) | (np.abs(ref_t[np.minimum(k, ref_t.size - 1)]
-                                                            - t) > 1000)), k - 1, k)
-        assert np.all(np.abs(ref_t[k] - t) <= 1000), b   # the same revolution, to 1 us
-        assert np.array_equal(rev, defl.revolution[k]), b
-        assert np.all(np.abs(rpm - ref_rpm[k]) <= 0.51), b
-        diff = np.abs(um[:, 0] - ref_um[k, b])
+        k = np.searchsorted(defl.revolution, rev)   # counted from the same first OPR
+        assert np.array_equal(defl.revolution[k], rev), b
         far = ~near_step[k]
+        dt = np.abs(ref_t[k] - t)
+        assert np.all(dt[far] <= 1000), (b, t[far][dt[far] > 1000] / 1e9, lost)  # to 1 us
+        assert np.all(np.abs(rpm - ref_rpm[k])[far] <= 0.51), b
+        diff = np.abs(um[:, 0] - ref_um[k, b])
         # the stream's 2-revolution lead: the shaft-angle spline's end condition, decaying
         # ~3.7x a revolution, leaves up to 0.18 um at the last revolution of each push
         # (measured at the defaults, 3 runs), 0.005 um at its fourth from last

@@ -9,7 +9,7 @@ recordings use (never the truth):
 * **BTT**: ``sensors/btt_arrivals`` and ``sensors/btt_opr`` joined by ``start_index``,
   placed by the latched ``sensors/btt_config``, analysed by
   :class:`~bladerotor_ros.analysis.btt.BttStream` (every :data:`BTT_CHUNK_REVOLUTIONS` OPR
-  pulses, as the monitor does) and cut into per-revolution rows by
+  pulses) and cut into per-revolution rows by
   :func:`.session.btt_rows` (the rows ``simulate --rrd`` and ``analyze --rrd`` record):
   each blade's tip deflection against time, speed and revolution.  The monitor's
   ``monitor/btt_blades`` results and the flagged blade go to
@@ -28,12 +28,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ['BTT_CHUNK_REVOLUTIONS', 'JOIN_DEPTH', 'LiveViews', 'MAX_MISSING']
+__all__ = ['BTT_CHUNK_REVOLUTIONS', 'JOIN_DEPTH', 'LiveViews', 'MAX_MISSING',
+           'ONE_X_CHUNK_REVOLUTIONS']
 
-#: OPR pulses collected before the BTT stream is analysed (the monitor's
-#: ``btt_monitor.CHUNK_REVOLUTIONS``: the same revolutions as block by block, at a fraction
-#: of the cost).
-BTT_CHUNK_REVOLUTIONS = 8
+#: OPR pulses collected before the BTT stream is analysed (the monitor takes 8,
+#: ``btt_monitor.CHUNK_REVOLUTIONS``, to judge early; the recording sends its rows every
+#: ``series_batch_s`` anyway, and 32 halve the cost: each push re-analyses the 16
+#: revolutions of context and 2 of lead with the new ones; benchmarks/bench_recording.py
+#: --live).
+BTT_CHUNK_REVOLUTIONS = 32
+#: Keyphasor pulses collected before the 1x vectors are computed (the same reason).
+ONE_X_CHUNK_REVOLUTIONS = 32
 #: Blocks of one topic kept waiting for their partner of the same ``start_index``.
 JOIN_DEPTH = 64
 #: Lost-block ranges :class:`LiveViews` reports.
@@ -89,7 +94,7 @@ class LiveViews:
 
         self.recorder = recorder
         self.channels = tuple(one_x_channels)
-        self._one_x = OneXStream(self.channels)
+        self._one_x = OneXStream(self.channels, chunk_revolutions=ONE_X_CHUNK_REVOLUTIONS)
         self._one_x_join = _Join()
         self._btt_join = _Join()
         self._btt_config: Any = None
