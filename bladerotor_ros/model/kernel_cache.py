@@ -85,7 +85,10 @@ def exercise(sim: RigSimulator) -> RigSimulator:
     config = sim.config
     speed = config.speed_rpm
     healthy = copy.deepcopy(sim)
-    healthy.apply(config.replace(crack_depth_ratio=0.0, speed_rpm=(
+    # a step (speed_ramp_rate 0): at the drive's rate limit the change is a ramp of ~1 s,
+    # whose healthy segments have no free modes before it ends, and modal_rows was never
+    # compiled: the cache never counted as built, every start compiled it in the rig
+    healthy.apply(config.replace(crack_depth_ratio=0.0, speed_ramp_rate=0.0, speed_rpm=(
         speed - _SPEED_STEP_RPM if speed >= 2 * _SPEED_STEP_RPM else speed + _SPEED_STEP_RPM)))
     healthy.step(2 * CRACK_SUBSTEPS)
     cracked = copy.deepcopy(sim)
