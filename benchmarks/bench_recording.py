@@ -406,7 +406,8 @@ def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
     return out, chunks[0]
 
 
-def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) -> dict:
+def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str,
+              live_views: bool = True) -> dict:
     """Run rig (RTF 1) + recorder for ``seconds``; return the recorder's CPU share."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=str(REPO_ROOT),
@@ -421,7 +422,8 @@ def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) ->
         return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
 
-    recorder = start('bladerotor_ros.nodes.recorder', f'rrd_path:={rrd}')
+    recorder = start('bladerotor_ros.nodes.recorder', f'rrd_path:={rrd}',
+                     f'live_views:={str(live_views).lower()}')
     time.sleep(3.0)  # start-up (imports) is not part of the steady-state figure
     rig = start('bladerotor_ros.nodes.rig', 'real_time_factor:=1.0',
                 f'block_rate:={block_rate_hz}', 'probe_noise_m:=1e-6')
@@ -440,7 +442,9 @@ def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str) ->
     log = recorder.communicate(timeout=30)[0]
     rig.communicate(timeout=30)
     line = next((x for x in log.splitlines() if 'recording closed' in x), log[-300:])
+    blocks = int(line.split(' blocks,')[0].rsplit(' ', 1)[1]) if ' blocks,' in line else 0
     return {'cpu_share': (after - before) / wall, 'wall': wall, 'log': line.strip(),
+            'cpu_per_sim_s': (after - before) / max(blocks / block_rate_hz, 1e-9),
             'bytes': os.path.getsize(rrd) if os.path.exists(rrd) else 0}
 
 
@@ -561,12 +565,14 @@ def main() -> None:
         print(f'full session .rrd: {s["bytes"] / 1e6:.1f} MB, '
               f'{s["bytes"] / args.duration * 60 / 1e6:.0f} MB per simulated minute')
         if args.ros:
-            for rate in (100.0, 20.0):
-                r = bench_ros(args.ros_seconds, rate, args.domain_id, tmp)
-                print(f'== ROS: rig RTF 1 (block_rate {rate:g} Hz) + recorder node, '
-                      f'{r["wall"]:.0f} s ==')
-                print(f'recorder CPU {100 * r["cpu_share"]:.1f} % of one core; '
-                      f'{r["bytes"] / 1e6:.1f} MB; {r["log"]}')
+            for rate, live in ((100.0, True), (100.0, False), (20.0, True)):
+                r = bench_ros(args.ros_seconds, rate, args.domain_id, tmp, live)
+                print(f'== ROS: rig RTF 1 (block_rate {rate:g} Hz) + recorder node '
+                      f'(live_views {str(live).lower()}), {r["wall"]:.0f} s ==')
+                print(f'recorder CPU {100 * r["cpu_share"]:.1f} % of one core, '
+                      f'{r["cpu_per_sim_s"] * 1e3:.0f} ms per simulated s (the rig may fall '
+                      f'behind RTF 1 on a loaded machine); {r["bytes"] / 1e6:.1f} MB; '
+                      f'{r["log"]}')
 
 
 if __name__ == '__main__':

@@ -42,7 +42,8 @@ it records the rig of its namespace):
 Parameters (read once; see
 :data:`~bladerotor_ros.wire.node_parameters.RECORDER_PARAMETERS`): ``rrd_path``, ``spawn_viewer``,
 ``connect_url``, ``serve_web``, ``web_port``, ``grpc_port``, ``recording_name``,
-``raw_decimation``, ``bag_path``, ``rrd_split_s``.
+``raw_decimation``, ``bag_path``, ``rrd_split_s``, ``live_views`` (false: the live Bode,
+polar and BTT topics are not subscribed).
 
 With ``bag_path`` set the node also writes a rosbag2 MCAP bag of every topic of the session
 (:mod:`.bag_recorder`; doc/recording.md, "ROS bags"); with ``bag_path``
@@ -183,13 +184,14 @@ class RecorderNode(Node):
             DiagnosticArray, GROUND_TRUTH_TOPIC, self.truth_callback, ground_truth_qos())
         self._snapshot_subscription = self.create_subscription(
             Float64MultiArray, ROTOR_SNAPSHOT_TOPIC, self.snapshot_callback, sensor_qos(50))
-        self.live = None if self._recorder is None else LiveViews(self._recorder)
-        self._live_subscriptions = [
+        self.live = None if self._recorder is None or not self._settings.live_views \
+            else LiveViews(self._recorder)
+        self._live_subscriptions = [] if self.live is None else [
             self.create_subscription(Float64MultiArray, topic, callback, sensor_qos(100))
             for topic, callback in ((KEYPHASOR_PULSES_TOPIC, self.pulses_callback),
                                     (BTT_ARRIVALS_TOPIC, self.btt_arrivals_callback),
                                     (BTT_OPR_TOPIC, self.btt_opr_callback))]
-        self._live_subscriptions += [
+        self._live_subscriptions += [] if self.live is None else [
             self.create_subscription(DiagnosticArray, BTT_CONFIG_TOPIC,
                                      self.btt_config_callback, latched_qos()),
             self.create_subscription(Float64MultiArray, BTT_BLADES_TOPIC,

@@ -138,6 +138,11 @@ class RecorderSettings(ParameterSet):
         description='Simulated time per part of the recording file: session.rrd, then '
                     'session.001.rrd, ... (0 = one file; an open file holds ~2.5 kB of memory per'
                     ' chunk until it is closed)')
+    live_views: bool = parameter(
+        default=True, group='node',
+        description='Also record the live Bode/polar views (sensors/keyphasor_pulses) and the '
+                    'BTT views (sensors/btt_arrivals, btt_opr, btt_config, monitor/btt_blades);'
+                    ' false: not subscribed, about half the CPU')
 
 
 
