@@ -81,11 +81,14 @@ def test_run_up_1x_matches_the_fine_reference_within_1_percent(run_up):
     speed, one_x, ref = run_up
     peak_ref = np.abs(ref).max()
     assert 1.2e-4 < peak_ref < 1.0e-3  # a resonance: ~18x the 1e-5 m eccentricity at 50 rpm/s
-    # amplitude and phase, at every sample of the sweep (measured: 0.63 % and 0.029 rad)
+    # amplitude and phase, at every sample of the sweep (measured at the 15 rpm update:
+    # 0.64 % and 0.012 rad)
     assert np.abs(np.abs(one_x) - np.abs(ref)).max() < 0.01 * peak_ref
     assert np.abs(np.angle(one_x / ref)).max() < 0.01 * math.pi     # < 0.031 rad
-    # the complex 1x (amplitude and phase together): 1.75 % of the peak at a 10 rpm update
-    assert np.abs(one_x - ref).max() < 0.025 * peak_ref
+    # the complex 1x (amplitude and phase together): 0.65 % of the peak (1.75 % at a 10 rpm
+    # update before the periodic response had the system's and the unbalance's change
+    # with the speed: it was exact for frozen dynamics only)
+    assert np.abs(one_x - ref).max() < 0.01 * peak_ref
     # the peak: its height and the speed where it is
     assert np.abs(one_x).max() == pytest.approx(peak_ref, rel=0.01)
     rpm_peak, rpm_peak_ref = _rpm(speed[np.argmax(np.abs(one_x))]), _rpm(
@@ -158,9 +161,10 @@ def _order_7(theta, tips):
 def test_blade_engine_order_crossing_matches_a_fine_model_update():
     # the reference: the model updated at every 10 ms grid point (0.5 rpm), each with its own
     # eigen-analysis; the stepper: every RAMP_UPDATE_RPM in RAMP_BAND_RPM bands.  Measured:
-    # the 7x amplitude within 0.43 % of its peak at 10 rpm (5.6 % before the chirp terms of
-    # the periodic response), the phase within 0.005 rad, the peak 4 rpm (0.12 %) off: the
-    # resonance is flat-topped, so that much of its height moves the maximum that far
+    # the 7x amplitude within 0.12 % of its peak at 15 rpm (0.9 % with the periodic response
+    # to first order in the time from the segment's middle, 5.6 % without the chirp terms),
+    # the phase within 0.0012 rad; the peak a few rpm off: the resonance is flat-topped, so
+    # that much of its height moves the maximum that far
     rpm, theta, tips_ref = _blade_run_up(1e-3, 0.0)
     _, _, tips = _blade_run_up(schedule.RAMP_UPDATE_RPM, segment.RAMP_BAND_RPM)
     ref, new = _order_7(theta, tips_ref), _order_7(theta, tips)
@@ -168,6 +172,8 @@ def test_blade_engine_order_crossing_matches_a_fine_model_update():
     peak = np.abs(ref).max(axis=0)
     assert np.all(peak > 10e-6)                              # m: a resonance (~36 um)
     assert np.all(np.abs(np.abs(new) - np.abs(ref)).max(axis=0) < 0.01 * peak)
+    # and the second-order term of the periodic response is there (without it 0.9 %)
+    assert np.all(np.abs(np.abs(new) - np.abs(ref)).max(axis=0) < 0.003 * peak)
     big = np.abs(ref) > 0.1 * peak
     assert np.abs(np.angle(new / ref)[big]).max() < 0.01 * math.pi
     peak_rpm = speed[np.argmax(np.abs(ref), axis=0)]

@@ -90,7 +90,8 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
 
 
 @njit(cache=True, inline='always')
-def _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z, row_of,
+def _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, c_rows,
+             s0, h_s, m_rows, vane_count, z, row_of,
              use_z, ph,
              out, q0, q1):  # pragma: no cover - compiled
     """Set ``out[q0:q1]`` to blade ``b``'s rows at extended sample ``e`` (the carry at 0)."""
@@ -107,8 +108,9 @@ def _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_co
     row = row_of[e - has]
     n_k = ph.shape[1]
     n_z = z.shape[2]
-    # during a ramp the periodic part is (X + s Y) exp(i k N_s theta), s from the segment's
-    # middle (segment.modal_slope): s_rows holds Y's rows, empty at a constant speed
+    # during a ramp the periodic part is (P0 + s P1 + s^2 P2) exp(i k N_s theta), s from the
+    # segment's middle (segment.modal_slope, modal_curvature): s_rows, c_rows hold P1's and
+    # P2's rows, empty at a constant speed
     use_s = s_rows.shape[0] > 0
     s_e = s0 + (e - has) * h_s
     for q in range(q0, q1):
@@ -117,7 +119,9 @@ def _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_co
             acc += p_rows[b, q, 0, k] * ph[0, k] - p_rows[b, q, 1, k] * ph[1, k]
         if use_s:
             for k in range(n_k):
-                acc += s_e * (s_rows[b, q, 0, k] * ph[0, k] - s_rows[b, q, 1, k] * ph[1, k])
+                acc += s_e * (s_rows[b, q, 0, k] * ph[0, k] - s_rows[b, q, 1, k] * ph[1, k]
+                              + s_e * (c_rows[b, q, 0, k] * ph[0, k]
+                                       - c_rows[b, q, 1, k] * ph[1, k]))
         if use_z:
             for k in range(n_z):
                 acc += m_rows[b, q, 0, k] * z[row, 0, k] - m_rows[b, q, 1, k] * z[row, 1, k]
@@ -150,12 +154,13 @@ def _hermite_root(f0, f1, d0, d1):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline='always')
-def _f_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, s0, h_s, m_rows,
+def _f_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows,
           vane_count, z, row_of,
           use_z, ph, out, radius, h):  # pragma: no cover - compiled
     """Return ``f`` and ``h df/dt`` at ``e``, the parts and the total rate put in ``out``."""
     n_parts = (out.shape[0] - 1) // 2
-    _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z, row_of,
+    _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, c_rows,
+             s0, h_s, m_rows, vane_count, z, row_of,
              use_z, ph, out,
              0, n_parts + 1)
     value = 0.0
@@ -167,7 +172,8 @@ def _f_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, s0, h_s, m
 
 @njit(cache=True, fastmath={'reassoc'})  # the row sums in SIMD lanes (_rows_at is inlined)
 def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted,
-                   p_count, radius, h, p_rows, s_rows, s0, h_s, m_rows, vane_count, z, row_of,
+                   p_count, radius, h, p_rows, s_rows, c_rows,
+                   s0, h_s, m_rows, vane_count, z, row_of,
                    use_z
                    ):  # pragma: no cover - compiled
     """Return the crossings of the windows: ``(position, pair, total, parts, max_abs_m)``.
@@ -199,10 +205,11 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
         lo, hi = w_lo[w], w_hi[w]
         guess = t - predicted[w_pair[w]] / radius
         j = min(max(_first_above(theta_e, guess, False) - 1, lo), hi)
-        f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, s0, h_s, m_rows,
+        f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
+                       s0, h_s, m_rows,
                        vane_count, z,
                        row_of, use_z, ph, lo_rows, radius, h)
-        f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, s0, h_s,
+        f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s,
                        m_rows, vane_count,
                        z, row_of, use_z, ph, hi_rows, radius, h)
         found = True
@@ -211,14 +218,16 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
                 j += 1
                 f0, d0 = f1, d1
                 lo_rows[:] = hi_rows
-                f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, s0,
+                f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
+                               s0,
                                h_s, m_rows,
                                vane_count, z, row_of, use_z, ph, hi_rows, radius, h)
             elif f0 >= 0.0 and j > lo:   # already past: one interval earlier
                 j -= 1
                 f1, d1 = f0, d0
                 hi_rows[:] = lo_rows
-                f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, s0, h_s,
+                f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
+                               s0, h_s,
                                m_rows,
                                vane_count, z, row_of, use_z, ph, lo_rows, radius, h)
             else:
@@ -230,10 +239,11 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
             continue
         tau = _hermite_root(f0, f1, d0, d1)
         # the parts' rates at the two samples (the walk evaluated only values and total rate)
-        _rows_at(b, j, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z,
+        _rows_at(b, j, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows, vane_count, z,
                  row_of, use_z, ph,
                  lo_rows, n_parts + 1, n_rows)
-        _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z,
+        _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, c_rows,
+                 s0, h_s, m_rows, vane_count, z,
                  row_of, use_z,
                  ph, hi_rows, n_parts + 1, n_rows)
         t2 = tau * tau
@@ -254,14 +264,15 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
 
 
 @njit(cache=True, fastmath={'reassoc'})
-def rows_of_all(e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z, row_of,
+def rows_of_all(e, theta_e, has, carry, p_rows, s_rows, c_rows,
+                s0, h_s, m_rows, vane_count, z, row_of,
                 use_z
                 ):  # pragma: no cover - compiled
     """Return every blade's rows (B, R) at extended sample ``e``."""
     out = np.empty((p_rows.shape[0], p_rows.shape[1]))
     ph = np.empty((2, p_rows.shape[3]))
     for b in range(p_rows.shape[0]):
-        _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, s0, h_s, m_rows, vane_count, z,
+        _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows, vane_count, z,
                  row_of, use_z, ph,
                  out[b], 0, p_rows.shape[1])
     return out

@@ -20,6 +20,7 @@ and the cross-parameter rules beside it.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from typing import Any, Mapping
@@ -312,7 +313,7 @@ class RigConfig(ParameterSet):
         if any(not a < 2 * math.pi for a in angles) or len(set(angles)) != len(angles):
             raise ConfigError(f'btt_probe_angles_rad={angles!r} is out of range: allowed '
                               'distinct angles 0 <= angle < 2 pi (rad)')
-        parse_scenario(v['scenario'], self.PARAMETERS_BY_NAME)
+        _check_scenario(v['scenario'])
 
     def to_json(self) -> str:
         """Return the values as a JSON string."""
@@ -361,3 +362,14 @@ IDEALISED: dict[str, Any] = {
     'btt_arrival_noise_s': 0.0, 'btt_opr_jitter_s': 0.0, 'btt_probe_angle_error_rad': 0.0,
     'btt_missed_pulse_fraction': 0.0, 'btt_spurious_pulse_rate_hz': 0.0,
 }
+
+
+@functools.lru_cache(maxsize=16)
+def _check_scenario(text: str) -> None:
+    """Refuse a bad ``scenario`` (ConfigError); each text is parsed once.
+
+    A ramp replaces the speed at every update (:meth:`RigConfig.replace` checks the
+    relations again): re-parsing the same scenario each time cost 0.1 ms of the update.
+    An exception is not cached, so a bad text is refused every time.
+    """
+    parse_scenario(text, RigConfig.PARAMETERS_BY_NAME)

@@ -182,7 +182,8 @@ def modal_rows(z0, lam_h, rows, k0, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_out,
-                  p_kappa, p_out, p_kappa_slope, p_out_slope, angle, q0, vane_count, kc_inv,
+                  p_kappa, p_out, p_kappa_slope, p_out_slope, p_kappa_curv, p_out_curv, angle,
+                  q0, vane_count, kc_inv,
                   sigma_d, e_mod, top, tip, substeps, out, open_sum, record,
                   z_record):  # pragma: no cover - compiled
     """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
@@ -195,8 +196,9 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
     give the predicted curvature ``Re(c_kappa . (e z + w_a u))`` without forming it.
     The periodic part of the curvatures and outputs is summed from the harmonic phasors
     ``p_kappa`` (nc, 2, K), ``p_out`` (4, 2, K) at the sub-step's angle, plus during a ramp
-    ``s`` times ``p_kappa_slope``, ``p_out_slope`` (the chirp's terms, :class:`.Segment`),
-    ``s`` the time from the segment's middle; ``angle`` holds ``theta0, omega0, alpha, h``
+    ``s`` times ``p_kappa_slope``, ``p_out_slope`` and ``s^2`` times ``p_kappa_curv``,
+    ``p_out_curv`` (the ramp's terms, :class:`.Segment`), ``s`` the time from the segment's
+    middle; ``angle`` holds ``theta0, omega0, alpha, h``
     of :func:`_angle_phasors` and ``t_mid`` (s), ``q0`` the first sub-step's index from the
     segment start.  Fills ``out[:, :4]`` (x, y in the fixed frame, torsion,
     its rate), and ``z_record[i]`` with ``z`` at sample ``record[i]`` (sorted offsets into
@@ -228,7 +230,9 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
         for j in range(nc):
             kappa = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa[j], z)
             if ramp:
-                kappa += (q * h - t_mid) * _real_dot(p_kappa_slope[j], harm)
+                s_mid = q * h - t_mid
+                kappa += s_mid * (_real_dot(p_kappa_slope[j], harm)
+                                  + s_mid * _real_dot(p_kappa_curv[j], harm))
             u[j], _, _ = crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
     alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
@@ -247,10 +251,14 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
         rate = _real_dot(p_out[3], harm) + _real_dot(c_out[3], z)
         if ramp:
             s_mid = q * h - t_mid
-            xi_rot += s_mid * _real_dot(p_out_slope[0], harm)
-            eta_rot += s_mid * _real_dot(p_out_slope[1], harm)
-            tors += s_mid * _real_dot(p_out_slope[2], harm)
-            rate += s_mid * _real_dot(p_out_slope[3], harm)
+            xi_rot += s_mid * (_real_dot(p_out_slope[0], harm)
+                               + s_mid * _real_dot(p_out_curv[0], harm))
+            eta_rot += s_mid * (_real_dot(p_out_slope[1], harm)
+                                + s_mid * _real_dot(p_out_curv[1], harm))
+            tors += s_mid * (_real_dot(p_out_slope[2], harm)
+                             + s_mid * _real_dot(p_out_curv[2], harm))
+            rate += s_mid * (_real_dot(p_out_slope[3], harm)
+                             + s_mid * _real_dot(p_out_curv[3], harm))
         out[t, 0] = c1 * xi_rot - s1 * eta_rot      # rotating frame -> fixed frame
         out[t, 1] = s1 * xi_rot + c1 * eta_rot
         out[t, 2] = tors
@@ -265,7 +273,9 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
             for j in range(nc):
                 acc = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa_e[j], z)
                 if ramp:
-                    acc += (q * h - t_mid) * _real_dot(p_kappa_slope[j], harm)
+                    s_mid = q * h - t_mid
+                    acc += s_mid * (_real_dot(p_kappa_slope[j], harm)
+                                    + s_mid * _real_dot(p_kappa_curv[j], harm))
                 for k in range(nc):
                     acc += gamma[j, k] * u[k]
                 alpha_k[j] = acc

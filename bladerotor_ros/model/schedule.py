@@ -28,14 +28,16 @@ __all__ = ['RAMP_UPDATE_RPM', 'SCENARIO_TICK_S', 'ScenarioSchedule', 'SpeedWande
 #: Scheduled settings (``scenario``) are evaluated on this grid.
 SCENARIO_TICK_S = 0.01
 #: Speed change (rpm) of one model update during a ramp of the speed alone: the tick then
-#: falls every ``RAMP_UPDATE_RPM / rate`` s (whole grid intervals, at least one; 0.2 s at
-#: 50 rpm/s).  The dynamics of a segment are taken at its mid speed, so they are off by at
-#: most half of this (0.52 rad/s, 10 % of the default rotor's half-power bandwidth at its
-#: first critical, zeta Omega_c = 5 rad/s): 1x amplitude within 0.7 % of the peak and phase
-#: within 0.03 rad of a 2 ms update (doc/model.md section 6, test/test_speed_model.py).  The
-#: error is second order in this step (at the blades' EO 7 crossing: 0.43 % of the peak at
-#: 10 rpm, 1.6 % at 20, 3.0 % at 30), and each update costs ~1 ms (bench_physics).
-RAMP_UPDATE_RPM = 10.0
+#: falls every ``RAMP_UPDATE_RPM / rate`` s (whole grid intervals, at least one; 0.3 s at
+#: 50 rpm/s).  A segment's periodic response is expanded to second order in the time from
+#: its middle (doc/model.md section 6), its free vibration is held at the mid speed's
+#: modes: through the default rotor's first critical at 50 rpm/s the 1x is within 0.64 % of
+#: the peak and 0.012 rad of a 2 ms update, through the blades' EO 7 crossing the 7x within
+#: 0.12 % and 0.001 rad of an update every 0.5 rpm (test/test_speed_model.py).  The first
+#: critical's error is second order in this step (0.33 % at 10 rpm, 1.1 % at 20), the blade
+#: crossing's nearly third (0.07 %, 0.22 %, 0.60 % at 10, 20, 30 rpm); each update costs
+#: ~1.5 ms (bench_physics).
+RAMP_UPDATE_RPM = 15.0
 
 
 #: Sub-stream of ``SeedSequence([seed, k])`` of the speed wander (1-9: mistuning, sensors).

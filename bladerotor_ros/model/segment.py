@@ -117,25 +117,43 @@ class Segment:
             self.modal_particular = band.periodic(self.omega, self.orders, modal_f)
             if self.modal_particular is None:
                 raise _NotConverged
-        # During a ramp the load harmonics chirp: the phase k N_s theta(t) runs at
-        # k N_s (Omega + alpha s), s = t - t_mid.  The frozen system's periodic response is
-        # then (X + Z + s Y) exp(i k N_s theta) with Y = -i k N_s alpha R X and Z = -R Y,
-        # R = (i k N_s Omega - A)^-1, exact to O(s^2) (doc/model.md section 6); without Y
-        # and Z the error of a ramp was first order in the model update.
-        self.modal_slope = None                                             # Y, (K+1, 2n)
+        # During a ramp the periodic response is (P0 + s P1 + s^2 P2) exp(i k N_s theta), s
+        # the time from the segment's middle: the harmonics chirp (their phase k N_s theta(t)
+        # runs at k N_s (Omega + alpha s)), the system A(Omega(t)) and the loads (unbalance
+        # ~ Omega^2, a stage's power ~ 1/Omega) change with the speed.  With R = (i k N_s
+        # Omega - A)^-1 at mid-segment and D = alpha dA/dOmega - i k N_s alpha, the terms of
+        # the expansion are P2 = R D P1, P1 = R (D X + b') - 2 R P2, P0 = X - R P1, X = R b
+        # (doc/model.md section 6).  Without P1 a ramp's error was first order in the model
+        # update; without P2 and the system's and loads' change, second order.
+        self.modal_slope = self.modal_curvature = None                      # P1, P2 (K+1, 2n)
         if self.alpha:
-            chirp = -1j * self.orders[:, None] * self.alpha * self.modal_particular
             if band is None:
-                slope = chirp * resolvent
-                offset = -slope * resolvent
+                def solve(f):
+                    return f * resolvent
+                rate = vec_inv @ cache.speed_derivative(self.omega, m_inv) @ vec
             else:
-                slope = band.periodic(self.omega, self.orders, chirp)
-                offset = None if slope is None else band.periodic(self.omega, self.orders,
-                                                                  -slope)
-                if offset is None:
-                    raise _NotConverged
-            self.modal_particular = self.modal_particular + offset
-            self.modal_slope = slope
+                def solve(f):
+                    out = band.periodic(self.omega, self.orders, f)
+                    if out is None:
+                        raise _NotConverged
+                    return out
+                rate = band.speed_derivative(self.omega)
+            system_rate_t = (self.alpha * rate).T
+            chirp = -1j * self.alpha * self.orders[:, None]
+
+            def drive(p):
+                return p @ system_rate_t + chirp * p
+
+            load_rate = np.zeros_like(modal_f)
+            load_rate[0] = 2.0 * cfg.eccentricity * self.omega * self.alpha * proj.unbalance
+            if cfg.stage_power > 0:   # the steady load of a stage's power: torque P / Omega
+                load_rate -= (self.alpha / self.omega) * proj.aero
+            x = self.modal_particular
+            first = solve(drive(x) + load_rate)
+            curvature = solve(drive(first))
+            slope = first - 2.0 * solve(curvature)
+            self.modal_particular = x - solve(slope)
+            self.modal_slope, self.modal_curvature = slope, curvature
         # the breathing crack(s): feedback on the linear system through the curvature
         self.cracks = cracks
         nc = len(cracks)
@@ -164,9 +182,12 @@ class Segment:
         # phasors of the sampled rows (sensor outputs, then crack curvatures) per harmonic
         rows = np.vstack([self.c_out_modal, self.c_kappa_modal])
         self.row_phasors = rows @ self.modal_particular.T                     # (4+nc, K+1)
-        # and their change per second from the segment's middle (zero at a constant speed)
-        self.row_slopes = (rows @ self.modal_slope.T if self.modal_slope is not None
-                           else np.zeros_like(self.row_phasors))
+        # and their change per second (and per second squared) from the segment's middle
+        # (zero at a constant speed)
+        ramp = self.modal_slope is not None
+        self.row_slopes = rows @ self.modal_slope.T if ramp else np.zeros_like(self.row_phasors)
+        self.row_curvatures = (rows @ self.modal_curvature.T if ramp
+                               else np.zeros_like(self.row_phasors))
         weight = np.where(lam_kept.imag > 0.0, 2.0, 1.0)
         self.kept_modes, self.kept_weights = np.flatnonzero(keep), weight   # vec's columns
         self.vec_inv = vec_inv[keep]
@@ -186,6 +207,8 @@ class Segment:
         self.p_kappa_ri = split_ri(self.row_phasors[len(self.c_out_modal):])
         self.p_out_slope_ri = split_ri(self.row_slopes[:len(self.c_out_modal)])
         self.p_kappa_slope_ri = split_ri(self.row_slopes[len(self.c_out_modal):])
+        self.p_out_curv_ri = split_ri(self.row_curvatures[:len(self.c_out_modal)])
+        self.p_kappa_curv_ri = split_ri(self.row_curvatures[len(self.c_out_modal):])
 
     def particular_state(self, theta: float, s: float = 0.0) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real).
@@ -197,7 +220,8 @@ class Segment:
         # loaded machine (36 ms per snapshot with 64 states, measured)
         modal = np.einsum('k,kn->n', ph, self.modal_particular)
         if self.modal_slope is not None:
-            modal = modal + s * np.einsum('k,kn->n', ph, self.modal_slope)
+            modal = modal + s * np.einsum('k,kn->n', ph, self.modal_slope) + s * s * np.einsum(
+                'k,kn->n', ph, self.modal_curvature)
         return np.real(np.einsum('mn,n->m', self._vec_full, modal))
 
     def particular_rows(self, theta: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
@@ -208,7 +232,8 @@ class Segment:
         ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
         rows = _real_rows(self.row_phasors, ph)
         if self.modal_slope is not None and s is not None:
-            rows += s * _real_rows(self.row_slopes, ph)
+            rows += s * _real_rows(self.row_slopes, ph) + s * s * _real_rows(
+                self.row_curvatures, ph)
         return rows
 
 
@@ -292,6 +317,7 @@ class _RotorCache:
         self._aero: dict[tuple, np.ndarray] = {}
         self._cracks: dict[tuple, tuple] = {}
         self._projected: tuple | None = None    # modes, key, _Projected of the last segment
+        self._speed_matrices: tuple | None = None
 
     def modes(self, omega: float):
         """Return ``lam, vec, vec^-1, M^-1`` of Eq. 12's state matrix at ``omega`` (rad/s)."""
@@ -304,6 +330,13 @@ class _RotorCache:
                 self._modes.pop(next(iter(self._modes)))
             self._modes[omega] = hit
         return hit
+
+    def speed_derivative(self, omega: float, m_inv: np.ndarray) -> np.ndarray:
+        """Return ``dA/dOmega = A_1 + 2 Omega A_2`` of the state matrix at ``omega`` (rad/s)."""
+        if self._speed_matrices is None:
+            self._speed_matrices = _speed_matrices(self._rotor, m_inv)
+        a1, a2 = self._speed_matrices
+        return a1 + 2.0 * omega * a2
 
     def band(self, omega: float):
         """Return the :class:`_SpeedBand` that holds ``omega`` (rad/s), or None."""
@@ -406,14 +439,10 @@ class _SpeedBand:
 
     def __init__(self, rotor: Rotor, omega_r: float, lam: np.ndarray, vec: np.ndarray,
                  vec_inv: np.ndarray, m_inv: np.ndarray) -> None:
-        n = rotor.n_dof
-        a1 = np.zeros((2 * n, 2 * n))
-        a1[n:, :n] = -m_inv @ (rotor.C_stationary @ rotor.J)
-        a1[n:, n:] = -m_inv @ rotor.G
-        a2 = np.zeros((2 * n, 2 * n))
-        a2[n:, :n] = -m_inv @ rotor.Kc
+        a1, a2 = _speed_matrices(rotor, m_inv)
         p1 = vec_inv @ (a1 + 2.0 * omega_r * a2) @ vec
         p2 = vec_inv @ a2 @ vec
+        self._p1, self._p2 = p1, p2
         self.omega_r, self.vec, self.vec_inv, self.m_inv = omega_r, vec, vec_inv, m_inv
         self._lam, self._d1, self._d2 = lam, np.diag(p1).copy(), np.diag(p2).copy()
         self._off1 = p1 - np.diag(self._d1)
@@ -423,6 +452,10 @@ class _SpeedBand:
         gap[np.abs(gap) <= 1e-9 * np.abs(lam).max()] = np.inf
         self._shift2 = np.sum(self._off1 * self._off1.T / gap, axis=1)
         self._operator: tuple | None = None   # (speed, orders), coupling^T, resolvent
+
+    def speed_derivative(self, omega: float) -> np.ndarray:
+        """Return ``W dA/dOmega V`` at ``omega`` (rad/s): ``P_1 + 2 delta P_2``, exactly."""
+        return self._p1 + 2.0 * (omega - self.omega_r) * self._p2
 
     def eigenvalues(self, omega: float) -> np.ndarray:
         """Return the eigenvalues (1/s) at ``omega`` (rad/s), to second order in delta."""
@@ -450,6 +483,17 @@ class _SpeedBand:
             if change <= RAMP_PERIODIC_TOL * np.abs(out).max():
                 return out
         return None
+
+
+def _speed_matrices(rotor: Rotor, m_inv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``A_1, A_2`` of Eq. 12's ``A(Omega) = A_0 + Omega A_1 + Omega^2 A_2``."""
+    n = rotor.n_dof
+    a1 = np.zeros((2 * n, 2 * n))
+    a1[n:, :n] = -m_inv @ (rotor.C_stationary @ rotor.J)
+    a1[n:, n:] = -m_inv @ rotor.G
+    a2 = np.zeros((2 * n, 2 * n))
+    a2[n:, :n] = -m_inv @ rotor.Kc
+    return a1, a2
 
 
 _CACHES: 'weakref.WeakKeyDictionary[Rotor, _RotorCache]' = weakref.WeakKeyDictionary()

@@ -429,7 +429,7 @@ class RigSimulator:
                           seg.e_sub_ri if seg.cracks else seg.e_ri, seg.w_a_ri, seg.w_b_ri,
                           seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
                           seg.p_kappa_ri, seg.p_out_ri, seg.p_kappa_slope_ri,
-                          seg.p_out_slope_ri, angle,
+                          seg.p_out_slope_ri, seg.p_kappa_curv_ri, seg.p_out_curv_ri, angle,
                           (self._index - self._seg_index0) * sub, seg.vane_count, seg.kc_inv,
                           seg.sigma_d, seg.e_mod, seg.top, seg.tip, sub, out, open_sum,
                           btt_at, z_btt)
