@@ -777,3 +777,50 @@ def test_a_killed_recording_is_recovered_up_to_the_last_batch_written(tmp_path):
     assert 0 < rows[SENSORS] <= written and rows[SENSORS] % 5000 == 0
     with pytest.raises(RecordingError, match='no such file'):
         recording.recover_rrd(tmp_path / 'missing.rrd')
+
+
+def test_live_views_join_blocks_in_either_order_and_report_the_lost_ones(tmp_path):
+    """recording.live.LiveViews without ROS: partners in either order, a lost block, a reset."""
+    from bladerotor_ros.recording.live import LiveViews
+
+    cfg = RigConfig({'blade_count': 5})
+    sim = RigSimulator(cfg)
+    fs = cfg.sample_rate
+    blocks = [sim.step(100) for _ in range(300)]            # 3 s in the rig's 10 ms blocks
+    path = tmp_path / 'live.rrd'
+    rec = Recorder(rrd_path=path, series_batch_s=1.0)
+    live = LiveViews(rec)
+    live.btt_config({'probe_angles_rad': cfg.btt_probe_angles_rad, 'blade_count': 5,
+                     'tip_radius_m': cfg.disk_outer_radius + cfg.blade_length})
+    for k, b in enumerate(blocks):
+        if k == 120:
+            continue                                          # lost: neither topic came
+        calls = [lambda: live.btt_arrivals(b.start_index, b.btt.arrival_times_s,
+                                           b.btt.arrival_probes),
+                 lambda: live.btt_opr(b.start_index, b.btt.opr_times_s),
+                 lambda: live.lateral(b.start_index, fs, b.data[:, :2]),
+                 lambda: live.pulses(b.start_index, b.keyphasor_times_s)]
+        for call in (calls if k % 2 else calls[::-1]):         # partners in either order
+            call()
+    counts = live.counts()
+    assert counts['btt_blocks'] == 299 and counts['btt_first_index'] == 0
+    assert counts['btt_missing'] == [[12000, 12100]]
+    assert counts['btt_unmatched'] == counts['one_x_unmatched'] == 0
+    # 145 revolutions: the last are not yet complete; the 1x buffer restarts at the gap
+    assert counts['btt_revolutions'] > 100 and counts['one_x_vectors'] > 60
+    # a reset of the rig (the stream goes back to index 0) starts the analysis again
+    assert not live.btt_config({'probe_angles_rad': cfg.btt_probe_angles_rad,
+                                'blade_count': 5,
+                                'tip_radius_m': cfg.disk_outer_radius + cfg.blade_length})
+    again = RigSimulator(cfg).step(100)
+    live.btt_opr(again.start_index, again.btt.opr_times_s)
+    live.btt_arrivals(again.start_index, again.btt.arrival_times_s, again.btt.arrival_probes)
+    assert live.counts()['btt_first_index'] == 0 and live.counts()['btt_missing'] == []
+    rec.close()
+    rows = temporal_rows(path)
+    # every revolution a row, but those without an arrival of the blade (the lost block)
+    for b in range(5):
+        assert counts['btt_revolutions'] - 2 <= rows[f'/monitor/btt/deflection/blade_{b}'] \
+            <= counts['btt_revolutions'], b
+    assert rows['/monitor/bode/amplitude/x'] == counts['one_x_vectors']
+    assert rows['/monitor/polar/x'] >= 1

@@ -155,15 +155,14 @@ class LiveViews:
         if joined is None:
             return
         restarted, arrivals, opr = joined
-        if restarted:
+        if restarted:   # a new stream: its blocks are counted from its first one
             self._restart_btt()
+            self.btt_first_index = self.btt_last_index = self._btt_step = None
+            self.btt_missing.clear()
         if arrivals is None or self._btt_stream is None:
             return   # no configuration yet: nothing to place the arrivals with
         self.btt_blocks += 1
         if self.btt_first_index is None:
-            self.btt_first_index = int(index)
-        elif restarted:
-            self.btt_missing.clear()
             self.btt_first_index = int(index)
         else:
             step = int(index) - self.btt_last_index
