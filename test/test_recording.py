@@ -804,7 +804,7 @@ def test_live_views_join_blocks_in_either_order_and_report_the_lost_ones(tmp_pat
             call()
     counts = live.counts()
     assert counts['btt_blocks'] == 299 and counts['btt_first_index'] == 0
-    assert counts['btt_missing'] == [[12000, 12100]]
+    assert counts['btt_missing'] == [[12000, 12100]] and live.btt_lost_blocks == 1
     assert counts['btt_unmatched'] == counts['one_x_unmatched'] == 0
     # 145 revolutions: the last are not yet complete; the 1x buffer restarts at the gap
     assert counts['btt_revolutions'] > 100 and counts['one_x_vectors'] > 60

@@ -347,6 +347,11 @@ class RecorderNode(Node):
         if self._recorder is not None and self._recorder.rrd_part_path:
             values.append(('rrd_part', self._recorder.rrd_part_path))
         values += [(f'samples.{k}', str(v)) for k, v in self.samples.items()]
+        if self.live is not None:   # the live views: BTT blocks, revolutions, 1x vectors
+            counts = self.live.counts()
+            values += [(f'live.{k}', str(counts[k])) for k in (
+                'btt_blocks', 'btt_revolutions', 'btt_results', 'one_x_vectors')]
+            values.append(('live.btt_lost_blocks', str(self.live.btt_lost_blocks)))
         values += [(f'dropped.{topic}.{reason}', str(count))
                    for topic, counts in self.drops.items()
                    for reason, count in sorted(counts.items())]

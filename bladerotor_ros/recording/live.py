@@ -229,6 +229,12 @@ class LiveViews:
             v.time_s, v.speed_rpm, {ch: v.amplitude_m[i] for i, ch in enumerate(v.channels)},
             {ch: lag[i] for i, ch in enumerate(v.channels)})
 
+    @property
+    def btt_lost_blocks(self) -> int:
+        """Return the BTT blocks lost within the stream (from :attr:`btt_missing`)."""
+        step = self._btt_step or 1
+        return sum((hi - lo) // step for lo, hi in self.btt_missing)
+
     def counts(self) -> dict[str, Any]:
         """Return the counters (for the recorder's status)."""
         return {'btt_blocks': self.btt_blocks, 'btt_first_index': self.btt_first_index,
