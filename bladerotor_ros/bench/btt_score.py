@@ -10,9 +10,11 @@ of the rig node, by time) and fed block by block to the monitor's own BTT judgem
 as ``monitor_node`` feeds it the ``sensors/btt_arrivals`` and ``sensors/btt_opr`` blocks: what
 the node would decide on the same stream, with whatever indicators the monitor has.
 
-The alarm is on while the latest judged window names a blade (the ``<node>: btt`` status at
-ERROR); it names those blades (:class:`~.traces.DetectorTrace` ``named``), so the
-scorecard counts it as a detection only while it names the cracked blade.  A scenario the
+The alarm is on while the monitor names a blade (:attr:`BttMonitor.cracked_blades`: the
+latest steady window while judged, and the latest judged speed sweep of each engine order and
+direction; what sets the node's crack alarm from BTT); it names those blades
+(:class:`~.traces.DetectorTrace` ``named``), so the scorecard counts it as a detection only
+while it names the cracked blade.  A scenario the
 BTT detector cannot judge is listed with the reason: a store without BTT records, a
 baseline never learned (not enough steady revolutions), or a crack that appears before the
 baseline is learned (the baseline would hold it).
