@@ -174,7 +174,8 @@ class ScenarioSchedule:
         Ticks fall on the once-a-second grid and, with a scenario, on its SCENARIO_TICK_S
         grid wherever its values change: every grid point during a ramp (every
         :data:`RAMP_UPDATE_RPM` of speed, in whole grid intervals, during a ramp of the speed
-        alone, up to the grid point before the ramp's end), and the grid point before and
+        alone, up to the grid point before the ramp's end; then not on the once-a-second
+        grid), and the grid point before and
         the one at (or after) a step, so that the speed's look-ahead sees a scheduled speed
         change one grid point ahead.  A function of the index and the scenario only, so the
         stream does not depend on how it is cut into blocks; between ticks nothing is
@@ -185,8 +186,6 @@ class ScenarioSchedule:
             return nxt
         fs, grid = self._fs, self._grid
         nxt = (index // self._wrap + 1) * self._wrap
-        if self._wander is not None:
-            nxt = min(nxt, self._wander.next_knot(index))
         if self._frames:
             t = index / fs
             later = [b for b in self._breakpoints if b > t]
@@ -204,8 +203,14 @@ class ScenarioSchedule:
             elif later:
                 steps = self._speed_ramp_steps(now, later[0] - t,
                                                scenario_values(self._frames, later[0]))
-                nxt = min(nxt, max((index // grid + 1) * grid,
-                                   min((index // grid + steps) * grid, (k - 1) * grid)))
+                ramp_tick = max((index // grid + 1) * grid,
+                                min((index // grid + steps) * grid, (k - 1) * grid))
+                # during a ramp of the speed alone the ticks are its model updates: the
+                # once-a-second one (it re-wraps the angle origin, as every update does)
+                # would add an update (4 a second instead of 3.3 at 50 rpm/s)
+                nxt = ramp_tick if steps > 1 else min(nxt, ramp_tick)
+        if self._wander is not None:
+            nxt = min(nxt, self._wander.next_knot(index))
         self._tick_cache = (index, nxt)
         return nxt
 
