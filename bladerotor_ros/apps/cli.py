@@ -61,8 +61,9 @@ PART_SUBCOMMANDS: dict[str, tuple[str, str]] = {
 }
 
 #: Size limits of the command line (inclusive): they keep a typo from asking for terabytes
-#: or hours of work.  ``simulate`` memory does not grow with the duration (the record is
-#: streamed to the file), its temporary disk use is 56 bytes per sample.
+#: or hours of work.  ``simulate`` memory is bounded whatever the duration (the record is
+#: streamed to the file; the blade tip timing records are held in memory up to 16 MiB, then
+#: spooled to a temporary file beside it: NpzStreamWriter).
 LIMITS = {
     'duration': 3600.0,          # s, recorded by simulate
     'settle': 600.0,             # s, simulated and discarded first
