@@ -13,7 +13,6 @@ detector keeps one per speed band, :mod:`.transients`).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -22,6 +21,7 @@ import numpy as np
 
 from bladerotor_ros.model.parameters import ConfigError
 
+from .files import read_json_file, write_json_file
 from .indicators import Indicator
 from .joint_change import MeanVariance, RAYLEIGH_MEDIAN_POWER
 from .monitor_config import MonitorConfig
@@ -70,8 +70,8 @@ class Baseline:
                                for (c, o), a in sorted(self.amplitude.items())]}
 
     def save(self, path: str | Path) -> None:
-        """Write the baseline as JSON."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + '\n')
+        """Write the baseline as JSON, atomically (OutputError if it cannot be written)."""
+        write_json_file(path, self.to_dict(), 'save-baseline')
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = 'baseline') -> 'Baseline':
@@ -120,17 +120,7 @@ class Baseline:
     @classmethod
     def load(cls, path: str | Path) -> 'Baseline':
         """Read a baseline written by :meth:`save` (ConfigError if unreadable)."""
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise ConfigError(f'baseline_file={str(path)!r} cannot be read: '
-                              f'{exc.strerror}') from None
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f'baseline_file={str(path)!r} is not JSON: {exc.msg}') from None
-        except UnicodeDecodeError:
-            raise ConfigError(f'baseline_file={str(path)!r} is not JSON: not UTF-8 text') \
-                from None
-        return cls.from_dict(data, str(path))
+        return cls.from_dict(read_json_file(path, 'baseline_file'), str(path))
 
     def check(self, config: MonitorConfig, indicators: Sequence[Indicator]) -> None:
         """Refuse a baseline that does not fit ``config`` and ``indicators``.
@@ -315,3 +305,4 @@ class SpeedBand:
         """Return True when this band judges (or learns) spectra at ``speed_rpm``."""
         return not math.isfinite(self.speed_rpm) or abs(speed_rpm - self.speed_rpm) <= (
             0.5 * band_rpm)
+

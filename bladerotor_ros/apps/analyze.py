@@ -395,7 +395,7 @@ def monitor_config_from_args(args: argparse.Namespace, recording: Mapping[str, A
 def _cmd_analyze(args: argparse.Namespace) -> int:
     import sys
 
-    from bladerotor_ros.common.outputs import atomic_path, check_output_path
+    from bladerotor_ros.common.outputs import check_output_path
     for flag, value in (('save-baseline', args.save_baseline), ('rrd_path', args.rrd_path)):
         if value:
             check_output_path(value, flag)   # before the work, not after it
@@ -465,8 +465,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if args.save_baseline:
         if result.baseline is None or not result.baseline.amplitude:
             raise ConfigError('save-baseline: no baseline was learned (file too short?)')
-        with atomic_path(args.save_baseline, 'save-baseline') as tmp:
-            result.baseline.save(tmp)
+        result.baseline.save(args.save_baseline)
     if args.json:
         out = result.to_dict(config.spectrum_max_order)
         out['warnings'] = warnings

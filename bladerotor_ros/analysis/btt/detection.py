@@ -10,7 +10,6 @@ Step 4 of :mod:`bladerotor_ros.analysis.btt`: the per-blade indicators of one ru
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -21,6 +20,7 @@ from scipy.stats import norm
 
 from bladerotor_ros.model.parameters import ConfigError
 
+from ..files import read_json_file, write_json_file
 from .deflections import _fail
 from .resonance import ResonanceFit
 from .response import StaticDeflection
@@ -102,21 +102,13 @@ class BladeState:
                               f'{type(exc).__name__}: {exc}') from None
 
     def save(self, path: str | Path) -> None:
-        """Write the state as JSON."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + '\n')
+        """Write the state as JSON, atomically (OutputError if it cannot be written)."""
+        write_json_file(path, self.to_dict(), 'btt_baseline_file')
 
     @classmethod
     def load(cls, path: str | Path) -> 'BladeState':
         """Read a state written by :meth:`save` (ConfigError if unreadable)."""
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise ConfigError(f'btt_baseline_file={str(path)!r} cannot be read: '
-                              f'{exc.strerror}') from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ConfigError(f'btt_baseline_file={str(path)!r} is not JSON: '
-                              f'{type(exc).__name__}') from None
-        return cls.from_dict(data, str(path))
+        return cls.from_dict(read_json_file(path, 'btt_baseline_file'), str(path))
 
 
 def blade_state(resonances: Sequence[ResonanceFit] = (), static: StaticDeflection | None = None,
