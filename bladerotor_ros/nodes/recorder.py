@@ -91,7 +91,7 @@ from bladerotor_ros.model.parameters import ConfigError
 from bladerotor_ros.recording import Recorder, RecordingError
 from bladerotor_ros.recording.live import LiveViews
 from bladerotor_ros.recording.session import SessionLog
-from bladerotor_ros.wire.blocks import MessageError, msg_to_block, msg_to_pulses
+from bladerotor_ros.wire.blocks import BlockMessage, MessageError, msg_to_block, msg_to_pulses
 from bladerotor_ros.wire.btt import msg_to_arrivals, msg_to_config, msg_to_opr
 from bladerotor_ros.wire.ground_truth import msg_to_snapshot, msg_to_truth
 from bladerotor_ros.wire.monitor_outputs import (
@@ -186,8 +186,11 @@ class RecorderNode(Node):
             Float64MultiArray, ROTOR_SNAPSHOT_TOPIC, self.snapshot_callback, sensor_qos(50))
         self.live = None if self._recorder is None or not self._settings.live_views \
             else LiveViews(self._recorder)
+        # raw: the serialized bytes, decoded in place (wire.blocks.msg_to_block); rclpy's
+        # message objects cost more than the views' analysis (doc/benchmarks.md)
         self._live_subscriptions = [] if self.live is None else [
-            self.create_subscription(Float64MultiArray, topic, callback, sensor_qos(100))
+            self.create_subscription(Float64MultiArray, topic, callback, sensor_qos(100),
+                                     raw=True)
             for topic, callback in ((KEYPHASOR_PULSES_TOPIC, self.pulses_callback),
                                     (BTT_ARRIVALS_TOPIC, self.btt_arrivals_callback),
                                     (BTT_OPR_TOPIC, self.btt_opr_callback))]
@@ -392,21 +395,21 @@ class RecorderNode(Node):
             self.live.lateral(view.start_index, view.fs_hz, view.samples)
 
     @_guarded(KEYPHASOR_PULSES_TOPIC)
-    def pulses_callback(self, msg: Float64MultiArray) -> None:
+    def pulses_callback(self, msg: BlockMessage) -> None:
         """Join the keyphasor pulses of a block with its lateral block (live Bode, polar)."""
         index, times = msg_to_pulses(msg)
         if self.live is not None:
             self.live.pulses(index, times)
 
     @_guarded(BTT_ARRIVALS_TOPIC)
-    def btt_arrivals_callback(self, msg: Float64MultiArray) -> None:
+    def btt_arrivals_callback(self, msg: BlockMessage) -> None:
         """Join the BTT arrivals of a block with its OPR block (live tip deflections)."""
         index, times, probes = msg_to_arrivals(msg)
         if self.live is not None:
             self.live.btt_arrivals(index, times, probes)
 
     @_guarded(BTT_OPR_TOPIC)
-    def btt_opr_callback(self, msg: Float64MultiArray) -> None:
+    def btt_opr_callback(self, msg: BlockMessage) -> None:
         """Join the BTT OPR times of a block with its arrivals block."""
         index, times = msg_to_opr(msg)
         if self.live is not None:

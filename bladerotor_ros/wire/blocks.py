@@ -24,7 +24,8 @@ from __future__ import annotations
 from array import array
 import dataclasses
 import math
-from typing import Sequence
+import struct
+from typing import Sequence, Union
 
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -33,7 +34,8 @@ __all__ = [
     'BLOCK_HEADER_FIELDS', 'BLOCK_HEADER_LENGTH', 'CONTRACT_VERSION', 'KEYPHASOR_PULSES_LABEL',
     'MAX_BLOCK_CHANNELS', 'MAX_CONTRACT_VERSION', 'MIN_DATA_OFFSET',
     'MAX_BLOCK_SAMPLES', 'MAX_BLOCK_TIME_S', 'MAX_EXACT_INDEX', 'MAX_SAMPLE_PERIOD_S',
-    'MIN_SAMPLE_PERIOD_S', 'MessageError', 'SensorBlockView', 'block_to_msg', 'channel_label',
+    'MIN_SAMPLE_PERIOD_S', 'BlockMessage', 'MessageError', 'SensorBlockView', 'block_to_msg',
+    'channel_label',
     'msg_to_block', 'msg_to_pulses', 'parse_channel_label', 'pulses_to_msg',
 ]
 
@@ -108,6 +110,7 @@ class SensorBlockView:
     units: tuple[str, ...]
     samples: np.ndarray  # (n, c) float64
     contract_version: int | None = None  # the sender's; None: a contract-1 block (offset 3)
+    label: str = ''  # ``layout.dim[1].label`` as sent, ``'name[unit],...'``
 
     @property
     def sample_count(self) -> int:
@@ -213,7 +216,79 @@ class MessageError(ValueError):
         self.reason = reason
 
 
-def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
+#: A block message: the message, or its serialized CDR bytes (a ``raw=True`` subscription).
+BlockMessage = Union[Float64MultiArray, bytes, bytearray, memoryview]
+#: CDR encapsulations read from serialized bytes by :func:`msg_to_block` itself (plain CDR,
+#: big and little endian: what Fast DDS and Cyclone DDS send for ROS messages); any other
+#: is deserialized by rclpy first.
+_CDR_BYTE_ORDER = {b'\x00\x00': '>', b'\x00\x01': '<'}
+
+
+def _cdr_fields(raw: bytes | bytearray | memoryview) -> tuple | None:
+    """Return ``(dims, data_offset, values)`` of a serialized Float64MultiArray (plain CDR).
+
+    ``dims`` is a list of ``(label, size)``, ``values`` a read-only float64 view into
+    ``raw``; None for an encapsulation other than plain CDR.  The layout is that of the OMG
+    CDR with the alignment counted from the end of the 4-byte encapsulation header: the
+    dimension count (uint32), each dimension's label (uint32 length with the NUL, bytes),
+    size and stride (uint32), ``data_offset`` (uint32), the data count (uint32), the
+    doubles aligned to 8.
+
+    Raises
+    ------
+    MessageError
+        ``wrong_layout`` if the bytes end early or a label is not UTF-8.
+    """
+    order = _CDR_BYTE_ORDER.get(bytes(raw[:2]))
+    if order is None:
+        return None
+    u32 = struct.Struct(order + 'I').unpack_from
+    try:
+        (ndim,) = u32(raw, 4)
+        if ndim > 8:
+            raise MessageError('wrong_layout', f'layout.dim has {ndim} entries, a sensor '
+                               'block has 2 (sample, channels)')
+        pos, dims = 8, []
+        for _ in range(ndim):
+            (length,) = u32(raw, pos)
+            if pos + 4 + length > len(raw):
+                raise struct.error('label past the end')
+            label = bytes(raw[pos + 4:pos + 3 + length]).decode('utf-8') if length else ''
+            pos = 4 + ((pos + 4 + length - 4 + 3) & ~3)   # align 4 from the body's start
+            (size,) = u32(raw, pos)
+            pos += 8   # size, stride
+            dims.append((label, size))
+        (offset,) = u32(raw, pos)
+        (count,) = u32(raw, pos + 4)
+        pos = 4 + ((pos + 8 - 4 + 7) & ~7)   # align 8 from the body's start
+        values = (np.frombuffer(raw, dtype=order + 'f8', count=count, offset=pos) if count
+                  else np.empty(0))
+    except (struct.error, UnicodeDecodeError, ValueError) as exc:
+        raise MessageError('wrong_layout', f'serialized Float64MultiArray of {len(raw)} '
+                           f'bytes does not decode: {exc}') from None
+    return dims, offset, values
+
+
+def _message_fields(msg: BlockMessage) -> tuple:
+    """Return ``(dims, data_offset, values)`` of a block message or its serialized bytes."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        fields = _cdr_fields(msg)
+        if fields is not None:
+            return fields
+        from rclpy.serialization import deserialize_message
+        try:
+            msg = deserialize_message(bytes(msg), Float64MultiArray)
+        except Exception as exc:  # noqa: B902 - rclpy raises its own errors
+            raise MessageError('wrong_layout', f'serialized message does not decode: '
+                               f'{exc}') from None
+    dims = [(d.label, d.size) for d in msg.layout.dim]
+    data = msg.data
+    values = (np.frombuffer(data, dtype=np.float64) if isinstance(data, array)
+              else np.asarray(data, dtype=np.float64))
+    return dims, msg.layout.data_offset, values
+
+
+def msg_to_block(msg: BlockMessage) -> SensorBlockView:
     """Return the decoded block of a message from :func:`block_to_msg` (no copy of the data).
 
     Every field is checked before use: at most ``MAX_BLOCK_SAMPLES`` samples and
@@ -222,6 +297,10 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
     ``data_offset`` of 4 or more) an integer in ``[1, MAX_CONTRACT_VERSION]``, every sample
     finite; a block of contract 1 (``data_offset`` 3) decodes with ``contract_version`` None.
 
+    ``msg`` may also be the message's serialized bytes (a ``raw=True`` subscription): plain
+    CDR is read in place with :func:`numpy.frombuffer`, without building the ROS message;
+    3-4 us instead of rclpy's ~30 us, the recorder node's live topics, doc/benchmarks.md.
+
     Raises
     ------
     MessageError
@@ -229,32 +308,30 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
         channels]`` with a header of at least 3 values, ``wrong_length`` if the data length
         does not match it, ``too_large``, ``bad_header`` or ``non_finite``.
     """
-    dims = msg.layout.dim
+    dims, offset, values = _message_fields(msg)
     if len(dims) != 2:
         raise MessageError('wrong_layout', f'layout.dim has {len(dims)} entries, a sensor '
                            'block has 2 (sample, channels)')
-    n, c = int(dims[0].size), int(dims[1].size)
+    n, c = int(dims[0][1]), int(dims[1][1])
+    label = dims[1][0]
     if n > MAX_BLOCK_SAMPLES or c > MAX_BLOCK_CHANNELS:
         raise MessageError('too_large', f'block of {n} samples x {c} channels: allowed at '
                            f'most {MAX_BLOCK_SAMPLES} x {MAX_BLOCK_CHANNELS}')
-    offset = int(msg.layout.data_offset)
+    offset = int(offset)
     if not MIN_DATA_OFFSET <= offset <= MIN_DATA_OFFSET + 64:
         raise MessageError('wrong_layout', f'layout.data_offset={offset} must be in '
                            f'[{MIN_DATA_OFFSET}, {MIN_DATA_OFFSET + 64}] '
                            f'(header {BLOCK_HEADER_FIELDS})')
-    data = msg.data
-    if len(data) != offset + n * c:
-        raise MessageError('wrong_length', f'len(data)={len(data)} does not match layout: '
+    if len(values) != offset + n * c:
+        raise MessageError('wrong_length', f'len(data)={len(values)} does not match layout: '
                            f'data_offset + n * c = {offset} + {n} * {c}')
     try:
-        names, units = parse_channel_label(dims[1].label)
+        names, units = parse_channel_label(label)
     except ValueError as exc:
         raise MessageError('wrong_layout', str(exc)) from None
     if len(names) != c:
-        raise MessageError('wrong_layout', f'layout.dim[1].label={dims[1].label!r} names '
+        raise MessageError('wrong_layout', f'layout.dim[1].label={label!r} names '
                            f'{len(names)} channels, size is {c}')
-    values = (np.frombuffer(data, dtype=np.float64) if isinstance(data, array)
-              else np.asarray(data, dtype=np.float64))
     start, t0_s, period = (float(v) for v in values[:MIN_DATA_OFFSET])
     version = None
     if offset >= BLOCK_HEADER_LENGTH:
@@ -279,7 +356,7 @@ def msg_to_block(msg: Float64MultiArray) -> SensorBlockView:
     samples.flags.writeable = False
     return SensorBlockView(start_index=int(start), t0_s=t0_s, sample_period_s=period,
                            channels=names, units=units, samples=samples,
-                           contract_version=version)
+                           contract_version=version, label=label)
 
 
 def pulses_to_msg(times_s: np.ndarray, start_index: int, sample_period_s: float,
@@ -289,7 +366,7 @@ def pulses_to_msg(times_s: np.ndarray, start_index: int, sample_period_s: float,
     return block_to_msg(times, start_index, sample_period_s, KEYPHASOR_PULSES_LABEL, msg=msg)
 
 
-def msg_to_pulses(msg: Float64MultiArray) -> tuple[int, np.ndarray]:
+def msg_to_pulses(msg: BlockMessage) -> tuple[int, np.ndarray]:
     """Return ``(start_index, times_s)`` of a :func:`pulses_to_msg` message (read-only).
 
     Raises
@@ -299,6 +376,6 @@ def msg_to_pulses(msg: Float64MultiArray) -> tuple[int, np.ndarray]:
     """
     block = msg_to_block(msg)
     if block.channels != ('pulse_time',) or block.units != ('s',):
-        raise ValueError(f'layout.dim[1].label={msg.layout.dim[1].label!r} must be '
+        raise ValueError(f'layout.dim[1].label={block.label!r} must be '
                          f'{KEYPHASOR_PULSES_LABEL!r}')
     return block.start_index, block.samples[:, 0]

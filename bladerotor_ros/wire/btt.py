@@ -28,7 +28,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from std_msgs.msg import Float64MultiArray
 
-from .blocks import block_to_msg, channel_label, CONTRACT_VERSION, MessageError, msg_to_block
+from .blocks import (
+    block_to_msg,
+    BlockMessage,
+    channel_label,
+    CONTRACT_VERSION,
+    MessageError,
+    msg_to_block,
+)
 
 __all__ = ['ARRIVAL_CHANNELS', 'ARRIVALS_LABEL', 'BTT_CONFIG_STATUS_NAME', 'OPR_LABEL',
            'TRUTH_CHANNELS', 'TRUTH_LABEL', 'arrivals_to_msg', 'config_to_msg',
@@ -55,7 +62,7 @@ def arrivals_to_msg(times_s: np.ndarray, probes: np.ndarray, start_index: int,
     return block_to_msg(rows, start_index, sample_period_s, ARRIVALS_LABEL, t0_s=t0_s)
 
 
-def msg_to_arrivals(msg: Float64MultiArray) -> tuple[int, np.ndarray, np.ndarray]:
+def msg_to_arrivals(msg: BlockMessage) -> tuple[int, np.ndarray, np.ndarray]:
     """Return ``(start_index, times_s, probes)`` of an arrivals message.
 
     Raises
@@ -78,7 +85,7 @@ def opr_to_msg(times_s: np.ndarray, start_index: int, sample_period_s: float,
     return block_to_msg(times, start_index, sample_period_s, OPR_LABEL, t0_s=t0_s)
 
 
-def msg_to_opr(msg: Float64MultiArray) -> tuple[int, np.ndarray]:
+def msg_to_opr(msg: BlockMessage) -> tuple[int, np.ndarray]:
     """Return ``(start_index, times_s)`` of a BTT OPR message (MessageError as above)."""
     block = _checked(msg, OPR_LABEL)
     return block.start_index, block.samples[:, 0]
@@ -92,7 +99,7 @@ def truth_to_msg(truth: Any, start_index: int, sample_period_s: float,
     return block_to_msg(rows, start_index, sample_period_s, TRUTH_LABEL, t0_s=t0_s)
 
 
-def msg_to_truth(msg: Float64MultiArray) -> tuple[int, dict[str, np.ndarray]]:
+def msg_to_truth(msg: BlockMessage) -> tuple[int, dict[str, np.ndarray]]:
     """Return ``(start_index, {field: array})`` of a BTT truth message (fields as BttTruth)."""
     block = _checked(msg, TRUTH_LABEL)
     out = {name: block.samples[:, i] for i, name in enumerate(_TRUTH_FIELDS)}
@@ -150,9 +157,9 @@ def msg_to_config(msg: DiagnosticArray) -> dict[str, Any]:
     return values
 
 
-def _checked(msg: Float64MultiArray, label: str) -> Any:
+def _checked(msg: BlockMessage, label: str) -> Any:
     block = msg_to_block(msg)
-    if msg.layout.dim[1].label != label:
-        raise MessageError('wrong_layout', f'layout.dim[1].label={msg.layout.dim[1].label!r}, '
+    if block.label != label:
+        raise MessageError('wrong_layout', f'layout.dim[1].label={block.label!r}, '
                            f'expected {label!r}')
     return block
