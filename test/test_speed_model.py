@@ -82,10 +82,10 @@ def test_run_up_1x_matches_the_fine_reference_within_1_percent(run_up):
     peak_ref = np.abs(ref).max()
     assert 1.2e-4 < peak_ref < 1.0e-3  # a resonance: ~18x the 1e-5 m eccentricity at 50 rpm/s
     # amplitude and phase, at every sample of the sweep (measured at the 15 rpm update:
-    # 0.64 % and 0.012 rad)
+    # 0.71 % and 0.012 rad)
     assert np.abs(np.abs(one_x) - np.abs(ref)).max() < 0.01 * peak_ref
     assert np.abs(np.angle(one_x / ref)).max() < 0.01 * math.pi     # < 0.031 rad
-    # the complex 1x (amplitude and phase together): 0.65 % of the peak (1.75 % at a 10 rpm
+    # the complex 1x (amplitude and phase together): 0.71 % of the peak (1.75 % at a 10 rpm
     # update before the periodic response had the system's and the unbalance's change
     # with the speed: it was exact for frozen dynamics only)
     assert np.abs(one_x - ref).max() < 0.01 * peak_ref

@@ -31,11 +31,11 @@ SCENARIO_TICK_S = 0.01
 #: falls every ``RAMP_UPDATE_RPM / rate`` s (whole grid intervals, at least one; 0.3 s at
 #: 50 rpm/s).  A segment's periodic response is expanded to second order in the time from
 #: its middle (doc/model.md section 6), its free vibration is held at the mid speed's
-#: modes: through the default rotor's first critical at 50 rpm/s the 1x is within 0.64 % of
+#: modes: through the default rotor's first critical at 50 rpm/s the 1x is within 0.71 % of
 #: the peak and 0.012 rad of a 2 ms update, through the blades' EO 7 crossing the 7x within
 #: 0.12 % and 0.001 rad of an update every 0.5 rpm (test/test_speed_model.py).  The first
-#: critical's error is second order in this step (0.33 % at 10 rpm, 1.1 % at 20), the blade
-#: crossing's nearly third (0.07 %, 0.22 %, 0.60 % at 10, 20, 30 rpm); each update costs
+#: critical's error is second order in this step (0.33 % at 10 rpm, 1.2 % at 20), the blade
+#: crossing's nearly third (0.07 %, 0.20 %, 0.60 % at 10, 20, 30 rpm); each update costs
 #: ~1.5 ms (bench_physics).
 RAMP_UPDATE_RPM = 15.0
 

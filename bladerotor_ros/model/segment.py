@@ -128,12 +128,12 @@ class Segment:
         self.modal_slope = self.modal_curvature = None                      # P1, P2 (K+1, 2n)
         if self.alpha:
             if band is None:
-                def solve(f):
+                def solve(f, scale=0.0):
                     return f * resolvent
                 rate = vec_inv @ cache.speed_derivative(self.omega, m_inv) @ vec
             else:
-                def solve(f):
-                    out = band.periodic(self.omega, self.orders, f)
+                def solve(f, scale=0.0):
+                    out = band.periodic(self.omega, self.orders, f, scale)
                     if out is None:
                         raise _NotConverged
                     return out
@@ -148,11 +148,14 @@ class Segment:
             load_rate[0] = 2.0 * cfg.eccentricity * self.omega * self.alpha * proj.unbalance
             if cfg.stage_power > 0:   # the steady load of a stage's power: torque P / Omega
                 load_rate -= (self.alpha / self.omega) * proj.aero
+            # each term resolved to what it adds over the half segment (RAMP_PERIODIC_TOL of
+            # X): the corrections then take 2-3 iterations instead of 4-5
             x = self.modal_particular
-            first = solve(drive(x) + load_rate)
-            curvature = solve(drive(first))
-            slope = first - 2.0 * solve(curvature)
-            self.modal_particular = x - solve(slope)
+            size, half = np.abs(x).max(), max(self.t_mid, 1e-3)
+            first = solve(drive(x) + load_rate, size / half)
+            curvature = solve(drive(first), size / half ** 2)
+            slope = first - 2.0 * solve(curvature, size / half)
+            self.modal_particular = x - solve(slope, size)
             self.modal_slope, self.modal_curvature = slope, curvature
         # the breathing crack(s): feedback on the linear system through the curvature
         self.cracks = cracks
@@ -462,14 +465,17 @@ class _SpeedBand:
         d = omega - self.omega_r
         return self._lam + d * self._d1 + d * d * (self._d2 + self._shift2)
 
-    def periodic(self, omega: float, orders: np.ndarray, modal_f: np.ndarray):
+    def periodic(self, omega: float, orders: np.ndarray, modal_f: np.ndarray,
+                 scale: float = 0.0):
         """Return the modal periodic response to the loads ``modal_f`` (K+1, 2n), or None.
 
-        None if the iteration has not converged to :data:`RAMP_PERIODIC_TOL`.
+        Converged when the last iteration changed it by at most :data:`RAMP_PERIODIC_TOL`
+        times its largest value or ``scale`` (whichever is larger: a small correction need
+        not be resolved beyond what it adds to the response); None if not converged.
         """
         key = (omega, orders.tobytes())
         if self._operator is None or self._operator[0] != key:
-            # a ramp's segment solves three times at one speed (X, then the chirp's Y, Z)
+            # a ramp's segment solves five times at one speed (doc/model.md section 6)
             d = omega - self.omega_r
             self._operator = (key, (d * self._off1 + d * d * self._off2).T,
                               1.0 / (1j * omega * orders[:, None]
@@ -480,7 +486,7 @@ class _SpeedBand:
             new = (modal_f + out @ coupling_t) * resolvent
             change = np.abs(new - out).max()
             out = new
-            if change <= RAMP_PERIODIC_TOL * np.abs(out).max():
+            if change <= RAMP_PERIODIC_TOL * max(np.abs(out).max(), scale):
                 return out
         return None
 
