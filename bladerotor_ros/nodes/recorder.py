@@ -203,7 +203,8 @@ class RecorderNode(Node):
         # starts the rig when it sees it)
         self._sensor_subscriptions = [
             self.create_subscription(Float64MultiArray, stream.topic,
-                                     self._sensor_callback_for(stream.name), sensor_qos(100))
+                                     self._sensor_callback_for(stream.name), sensor_qos(100),
+                                     raw=True)
             for stream in SENSOR_STREAMS]
 
     # ------------------------------------------------------------------ set-up
@@ -316,8 +317,8 @@ class RecorderNode(Node):
         self._recorder.log_setup(config)
 
     # ------------------------------------------------------------------ callbacks
-    def _sensor_callback_for(self, name: str) -> Callable[[Float64MultiArray], None]:
-        def callback(msg: Float64MultiArray) -> None:
+    def _sensor_callback_for(self, name: str) -> Callable[[BlockMessage], None]:
+        def callback(msg: BlockMessage) -> None:
             self.sensor_callback(name, msg)
         return callback
 
@@ -367,7 +368,7 @@ class RecorderNode(Node):
         self._diagnostics_publisher.publish(array)
 
     @_guarded('sensors/{0}')
-    def sensor_callback(self, stream: str, msg: Float64MultiArray) -> None:
+    def sensor_callback(self, stream: str, msg: BlockMessage) -> None:
         """Record one sample block of ``stream`` (lateral, torsion or keyphasor)."""
         view = msg_to_block(msg)
         if not _MIN_FS_HZ <= view.fs_hz <= _MAX_FS_HZ:

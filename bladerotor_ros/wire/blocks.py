@@ -222,6 +222,7 @@ BlockMessage = Union[Float64MultiArray, bytes, bytearray, memoryview]
 #: big and little endian: what Fast DDS and Cyclone DDS send for ROS messages); any other
 #: is deserialized by rclpy first.
 _CDR_BYTE_ORDER = {b'\x00\x00': '>', b'\x00\x01': '<'}
+_U32 = {order: struct.Struct(order + 'I').unpack_from for order in '<>'}
 
 
 def _cdr_fields(raw: bytes | bytearray | memoryview) -> tuple | None:
@@ -242,7 +243,7 @@ def _cdr_fields(raw: bytes | bytearray | memoryview) -> tuple | None:
     order = _CDR_BYTE_ORDER.get(bytes(raw[:2]))
     if order is None:
         return None
-    u32 = struct.Struct(order + 'I').unpack_from
+    u32 = _U32[order]
     try:
         (ndim,) = u32(raw, 4)
         if ndim > 8:
@@ -332,10 +333,11 @@ def msg_to_block(msg: BlockMessage) -> SensorBlockView:
     if len(names) != c:
         raise MessageError('wrong_layout', f'layout.dim[1].label={label!r} names '
                            f'{len(names)} channels, size is {c}')
-    start, t0_s, period = (float(v) for v in values[:MIN_DATA_OFFSET])
+    header = values[:BLOCK_HEADER_LENGTH].tolist()   # Python floats, one call
+    start, t0_s, period = header[:MIN_DATA_OFFSET]
     version = None
     if offset >= BLOCK_HEADER_LENGTH:
-        raw = float(values[BLOCK_HEADER_LENGTH - 1])
+        raw = header[BLOCK_HEADER_LENGTH - 1]
         if not (math.isfinite(raw) and raw.is_integer() and 1 <= raw <= MAX_CONTRACT_VERSION):
             raise MessageError('bad_header', f'contract_version={raw!r} must be an integer in '
                                f'[1, {MAX_CONTRACT_VERSION}]')
