@@ -46,6 +46,8 @@ Prints figures, asserts nothing (timings are no test).  Run::
    1x vectors of the Bode and polar views from x, y and the keyphasor pulses) fed the rig's
    blocks of 10 ms at the defaults (BTT on) during a run-up, against the Recorder's samples
    alone: process CPU per simulated second, the runs interleaved, medians.
+8. ``--topics``: the live views' three topics received and decoded, as rclpy messages
+   against raw bytes (``raw=True``, decoded in place), the rest of the recorder left out.
 7. ``--ros``: the rig node at real_time_factor 1 and the recorder node, CPU time of the
    recorder process over the run as a share of one core (target: at most 15 %), at the
    rig's default block_rate of 100 Hz and at the demo's 20 Hz.
@@ -446,6 +448,64 @@ def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str,
     return {'cpu_share': (after - before) / wall, 'wall': wall, 'log': line.strip(),
             'cpu_per_sim_s': (after - before) / max(blocks / block_rate_hz, 1e-9),
             'bytes': os.path.getsize(rrd) if os.path.exists(rrd) else 0}
+
+
+_TOPICS_CHILD = r"""
+import os, sys, time
+import rclpy
+from rclpy.experimental import EventsExecutor
+from std_msgs.msg import Float64MultiArray
+from bladerotor_ros.wire.blocks import msg_to_pulses
+from bladerotor_ros.wire.btt import msg_to_arrivals, msg_to_opr
+from bladerotor_ros.wire.topics import (BTT_ARRIVALS_TOPIC, BTT_OPR_TOPIC,
+                                        KEYPHASOR_PULSES_TOPIC, sensor_qos)
+raw, seconds = sys.argv[1] == 'raw', float(sys.argv[2])
+rclpy.init()
+node = rclpy.create_node('topics_bench')
+blocks = [0]
+subs = [node.create_subscription(Float64MultiArray, topic, lambda m, f=f: f(m), sensor_qos(100),
+                                 raw=raw)
+        for topic, f in ((KEYPHASOR_PULSES_TOPIC, msg_to_pulses),
+                         (BTT_ARRIVALS_TOPIC, msg_to_arrivals), (BTT_OPR_TOPIC, msg_to_opr))]
+node.create_subscription(Float64MultiArray, 'sensors/keyphasor',
+                         lambda m: blocks.__setitem__(0, blocks[0] + 1), sensor_qos(100), raw=True)
+ex = EventsExecutor()
+ex.add_node(node)
+while blocks[0] < 300:
+    ex.spin_once(0.1)
+b0, c0, end = blocks[0], time.process_time(), time.monotonic() + seconds
+while time.monotonic() < end:
+    ex.spin_once(0.1)
+print((time.process_time() - c0) / ((blocks[0] - b0) / 100.0), flush=True)
+os._exit(0)
+"""
+
+
+def bench_topics(seconds: float, domain_id: int, repeats: int) -> dict[str, float]:
+    """Return the median process CPU per simulated s (s) of a subscriber to the live topics.
+
+    A process subscribed to ``sensors/keyphasor_pulses``, ``btt_arrivals`` and ``btt_opr``
+    (and, raw, ``sensors/keyphasor`` to count the blocks) that decodes every message with
+    the recorder's decoders, fed by the rig at RTF 1 and 100 blocks/s: ``message`` (rclpy
+    builds the Float64MultiArray) against ``raw`` (the serialized bytes, decoded in place).
+    """
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=str(REPO_ROOT))
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    rig = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.nodes.rig', '--ros-args',
+                            '-p', 'real_time_factor:=1.0', '-p', 'block_rate:=100.0'],
+                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    runs: dict[str, list[float]] = {'message': [], 'raw': []}
+    try:
+        for _ in range(repeats):
+            for mode in runs:
+                out = subprocess.run([sys.executable, '-c', _TOPICS_CHILD, mode, str(seconds)],
+                                     env=env, capture_output=True, text=True, timeout=120)
+                runs[mode].append(float(out.stdout.split()[-1]))
+    finally:
+        rig.send_signal(signal.SIGINT)
+        rig.communicate(timeout=30)
+    return {mode: _median(values) for mode, values in runs.items()}
 
 
 def _proc_cpu(pid: int) -> float:
