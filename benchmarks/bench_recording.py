@@ -409,10 +409,10 @@ def bench_memory(minutes: float, tmp: str, series_batch_s: float | None = None,
 
 
 def bench_ros(seconds: float, block_rate_hz: float, domain_id: int, tmp: str,
-              live_views: bool = True) -> dict:
-    """Run rig (RTF 1) + recorder for ``seconds``; return the recorder's CPU share."""
+              live_views: bool = True, tree: Path = REPO_ROOT) -> dict:
+    """Run rig (RTF 1) + recorder of ``tree`` for ``seconds``; return the recorder's CPU."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=str(REPO_ROOT),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=str(tree),
                PYTHONUNBUFFERED='1')
     env.pop('ROS_LOCALHOST_ONLY', None)
     rrd = os.path.join(tmp, f'ros_{block_rate_hz:g}.rrd')
@@ -539,7 +539,44 @@ def main() -> None:
                              "the file (the node's rrd_split_s is 120; default one file)")
     parser.add_argument('--ros-seconds', type=float, default=20.0)
     parser.add_argument('--domain-id', type=int, default=61)
+    parser.add_argument('--ros-only', action='store_true',
+                        help='only the recorder node at 100 blocks/s, live_views on and off, '
+                        '--repeats rounds interleaved, medians')
+    parser.add_argument('--against', type=Path, default=None, metavar='TREE',
+                        help='with --ros-only: also the recorder node of another checkout '
+                        '(e.g. a git worktree of an older commit), interleaved')
+    parser.add_argument('--topics', action='store_true',
+                        help="only the live views' three topics: rclpy messages against raw "
+                        'bytes, decoded, --repeats rounds interleaved, medians')
     args = parser.parse_args()
+    if args.topics:
+        r = bench_topics(args.ros_seconds, args.domain_id, args.repeats)
+        print(f"== the live views' topics at 100 blocks/s, decoded, {args.ros_seconds:g} s a "
+              f'run, median of {args.repeats} interleaved (load {os.getloadavg()[0]:.1f}) ==')
+        print(f"as rclpy messages {r['message'] * 1e3:.0f} ms CPU per simulated s, as raw "
+              f"bytes {r['raw'] * 1e3:.0f} ms (a subscriber to sensors/keyphasor alone "
+              'included in both)')
+        return
+    if args.ros_only:
+        trees = [('this tree', REPO_ROOT)] + ([('against', args.against.resolve())]
+                                               if args.against else [])
+        runs: dict[tuple[str, bool], list[float]] = {}
+        with tempfile.TemporaryDirectory() as tmp:
+            for i in range(args.repeats):
+                for name, tree in trees:
+                    for live in (True, False):
+                        r = bench_ros(args.ros_seconds, 100.0, args.domain_id, tmp, live, tree)
+                        runs.setdefault((name, live), []).append(r['cpu_per_sim_s'])
+                        print(f'round {i + 1} {name} live_views {str(live).lower()}: '
+                              f'{r["cpu_per_sim_s"] * 1e3:.0f} ms per simulated s '
+                              f'(load {os.getloadavg()[0]:.1f}); {r["log"]}', flush=True)
+        print(f'== ROS: rig RTF 1 (100 blocks/s) + recorder node, {args.ros_seconds:g} s a run, '
+              f'median of {args.repeats} interleaved ==')
+        for name, _ in trees:
+            on, off = _median(runs[(name, True)]), _median(runs[(name, False)])
+            print(f'{name}: live_views true {on * 1e3:.0f} ms CPU per simulated s, false '
+                  f'{off * 1e3:.0f} ms: the live views add {100 * (on / off - 1):+.0f} %')
+        return
     if args.encoder:
         print(f'== encoder: CPU time per call, median of {args.repeats} x 50 calls ==')
         total = [0.0, 0.0]

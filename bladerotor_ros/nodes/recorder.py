@@ -55,7 +55,11 @@ decode (``bladerotor_ros.wire.blocks`` and its siblings) and hand the arrays to 
 :class:`~bladerotor_ros.recording.Recorder`, which copies them into its batch buffers and
 sends them to rerun every :data:`RRD_BATCH_S` of simulated time (1 s; the spectra, the
 truth and the indicators every :data:`RRD_SERIES_BATCH_S`, 10 s), so the per-message cost
-stays small at the rig's default 100 blocks a second.  Every ``rrd_split_s`` of simulated
+stays small at the rig's default 100 blocks a second.  The block topics are
+subscribed raw (serialized bytes, decoded in place with ``numpy.frombuffer``): rclpy's
+message objects cost more than the decoding (the live views' three topics 88 -> 64 ms CPU
+per simulated s, ``bench_recording.py --topics``, doc/benchmarks.md).
+Every ``rrd_split_s`` of simulated
 time (120 s) the file is closed and the recording goes on in its next part
 (``session.001.rrd``, ...), so that the memory stays flat over a long session: an open .rrd
 holds an index entry per chunk (doc/recording.md, "Memory over a long session").  The
