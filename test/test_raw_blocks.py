@@ -18,8 +18,8 @@ from bladerotor_ros.wire.blocks import (
 from bladerotor_ros.wire.btt import arrivals_to_msg, msg_to_arrivals, msg_to_opr, opr_to_msg
 
 
-@pytest.mark.parametrize('n,label', itertools.product(
-    [0, 1, 2, 3, 7, 100], ['a[m]', 'ab[m]', 'abc[m]', 'x[m],y[m]', 'long_name[s],q[1],r[22]']))
+@pytest.mark.parametrize('n,label', list(itertools.product(
+    [0, 1, 2, 3, 7, 100], ['a[m]', 'ab[m]', 'abc[m]', 'x[m],y[m]', 'long_name[s],q[1],r[22]'])))
 def test_serialized_block_decodes_to_the_samples_sent(n, label):
     # label lengths 5..24 and n move every CDR alignment (4 for the strings, 8 for the data)
     c = label.count(',') + 1
