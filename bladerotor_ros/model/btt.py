@@ -77,16 +77,16 @@ MAX_ANGLE_STEP = math.pi / 4
 _NO_Z = np.zeros((1, 2, 1))
 _NO_CARRY = np.zeros((1, 1))
 _NO_SLOPE = np.zeros((0, 1, 2, 1))   # no slope rows: a constant speed
+_ROW0 = np.zeros(1, np.int64)
+_OPR_ANGLE = np.zeros(1)     # the BTT's once-per-revolution reference: theta passes 0
+# sub-streams of SeedSequence([seed, k]); 1-4 are the mistuning and sensors.py
+_NOISE_STREAM, _OPR_STREAM, _ANGLE_STREAM, _MISSED_STREAM, _SPURIOUS_STREAM = 5, 6, 7, 8, 9
 
 
 def _rows_ri(rows: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Return complex rows (B * R, K) as the kernels' contiguous ``[re, im]`` (B, R, 2, K)."""
     rows = rows.reshape(shape + (-1,))
     return np.ascontiguousarray(np.stack((rows.real, rows.imag), axis=2))
-_ROW0 = np.zeros(1, np.int64)
-_OPR_ANGLE = np.zeros(1)     # the BTT's once-per-revolution reference: theta passes 0
-# sub-streams of SeedSequence([seed, k]); 1-4 are the mistuning and sensors.py
-_NOISE_STREAM, _OPR_STREAM, _ANGLE_STREAM, _MISSED_STREAM, _SPURIOUS_STREAM = 5, 6, 7, 8, 9
 
 
 @dataclasses.dataclass(frozen=True)

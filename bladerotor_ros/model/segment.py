@@ -188,9 +188,9 @@ class Segment:
         # and their change per second (and per second squared) from the segment's middle
         # (zero at a constant speed)
         ramp = self.modal_slope is not None
-        self.row_slopes = rows @ self.modal_slope.T if ramp else np.zeros_like(self.row_phasors)
-        self.row_curvatures = (rows @ self.modal_curvature.T if ramp
-                               else np.zeros_like(self.row_phasors))
+        row_slopes = rows @ self.modal_slope.T if ramp else np.zeros_like(self.row_phasors)
+        row_curvatures = (rows @ self.modal_curvature.T if ramp
+                          else np.zeros_like(self.row_phasors))
         weight = np.where(lam_kept.imag > 0.0, 2.0, 1.0)
         self.kept_modes, self.kept_weights = np.flatnonzero(keep), weight   # vec's columns
         self.vec_inv = vec_inv[keep]
@@ -208,10 +208,10 @@ class Segment:
         self.c_out_ri = split_ri(self.c_out_modal)
         self.p_out_ri = split_ri(self.row_phasors[:len(self.c_out_modal)])
         self.p_kappa_ri = split_ri(self.row_phasors[len(self.c_out_modal):])
-        self.p_out_slope_ri = split_ri(self.row_slopes[:len(self.c_out_modal)])
-        self.p_kappa_slope_ri = split_ri(self.row_slopes[len(self.c_out_modal):])
-        self.p_out_curv_ri = split_ri(self.row_curvatures[:len(self.c_out_modal)])
-        self.p_kappa_curv_ri = split_ri(self.row_curvatures[len(self.c_out_modal):])
+        self.p_out_slope_ri = split_ri(row_slopes[:len(self.c_out_modal)])
+        self.p_kappa_slope_ri = split_ri(row_slopes[len(self.c_out_modal):])
+        self.p_out_curv_ri = split_ri(row_curvatures[:len(self.c_out_modal)])
+        self.p_kappa_curv_ri = split_ri(row_curvatures[len(self.c_out_modal):])
 
     def particular_state(self, theta: float, s: float = 0.0) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real).
@@ -227,17 +227,16 @@ class Segment:
                 'k,kn->n', ph, self.modal_curvature)
         return np.real(np.einsum('mn,n->m', self._vec_full, modal))
 
-    def particular_rows(self, theta: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
+    def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N).
 
-        ``s`` (s) is the time of each angle from the segment's middle (during a ramp).
+        At a constant speed only: a ramp's segments are stepped by the crack kernel, which
+        sums the slope and curvature terms itself.
         """
-        ph = _harmonic_phasors(self.vane_count, theta, len(self.orders))
-        rows = _real_rows(self.row_phasors, ph)
-        if self.modal_slope is not None and s is not None:
-            rows += s * _real_rows(self.row_slopes, ph) + s * s * _real_rows(
-                self.row_curvatures, ph)
-        return rows
+        if self.modal_slope is not None:
+            raise ValueError('particular_rows is for a constant speed (a ramp is stepped)')
+        return _real_rows(self.row_phasors, _harmonic_phasors(self.vane_count, theta,
+                                                              len(self.orders)))
 
 
 def _real_rows(row_phasors: np.ndarray, ph: np.ndarray) -> np.ndarray:

@@ -411,8 +411,7 @@ class RigSimulator:
         theta = self._theta_at(np.arange(self._index, self._index + count))
         speed = self._speed_at(self._index + np.arange(count))
         # the samples whose state the BTT needs (none in the periodic state)
-        btt_at = self._btt.plan(theta, speed, not seg.cracks and seg.modal_slope is None
-                                and not np.any(self._z))
+        btt_at = self._btt.plan(theta, speed, not self._stepped and not np.any(self._z))
         if self._stepped:
             # the crack's sub-steps; a healthy ramp's segment steps its free response once
             # per sample in the same loop (5x cheaper than the vectorised path below, whose
@@ -436,8 +435,7 @@ class RigSimulator:
             self._z = z[0] + 1j * z[1]
             self._u_valid = True
         else:
-            y_p = seg.particular_rows(theta, self._from_mid(
-                self._index + np.arange(count)))[:4]
+            y_p = seg.particular_rows(theta)[:4]   # a constant speed: no ramp terms
             if np.any(self._z):  # the state at the segment's start (_modal_state)
                 k0 = self._index - self._seg_index0
                 rows = np.empty((len(seg.c_out_modal), count))
