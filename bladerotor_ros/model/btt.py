@@ -400,7 +400,7 @@ class BttSensor:
         else:
             z = np.empty((len(z_at), 2, z_at.shape[1]))
             z[:, 0], z[:, 1] = z_at.real, z_at.imag
-        carry = self._carry_rows() if has else np.zeros((len(self._alpha), 2 * len(PARTS) + 1))
+        carry = self._carry_rows() if has else np.zeros((len(self._alpha), 2 * len(PARTS) + 2))
         last = rows_of_all(len(theta_e) - 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h,
                            m_rows, segment.vane_count, z, row_of, use_z)
         found = None
@@ -515,10 +515,11 @@ class BttSensor:
             raise ValueError('the BTT rows need the harmonics k * vane_count, k = 0, 1, ...')
         n = self._n
         b_count, p_count = self._rows_q.shape[:2]
-        rows = np.zeros((b_count, 2 * p_count + 1, 2 * n))
+        rows = np.zeros((b_count, 2 * p_count + 2, 2 * n))
         rows[:, :p_count, :n] = self._rows_q                         # each part on q
         rows[:, p_count, n:] = self._rows_q.sum(axis=1)              # their sum's rate, on q'
-        rows[:, p_count + 1:, n:] = self._rows_q                     # each part's rate
+        rows[:, p_count + 1:2 * p_count + 1, n:] = self._rows_q      # each part's rate
+        rows[:, -1, :n] = self._rows_q.sum(axis=1)                   # their sum, on q
         flat = rows.reshape(-1, 2 * n)
         # the rows on all modes: the same for every segment of a ramp's speed band (its
         # modes), so made once per band (the two products were ~1.8 ms of a ramp's segment)

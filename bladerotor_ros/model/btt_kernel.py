@@ -9,9 +9,10 @@ Without numba the same functions run as plain Python (same results, slower).
 
 Layout: complex rows are stored as real arrays with a ``[real, imag]`` axis, ``(blade, row,
 re/im, k)``; a blade's rows are the values of the P parts of :data:`.btt.PARTS`, then the
-rate of their sum, then the rates of the parts (``R = 2 P + 1``).  The search for a crossing
-evaluates the first ``P + 1`` rows only; the parts' rates are evaluated at the two samples
-around a crossing, to interpolate the parts there (cubic Hermite, like the total).
+rate of their sum, then the rates of the parts, then their sum (``R = 2 P + 2``).  The
+search for a crossing evaluates the sum and its rate only; the parts are interpolated at the
+crossing from the two samples around it (cubic Hermite, like the total), one row product
+each on the two states mixed by the interpolant's weights.
 """
 
 import math
@@ -27,16 +28,19 @@ TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, inline='always')
-def _first_above(a, x, strict):  # pragma: no cover - compiled
-    """Return the first index i with ``a[i] > x`` (strict) or ``a[i] >= x`` (sorted a)."""
-    lo, hi = 0, a.shape[0]
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if a[mid] > x or (not strict and a[mid] == x):
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
+def _seek(a, x, strict, p):  # pragma: no cover - compiled
+    """Return the first index i with ``a[i] > x`` (strict) or ``a[i] >= x`` (sorted a).
+
+    Walked from index ``p`` (the previous answer), not bisected: the windows come in
+    increasing angle, so each search moves a sample or two.
+    """
+    n = a.shape[0]
+    i = min(max(p, 0), n)
+    while i > 0 and (a[i - 1] > x or (not strict and a[i - 1] == x)):
+        i -= 1
+    while i < n and not (a[i] > x or (not strict and a[i] == x)):
+        i += 1
+    return i
 
 
 @njit(cache=True)
@@ -48,36 +52,53 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
     ``targets`` (B*P,) the angles ``psi_p - alpha_b`` in [0, 2 pi) at which an undeflected
     blade b passes probe p, ``window`` the half-width (rad) around each crossing.
 
-    Returns ``(target, pair, lo, hi, offsets, row_of)``: per window its crossing angle
-    (rad, continuous), its pair index ``b * P + p`` and its first and last extended sample;
-    the sorted offsets (into the stretch) to evaluate, last sample included, and for each
-    offset its row in that list (-1 where not needed).
+    Returns ``(target, pair, lo, hi, offsets, row_of)``: per window (in increasing crossing
+    angle) its crossing angle (rad, continuous), its pair index ``b * P + p`` and its first
+    and last extended sample; the sorted offsets (into the stretch) to evaluate, last sample
+    included, and for each offset its row in that list (-1 where not needed).
     """
     n_e = theta_e.shape[0]
+    n_t = targets.shape[0]
     need = np.zeros(count, np.bool_)
     need[count - 1] = True
-    revs = int((theta_e[n_e - 1] - theta_e[0] + 2.0 * window) / TWO_PI) + 2
-    cap = targets.shape[0] * revs
+    start, end = theta_e[0], theta_e[n_e - 1]
+    revs = int((end - start + 2.0 * window) / TWO_PI) + 2
+    cap = n_t * revs
     w_target = np.empty(cap)
     w_pair = np.empty(cap, np.int64)
     w_lo = np.empty(cap, np.int64)
     w_hi = np.empty(cap, np.int64)
+    order = np.argsort(targets, kind='mergesort')
+    m_first = np.empty(n_t, np.int64)
+    m = 0
+    for i in range(n_t):
+        m_first[i] = math.ceil((start - window - targets[i]) / TWO_PI)
+        m = m_first[i] if i == 0 else min(m, m_first[i])
     nw = 0
-    for i in range(targets.shape[0]):
-        m = math.ceil((theta_e[0] - window - targets[i]) / TWO_PI)
-        while True:
-            t = targets[i] + TWO_PI * m
-            if t - window > theta_e[n_e - 1]:
-                break
-            m += 1
-            if t + window < theta_e[0]:
+    p_lo, p_hi = 0, 0
+    left = n_t > 0
+    while left:
+        left = False
+        for r in range(n_t):
+            i = order[r]
+            if m < m_first[i]:
+                left = True
                 continue
-            lo = min(max(_first_above(theta_e, t - window, False) - 1, 0), n_e - 2)
-            hi = min(max(_first_above(theta_e, t + window, True) - 1, 0), n_e - 2)
+            t = targets[i] + TWO_PI * m
+            if t - window > end:
+                continue
+            left = True
+            if t + window < start:
+                continue
+            p_lo = _seek(theta_e, t - window, False, p_lo)
+            p_hi = _seek(theta_e, t + window, True, max(p_hi, p_lo))
+            lo = min(max(p_lo - 1, 0), n_e - 2)
+            hi = min(max(p_hi - 1, 0), n_e - 2)
             w_target[nw], w_pair[nw], w_lo[nw], w_hi[nw] = t, i, lo, hi
             nw += 1
             for e in range(max(lo, has), hi + 2):
                 need[e - has] = True
+        m += 1
     row_of = np.full(count, -1, np.int64)
     offsets = np.empty(count, np.int64)
     k = 0
@@ -154,23 +175,69 @@ def _hermite_root(f0, f1, d0, d1):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline='always')
-def _f_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows,
-          vane_count, z, row_of,
-          use_z, ph, out, radius, h):  # pragma: no cover - compiled
-    """Return ``f`` and ``h df/dt`` at ``e``, the parts and the total rate put in ``out``."""
-    n_parts = (out.shape[0] - 1) // 2
-    _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, c_rows,
-             s0, h_s, m_rows, vane_count, z, row_of,
-             use_z, ph, out,
-             0, n_parts + 1)
-    value = 0.0
-    for q in range(n_parts):
-        value += out[q]
-    return (theta_e[e] + value / radius - target,
-            h * (speed_e[e] + out[n_parts] / radius))
+def _harmonics(angle, ph):  # pragma: no cover - compiled
+    """Set ``ph[:, k]`` to ``[Re, Im] exp(i k angle)``, k = 0 .. K-1 (one cos, one sin)."""
+    c, s = math.cos(angle), math.sin(angle)
+    ph[0, 0], ph[1, 0] = 1.0, 0.0
+    for k in range(1, ph.shape[1]):
+        ph[0, k] = ph[0, k - 1] * c - ph[1, k - 1] * s
+        ph[1, k] = ph[0, k - 1] * s + ph[1, k - 1] * c
 
 
-@njit(cache=True, fastmath={'reassoc'})  # the row sums in SIMD lanes (_rows_at is inlined)
+@njit(cache=True, inline='always')
+def _dot_ri(rows, b, q, v):  # pragma: no cover - compiled
+    """Return ``Re(rows[b, q] . v)``, complex vectors as ``[re, im]`` rows (v is (2, K))."""
+    acc = 0.0
+    for k in range(v.shape[1]):
+        acc += rows[b, q, 0, k] * v[0, k] - rows[b, q, 1, k] * v[1, k]
+    return acc
+
+
+@njit(cache=True, inline='always')
+def _total_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s,
+              m_rows, vane_count, z, row_of, use_z, ph, radius,
+              h):  # pragma: no cover - compiled
+    """Return ``f``, ``h df/dt`` and the seen displacement (m) of blade ``b`` at ``e``.
+
+    Two rows only, the parts' sum and its rate (the last row and row P); the harmonic
+    phasors of the sample are left in ``ph`` (not at the carried sample, ``e < has``).
+    """
+    n_rows = p_rows.shape[1]
+    tv, tr = n_rows - 1, (n_rows - 2) // 2
+    if e < has:
+        value, rate = carry[b, tv], carry[b, tr]
+    else:
+        _harmonics(vane_count * theta_e[e], ph)
+        value, rate = 0.0, 0.0
+        for k in range(ph.shape[1]):
+            value += p_rows[b, tv, 0, k] * ph[0, k] - p_rows[b, tv, 1, k] * ph[1, k]
+            rate += p_rows[b, tr, 0, k] * ph[0, k] - p_rows[b, tr, 1, k] * ph[1, k]
+        if s_rows.shape[0] > 0:            # a ramp: (P0 + s P1 + s^2 P2), see _rows_at
+            s_e = s0 + (e - has) * h_s
+            for k in range(ph.shape[1]):
+                value += s_e * (s_rows[b, tv, 0, k] * ph[0, k] - s_rows[b, tv, 1, k] * ph[1, k]
+                                + s_e * (c_rows[b, tv, 0, k] * ph[0, k]
+                                         - c_rows[b, tv, 1, k] * ph[1, k]))
+                rate += s_e * (s_rows[b, tr, 0, k] * ph[0, k] - s_rows[b, tr, 1, k] * ph[1, k]
+                               + s_e * (c_rows[b, tr, 0, k] * ph[0, k]
+                                        - c_rows[b, tr, 1, k] * ph[1, k]))
+        if use_z:
+            row = row_of[e - has]
+            for k in range(z.shape[2]):
+                value += m_rows[b, tv, 0, k] * z[row, 0, k] - m_rows[b, tv, 1, k] * z[row, 1, k]
+                rate += m_rows[b, tr, 0, k] * z[row, 0, k] - m_rows[b, tr, 1, k] * z[row, 1, k]
+    return (theta_e[e] + value / radius - target, h * (speed_e[e] + rate / radius), value)
+
+
+@njit(cache=True, inline='always')
+def _mix(a, wa, b, wb, out):  # pragma: no cover - compiled
+    """Set ``out = wa a + wb b`` (arrays of one shape, (2, K))."""
+    for i in range(out.shape[0]):
+        for k in range(out.shape[1]):
+            out[i, k] = wa * a[i, k] + wb * b[i, k]
+
+
+@njit(cache=True, fastmath={'reassoc'})  # the row sums in SIMD lanes (helpers are inlined)
 def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted,
                    p_count, radius, h, p_rows, s_rows, c_rows,
                    s0, h_s, m_rows, vane_count, z, row_of,
@@ -181,71 +248,76 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
     A window holds one crossing of ``f = theta + s_b / R - target`` (one arrival per blade,
     probe and revolution).  The walk starts at the interval where the blade crosses if its
     displacement is ``predicted[pair]`` (m, its last one) and moves towards the sign change,
-    so it usually evaluates two samples.  ``position`` is the extended sample index plus the
-    fraction ``tau`` of the interval (cubic Hermite root), ``total`` (m) the seen
-    displacement there, ``parts`` (N, P) its parts, each the cubic Hermite interpolant of its
-    values and rates at the two samples (so they add up to ``total`` to the root's tolerance);
-    ``max_abs_m`` the largest displacement evaluated.
+    so it usually evaluates two samples, each on two rows (the seen displacement and its
+    rate).  ``position`` is the extended sample index plus the fraction ``tau`` of the
+    interval (cubic Hermite root), ``total`` (m) the seen displacement there, ``parts`` (N, P)
+    its parts, each the cubic Hermite interpolant of its values and rates at the two samples
+    (so they add up to ``total`` to the root's tolerance).  The interpolant is linear in the
+    two samples' states, so each part is one row product with the states (and harmonic
+    phasors) mixed by the Hermite weights, not two.  ``max_abs_m`` is the largest
+    displacement evaluated (the walk's seen displacements, the parts at the roots).
     """
     n_rows = p_rows.shape[1]
-    n_parts = (n_rows - 1) // 2
+    n_parts = (n_rows - 2) // 2
+    n_k = p_rows.shape[3]
+    n_z = z.shape[2]
+    use_s = s_rows.shape[0] > 0
     nw = w_target.shape[0]
     position = np.empty(nw)
     pair = np.empty(nw, np.int64)
     total = np.empty(nw)
     parts = np.empty((nw, n_parts))
-    ph = np.empty((2, p_rows.shape[3]))
+    ph0 = np.empty((2, n_k))
+    ph1 = np.empty((2, n_k))
+    mix_v = np.empty((2, n_k))           # the Hermite-weighted phasors and states
+    mix_r = np.empty((2, n_k))
+    mix_sv = np.empty((2, n_k))
+    mix_sr = np.empty((2, n_k))
+    mix_cv = np.empty((2, n_k))
+    mix_cr = np.empty((2, n_k))
+    z_v = np.empty((2, n_z))
+    z_r = np.empty((2, n_z))
     lo_rows = np.empty(n_rows)
     hi_rows = np.empty(n_rows)
     n = 0
     biggest = 0.0
+    j = 0
     for w in range(nw):
         b = w_pair[w] // p_count
         t = w_target[w]
         lo, hi = w_lo[w], w_hi[w]
         guess = t - predicted[w_pair[w]] / radius
-        j = min(max(_first_above(theta_e, guess, False) - 1, lo), hi)
-        f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
-                       s0, h_s, m_rows,
-                       vane_count, z,
-                       row_of, use_z, ph, lo_rows, radius, h)
-        f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s,
-                       m_rows, vane_count,
-                       z, row_of, use_z, ph, hi_rows, radius, h)
+        j = min(max(_seek(theta_e, guess, False, max(j, lo)) - 1, lo), hi)
+        f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
+                               s0, h_s, m_rows, vane_count, z, row_of, use_z, ph0, radius, h)
+        f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows,
+                               c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z, ph1,
+                               radius, h)
+        biggest = max(biggest, abs(v0), abs(v1))
         found = True
         while (f0 < 0.0) == (f1 < 0.0):
             if f1 < 0.0 and j < hi:      # not there yet: one interval later
                 j += 1
                 f0, d0 = f1, d1
-                lo_rows[:] = hi_rows
-                f1, d1 = _f_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
-                               s0,
-                               h_s, m_rows,
-                               vane_count, z, row_of, use_z, ph, hi_rows, radius, h)
+                ph0[:] = ph1
+                f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows,
+                                       s_rows, c_rows, s0, h_s, m_rows, vane_count, z, row_of,
+                                       use_z, ph1, radius, h)
+                biggest = max(biggest, abs(v1))
             elif f0 >= 0.0 and j > lo:   # already past: one interval earlier
                 j -= 1
                 f1, d1 = f0, d0
-                hi_rows[:] = lo_rows
-                f0, d0 = _f_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
-                               s0, h_s,
-                               m_rows,
-                               vane_count, z, row_of, use_z, ph, lo_rows, radius, h)
+                ph1[:] = ph0
+                f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows,
+                                       c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
+                                       ph0, radius, h)
+                biggest = max(biggest, abs(v0))
             else:
                 found = False
                 break
-        for q in range(n_parts):
-            biggest = max(biggest, abs(lo_rows[q]), abs(hi_rows[q]))
         if not found:
             continue
         tau = _hermite_root(f0, f1, d0, d1)
-        # the parts' rates at the two samples (the walk evaluated only values and total rate)
-        _rows_at(b, j, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows, vane_count, z,
-                 row_of, use_z, ph,
-                 lo_rows, n_parts + 1, n_rows)
-        _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, c_rows,
-                 s0, h_s, m_rows, vane_count, z,
-                 row_of, use_z,
-                 ph, hi_rows, n_parts + 1, n_rows)
         t2 = tau * tau
         t3 = t2 * tau
         h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, 3 * t2 - 2 * t3, t3 - t2
@@ -253,10 +325,42 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
         theta_tau = (h00 * theta_e[j] + h10 * h * speed_e[j]
                      + h01 * theta_e[j + 1] + h11 * h * speed_e[j + 1])
         total[n] = radius * (t - theta_tau)
+        if j < has:
+            # the carried sample has rows, not a state: each part from both samples' rows
+            lo_rows[:] = carry[b]
+            _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows,
+                     vane_count, z, row_of, use_z, ph1, hi_rows, 0, n_rows)
+            for q in range(n_parts):
+                r = n_parts + 1 + q
+                parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
+                               + h01 * hi_rows[q] + h11 * h * hi_rows[r])
+        else:
+            # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
+            # harmonic phasors (times s, s^2 during a ramp) and the modal states
+            hh10, hh11 = h * h10, h * h11
+            _mix(ph0, h00, ph1, h01, mix_v)
+            _mix(ph0, hh10, ph1, hh11, mix_r)
+            if use_s:
+                sa, sb = s0 + (j - has) * h_s, s0 + (j + 1 - has) * h_s
+                _mix(ph0, h00 * sa, ph1, h01 * sb, mix_sv)
+                _mix(ph0, hh10 * sa, ph1, hh11 * sb, mix_sr)
+                _mix(ph0, h00 * sa * sa, ph1, h01 * sb * sb, mix_cv)
+                _mix(ph0, hh10 * sa * sa, ph1, hh11 * sb * sb, mix_cr)
+            if use_z:
+                za, zb = z[row_of[j - has]], z[row_of[j + 1 - has]]
+                _mix(za, h00, zb, h01, z_v)
+                _mix(za, hh10, zb, hh11, z_r)
+            for q in range(n_parts):
+                r = n_parts + 1 + q
+                acc = _dot_ri(p_rows, b, q, mix_v) + _dot_ri(p_rows, b, r, mix_r)
+                if use_s:
+                    acc += (_dot_ri(s_rows, b, q, mix_sv) + _dot_ri(s_rows, b, r, mix_sr)
+                            + _dot_ri(c_rows, b, q, mix_cv) + _dot_ri(c_rows, b, r, mix_cr))
+                if use_z:
+                    acc += _dot_ri(m_rows, b, q, z_v) + _dot_ri(m_rows, b, r, z_r)
+                parts[n, q] = acc
         for q in range(n_parts):
-            r = n_parts + 1 + q
-            parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
-                           + h01 * hi_rows[q] + h11 * h * hi_rows[r])
+            biggest = max(biggest, abs(parts[n, q]))
         position[n] = j + tau
         pair[n] = w_pair[w]
         n += 1
