@@ -37,7 +37,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from bladerotor_ros.model import btt, crack_kernel, simulation  # noqa: E402
+from bladerotor_ros.model import btt, btt_kernel, crack_kernel, simulation  # noqa: E402
 from bladerotor_ros.model.config import RigConfig  # noqa: E402
 
 CASES = [
@@ -84,6 +84,16 @@ class _NoBtt:
 
     def plan(self, theta, speed, periodic=False):
         return np.array([len(theta) - 1])
+
+    def kernel_args(self, segment, n_modes, s0=0.0):
+        """Return a one-state ring and BTT arguments with no window (the kernel solves none)."""
+        none, index, rows = np.empty(0), np.empty(0, np.int64), np.zeros((1, 1, 2, 1))
+        scratch = btt_kernel.window_scratch(rows, np.zeros((1, 2, n_modes)))
+        return np.empty((1, 2, n_modes)), (
+            np.zeros(2), np.zeros(2), 0, np.zeros((1, 1)), none, index, index, index,
+            np.zeros(1), 1, 1.0, 1.0, rows, rows[:0], rows[:0], 0.0, 1.0, rows, 1,
+            np.zeros(1, np.int64), (none, index, none, np.empty((0, 4))),
+            np.array([0, 0, 0, btt.KERNEL_BATCH], np.int64), np.zeros(1), scratch)
 
     def solve(self, index, segment, z_at, s0=0.0):
         pass

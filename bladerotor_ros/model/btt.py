@@ -54,10 +54,12 @@ from .btt_kernel import (
     rows_of_all,
     solve_arrivals,
     split_crossings,
+    window_scratch,
 )
 
 __all__ = ['BTT_PARAMETER_NAMES', 'BttBlock', 'BttSensor', 'BttSettings', 'BttTruth',
-           'MAX_PROBES', 'PARTS', 'RECORDS', 'concatenate', 'seen_tip_rows', 'tip_radius_m']
+           'KERNEL_BATCH', 'MAX_PROBES', 'PARTS', 'RECORDS', 'concatenate', 'seen_tip_rows',
+           'tip_radius_m']
 
 TWO_PI = 2.0 * math.pi
 #: Most casing probes of the BTT system.
@@ -78,6 +80,9 @@ _NO_Z = np.zeros((1, 2, 1))
 _NO_CARRY = np.zeros((1, 1))
 _NO_SLOPE = np.zeros((0, 1, 2, 1))   # no slope rows: a constant speed
 _ROW0 = np.zeros(1, np.int64)
+#: Records of the crack kernel's state ring between two calls of its BTT solve
+#: (:meth:`BttSensor.kernel_args`).
+KERNEL_BATCH = 32
 _OPR_ANGLE = np.zeros(1)     # the BTT's once-per-revolution reference: theta passes 0
 # sub-streams of SeedSequence([seed, k]); 1-4 are the mistuning and sensors.py
 _NOISE_STREAM, _OPR_STREAM, _ANGLE_STREAM, _MISSED_STREAM, _SPURIOUS_STREAM = 5, 6, 7, 8, 9
@@ -340,6 +345,7 @@ class BttSensor:
         self._periodic_cache = None
         self._pending: list[tuple] = []
         self._plan: tuple | None = None
+        self._streamed: tuple | None = None
 
     # ------------------------------------------------------------------ stepping
     def plan(self, theta: np.ndarray, speed: np.ndarray, periodic: bool = False) -> np.ndarray:
@@ -373,6 +379,42 @@ class BttSensor:
         self._plan = (has, theta_e, speed_e, windows, row_of)
         return offsets
 
+    def kernel_args(self, segment: Any, n_modes: int, s0: float = 0.0
+                    ) -> tuple[np.ndarray, tuple]:
+        """Return the crack kernel's state ring and BTT arguments for the stretch planned last.
+
+        The crack kernel (:func:`.crack_kernel.crack_kernel`) records the states at the
+        offsets :meth:`plan` returned into the ring (``(rows, 2, n_modes)``) and solves the
+        arrivals from it as it goes (:func:`.btt_kernel.solve_ready`); :meth:`solve` with the
+        ring as ``z_at`` then takes them.  The ring holds the states of the last
+        :data:`KERNEL_BATCH` records and of the widest window, so the states stay in the
+        cache (for 12 blades x 8 probes nearly every sample is needed: a whole stretch's
+        states are 6 MB).  ``segment`` and ``s0`` as for :meth:`solve`.
+        """
+        has, theta_e, speed_e, windows, row_of = self._plan
+        p_rows, s_rows, c_rows, m_rows = self._rows_of(segment)
+        carry = self._carry_rows() if has else np.zeros((len(self._alpha), 2 * len(PARTS) + 2))
+        if windows is None or isinstance(windows, str):
+            windows = (np.empty(0), np.empty(0, np.int64), np.empty(0, np.int64),
+                       np.empty(0, np.int64))
+        w_lo, w_hi = windows[2], windows[3]
+        span = int(np.max(w_hi - w_lo)) + 2 if len(w_lo) else 2
+        records = int(row_of[-1]) + 1                  # the last sample is always recorded
+        ring = min(records, KERNEL_BATCH + span + 8)
+        ring_of = np.where(row_of >= 0, row_of % ring, -1)
+        nw = len(windows[0])
+        out = (np.empty(nw), np.empty(nw, np.int64), np.empty(nw), np.empty((nw, len(PARTS))))
+        state, biggest = np.array([0, 0, 0, KERNEL_BATCH], np.int64), np.zeros(1)
+        z_ring = np.empty((ring, 2, n_modes))
+        h = 1.0 / self._fs
+        args = (theta_e, speed_e, has, carry, *windows, self._predicted,
+                self._targets.shape[1], self._radius, h, p_rows, s_rows, c_rows, float(s0), h,
+                m_rows, int(segment.vane_count), ring_of, out, state, biggest,
+                window_scratch(p_rows, z_ring))
+        self._plan = (has, theta_e, speed_e, windows, ring_of)
+        self._streamed = (carry, z_ring, out + (state, biggest))
+        return z_ring, args
+
     def solve(self, index: int, segment: Any, z_at: np.ndarray | None,
               s0: float = 0.0) -> None:
         """Solve the arrivals of the stretch planned last, from the state at its offsets.
@@ -385,10 +427,14 @@ class BttSensor:
         segment's middle (the periodic part's slope during a ramp, ``segment.modal_slope``).
         """
         has, theta_e, speed_e, windows, row_of = self._plan
-        self._plan = None
+        streamed, self._plan, self._streamed = self._streamed, None, None
         p_rows, s_rows, c_rows, m_rows = self._rows_of(segment)
         first = index - has                                        # sample of ext index 0
         h = 1.0 / self._fs
+        if streamed is not None:
+            self._take_streamed(streamed, z_at, p_rows, s_rows, c_rows, m_rows, s0, h, first,
+                                has, theta_e, speed_e, row_of, segment.vane_count)
+            return
         if windows == 'periodic' and z_at is None and not len(s_rows):
             self._solve_periodic(segment, p_rows, theta_e, speed_e, first, has, h)
             return
@@ -405,16 +451,40 @@ class BttSensor:
                            m_rows, segment.vane_count, z, row_of, use_z)
         found = None
         if windows is not None and windows != 'periodic':
-            position, pair, total, parts, biggest = solve_arrivals(
+            found = self._found(first, *solve_arrivals(
                 theta_e, speed_e, has, carry, *windows, self._predicted,
                 self._targets.shape[1], self._radius, h, p_rows, s_rows, c_rows, s0, h, m_rows,
-                segment.vane_count, z, row_of, use_z)
-            self._max_seen_m = max(self._max_seen_m, biggest)
-            self._predicted[pair] = total
-            order = np.argsort(position, kind='stable')
-            p_count = self._targets.shape[1]
-            found = ((first + position[order]) / self._fs, pair[order] % p_count,
-                     pair[order] // p_count, total[order], parts[order])
+                segment.vane_count, z, row_of, use_z))
+        self._finish(found, first, has, theta_e, speed_e, last, h)
+
+    def _take_streamed(self, streamed: tuple, z_ring: np.ndarray, p_rows: np.ndarray,
+                       s_rows: np.ndarray, c_rows: np.ndarray, m_rows: np.ndarray, s0: float,
+                       h: float, first: int, has: int, theta_e: np.ndarray,
+                       speed_e: np.ndarray, ring_of: np.ndarray, vane_count: int) -> None:
+        """Finish a stretch whose arrivals the crack kernel solved (:meth:`kernel_args`)."""
+        carry, ring, (position, pair, total, parts, state, biggest) = streamed
+        if z_ring is not ring:
+            raise ValueError('solve needs the ring of kernel_args as z_at')
+        last = rows_of_all(len(theta_e) - 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h,
+                           m_rows, vane_count, z_ring, ring_of, True)
+        n = int(state[1])
+        found = self._found(first, position[:n], pair[:n], total[:n], parts[:n],
+                            float(biggest[0])) if len(position) else None
+        self._finish(found, first, has, theta_e, speed_e, last, h)
+
+    def _found(self, first: int, position: np.ndarray, pair: np.ndarray, total: np.ndarray,
+               parts: np.ndarray, biggest: float) -> tuple:
+        """Return a stretch's arrivals by time from the windows' roots; note what they saw."""
+        self._max_seen_m = max(self._max_seen_m, biggest)
+        self._predicted[pair] = total
+        order = np.argsort(position, kind='stable')
+        p_count = self._targets.shape[1]
+        return ((first + position[order]) / self._fs, pair[order] % p_count,
+                pair[order] // p_count, total[order], parts[order])
+
+    def _finish(self, found: tuple | None, first: int, has: int, theta_e: np.ndarray,
+                speed_e: np.ndarray, last: np.ndarray, h: float) -> None:
+        """Carry the stretch's last sample, add its OPR pulses and measure its arrivals."""
         opr_at, _ = angle_crossings(theta_e, speed_e, h, _OPR_ANGLE)
         self._carry = (float(theta_e[-1]) % TWO_PI, float(speed_e[-1]), last, None)
         self._max_seen_m = max(self._max_seen_m, float(np.max(np.abs(last[:, :len(PARTS)]))))

@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 
-from .crack_kernel import njit
+from .jit import njit
 
 __all__ = ['angle_crossings', 'measure_events', 'plan_windows', 'rows_of_all', 'solve_arrivals',
-           'split_crossings']
+           'solve_ready', 'split_crossings', 'window_scratch']
 
 TWO_PI = 2.0 * math.pi
 
@@ -237,6 +237,111 @@ def _mix(a, wa, b, wb, out):  # pragma: no cover - compiled
             out[i, k] = wa * a[i, k] + wb * b[i, k]
 
 
+@njit(cache=True, inline='always')
+def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi,
+                  predicted, p_count, radius, h, p_rows, s_rows, c_rows, s0, h_s, m_rows,
+                  vane_count, z, row_of, use_z, outs, scratch):  # pragma: no cover - compiled
+    """Solve window ``w`` into row ``n`` of the outputs; return ``(n', j, max_abs_m)``.
+
+    ``n'`` is ``n + 1`` if the window held a crossing, ``j`` the interval it ended at (the
+    next window's search starts there); ``outs`` is ``(position, pair, total, parts)``,
+    ``scratch`` :func:`window_scratch`'s arrays.  See :func:`solve_arrivals`.  (Fewer than
+    30 arguments: CPython passes more as one tuple, which numba cannot inline.)
+    """
+    position, pair, total, parts = outs
+    ph, mix, z_mix, rows2 = scratch
+    n_rows = p_rows.shape[1]
+    n_parts = (n_rows - 2) // 2
+    use_s = s_rows.shape[0] > 0
+    ph0, ph1 = ph[0], ph[1]
+    mix_v, mix_r, mix_sv, mix_sr = mix[0], mix[1], mix[2], mix[3]
+    mix_cv, mix_cr = mix[4], mix[5]
+    z_v, z_r = z_mix[0], z_mix[1]
+    lo_rows, hi_rows = rows2[0], rows2[1]
+    biggest = 0.0
+    b = w_pair[w] // p_count
+    t = w_target[w]
+    lo, hi = w_lo[w], w_hi[w]
+    guess = t - predicted[w_pair[w]] / radius
+    j = min(max(_seek(theta_e, guess, False, max(j, lo)) - 1, lo), hi)
+    f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
+                           s0, h_s, m_rows, vane_count, z, row_of, use_z, ph0, radius, h)
+    f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows,
+                           c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z, ph1,
+                           radius, h)
+    biggest = max(biggest, abs(v0), abs(v1))
+    found = True
+    while (f0 < 0.0) == (f1 < 0.0):
+        if f1 < 0.0 and j < hi:      # not there yet: one interval later
+            j += 1
+            f0, d0 = f1, d1
+            ph0[:] = ph1
+            f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows,
+                                   s_rows, c_rows, s0, h_s, m_rows, vane_count, z, row_of,
+                                   use_z, ph1, radius, h)
+            biggest = max(biggest, abs(v1))
+        elif f0 >= 0.0 and j > lo:   # already past: one interval earlier
+            j -= 1
+            f1, d1 = f0, d0
+            ph1[:] = ph0
+            f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows,
+                                   c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
+                                   ph0, radius, h)
+            biggest = max(biggest, abs(v0))
+        else:
+            found = False
+            break
+    if not found:
+        return n, j, biggest
+    tau = _hermite_root(f0, f1, d0, d1)
+    t2 = tau * tau
+    t3 = t2 * tau
+    h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, 3 * t2 - 2 * t3, t3 - t2
+    # the Hermite interpolant of theta + s / R is target at tau: s follows exactly
+    theta_tau = (h00 * theta_e[j] + h10 * h * speed_e[j]
+                 + h01 * theta_e[j + 1] + h11 * h * speed_e[j + 1])
+    total[n] = radius * (t - theta_tau)
+    if j < has:
+        # the carried sample has rows, not a state: each part from both samples' rows
+        lo_rows[:] = carry[b]
+        _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows,
+                 vane_count, z, row_of, use_z, ph1, hi_rows, 0, n_rows)
+        for q in range(n_parts):
+            r = n_parts + 1 + q
+            parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
+                           + h01 * hi_rows[q] + h11 * h * hi_rows[r])
+    else:
+        # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
+        # harmonic phasors (times s, s^2 during a ramp) and the modal states
+        hh10, hh11 = h * h10, h * h11
+        _mix(ph0, h00, ph1, h01, mix_v)
+        _mix(ph0, hh10, ph1, hh11, mix_r)
+        if use_s:
+            sa, sb = s0 + (j - has) * h_s, s0 + (j + 1 - has) * h_s
+            _mix(ph0, h00 * sa, ph1, h01 * sb, mix_sv)
+            _mix(ph0, hh10 * sa, ph1, hh11 * sb, mix_sr)
+            _mix(ph0, h00 * sa * sa, ph1, h01 * sb * sb, mix_cv)
+            _mix(ph0, hh10 * sa * sa, ph1, hh11 * sb * sb, mix_cr)
+        if use_z:
+            za, zb = z[row_of[j - has]], z[row_of[j + 1 - has]]
+            _mix(za, h00, zb, h01, z_v)
+            _mix(za, hh10, zb, hh11, z_r)
+        for q in range(n_parts):
+            r = n_parts + 1 + q
+            acc = _dot_ri(p_rows, b, q, mix_v) + _dot_ri(p_rows, b, r, mix_r)
+            if use_s:
+                acc += (_dot_ri(s_rows, b, q, mix_sv) + _dot_ri(s_rows, b, r, mix_sr)
+                        + _dot_ri(c_rows, b, q, mix_cv) + _dot_ri(c_rows, b, r, mix_cr))
+            if use_z:
+                acc += _dot_ri(m_rows, b, q, z_v) + _dot_ri(m_rows, b, r, z_r)
+            parts[n, q] = acc
+    for q in range(n_parts):
+        biggest = max(biggest, abs(parts[n, q]))
+    position[n] = j + tau
+    pair[n] = w_pair[w]
+    return n + 1, j, biggest
+
+
 @njit(cache=True, fastmath={'reassoc'})  # the row sums in SIMD lanes (helpers are inlined)
 def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted,
                    p_count, radius, h, p_rows, s_rows, c_rows,
@@ -257,114 +362,59 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
     phasors) mixed by the Hermite weights, not two.  ``max_abs_m`` is the largest
     displacement evaluated (the walk's seen displacements, the parts at the roots).
     """
-    n_rows = p_rows.shape[1]
-    n_parts = (n_rows - 2) // 2
-    n_k = p_rows.shape[3]
-    n_z = z.shape[2]
-    use_s = s_rows.shape[0] > 0
     nw = w_target.shape[0]
     position = np.empty(nw)
     pair = np.empty(nw, np.int64)
     total = np.empty(nw)
-    parts = np.empty((nw, n_parts))
-    ph0 = np.empty((2, n_k))
-    ph1 = np.empty((2, n_k))
-    mix_v = np.empty((2, n_k))           # the Hermite-weighted phasors and states
-    mix_r = np.empty((2, n_k))
-    mix_sv = np.empty((2, n_k))
-    mix_sr = np.empty((2, n_k))
-    mix_cv = np.empty((2, n_k))
-    mix_cr = np.empty((2, n_k))
-    z_v = np.empty((2, n_z))
-    z_r = np.empty((2, n_z))
-    lo_rows = np.empty(n_rows)
-    hi_rows = np.empty(n_rows)
-    n = 0
+    parts = np.empty((nw, (p_rows.shape[1] - 2) // 2))
+    outs = (position, pair, total, parts)
+    scratch = window_scratch(p_rows, z)
+    n, j = 0, 0
     biggest = 0.0
-    j = 0
     for w in range(nw):
-        b = w_pair[w] // p_count
-        t = w_target[w]
-        lo, hi = w_lo[w], w_hi[w]
-        guess = t - predicted[w_pair[w]] / radius
-        j = min(max(_seek(theta_e, guess, False, max(j, lo)) - 1, lo), hi)
-        f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows,
-                               s0, h_s, m_rows, vane_count, z, row_of, use_z, ph0, radius, h)
-        f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows, s_rows,
-                               c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z, ph1,
-                               radius, h)
-        biggest = max(biggest, abs(v0), abs(v1))
-        found = True
-        while (f0 < 0.0) == (f1 < 0.0):
-            if f1 < 0.0 and j < hi:      # not there yet: one interval later
-                j += 1
-                f0, d0 = f1, d1
-                ph0[:] = ph1
-                f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows,
-                                       s_rows, c_rows, s0, h_s, m_rows, vane_count, z, row_of,
-                                       use_z, ph1, radius, h)
-                biggest = max(biggest, abs(v1))
-            elif f0 >= 0.0 and j > lo:   # already past: one interval earlier
-                j -= 1
-                f1, d1 = f0, d0
-                ph1[:] = ph0
-                f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows,
-                                       c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
-                                       ph0, radius, h)
-                biggest = max(biggest, abs(v0))
-            else:
-                found = False
-                break
-        if not found:
-            continue
-        tau = _hermite_root(f0, f1, d0, d1)
-        t2 = tau * tau
-        t3 = t2 * tau
-        h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, 3 * t2 - 2 * t3, t3 - t2
-        # the Hermite interpolant of theta + s / R is target at tau: s follows exactly
-        theta_tau = (h00 * theta_e[j] + h10 * h * speed_e[j]
-                     + h01 * theta_e[j + 1] + h11 * h * speed_e[j + 1])
-        total[n] = radius * (t - theta_tau)
-        if j < has:
-            # the carried sample has rows, not a state: each part from both samples' rows
-            lo_rows[:] = carry[b]
-            _rows_at(b, j + 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h_s, m_rows,
-                     vane_count, z, row_of, use_z, ph1, hi_rows, 0, n_rows)
-            for q in range(n_parts):
-                r = n_parts + 1 + q
-                parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
-                               + h01 * hi_rows[q] + h11 * h * hi_rows[r])
-        else:
-            # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
-            # harmonic phasors (times s, s^2 during a ramp) and the modal states
-            hh10, hh11 = h * h10, h * h11
-            _mix(ph0, h00, ph1, h01, mix_v)
-            _mix(ph0, hh10, ph1, hh11, mix_r)
-            if use_s:
-                sa, sb = s0 + (j - has) * h_s, s0 + (j + 1 - has) * h_s
-                _mix(ph0, h00 * sa, ph1, h01 * sb, mix_sv)
-                _mix(ph0, hh10 * sa, ph1, hh11 * sb, mix_sr)
-                _mix(ph0, h00 * sa * sa, ph1, h01 * sb * sb, mix_cv)
-                _mix(ph0, hh10 * sa * sa, ph1, hh11 * sb * sb, mix_cr)
-            if use_z:
-                za, zb = z[row_of[j - has]], z[row_of[j + 1 - has]]
-                _mix(za, h00, zb, h01, z_v)
-                _mix(za, hh10, zb, hh11, z_r)
-            for q in range(n_parts):
-                r = n_parts + 1 + q
-                acc = _dot_ri(p_rows, b, q, mix_v) + _dot_ri(p_rows, b, r, mix_r)
-                if use_s:
-                    acc += (_dot_ri(s_rows, b, q, mix_sv) + _dot_ri(s_rows, b, r, mix_sr)
-                            + _dot_ri(c_rows, b, q, mix_cv) + _dot_ri(c_rows, b, r, mix_cr))
-                if use_z:
-                    acc += _dot_ri(m_rows, b, q, z_v) + _dot_ri(m_rows, b, r, z_r)
-                parts[n, q] = acc
-        for q in range(n_parts):
-            biggest = max(biggest, abs(parts[n, q]))
-        position[n] = j + tau
-        pair[n] = w_pair[w]
-        n += 1
+        n, j, big = _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair,
+                                  w_lo, w_hi, predicted, p_count, radius, h, p_rows, s_rows,
+                                  c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
+                                  outs, scratch)
+        biggest = max(biggest, big)
     return position[:n], pair[:n], total[:n], parts[:n], biggest
+
+
+@njit(cache=True)
+def window_scratch(p_rows, z):  # pragma: no cover - compiled
+    """Return the scratch arrays of :func:`_solve_window` for rows ``p_rows``, states ``z``."""
+    n_k = p_rows.shape[3]
+    return (np.empty((2, 2, n_k)), np.empty((6, 2, n_k)), np.empty((2, 2, z.shape[2])),
+            np.empty((2, p_rows.shape[1])))
+
+
+@njit(cache=True, fastmath={'reassoc'})
+def solve_ready(e, z, btt):  # pragma: no cover - compiled
+    """Solve, in order, the windows of ``btt`` whose samples are all in ``z`` by sample ``e``.
+
+    For the crack kernel (:func:`.crack_kernel.crack_kernel`), which keeps the states of the
+    last samples the BTT needs in a ring ``z`` and calls this every few of them, so that the
+    arrivals are solved from states still in the cache (a whole stretch's states were 6 MB
+    for 12 blades x 8 probes, written and read back from memory).  ``btt`` is
+    :func:`solve_arrivals`'s arguments but ``z`` and ``use_z``, its outputs ``(position,
+    pair, total, parts)`` (full length), ``state`` (int64: next window, arrivals so far,
+    last interval, the call's batch of samples), ``biggest`` (1,) and the scratch of
+    :func:`window_scratch`; ``e`` the extended
+    index of the last sample recorded.  A window is ready when its last sample ``hi + 1`` is.
+    """
+    (theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted, p_count, radius,
+     h, p_rows, s_rows, c_rows, s0, h_s, m_rows, vane_count, row_of, outs, state, biggest,
+     scratch) = btt
+    w, n, j = state[0], state[1], state[2]
+    big = biggest[0]
+    while w < w_target.shape[0] and w_hi[w] + 1 <= e:
+        n, j, b = _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
+                                w_hi, predicted, p_count, radius, h, p_rows, s_rows, c_rows,
+                                s0, h_s, m_rows, vane_count, z, row_of, True, outs, scratch)
+        big = max(big, b)
+        w += 1
+    state[0], state[1], state[2] = w, n, j
+    biggest[0] = big
 
 
 @njit(cache=True, fastmath={'reassoc'})

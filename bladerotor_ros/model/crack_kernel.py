@@ -28,17 +28,8 @@ import math
 
 import numpy as np
 
-try:  # numba turns the per-sample crack loop into machine code (benchmarks/bench_physics.py)
-    from numba import njit
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):
-        """Stand-in decorator: run the kernel as plain Python (same results, slower)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+from .btt_kernel import solve_ready
+from .jit import HAVE_NUMBA, njit
 
 __all__ = ['HAVE_NUMBA', 'PHASOR_ANCHOR_SUBSTEPS', 'crack_force', 'crack_kernel', 'modal_rows']
 
@@ -185,7 +176,7 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                   p_kappa, p_out, p_kappa_slope, p_out_slope, p_kappa_curv, p_out_curv, angle,
                   q0, vane_count, kc_inv,
                   sigma_d, e_mod, top, tip, substeps, out, open_sum, record,
-                  z_record):  # pragma: no cover - compiled
+                  z_record, btt):  # pragma: no cover - compiled
     """Advance the modal state over ``len(out)`` samples with the breathing-crack feedback.
 
     Exponential integrator with the crack force interpolated linearly over each sub-step
@@ -201,8 +192,10 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
     middle; ``angle`` holds ``theta0, omega0, alpha, h``
     of :func:`_angle_phasors` and ``t_mid`` (s), ``q0`` the first sub-step's index from the
     segment start.  Fills ``out[:, :4]`` (x, y in the fixed frame, torsion,
-    its rate), and ``z_record[i]`` with ``z`` at sample ``record[i]`` (sorted offsets into
-    ``out``; the blade tip timing evaluates its rows there, :mod:`.btt`).
+    its rate), and ``z_record[i % len(z_record)]`` with ``z`` at sample ``record[i]`` (sorted
+    offsets into ``out``): the blade tip timing's states (:mod:`.btt`), a ring that its
+    arrivals are solved from as the samples come, every ``btt``'s batch of records
+    (:func:`.btt_kernel.solve_ready`, ``btt`` its arguments: :meth:`.btt.BttSensor.kernel_args`).
     """
     n_states = z.shape[1]
     nc = kc_inv.shape[0]
@@ -239,11 +232,16 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
     u_try = np.zeros(nc)
     xi_new = np.zeros(nc)
     r = 0
+    ring = z_record.shape[0]
+    btt_has, btt_batch = btt[2], btt[21][3]
     for t in range(out.shape[0]):
         while r < record.shape[0] and record[r] == t:
-            z_record[r, 0, :] = zr
-            z_record[r, 1, :] = zi
+            slot = r % ring
+            z_record[slot, 0, :] = zr
+            z_record[slot, 1, :] = zi
             r += 1
+            if r % btt_batch == 0 or r == record.shape[0]:
+                solve_ready(t + btt_has, z_record, btt)
         c1, s1 = frame[0, 0, 0], frame[0, 1, 0]
         xi_rot = _real_dot(p_out[0], harm) + _real_dot(c_out[0], z)
         eta_rot = _real_dot(p_out[1], harm) + _real_dot(c_out[1], z)

@@ -423,7 +423,8 @@ class RigSimulator:
             z = split_ri(self._z)
             angle = np.array([self._theta0, seg.omega0, seg.alpha, 1.0 / (self._fs * sub),
                               seg.t_mid])
-            z_btt = np.empty((len(btt_at), 2, len(self._z)))
+            # the BTT's states (a ring) and arguments: its arrivals are solved in the loop
+            z_btt, btt_args = self._btt.kernel_args(seg, len(self._z), self._from_mid(self._index))
             _crack_kernel(z, self._u, self._u_valid,
                           seg.e_sub_ri if seg.cracks else seg.e_ri, seg.w_a_ri, seg.w_b_ri,
                           seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
@@ -431,7 +432,7 @@ class RigSimulator:
                           seg.p_out_slope_ri, seg.p_kappa_curv_ri, seg.p_out_curv_ri, angle,
                           (self._index - self._seg_index0) * sub, seg.vane_count, seg.kc_inv,
                           seg.sigma_d, seg.e_mod, seg.top, seg.tip, sub, out, open_sum,
-                          btt_at, z_btt)
+                          btt_at, z_btt, btt_args)
             self._z = z[0] + 1j * z[1]
             self._u_valid = True
         else:
