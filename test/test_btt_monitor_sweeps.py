@@ -32,6 +32,7 @@ from bladerotor_ros.analysis.btt_monitor import (
     BttMonitor,
     crack_alarm,
     SILENT_BLOCKS,
+    SweepFit,
     with_btt_crack,
 )
 from bladerotor_ros.model.config import RigConfig
@@ -56,15 +57,29 @@ def layout(cfg):
 
 
 def run(scenario):
-    """Return (config, monitor, sweep results) of the rig's stream fed in 10 ms blocks."""
+    """Return (config, monitor, sweep results) of the rig's stream fed in 10 ms blocks.
+
+    A second monitor with ``defer_sweep_fits`` (as the node runs it) is fed the same blocks,
+    its sweeps fitted and applied in the order returned: its results must be the first's.
+    """
     cfg = RigConfig(dict(RIG, scenario=scenario))
     sim = RigSimulator(cfg)
     monitor = BttMonitor(layout(cfg), engine_orders=(7,))
-    sweeps = []
+    deferred = BttMonitor(layout(cfg), engine_orders=(7,), defer_sweep_fits=True)
+    sweeps, later = [], []
     for _ in range(int(SECONDS / 0.01)):
         b = sim.step(int(cfg.sample_rate * 0.01)).btt
         sweeps += [r for r in monitor.push(b.arrival_times_s, b.arrival_probes, b.opr_times_s)
                    if r.source == 'resonance']
+        later += [deferred.apply_sweep(r, r.fit()) for r in deferred.push(
+            b.arrival_times_s, b.arrival_probes, b.opr_times_s) if isinstance(r, SweepFit)]
+    assert len(later) == len(sweeps) and deferred.sweeps == monitor.sweeps
+    for a, b in zip(sweeps, later):
+        assert (a.phase, a.message, a.time_s, a.sweep) == (b.phase, b.message, b.time_s, b.sweep)
+        for name in ('natural_frequency_hz', 'natural_frequency_se_hz', 'frequency_z',
+                     'cracked'):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert deferred.cracked_blades == monitor.cracked_blades
     return cfg, monitor, sweeps
 
 

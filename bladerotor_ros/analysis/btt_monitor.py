@@ -67,13 +67,14 @@ from .btt import (
     concatenate,
     detect_cracks,
     find_resonances,
+    ResonanceFit,
     static_deflection,
     TipDeflections,
 )
 
 __all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'btt_status', 'MARGIN_REVOLUTIONS',
            'SILENT_BLOCKS', 'SILENT_REVOLUTIONS', 'SWEEP_MAX_REVOLUTIONS', 'SWEEP_MIN_SPAN_RAD_S',
-           'SWEEP_SETTLE_REVOLUTIONS', 'crack_alarm', 'with_btt_crack']
+           'SWEEP_SETTLE_REVOLUTIONS', 'SweepFit', 'crack_alarm', 'with_btt_crack']
 
 BttPhase = Literal['waiting', 'learning', 'judging', 'paused']
 #: Revolutions kept out at each end of a steady stretch: a step in acceleration (a ramp's
@@ -183,6 +184,34 @@ class BttBladeResults:
         return tuple(int(b) for b in np.flatnonzero(self.cracked))
 
 
+@dataclasses.dataclass(frozen=True)
+class SweepFit:
+    """A completed speed sweep waiting for its resonance fit (``defer_sweep_fits``).
+
+    :meth:`fit` reads only this object (picklable: 1.7 MB for a 2000 rpm sweep of 2700
+    revolutions at 5 blades and 4 probes), so it may run in another thread or process while
+    the monitor goes on; :meth:`BttMonitor.apply_sweep` then turns the fits into the sweep's
+    result.  The fit takes 0.1-0.2 CPU s for such a sweep (about 1 s on a loaded machine).
+
+    Attributes
+    ----------
+    deflections : TipDeflections
+        Every revolution of the sweep, its lead-in included.
+    speeds_rad_s : numpy.ndarray
+        Their speeds, median-filtered over ``2 OUTLIER_REVOLUTIONS + 1`` revolutions (rad/s).
+    engine_orders : tuple of int
+        The candidate engine orders searched.
+    """
+
+    deflections: TipDeflections
+    speeds_rad_s: np.ndarray
+    engine_orders: tuple[int, ...]
+
+    def fit(self) -> list[ResonanceFit]:
+        """Return every blade's fitted crossings (:func:`~.btt.find_resonances`)."""
+        return find_resonances(self.deflections, self.engine_orders)
+
+
 def _one_row(defl: TipDeflections, row: int) -> TipDeflections:
     """Return row ``row`` of ``defl`` as a one-revolution TipDeflections."""
     part = {name: getattr(defl, name)[row:row + 1]
@@ -218,6 +247,11 @@ class BttMonitor:
     frequency_baseline_sweeps : int
         Sweeps of one engine order and direction (run-up, coast-down) averaged into each
         blade's natural-frequency baseline (:func:`~.btt.combine_states`; >= 1).
+    defer_sweep_fits : bool
+        Return a completed sweep from :meth:`push` as a :class:`SweepFit` instead of fitting
+        it there (the monitor node fits it in a helper process and stays responsive: one
+        sweep's fit takes 0.1-0.2 CPU s, about 1 s on a loaded machine); the results are the
+        same.
 
     Raises
     ------
@@ -228,7 +262,8 @@ class BttMonitor:
     def __init__(self, config: BttConfig, *, baseline_revolutions: int = 500,
                  speed_tolerance_rad_s: float = 1.0, false_alarm_probability: float = 1e-6,
                  margin_revolutions: int = MARGIN_REVOLUTIONS,
-                 engine_orders=tuple(range(1, 13)), frequency_baseline_sweeps: int = 1) -> None:
+                 engine_orders=tuple(range(1, 13)), frequency_baseline_sweeps: int = 1,
+                 defer_sweep_fits: bool = False) -> None:
         if int(baseline_revolutions) != baseline_revolutions or baseline_revolutions < 20:
             raise ConfigError(f'btt_baseline_revolutions={baseline_revolutions!r} is out of '
                               'range: allowed an integer >= 20 (rev)')
@@ -251,6 +286,7 @@ class BttMonitor:
             raise ConfigError(f'frequency_baseline_sweeps={frequency_baseline_sweeps!r} is out '
                               'of range: allowed an integer >= 1')
         self.engine_orders = orders
+        self.defer_sweep_fits = bool(defer_sweep_fits)
         self.frequency_baseline_sweeps = int(frequency_baseline_sweeps)
         self.config = config
         self.baseline_revolutions = int(baseline_revolutions)
@@ -305,11 +341,15 @@ class BttMonitor:
                 f'({self.revolutions} revolutions seen)')
 
     # ------------------------------------------------------------------ input
-    def push(self, arrival_times_s, arrival_probes, opr_times_s) -> list[BttBladeResults]:
+    def push(self, arrival_times_s, arrival_probes, opr_times_s
+             ) -> list[BttBladeResults | SweepFit]:
         """Take one block; return the windows it completes (usually none or one).
 
         Blocks are collected until they hold :data:`CHUNK_REVOLUTIONS` OPR pulses, then
         analysed together (the same revolutions as block by block, at a fraction of the cost).
+        With ``defer_sweep_fits`` a completed speed sweep is returned as a :class:`SweepFit`
+        in its place in the list, to be fitted (:meth:`SweepFit.fit`, anywhere) and applied
+        here (:meth:`apply_sweep`) in the order returned.
         """
         opr = np.asarray(opr_times_s, dtype=float).ravel()
         arrivals = np.asarray(arrival_times_s, dtype=float).ravel()
@@ -360,7 +400,8 @@ class BttMonitor:
         return None
 
     # ------------------------------------------------------------------ sweeps
-    def _sweep_revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
+    def _sweep_revolution(self, rev: TipDeflections, speed: float
+                          ) -> BttBladeResults | SweepFit | None:
         """Collect a speed sweep; judge its resonance crossings once the speed is steady."""
         if not math.isfinite(speed):
             return None
@@ -387,17 +428,22 @@ class BttMonitor:
         if np.ptp(speeds) < SWEEP_MIN_SPAN_RAD_S or \
                 abs(speeds[-1] - speeds[0]) < SWEEP_MIN_SPAN_RAD_S / 2:
             return None     # an outlier, or there and back within the tolerance
-        return self._judge_sweep(concatenate([r for r, _ in sweep]), speeds)
+        job = SweepFit(concatenate([r for r, _ in sweep]), speeds, self.engine_orders)
+        return job if self.defer_sweep_fits else self.apply_sweep(job, job.fit())
 
-    def _judge_sweep(self, defl: TipDeflections, speeds: np.ndarray) -> BttBladeResults:
-        """Fit every blade's crossings; learn or judge each blade's natural frequency."""
+    def apply_sweep(self, job: SweepFit, fits: list[ResonanceFit]) -> BttBladeResults:
+        """Learn or judge each blade's natural frequency from a sweep's fitted crossings.
+
+        ``fits`` is ``job.fit()``; sweeps must be applied in the order :meth:`push` returned
+        them (the first sweeps of a kind are its baseline).
+        """
         self.sweeps += 1
         B = self.config.blade_count
         nan = np.full(B, np.nan)
+        defl, speeds = job.deflections, job.speeds_rad_s
         lo, hi = speeds[0] * 30 / math.pi, speeds[-1] * 30 / math.pi
         direction = 'run-up' if hi > lo else 'coast-down'
         sweep = f'{direction} {lo:.0f} -> {hi:.0f} rpm'
-        fits = find_resonances(defl, self.engine_orders)
         common = dict(time_s=float(np.nanmax(defl.time_s)), revolutions=int(speeds.size),
                       static_deflection_m=nan, static_deflection_se_m=nan,
                       static_change_m=nan, static_z=nan, source='resonance', sweep=sweep)

@@ -224,7 +224,8 @@ def make_tracker(config: MonitorConfig, n_channels: int, fs_hz: float,
                         chunk_samples=chunk_samples)
 
 
-def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
+def make_btt_monitor(config: MonitorConfig, layout: Any, *, defer_sweep_fits: bool = False
+                     ) -> Any:
     """Return the :class:`~.btt_monitor.BttMonitor` of ``config`` for a BTT ``layout``.
 
     What the monitor node judges the rig's BTT stream with, and what ``bladerotor score``
@@ -236,6 +237,8 @@ def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
         The ``btt_*`` settings are used.
     layout : BttConfig
         Probe angles, tip radius and blade count (``sensors/btt_config``).
+    defer_sweep_fits : bool
+        Passed on (the node fits the sweeps in a worker thread).
 
     The sweeps' resonance crossings are searched at the engine order of the vane count (the
     vanes excite ``k N_s``; the rig's first-bending crossings of 2900-4900 rpm are at EO N_s).
@@ -247,4 +250,5 @@ def make_btt_monitor(config: MonitorConfig, layout: Any) -> Any:
     return BttMonitor(layout, baseline_revolutions=config.btt_baseline_revolutions,
                       speed_tolerance_rad_s=config.btt_speed_tolerance_rpm * math.pi / 30,
                       false_alarm_probability=config.btt_false_alarm_probability,
-                      engine_orders=(config.vane_count,))
+                      engine_orders=(config.vane_count,),
+                      defer_sweep_fits=defer_sweep_fits)

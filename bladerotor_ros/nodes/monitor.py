@@ -35,7 +35,11 @@ Publishes
   and the ``<node>: btt`` status on ``/diagnostics``, from ``sensors/btt_arrivals`` and
   ``sensors/btt_opr`` (sensor QoS, joined by ``start_index``) and the latched
   ``sensors/btt_config``, judged by :class:`~bladerotor_ros.analysis.btt_monitor.BttMonitor`.
-  Without a BTT stream the status says so at level OK.
+  Without a BTT stream the status says so at level OK.  A speed sweep's resonance fit
+  (0.1-0.2 CPU s, about 1 s on a loaded machine) runs in a helper process
+  (:mod:`.ordered_worker`, started with the BTT analysis) instead of in the arrivals'
+  callback; its result, and every BTT result behind it, is published in order once it is
+  done (at the next BTT block, or within :data:`FIT_POLL_S`).
 
 Every message is validated before use (:func:`~bladerotor_ros.wire.blocks.msg_to_block`); a
 refused one is dropped, logged (throttled) and counted once, per topic and reason
@@ -58,12 +62,20 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from std_msgs.msg import Bool, Float64MultiArray
 
 from bladerotor_ros.analysis.btt import BttConfig
-from bladerotor_ros.analysis.btt_monitor import btt_status, BttMonitor, crack_alarm, with_btt_crack
+from bladerotor_ros.analysis.btt_monitor import (
+    btt_status,
+    BttBladeResults,
+    BttMonitor,
+    crack_alarm,
+    SweepFit,
+    with_btt_crack,
+)
 from bladerotor_ros.analysis.detector import CrackDetector
 from bladerotor_ros.analysis.indicators import CrackAssessment
 from bladerotor_ros.analysis.monitor_config import (
@@ -102,6 +114,7 @@ from bladerotor_ros.wire.topics import (
 )
 
 from .drop_counts import DropCounts, WARN_THROTTLE_S
+from .ordered_worker import OrderedWorker, quiet_process_pool
 from .params import one_line, run_node, SpecParameters
 
 __all__ = ['MonitorNode', 'main']
@@ -115,6 +128,12 @@ _CHUNK_S = 0.05
 #: Sample rates analysed: the rig's sample_rate range (Hz).
 _MIN_FS_HZ, _MAX_FS_HZ = next((float(p.minimum), float(p.maximum)) for p in PARAMETERS
                               if p.name == 'sample_rate')
+#: Period of the check for finished sweep fits when no BTT block comes (s, steady clock):
+#: a result is applied at the next BTT block (10 ms) or within this.
+FIT_POLL_S = 0.05
+#: How long :meth:`MonitorNode.shutdown` waits for a sweep fit running (s; one takes 0.1-0.2
+#: s, about 1 s on a loaded machine); past it the helper process is killed.
+FIT_JOIN_S = 2.0
 _LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
            'ERROR': DiagnosticStatus.ERROR}
 
@@ -200,6 +219,11 @@ class MonitorNode(Node):
             DiagnosticArray, BTT_CONFIG_TOPIC, self.btt_config_callback, latched_qos()))
         self._btt_publisher = self.create_publisher(Float64MultiArray, BTT_BLADES_TOPIC, 10,
                                                     event_callbacks=pub_events)
+        # a sweep's resonance fit runs in a helper process (started with the BTT analysis);
+        # its result, and the results behind it, are applied in order on the executor's
+        # thread: at the next BTT block or poll (the EventsExecutor has no guard conditions)
+        self._btt_worker: OrderedWorker | None = None
+        self._btt_poll: Any = None
         self._last_timer_stamp: Any = None
         self._diagnostics_timer = self.create_timer(self._config.diagnostics_period,
                                                     self._diagnostics_timer_callback)
@@ -334,15 +358,30 @@ class MonitorNode(Node):
             return
         self._btt_block(BTT_OPR_TOPIC, index, times)
 
+    def shutdown(self) -> list[str]:
+        """Stop the sweep-fit worker (before the node is destroyed); return a thread left.
+
+        A fit running is waited for up to :data:`FIT_JOIN_S`; one not started is dropped.
+        """
+        return self._btt_worker.shutdown(FIT_JOIN_S) if self._btt_worker is not None else []
+
     def _restart_btt(self) -> None:
         self._btt_named = ()
         self._blocks_without_btt = 0
+        if self._btt_worker is not None:
+            self._btt_worker.discard()   # results of the old analysis are not applied
         if self._btt_layout is None:
             self._btt = None
             return
-        self._btt = make_btt_monitor(self._config, self._btt_layout)
+        self._btt = make_btt_monitor(self._config, self._btt_layout, defer_sweep_fits=True)
+        if self._btt_worker is None:
+            self._btt_worker = OrderedWorker(self._btt_deliver, None, quiet_process_pool(),
+                                             name='monitor_btt_fit')
+            self._btt_poll = self.create_timer(FIT_POLL_S, self._drain_btt,
+                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _btt_block(self, topic: str, index: int, value: Any) -> None:
+        self._drain_btt()   # a sweep's result, if its fit is done, goes before this block's
         if self._btt_last_index is not None and index < self._btt_last_index - _JOIN_DEPTH:
             # the stream went back (rig reset): the analysis starts again, baseline included
             for pending in self._btt_pending.values():
@@ -376,15 +415,42 @@ class MonitorNode(Node):
                              f'BTT block at index {index} dropped, the analysis failed and '
                              f'restarts: {one_line(exc)}')
             return
-        for result in results:
-            self._btt_publisher.publish(btt_blades_to_msg(result))
-            named = self._btt.cracked_blades
-            if result.phase == 'judging' and named != self._btt_named:
-                self._btt_named = named
-                log = self.get_logger().error if named else self.get_logger().info
-                log(f'blade tip timing at t={result.time_s:.2f} s: {result.message}')
-                self._update_alarm(result.time_s, self._btt.crack_words() or result.message)
-                self.diagnostics_callback()
+        monitor = self._btt
+        for item in results:
+            if isinstance(item, SweepFit):
+                self._btt_worker.submit((monitor, item), item.fit)   # pickled, 1-6 ms
+            else:
+                self._btt_worker.put((monitor, None), item)
+
+    def _drain_btt(self) -> None:
+        if self._btt_worker is not None:
+            self._btt_worker.drain()
+
+    def _btt_deliver(self, token: tuple[BttMonitor, SweepFit | None], future: Any) -> None:
+        """Apply (a sweep's fit) and publish one BTT result, in the order they were made."""
+        monitor, job = token
+        if monitor is not self._btt:
+            return   # the analysis restarted since
+        try:
+            result = future.result() if job is None else monitor.apply_sweep(job,
+                                                                             future.result())
+        except Exception as exc:  # noqa: B902 - no message may stop the monitor
+            self._restart_btt()
+            self._drops.drop(BTT_ARRIVALS_TOPIC, 'analysis_error',
+                             'the BTT sweep fit failed, the analysis restarts: '
+                             f'{one_line(exc)}')
+            return
+        self._publish_btt(result)
+
+    def _publish_btt(self, result: BttBladeResults) -> None:
+        self._btt_publisher.publish(btt_blades_to_msg(result))
+        named = self._btt.cracked_blades
+        if result.phase == 'judging' and named != self._btt_named:
+            self._btt_named = named
+            log = self.get_logger().error if named else self.get_logger().info
+            log(f'blade tip timing at t={result.time_s:.2f} s: {result.message}')
+            self._update_alarm(result.time_s, self._btt.crack_words() or result.message)
+            self.diagnostics_callback()
 
     def _btt_status(self) -> DiagnosticStatus:
         level, message, values = btt_status(self._btt,

@@ -1,0 +1,162 @@
+# Copyright 2026 The bladerotor_ros authors
+# Licensed under the Apache License, Version 2.0 (see package.xml).
+"""A node's slow jobs off its executor thread, their outcomes handed back in submission order.
+
+The monitor node fits each BTT speed sweep's resonances (0.1-0.2 CPU s a sweep, ~1 s on a
+loaded machine) in a helper process instead of in the arrivals' callback, so that shaft
+blocks and ``/diagnostics`` are not held up meanwhile (doc/benchmarks.md, "monitor
+callbacks").  A thread would not do: the fit is mostly small numpy operations that hold the
+GIL, and with it running the node's callbacks waited for the GIL at every release (worst
+block 0.3-1.0 s late on a loaded machine against 0.03-0.04 s with the process).
+
+:class:`OrderedWorker` runs the jobs one at a time on a ``concurrent.futures`` executor
+(:func:`quiet_process_pool`: one spawned process); :meth:`OrderedWorker.drain`, called on
+the owner's thread (the monitor: at each BTT block and from a steady timer, rclpy's
+EventsExecutor having no guard conditions), hands each finished outcome to ``deliver`` in the
+order the jobs and the ready values were submitted: a later job never overtakes an earlier
+one, and a value put behind a job waits for it.  ``wake``, if given, is called from the
+executor's thread when a job finished.
+"""
+
+from __future__ import annotations
+
+import collections
+import concurrent.futures
+import multiprocessing
+import signal
+from typing import Any, Callable
+
+__all__ = ['OrderedWorker', 'quiet_process_pool']
+
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _ignore_stop_signals() -> None:
+    for signum in _STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+
+
+def _ready() -> bool:
+    import bladerotor_ros.analysis.btt  # noqa: F401 - the fit's imports, done once up front
+    return True
+
+
+def quiet_process_pool() -> concurrent.futures.ProcessPoolExecutor:
+    """Return a pool of one spawned process that Ctrl-C and SIGTERM do not reach.
+
+    The process is started now (from the calling thread, with SIGINT and SIGTERM blocked
+    for the moment, a mask it inherits) and imports the fit's modules; it ignores both
+    signals: a Ctrl-C at the terminal, which reaches the whole process group, stops the node
+    only, which then stops the pool (:meth:`OrderedWorker.shutdown`).  Without a signal
+    mask API (not POSIX) the process only ignores them once started.
+    """
+    block = hasattr(signal, 'pthread_sigmask')
+    if block:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context('spawn'),
+            initializer=_ignore_stop_signals)
+        pool.submit(_ready)
+    finally:
+        if block:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    return pool
+
+
+class OrderedWorker:
+    """Run jobs on an executor; hand back their outcomes in order on the caller's thread.
+
+    Parameters
+    ----------
+    deliver : callable
+        ``deliver(token, future)`` for each job or value, in submission order, from
+        :meth:`drain`; ``future`` is done (``future.result()`` returns the job's value or
+        raises its exception).
+    wake : callable or None
+        Called (from the executor's thread) when a job finished: it may make the owner call
+        :meth:`drain` on its own thread soon.  An exception of it is ignored (the node may be
+        going down).
+    executor : concurrent.futures.Executor
+        Runs the jobs (its own): one worker, so that they run one at a time.
+    name : str
+        What :meth:`shutdown` reports when a job could not be stopped.
+    """
+
+    def __init__(self, deliver: Callable[[Any, concurrent.futures.Future], None],
+                 wake: Callable[[], None] | None, executor: concurrent.futures.Executor,
+                 name: str = 'worker') -> None:
+        self._deliver = deliver
+        self._wake = wake
+        self.name = name
+        self._pool = executor
+        self._queue: collections.deque[tuple[Any, concurrent.futures.Future]] = \
+            collections.deque()
+        self._closed = False
+
+    @property
+    def pending(self) -> int:
+        """Return the jobs and values not yet delivered."""
+        return len(self._queue)
+
+    def submit(self, token: Any, job: Callable[..., Any], *args: Any) -> None:
+        """Run ``job(*args)`` on the executor; deliver ``(token, its future)`` in turn.
+
+        For a process pool ``job`` and ``args`` are pickled (a module-level function or a
+        picklable object's method).  Nothing is run once :meth:`shutdown` was called.
+        """
+        if self._closed:
+            return
+        future = self._pool.submit(job, *args)
+        self._queue.append((token, future))
+        if self._wake is not None:
+            future.add_done_callback(self._done)
+
+    def put(self, token: Any, value: Any) -> None:
+        """Deliver ``value`` (as a done future) after every job submitted before it."""
+        future: concurrent.futures.Future = concurrent.futures.Future()
+        future.set_result(value)
+        self._queue.append((token, future))
+        self.drain()
+
+    def drain(self) -> int:
+        """Deliver what is done at the head of the queue, in order; return how many."""
+        delivered = 0
+        while self._queue and self._queue[0][1].done():
+            token, future = self._queue.popleft()
+            if not future.cancelled():
+                delivered += 1
+                self._deliver(token, future)
+        return delivered
+
+    def discard(self) -> None:
+        """Forget every job and value not yet delivered (a job running goes on, unheard)."""
+        queued, self._queue = self._queue, collections.deque()
+        for _, future in queued:
+            future.cancel()
+
+    def shutdown(self, timeout_s: float) -> list[str]:
+        """Stop: nothing more runs or is delivered; return what was left running.
+
+        Jobs not started are cancelled; a running one is waited for up to ``timeout_s``
+        (s), then a process pool's process is killed (``[]`` is returned), a thread cannot
+        be (``[name]``: what a node's ``shutdown()`` reports to :func:`.params.run_node`).
+        """
+        self._closed = True
+        running = [f for _, f in self._queue if not f.done()]
+        self.discard()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        _, left = concurrent.futures.wait(running, timeout=timeout_s)
+        if left and isinstance(self._pool, concurrent.futures.ProcessPoolExecutor):
+            # no public API before Python 3.14 (terminate_workers); SIGKILL: the process
+            # ignores SIGTERM
+            for process in list((getattr(self._pool, '_processes', None) or {}).values()):
+                process.kill()
+            return []
+        return [self.name] if left else []
+
+    def _done(self, _future: concurrent.futures.Future) -> None:
+        try:
+            self._wake()
+        except Exception:  # noqa: B902 - the node may be destroyed: nothing to wake
+            pass
