@@ -20,19 +20,9 @@ users ask: probability of detection (POD) by crack depth (and by noise level), f
 alarms per machine-hour on the healthy scenarios, the detection latency distribution and
 the confusion counts.
 
-Detector interface (a user's detector plugs in as ``--detector mypkg.mod:MyDetector``)::
-
-    class MyDetector:
-        def __init__(self, info: ScenarioInfo, **params): ...
-        def update(self, times_s, data):
-            '''times_s (n,) in s; data (n, len(info.channels)) in info.units.
-            Return the alarm state after this block (bool), or a list of
-            (time_s, alarm) state changes inside it, or None (no change).'''
-
-Any callable ``factory(info, **params)`` returning such an object works.  Blocks arrive in
-time order, contiguous, from t = 0 of the scenario; ``--param NAME=VALUE`` options reach
-``params``.  An alarm state change is scored at the time the detector gives (a bool is
-taken at the block's last sample).
+The detector interface (a user's detector plugs in as ``--detector mypkg.mod:MyDetector``)
+and the run of one scenario are :mod:`.detectors`'; the table and plots :mod:`.score_report`'s.
+Every name is importable from here as well.
 
 Definitions: a scenario with a crack (onset ``t_c``) is *detected* if the alarm is on at
 some time ``t >= t_c``; its latency is the first such ``t`` minus ``t_c``; alarms raised
@@ -52,12 +42,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import json
 import math
 from pathlib import Path
 import sys
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -66,6 +55,8 @@ from bladerotor_ros.model.config import PARAMETERS_BY_NAME
 from bladerotor_ros.model.parameters import ConfigError
 from bladerotor_ros.model.scenario import parse_scenario
 
+from .detectors import BuiltinDetector, load_detector, run_detector, ScenarioInfo
+from .score_report import format_table, write_plots
 from .traces import DetectorTrace
 
 __all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'build_scorecard',
@@ -73,133 +64,8 @@ __all__ = ['BuiltinDetector', 'DetectorTrace', 'ScenarioInfo', 'Scorecard', 'bui
            'not_judged', 'parse_params', 'refuse_if_nothing_judged', 'run', 'run_detector',
            'score_dataset', 'warn_not_judged']
 
-_CHANNEL_ORDER = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
 _LABEL_COLUMNS = ('scenario_id', 'store', 'healthy', 'crack_onset_s', 'true_crack_depth_ratio',
                   'duration_s')
-
-
-@dataclasses.dataclass(frozen=True)
-class ScenarioInfo:
-    """What a detector is told about a scenario (never the ground truth)."""
-
-    scenario_id: str
-    sample_rate_hz: float
-    channels: tuple[str, ...]
-    units: tuple[str, ...]
-    vane_count: int | None
-    blade_count: int | None
-    duration_s: float
-
-
-class BuiltinDetector:
-    """The monitor's crack detector (order tracking + crack orders), as a plug-in.
-
-    Runs :class:`bladerotor_ros.analysis.detector.CrackDetector` on x, y, torsion angle and rate,
-    with the shaft angle as keyphasor; ``params`` are monitor settings
-    (:data:`bladerotor_ros.analysis.monitor_config.MONITOR_PARAMETERS`).
-    """
-
-    def __init__(self, info: ScenarioInfo, **params: Any) -> None:
-        from bladerotor_ros.analysis.detector import CrackDetector
-        from bladerotor_ros.analysis.monitor_config import make_tracker, MonitorConfig
-
-        law = {k: v for k, v in (('vane_count', info.vane_count),
-                                 ('blade_count', info.blade_count)) if v is not None}
-        self._config = MonitorConfig({**law, **params})
-        self._channels = ('x', 'y', 'torsion_angle', 'torsion_rate')
-        missing = [c for c in (*self._channels, 'shaft_angle') if c not in info.channels]
-        if missing:
-            raise ConfigError(f'detector=builtin needs the channels {", ".join(missing)}')
-        self._cols = [info.channels.index(c) for c in self._channels]
-        self._angle = info.channels.index('shaft_angle')
-        self._tracker = make_tracker(self._config, len(self._channels), info.sample_rate_hz)
-        self._detector = CrackDetector(self._config, self._channels)
-        self._fs = info.sample_rate_hz
-        self._state = False
-
-    def update(self, times_s: np.ndarray, data: np.ndarray) -> list[tuple[float, bool]]:
-        """Feed a block; return the alarm state changes (time_s, alarm)."""
-        start = int(round(times_s[0] * self._fs))
-        angle = np.mod(data[:, self._angle], 2.0 * math.pi)
-        changes = []
-        for spectrum in self._tracker.push(start, data[:, self._cols], angle):
-            assessment = self._detector.update(spectrum, self._channels)
-            if assessment.crack_detected != self._state:
-                self._state = assessment.crack_detected
-                changes.append((float(assessment.time_s), self._state))
-        return changes
-
-
-def load_detector(spec: str) -> Callable[..., Any]:
-    """Return the detector factory named by ``spec`` (``builtin`` or ``module:Name``).
-
-    Raises
-    ------
-    ConfigError
-        If the module or the name cannot be imported, or is not callable.
-    """
-    if spec == 'builtin':
-        return BuiltinDetector
-    if ':' not in spec:
-        raise ConfigError(f"detector={spec!r} must be 'builtin' or 'module:Name'")
-    module_name, _, attr = spec.partition(':')
-    try:
-        obj: Any = importlib.import_module(module_name)
-        for part in attr.split('.'):
-            obj = getattr(obj, part)
-    except (ImportError, AttributeError) as exc:
-        raise ConfigError(f'detector={spec!r} cannot be imported: {exc}') from None
-    if not callable(obj):
-        raise ConfigError(f'detector={spec!r} is not a callable or class')
-    return obj
-
-
-def _open_store(path: Path):
-    import zarr
-    return zarr.open_group(str(path), mode='r')
-
-
-def run_detector(spec: str, params: Mapping[str, Any], store: str, label: Mapping[str, Any],
-                 chunk_s: float = 5.0) -> DetectorTrace:
-    """Run the detector ``spec`` over one scenario's store (runs on a Dask worker)."""
-    group = _open_store(Path(store))
-    names = [c for c in _CHANNEL_ORDER if c in group] + sorted(
-        c for c in group.array_keys() if c not in _CHANNEL_ORDER and c != 'time')
-    arrays = [group[c] for c in names]
-    time_arr = group['time']
-    n = time_arr.shape[0]
-    fs = float(group.attrs.get('sample_rate') or 0.0)
-    if not fs > 0:
-        t01 = time_arr[:2]
-        fs = 1.0 / float(t01[1] - t01[0])
-    info = ScenarioInfo(str(label['scenario_id']), fs, tuple(names),
-                        tuple(str(a.attrs.get('units', '')) for a in arrays),
-                        _opt_int(label.get('vane_count')), _opt_int(label.get('blade_count')),
-                        float(label['duration_s']))
-    detector = load_detector(spec)(info, **params)
-    step = max(1, int(round(chunk_s * fs)))
-    changes: list[tuple[float, bool]] = []
-    state = False
-    for lo in range(0, n, step):
-        hi = min(n, lo + step)
-        times = np.asarray(time_arr[lo:hi], dtype=float)
-        data = np.stack([np.asarray(a[lo:hi], dtype=float) for a in arrays], axis=1)
-        out = detector.update(times, data)
-        if out is None:
-            continue
-        if isinstance(out, (bool, np.bool_)):
-            out = [(float(times[-1]), bool(out))] if bool(out) != state else []
-        for t, on in out:
-            if bool(on) != state:
-                state = bool(on)
-                changes.append((float(t), state))
-    return DetectorTrace(info.scenario_id, info.duration_s, tuple(changes))
-
-
-def _opt_int(value: Any) -> int | None:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return None
-    return int(value)
 
 
 def _opt_float(value: Any) -> float | None:
@@ -375,100 +241,6 @@ def _true_blades(row: Mapping[str, Any]) -> tuple[int, ...]:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ()
     return tuple(int(b) for b in value)
-
-
-def format_table(card: Scorecard) -> str:
-    """Return the scorecard as a terminal table."""
-    c = card.confusion
-    settings = ', '.join(f'{k}={v!r}' for k, v in card.settings.items())
-    lines = [f'detector {card.detector}: {card.scenarios} scenarios scored'
-             + (f', {len(card.failed)} failed' if card.failed else '')
-             + (f', {len(card.not_judged)} not judged' if card.not_judged else '')
-             + (f' (settings {settings})' if settings else ''),
-             f'  confusion: detected {c["tp"]}, missed {c["fn"]}, false alarm {c["fp"]}, '
-             f'true negative {c["tn"]}',
-             '  probability of detection by crack depth:',
-             f'    {"depth":>6s} {"n":>4s} {"hit":>4s} {"POD":>6s}  95 % interval']
-    for r in card.pod_by_depth:
-        lines.append(f'    {r["depth"]:6.3g} {r["n"]:4d} {r["detected"]:4d} {r["pod"]:6.2f}  '
-                     f'{r["ci95"][0]:.2f}-{r["ci95"][1]:.2f}')
-    for column, rows in card.pod_by_depth_and.items():
-        lines.append(f'  POD by depth and {column}:')
-        for r in rows:
-            lines.append(f'    {column}={r["value"]!s:8s} depth {r["depth"]:<5.3g} '
-                         f'{r["detected"]}/{r["n"]} = {r["pod"]:.2f}')
-    rate = card.false_alarms_per_hour
-    lines.append(f'  false alarms: {card.false_alarms} in {card.healthy_hours:.3g} healthy '
-                 'machine-hours = '
-                 + ('n/a' if rate is None else f'{rate:.3g}/h (95 % upper bound '
-                    f'{card.false_alarms_per_hour_upper95:.3g}/h)')
-                 + f'; early alarms before a crack onset: {card.early_alarms}')
-    s = card.latency_s
-    r = card.latency_revolutions
-    lines.append('  detection latency: ' + ('none detected' if s['median'] is None else
-                 f'median {s["median"]:.2f} s, p90 {s["p90"]:.2f} s, max {s["max"]:.2f} s '
-                 f'(n = {len(card.latencies_s)})' + (
-                     f'; in revolutions median {r["median"]:.0f}, p90 {r["p90"]:.0f}, max '
-                     f'{r["max"]:.0f}' if r else '')))
-    b = card.right_blade
-    if b:
-        lines.append(f'  right blade named: {b["right"]} of {b["alarmed"]} cracked scenarios '
-                     'alarmed after the onset' + (f' ({b["rate"]:.2f})' if b['rate'] is not None
-                                                  else '')
-                     + f', exactly the cracked blade(s) {b["exact"]}; another blade named '
-                     f'{b["wrong"]} (not a detection)')
-    for sid, reason in card.failed.items():
-        lines.append(f'  FAILED {sid}: {reason}')
-    for sid, reason in card.not_judged.items():
-        lines.append(f'  NOT JUDGED {sid}: {reason}')
-    for companion in card.companions.values():
-        lines.append(format_table(companion))
-    return '\n'.join(lines)
-
-
-def write_plots(card: Scorecard, prefix: Path) -> list[Path]:
-    """Write ``<prefix>_pod.png`` (POD vs depth) and ``<prefix>_latency.png``."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    written = []
-    fig, ax = plt.subplots(figsize=(6, 4))
-    rows = card.pod_by_depth
-    if rows:
-        d = [r['depth'] for r in rows]
-        pod = np.array([r['pod'] for r in rows])
-        lo = pod - np.array([r['ci95'][0] for r in rows])
-        hi = np.array([r['ci95'][1] for r in rows]) - pod
-        ax.errorbar(d, pod, yerr=[lo, hi], marker='o', capsize=3, label='all')
-        for column, crow in card.pod_by_depth_and.items():
-            for value in sorted({r['value'] for r in crow}, key=str):
-                sel = [r for r in crow if r['value'] == value]
-                ax.plot([r['depth'] for r in sel], [r['pod'] for r in sel], '--', marker='.',
-                        label=f'{column}={value}')
-        ax.legend(fontsize=8)
-    ax.set_xlabel('crack depth ratio a/h')
-    ax.set_ylabel('probability of detection')
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_title(f'POD vs crack depth ({card.detector}), 95 % intervals')
-    written.append(_save(fig, Path(f'{prefix}_pod.png')))
-    fig, ax = plt.subplots(figsize=(6, 4))
-    if card.latencies_s:
-        ax.hist(card.latencies_s, bins=min(20, max(5, len(card.latencies_s))))
-    ax.set_xlabel('detection latency after crack onset (s)')
-    ax.set_ylabel('scenarios')
-    ax.set_title(f'Detection latency ({card.detector})')
-    written.append(_save(fig, Path(f'{prefix}_latency.png')))
-    return written
-
-
-def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-    with atomic_path(path, 'plots') as tmp:
-        fig.savefig(tmp, format='png', dpi=110, bbox_inches='tight')
-        tmp.chmod(0o644)
-    plt.close(fig)
-    return path
 
 
 def read_labels(dataset: str | Path):
