@@ -50,10 +50,10 @@ import numpy as np
 from .btt_kernel import (
     angle_crossings,
     measure_events,
+    periodic_arrivals,
     plan_windows,
     rows_of_all,
     solve_arrivals,
-    split_crossings,
     window_scratch,
 )
 
@@ -80,6 +80,7 @@ _NO_Z = np.zeros((1, 2, 1))
 _NO_CARRY = np.zeros((1, 1))
 _NO_SLOPE = np.zeros((0, 1, 2, 1))   # no slope rows: a constant speed
 _ROW0 = np.zeros(1, np.int64)
+_NO_WINDOWS = (np.empty(0), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64))
 #: Records of the crack kernel's state ring between two calls of its BTT solve
 #: (:meth:`BttSensor.kernel_args`).
 KERNEL_BATCH = 32
@@ -345,7 +346,9 @@ class BttSensor:
         self._periodic_cache = None
         self._pending: list[tuple] = []
         self._plan: tuple | None = None
+        self._span = 2
         self._streamed: tuple | None = None
+        self._kernel_buffers: tuple | None = None
 
     # ------------------------------------------------------------------ stepping
     def plan(self, theta: np.ndarray, speed: np.ndarray, periodic: bool = False) -> np.ndarray:
@@ -374,9 +377,10 @@ class BttSensor:
             self._plan = (has, theta_e, speed_e, 'periodic' if slow else None, row_of)
             return np.array([count - 1], dtype=np.int64)
         window = max(MIN_WINDOW_M, 4.0 * self._max_seen_m) / self._radius
-        *windows, offsets, row_of = plan_windows(theta_e, self._targets.ravel(), window, has,
-                                                count)
+        *windows, offsets, row_of, span = plan_windows(theta_e, self._targets.ravel(), window,
+                                                      has, count)
         self._plan = (has, theta_e, speed_e, windows, row_of)
+        self._span = span
         return offsets
 
     def kernel_args(self, segment: Any, n_modes: int, s0: float = 0.0
@@ -394,24 +398,28 @@ class BttSensor:
         has, theta_e, speed_e, windows, row_of = self._plan
         p_rows, s_rows, c_rows, m_rows = self._rows_of(segment)
         carry = self._carry_rows() if has else np.zeros((len(self._alpha), 2 * len(PARTS) + 2))
+        span = 2
         if windows is None or isinstance(windows, str):
-            windows = (np.empty(0), np.empty(0, np.int64), np.empty(0, np.int64),
-                       np.empty(0, np.int64))
-        w_lo, w_hi = windows[2], windows[3]
-        span = int(np.max(w_hi - w_lo)) + 2 if len(w_lo) else 2
+            windows = _NO_WINDOWS
+        else:
+            span = self._span
         records = int(row_of[-1]) + 1                  # the last sample is always recorded
         ring = min(records, KERNEL_BATCH + span + 8)
-        ring_of = np.where(row_of >= 0, row_of % ring, -1)
         nw = len(windows[0])
         out = (np.empty(nw), np.empty(nw, np.int64), np.empty(nw), np.empty((nw, len(PARTS))))
         state, biggest = np.array([0, 0, 0, KERNEL_BATCH], np.int64), np.zeros(1)
-        z_ring = np.empty((ring, 2, n_modes))
+        # the ring and the scratch are reused (the kernels index the ring modulo its length)
+        cached = self._kernel_buffers
+        if cached is None or cached[0] is not p_rows or cached[1].shape[2] != n_modes or \
+                len(cached[1]) < ring:
+            big_ring = np.empty((max(ring, KERNEL_BATCH + 16), 2, n_modes))
+            cached = (p_rows, big_ring, window_scratch(p_rows, big_ring))
+            self._kernel_buffers = cached
+        z_ring = cached[1][:ring]
         h = 1.0 / self._fs
         args = (theta_e, speed_e, has, carry, *windows, self._predicted,
                 self._targets.shape[1], self._radius, h, p_rows, s_rows, c_rows, float(s0), h,
-                m_rows, int(segment.vane_count), ring_of, out, state, biggest,
-                window_scratch(p_rows, z_ring))
-        self._plan = (has, theta_e, speed_e, windows, ring_of)
+                m_rows, int(segment.vane_count), row_of, out, state, biggest, cached[2])
         self._streamed = (carry, z_ring, out + (state, biggest))
         return z_ring, args
 
@@ -460,13 +468,16 @@ class BttSensor:
     def _take_streamed(self, streamed: tuple, z_ring: np.ndarray, p_rows: np.ndarray,
                        s_rows: np.ndarray, c_rows: np.ndarray, m_rows: np.ndarray, s0: float,
                        h: float, first: int, has: int, theta_e: np.ndarray,
-                       speed_e: np.ndarray, ring_of: np.ndarray, vane_count: int) -> None:
-        """Finish a stretch whose arrivals the crack kernel solved (:meth:`kernel_args`)."""
+                       speed_e: np.ndarray, row_of: np.ndarray, vane_count: int) -> None:
+        """Finish a stretch whose arrivals the crack kernel solved (:meth:`kernel_args`).
+
+        ``row_of`` are the ranks of the records; the kernels take them modulo the ring.
+        """
         carry, ring, (position, pair, total, parts, state, biggest) = streamed
         if z_ring is not ring:
             raise ValueError('solve needs the ring of kernel_args as z_at')
         last = rows_of_all(len(theta_e) - 1, theta_e, has, carry, p_rows, s_rows, c_rows, s0, h,
-                           m_rows, vane_count, z_ring, ring_of, True)
+                           m_rows, vane_count, z_ring, row_of, True)
         n = int(state[1])
         found = self._found(first, position[:n], pair[:n], total[:n], parts[:n],
                             float(biggest[0])) if len(position) else None
@@ -502,9 +513,8 @@ class BttSensor:
         arrivals are where the (quadratic) shaft angle passes those angles, exactly.
         """
         angles, total, parts = self._periodic_roots(segment, p_rows)
-        position, which = angle_crossings(theta_e, speed_e, h, angles)
-        *found, opr = split_crossings(position, which, len(total), self._targets.shape[1],
-                                      total, parts, first, self._fs)
+        *found, opr = periodic_arrivals(theta_e, speed_e, h, angles, len(total),
+                                        self._targets.shape[1], total, parts, first, self._fs)
         self._carry = (float(theta_e[-1]) % TWO_PI, float(speed_e[-1]), None,
                        (p_rows, segment.vane_count, float(theta_e[-1])))
         self._pending.append(self._measure(found, opr, (first + has) / self._fs,

@@ -21,8 +21,9 @@ import numpy as np
 
 from .jit import njit
 
-__all__ = ['angle_crossings', 'measure_events', 'plan_windows', 'rows_of_all', 'solve_arrivals',
-           'solve_ready', 'split_crossings', 'window_scratch']
+__all__ = ['angle_crossings', 'measure_events', 'periodic_arrivals', 'plan_windows',
+           'rows_of_all', 'solve_arrivals', 'solve_ready', 'split_crossings',
+           'window_scratch']
 
 TWO_PI = 2.0 * math.pi
 
@@ -52,10 +53,11 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
     ``targets`` (B*P,) the angles ``psi_p - alpha_b`` in [0, 2 pi) at which an undeflected
     blade b passes probe p, ``window`` the half-width (rad) around each crossing.
 
-    Returns ``(target, pair, lo, hi, offsets, row_of)``: per window (in increasing crossing
-    angle) its crossing angle (rad, continuous), its pair index ``b * P + p`` and its first
-    and last extended sample; the sorted offsets (into the stretch) to evaluate, last sample
-    included, and for each offset its row in that list (-1 where not needed).
+    Returns ``(target, pair, lo, hi, offsets, row_of, span)``: per window (in increasing
+    crossing angle) its crossing angle (rad, continuous), its pair index ``b * P + p`` and its
+    first and last extended sample; the sorted offsets (into the stretch) to evaluate, last
+    sample included, and for each offset its row in that list (-1 where not needed); the
+    most samples a window needs (``hi + 2 - lo``, at least 2).
     """
     n_e = theta_e.shape[0]
     n_t = targets.shape[0]
@@ -75,6 +77,7 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
         m_first[i] = math.ceil((start - window - targets[i]) / TWO_PI)
         m = m_first[i] if i == 0 else min(m, m_first[i])
     nw = 0
+    span = 2
     p_lo, p_hi = 0, 0
     left = n_t > 0
     while left:
@@ -96,6 +99,7 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
             hi = min(max(p_hi - 1, 0), n_e - 2)
             w_target[nw], w_pair[nw], w_lo[nw], w_hi[nw] = t, i, lo, hi
             nw += 1
+            span = max(span, hi + 2 - lo)
             for e in range(max(lo, has), hi + 2):
                 need[e - has] = True
         m += 1
@@ -107,7 +111,15 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
             row_of[j] = k
             offsets[k] = j
             k += 1
-    return w_target[:nw], w_pair[:nw], w_lo[:nw], w_hi[:nw], offsets[:k], row_of
+    return w_target[:nw], w_pair[:nw], w_lo[:nw], w_hi[:nw], offsets[:k], row_of, span
+
+
+@njit(cache=True)
+def periodic_arrivals(theta_e, speed_e, h, angles, n_pairs, p_count, total, parts, first,
+                      fs):  # pragma: no cover - compiled
+    """Return :func:`split_crossings` of :func:`angle_crossings` (one compiled call)."""
+    position, which = angle_crossings(theta_e, speed_e, h, angles)
+    return split_crossings(position, which, n_pairs, p_count, total, parts, first, fs)
 
 
 @njit(cache=True, inline='always')
@@ -126,7 +138,7 @@ def _rows_at(b, e, theta_e, has, carry, p_rows, s_rows, c_rows,
     for k in range(1, ph.shape[1]):
         ph[0, k] = ph[0, k - 1] * c - ph[1, k - 1] * s
         ph[1, k] = ph[0, k - 1] * s + ph[1, k - 1] * c
-    row = row_of[e - has]
+    row = row_of[e - has] % z.shape[0]          # z may be a ring (solve_ready)
     n_k = ph.shape[1]
     n_z = z.shape[2]
     # during a ramp the periodic part is (P0 + s P1 + s^2 P2) exp(i k N_s theta), s from the
@@ -222,7 +234,7 @@ def _total_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows
                                + s_e * (c_rows[b, tr, 0, k] * ph[0, k]
                                         - c_rows[b, tr, 1, k] * ph[1, k]))
         if use_z:
-            row = row_of[e - has]
+            row = row_of[e - has] % z.shape[0]
             for k in range(z.shape[2]):
                 value += m_rows[b, tv, 0, k] * z[row, 0, k] - m_rows[b, tv, 1, k] * z[row, 1, k]
                 rate += m_rows[b, tr, 0, k] * z[row, 0, k] - m_rows[b, tr, 1, k] * z[row, 1, k]
@@ -323,7 +335,8 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
             _mix(ph0, h00 * sa * sa, ph1, h01 * sb * sb, mix_cv)
             _mix(ph0, hh10 * sa * sa, ph1, hh11 * sb * sb, mix_cr)
         if use_z:
-            za, zb = z[row_of[j - has]], z[row_of[j + 1 - has]]
+            ring = z.shape[0]
+            za, zb = z[row_of[j - has] % ring], z[row_of[j + 1 - has] % ring]
             _mix(za, h00, zb, h01, z_v)
             _mix(za, hh10, zb, hh11, z_r)
         for q in range(n_parts):

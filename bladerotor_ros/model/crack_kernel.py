@@ -28,8 +28,9 @@ import math
 
 import numpy as np
 
+from . import btt_kernel
 from .btt_kernel import solve_ready
-from .jit import HAVE_NUMBA, njit
+from .jit import drop_stale_cache, HAVE_NUMBA, njit
 
 __all__ = ['HAVE_NUMBA', 'PHASOR_ANCHOR_SUBSTEPS', 'crack_force', 'crack_kernel', 'modal_rows']
 
@@ -330,3 +331,8 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
             for j in range(nc):
                 u[j] = u_new[j]
                 open_sum[j] += xi_new[j] / substeps
+
+
+# crack_kernel calls btt_kernel.solve_ready: numba's cache would keep its old code after an
+# edit of btt_kernel.py alone (jit.drop_stale_cache)
+drop_stale_cache(crack_kernel, btt_kernel.__file__)

@@ -19,4 +19,27 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
             return args[0]
         return lambda f: f
 
-__all__ = ['HAVE_NUMBA', 'njit']
+__all__ = ['HAVE_NUMBA', 'drop_stale_cache', 'njit']
+
+
+def drop_stale_cache(dispatcher, *sources: str) -> bool:
+    """Empty ``dispatcher``'s numba cache if a file of the loops it calls is newer than it.
+
+    numba stamps a cache entry with the source file of the cached function only: a cached
+    loop that calls a compiled loop of another file (the crack kernel calls the BTT's
+    :func:`.btt_kernel.solve_ready`) keeps the callee's old machine code after an edit of
+    that file, silently.  Call at import: if one of ``sources`` (paths) changed after the
+    cache's index was written, the index is emptied (numba's own ``flush``), so the next
+    call compiles and saves it anew.  Returns True if it did; False without numba's cache
+    (plain Python, no index yet, another numba without these internals).
+    """
+    import os
+    try:
+        cache = dispatcher._cache
+        built = os.stat(cache._cache_file._index_path).st_mtime
+    except (AttributeError, OSError):
+        return False
+    if not any(os.stat(source).st_mtime > built for source in sources):
+        return False
+    cache.flush()
+    return True
