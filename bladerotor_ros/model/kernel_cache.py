@@ -32,12 +32,13 @@ import os
 import time
 from typing import Literal
 
+from .btt_kernel import periodic_arrivals, window_scratch
 from .config import RigConfig
 from .crack_kernel import crack_kernel, HAVE_NUMBA, modal_rows
 from .segment import CRACK_SUBSTEPS
 from .simulation import RigSimulator
 
-__all__ = ['BUILD_CODE', 'CacheState', 'WARM_UP_CRACK_DEPTH', 'build', 'cache_state',
+__all__ = ['BUILD_CODE', 'CacheState', 'LOOPS', 'WARM_UP_CRACK_DEPTH', 'build', 'cache_state',
            'exercise', 'jit_enabled', 'origin']
 
 #: Crack depth the compile steps when the configured model has no crack (-).
@@ -48,6 +49,10 @@ _SPEED_STEP_RPM = 60.0
 BUILD_CODE = 'from bladerotor_ros.model.kernel_cache import build; build()'
 
 CacheState = Literal['built', 'not built', 'no jit']
+#: The loops whose cache :func:`cache_state` checks: the crack kernel (with the BTT's
+#: arrivals solved inside it, ``btt_kernel.solve_ready``, compiled into it), the free modes'
+#: rows, and the BTT's loops called from Python on the cracked and the periodic paths only.
+LOOPS = (crack_kernel, modal_rows, window_scratch, periodic_arrivals)
 
 
 def jit_enabled() -> bool:
@@ -67,7 +72,7 @@ def cache_state() -> CacheState:
         return 'no jit'
     try:
         built = all(function._cache._cache_file._load_index()
-                    for function in (crack_kernel, modal_rows))
+                    for function in LOOPS)
     except (AttributeError, OSError, EOFError, ValueError):  # another numba, a broken index
         return 'not built'
     return 'built' if built else 'not built'
@@ -77,10 +82,11 @@ def exercise(sim: RigSimulator) -> RigSimulator:
     """Step a copy of ``sim`` through both compiled loops; return the copy (cracked).
 
     A crack (the configured one, else depth :data:`WARM_UP_CRACK_DEPTH`) calls
-    ``crack_kernel``; switching the copy to a healthy rotor at another speed leaves it free
-    modes, which ``modal_rows`` evaluates (a step of :data:`_SPEED_STEP_RPM`, down unless the
-    speed is below two steps, so it stays in the speed's range).  Raises whatever the model
-    raises.
+    ``crack_kernel`` (and the BTT's ``window_scratch``); a healthy rotor from its start the
+    BTT's ``periodic_arrivals``; switching the copy to a healthy rotor at another speed leaves
+    it free modes, which ``modal_rows`` evaluates (a step of :data:`_SPEED_STEP_RPM`, down
+    unless the speed is below two steps, so it stays in the speed's range).  Raises whatever
+    the model raises.
     """
     config = sim.config
     speed = config.speed_rpm
@@ -91,6 +97,8 @@ def exercise(sim: RigSimulator) -> RigSimulator:
     healthy.apply(config.replace(crack_depth_ratio=0.0, speed_ramp_rate=0.0, speed_rpm=(
         speed - _SPEED_STEP_RPM if speed >= 2 * _SPEED_STEP_RPM else speed + _SPEED_STEP_RPM)))
     healthy.step(2 * CRACK_SUBSTEPS)
+    # a healthy rotor from its start is in the periodic state (the BTT's periodic_arrivals)
+    RigSimulator(config.replace(crack_depth_ratio=0.0)).step(2 * CRACK_SUBSTEPS)
     cracked = copy.deepcopy(sim)
     if config.crack_depth_ratio <= 0:
         cracked.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
