@@ -13,16 +13,17 @@
 # limitations under the License.
 """The :class:`Recorder` facade: one recording of a session, fed plain arrays and values.
 
-Why the class is longer than ~300 lines, and the module than ~600: it is the package's
-public API, two fifths of it is the numpydoc of that API (units, defaults, Raises), and each
-method is one call deep into a single-purpose part: the sink (``sink.py``), the batching
-engine (``batching.py``) and the rows it sends (``sensors.py``), the encoder
-(``columns.py``), the spectra (``spectra.py``), the 3D rotor's source, rate and crack
-(``rotor_log.py``) and scene (``scene.py``), the scalar series, events and alarm rows
-(``series.py``, ``pending.py``) and the blueprint (``blueprint.py``).  What stays here is the
-one job of the facade: the order in which the parts send (a batch, then the poses and
-snapshots, then the series due), the split of the file into parts, and the guard that
-keeps a sink failure from reaching the caller.
+Why the class is longer than ~300 lines, and the module than ~600 (836): it is one concern,
+the package's public API; 352 of its lines are the numpydoc of that API (units, defaults,
+Raises), and each method checks its arguments and goes one call deep into a single-purpose
+part: the sink (``sink.py``), the batching engine (``batching.py``) and the rows it sends
+(``sensors.py``), the encoder (``columns.py``), the spectra (``spectra.py``), the 3D rotor's
+source, rate and crack (``rotor_log.py``) and scene (``scene.py``), the scalar series,
+events and alarm rows (``series.py``, ``pending.py``), the Bode and polar rows
+(``views.py``), the blade tip timing views (``btt_log.py``) and the blueprint
+(``blueprint.py``).  What stays here is the one job of the facade: the order in which the
+parts send (a batch, then the poses and snapshots, then the series due), the split of the
+file into parts, and the guard that keeps a sink failure from reaching the caller.
 """
 
 from __future__ import annotations
@@ -36,14 +37,13 @@ import numpy as np
 from . import batching, views
 from .arguments import check_options
 from .blueprint import build_blueprint
+from .btt_log import BttLog
 from .layout import (
     CHANNEL_COLORS,
-    CRACK,
     ENTITY_PATHS,
     indicator_group,
     LEVELS,
     SPECTRUM_CHANNELS,
-    SPEED_TIMELINE,
     TIMELINE,
 )
 from .markdown import config_markdown, config_values, crack_state, law_for
@@ -179,9 +179,7 @@ class Recorder:
         self._views = views.TimelineRows(series_batch_s)  # Bode, polar, BTT rows
         self._one_x_declared: set[str] = set()
         self._polar_last: dict[str, np.ndarray] = {}
-        self._btt_declared: set[int] = set()
-        self._btt_flagged: tuple[int, ...] = ()
-        self._btt_blade_paths: set[str] = set()
+        self._btt = BttLog()
         self.rrd_path = None if rrd_path is None else os.fspath(rrd_path)
         self._sink = Sink(rrd_path=self.rrd_path, spawn=spawn, connect_url=connect_url,
                           serve_web=serve_web, web_port=web_port, grpc_port=grpc_port,
@@ -655,43 +653,9 @@ class Recorder:
         speed = np.rint(np.asarray(speed_rpm, float)[ok]).astype(np.int64)
         defl = np.asarray(deflection_m, float)[ok]
         flagged = {int(b) for b in cracked_blades}
-        end_s = float(t[-1]) if t.size else 0.0
-
-        def colour(b: int) -> list:
-            return views.blade_colour(b, flagged)
-
-        def go() -> None:  # rerun's own column API, three timelines per row (views.py)
-            rows = views.TimelineRows(0.0)
-            blades = views.btt_rows(rows, t, rev, speed, defl)
-            views.declare_btt_blades(self.rec, blades, tuple(flagged))
-            rows.send(self.rec)
-            for f in resonances:
-                b = int(f['blade'])
-                path = f"{ENTITY_PATHS['btt_resonance']}/blade_{b}"
-                self.rec.log(path, rr.SeriesPoints(names=[f'blade {b} resonance (um)'],
-                                                   colors=colour(b), marker_sizes=[6.0]),
-                             static=True)
-                self.rec.set_time(TIMELINE, duration=float(f['time_s']))
-                self.rec.set_time(SPEED_TIMELINE, sequence=int(round(
-                    f['resonance_speed_rpm'])))
-                self.rec.log(path, rr.Scalars(float(f['amplitude_m']) * 1e6))
-                self.rec.reset_time()
-                self._states.text(
-                    self.rec, ENTITY_PATHS['btt_events'], float(f['time_s']),
-                    f"BTT resonance, blade {b}: EO {f['engine_order']} at "
-                    f"{f['resonance_speed_rpm']:.1f} rpm, fn {f['natural_frequency_hz']:.2f} "
-                    f"Hz, zeta {f['damping_ratio']:.4f}, {f['amplitude_m'] * 1e6:.1f} um",
-                    'INFO')
-            if static_z is not None:
-                z = np.nan_to_num(np.abs(np.asarray(static_z, float)), nan=0.0)
-                self.rec.log(ENTITY_PATHS['btt_static_z'], rr.BarChart(z, color=CRACK if
-                                                                       flagged else None),
-                             static=True)
-            if explanation:
-                self._states.text(self.rec, ENTITY_PATHS['btt_events'], end_s,
-                                  f'BTT crack decision: {explanation}',
-                                  'ERROR' if flagged else 'INFO')
-        self._sink.guard('logging the BTT analysis', go)
+        self._sink.guard('logging the BTT analysis', lambda: self._btt.analysis(
+            self.rec, self._states, t, rev, speed, defl, resonances, static_z, flagged,
+            explanation))
 
     def log_btt_revolutions(self, time_s: np.ndarray, revolution: np.ndarray,
                             speed_rpm: np.ndarray, deflection_m: np.ndarray) -> None:
@@ -711,16 +675,8 @@ class Recorder:
         if time_s.size == 0 or not self.active:
             return
 
-        def go() -> None:
-            blades = views.btt_rows(self._views, time_s, revolution, speed_rpm, deflection_m)
-            new = [b for b in blades if b not in self._btt_declared]
-            if new:
-                self._btt_declared.update(new)
-                views.declare_btt_blades(self.rec, new, self._btt_flagged)
-            finite = time_s[np.isfinite(time_s)]
-            if finite.size:
-                self._views.send_if_due(self.rec, float(finite[-1]))
-        self._sink.guard('logging the BTT tip deflections', go)
+        self._sink.guard('logging the BTT tip deflections', lambda: self._btt.revolutions(
+            self.rec, self._views, time_s, revolution, speed_rpm, deflection_m))
 
     def log_btt_blades(self, time_s: float, phase: str, speed_rpm: float,
                        values: Mapping[str, np.ndarray], cracked: np.ndarray,
@@ -753,36 +709,9 @@ class Recorder:
         if not self.active or not math.isfinite(float(time_s)):
             return
         flagged = tuple(int(b) for b in np.flatnonzero(np.asarray(cracked, bool)))
-        base = ENTITY_PATHS['btt_blades']
-
-        def go() -> None:
-            self.rec.set_time(TIMELINE, duration=float(time_s))
-            for name, column in values.items():
-                v = np.asarray(column, float)
-                scale = 1e6 if name in ('static_deflection', 'static_change') else 1.0
-                unit = ' (um)' if scale != 1.0 else ''
-                path = f'{base}/{name}'
-                if path not in self._btt_blade_paths:
-                    self._btt_blade_paths.add(path)
-                    self.rec.log(path, rr.SeriesLines(
-                        names=[f'blade {b} {name}{unit}' for b in range(v.size)],
-                        colors=[views.blade_colour(b)[0] for b in range(v.size)]),
-                        static=True)
-                self.rec.log(path, rr.Scalars(v * scale))
-            z = np.asarray(values.get('static_z', ()), float)
-            if z.size:
-                self.rec.log(ENTITY_PATHS['btt_static_z'], rr.BarChart(
-                    np.nan_to_num(np.abs(z), nan=0.0), color=CRACK if flagged else None))
-            self.rec.reset_time()
-            state = 'none' if not flagged else ', '.join(f'blade {b}' for b in flagged)
-            self._states.change(self.rec, ENTITY_PATHS['btt_flagged'], state, float(time_s))
-            if flagged != self._btt_flagged:
-                self._btt_flagged = flagged
-                views.declare_btt_blades(self.rec, sorted(self._btt_declared), flagged)
-                self._states.text(self.rec, ENTITY_PATHS['btt_events'], float(time_s),
-                                  f'BTT {phase} at {speed_rpm:.1f} rpm: flagged {state}; '
-                                  f'{message}', 'ERROR' if flagged else 'INFO')
-        self._sink.guard('logging the BTT blade results', go)
+        self._sink.guard('logging the BTT blade results', lambda: self._btt.blades(
+            self.rec, self._states, float(time_s), phase, speed_rpm, values, flagged,
+            message))
 
     def log_alarm(self, time_s: float, level: str, message: str,
                   explanation: str = '') -> None:
