@@ -17,16 +17,17 @@ check for a finished sweep fit).  Up to 1.5 s of stream before the sweep's end t
 blocks go in as fast as they are analysed; from there for 3 s of stream they are paced at
 real time (a block every 10 ms), as the rig publishes them.
 
-Two variants of the same code: ``callback`` fits the sweep inside the arrivals' callback
+Variants of the same code: ``callback`` fits the sweep inside the arrivals' callback
 (``make_btt_monitor`` without ``defer_sweep_fits``: what the node did before), ``worker``
-is the node as it is (the fit in its helper process, :mod:`bladerotor_ros.nodes.ordered_worker`),
-``thread`` the same with the fit on a thread instead (the GIL shared with the callbacks),
-``control`` the paced stretch 5.5 s earlier (no sweep ends in it).
+is the node as it is (the sweep's revolutions joined on its worker thread, the fit in its
+helper process, :mod:`bladerotor_ros.nodes.ordered_worker`), ``thread`` the same with the
+fit on a second thread instead of the process (the GIL shared with the callbacks),
+``control`` the node as it is over a stretch 5.5 s earlier (no sweep ends in it).
 Printed per variant and repeat, over the paced stretch: the worst single callback (ms, and
 which), the worst lateness of a block (its callbacks' end less its due time, ms: how long
 shaft blocks queue), the blocks later than 20 ms, the sweep result's delay (blocks between
 the sweep's end and its result on ``monitor/btt_blades``) and its fitted frequencies (the
-same in both variants).  The figures go into doc/benchmarks.md.
+same in every variant).  The figures go into doc/benchmarks.md.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 """The monitor's BTT sweep fits off its callbacks: order, result, stop (nodes/ordered_worker.py).
 
 :class:`~bladerotor_ros.nodes.ordered_worker.OrderedWorker` hands outcomes back in the order
-submitted, whichever job finishes first (a thread pool here, its jobs held by events the test
-controls); the monitor node fits a sweep in its helper process and the result still arrives,
+submitted, whichever job finishes first (its jobs held by events the test controls); the
+monitor node fits a sweep in its helper process and the result still arrives,
 the same as the synchronous :class:`~bladerotor_ros.analysis.btt_monitor.BttMonitor`
 computes, with either executor, and the node stops with nothing left running.  Every wait is
 on evidence (a job's event, a delivered result), never on time.
@@ -72,7 +72,7 @@ def test_outcomes_come_back_in_submission_order_whichever_finishes_first():
     woken = threading.Semaphore(0)
     delivered = []
     worker = OrderedWorker(lambda token, f: delivered.append((token, f)), woken.release,
-                           concurrent.futures.ThreadPoolExecutor(1), name='test_fit')
+                           name='test_fit')
     release_first, second_ran = threading.Event(), threading.Event()
     worker.submit('first', lambda: release_first.wait() and 1)
     worker.submit('second', lambda: second_ran.set() or 2)
@@ -94,7 +94,7 @@ def test_outcomes_come_back_in_submission_order_whichever_finishes_first():
 def test_discarded_jobs_are_not_delivered_and_a_running_job_is_reported_at_shutdown():
     delivered = []
     worker = OrderedWorker(lambda token, f: delivered.append(token), lambda: None,
-                           concurrent.futures.ThreadPoolExecutor(1), name='test_fit_stop')
+                           name='test_fit_stop')
     started, release = threading.Event(), threading.Event()
     worker.submit('old', lambda: started.set() or release.wait())
     started.wait()
@@ -129,6 +129,10 @@ def test_deferred_sweeps_give_the_synchronous_results_in_order():
         for item in monitor.push(t, p, o):
             if isinstance(item, SweepFit):
                 got.append(monitor.apply_sweep(item, item.fit()))
+                # the same with the fit on an executor
+                with concurrent.futures.ThreadPoolExecutor(1) as pool:
+                    again = item.fit(pool)
+                assert again[1] == item.fit()[1]
     assert [r.message for r in got] == [r.message for r in expected]
     assert got[0].time_s == expected[0].time_s and got[0].sweep == 'run-up 2900 -> 3000 rpm'
     assert monitor.sweeps == 1
@@ -155,13 +159,13 @@ def test_the_node_fits_a_sweep_on_its_worker_and_publishes_the_result(executor_c
         try:
             node.btt_config_callback(config_to_msg(PROBES, R, B, 0.0))
             worker = node._btt_worker
-            assert isinstance(worker._pool, concurrent.futures.ProcessPoolExecutor)
-            processes = list(worker._pool._processes.values())
+            assert isinstance(worker.helper, concurrent.futures.ProcessPoolExecutor)
+            processes = list(worker.helper._processes.values())
             for k, t, p, o in blocks(stream):
                 node.btt_arrivals_callback(arrivals_to_msg(t, p, k, 1e-4))
                 node.btt_opr_callback(opr_to_msg(o, k, 1e-4))
-            # the sweep went to the helper process: nothing published for it yet, or it is
-            # done already; either way it arrives through the executor
+            # the sweep went to the worker thread and the helper process; its result
+            # arrives through the executor
             spin_until(executor, lambda: any(r.source == 'resonance' for r in published),
                        60.0, "the sweep's result published")
             sweep = [r for r in published if r.source == 'resonance']

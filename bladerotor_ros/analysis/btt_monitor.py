@@ -47,6 +47,7 @@ part is not working (no arrivals, no OPR); the status is then never OK.  Pure nu
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import math
 from typing import Literal
@@ -188,28 +189,38 @@ class BttBladeResults:
 class SweepFit:
     """A completed speed sweep waiting for its resonance fit (``defer_sweep_fits``).
 
-    :meth:`fit` reads only this object (picklable: 1.7 MB for a 2000 rpm sweep of 2700
-    revolutions at 5 blades and 4 probes), so it may run in another thread or process while
-    the monitor goes on; :meth:`BttMonitor.apply_sweep` then turns the fits into the sweep's
-    result.  The fit takes 0.1-0.2 CPU s for such a sweep (about 1 s on a loaded machine).
+    :meth:`fit` reads only this object (the sweep's revolutions, which the monitor no longer
+    changes), so it may run in another thread while the monitor goes on;
+    :meth:`BttMonitor.apply_sweep` then turns what it returns into the sweep's result.  For
+    a 2000 rpm sweep (2700 revolutions, 5 blades, 4 probes) joining the revolutions takes
+    10-30 CPU ms, the fit 0.1-0.2 CPU s (about 1 s on a loaded machine).
 
     Attributes
     ----------
-    deflections : TipDeflections
-        Every revolution of the sweep, its lead-in included.
+    revolutions : tuple of TipDeflections
+        Every revolution of the sweep, its lead-in included, one per row, in order.
     speeds_rad_s : numpy.ndarray
         Their speeds, median-filtered over ``2 OUTLIER_REVOLUTIONS + 1`` revolutions (rad/s).
     engine_orders : tuple of int
         The candidate engine orders searched.
     """
 
-    deflections: TipDeflections
+    revolutions: tuple[TipDeflections, ...]
     speeds_rad_s: np.ndarray
     engine_orders: tuple[int, ...]
 
-    def fit(self) -> list[ResonanceFit]:
-        """Return every blade's fitted crossings (:func:`~.btt.find_resonances`)."""
-        return find_resonances(self.deflections, self.engine_orders)
+    def fit(self, executor: concurrent.futures.Executor | None = None
+            ) -> tuple[TipDeflections, list[ResonanceFit]]:
+        """Return the sweep's joined deflections and every blade's fitted crossings.
+
+        :func:`~.btt.concatenate`, then :func:`~.btt.find_resonances` here or, waiting for
+        it, on ``executor`` (a process pool: only the joined deflections are pickled, 1.7 MB
+        in 2-6 ms, where the 2700 one-revolution parts took 0.44 s).
+        """
+        defl = concatenate(list(self.revolutions))
+        if executor is None:
+            return defl, find_resonances(defl, self.engine_orders)
+        return defl, executor.submit(find_resonances, defl, self.engine_orders).result()
 
 
 def _one_row(defl: TipDeflections, row: int) -> TipDeflections:
@@ -249,7 +260,7 @@ class BttMonitor:
         blade's natural-frequency baseline (:func:`~.btt.combine_states`; >= 1).
     defer_sweep_fits : bool
         Return a completed sweep from :meth:`push` as a :class:`SweepFit` instead of fitting
-        it there (the monitor node fits it in a helper process and stays responsive: one
+        it there (the monitor node fits it off its callbacks and stays responsive: one
         sweep's fit takes 0.1-0.2 CPU s, about 1 s on a loaded machine); the results are the
         same.
 
@@ -428,19 +439,20 @@ class BttMonitor:
         if np.ptp(speeds) < SWEEP_MIN_SPAN_RAD_S or \
                 abs(speeds[-1] - speeds[0]) < SWEEP_MIN_SPAN_RAD_S / 2:
             return None     # an outlier, or there and back within the tolerance
-        job = SweepFit(concatenate([r for r, _ in sweep]), speeds, self.engine_orders)
+        job = SweepFit(tuple(r for r, _ in sweep), speeds, self.engine_orders)
         return job if self.defer_sweep_fits else self.apply_sweep(job, job.fit())
 
-    def apply_sweep(self, job: SweepFit, fits: list[ResonanceFit]) -> BttBladeResults:
+    def apply_sweep(self, job: SweepFit, fitted: tuple[TipDeflections, list[ResonanceFit]]
+                    ) -> BttBladeResults:
         """Learn or judge each blade's natural frequency from a sweep's fitted crossings.
 
-        ``fits`` is ``job.fit()``; sweeps must be applied in the order :meth:`push` returned
-        them (the first sweeps of a kind are its baseline).
+        ``fitted`` is ``job.fit()``; sweeps must be applied in the order :meth:`push`
+        returned them (the first sweeps of a kind are its baseline).
         """
         self.sweeps += 1
         B = self.config.blade_count
         nan = np.full(B, np.nan)
-        defl, speeds = job.deflections, job.speeds_rad_s
+        (defl, fits), speeds = fitted, job.speeds_rad_s
         lo, hi = speeds[0] * 30 / math.pi, speeds[-1] * 30 / math.pi
         direction = 'run-up' if hi > lo else 'coast-down'
         sweep = f'{direction} {lo:.0f} -> {hi:.0f} rpm'

@@ -36,10 +36,11 @@ Publishes
   ``sensors/btt_opr`` (sensor QoS, joined by ``start_index``) and the latched
   ``sensors/btt_config``, judged by :class:`~bladerotor_ros.analysis.btt_monitor.BttMonitor`.
   Without a BTT stream the status says so at level OK.  A speed sweep's resonance fit
-  (0.1-0.2 CPU s, about 1 s on a loaded machine) runs in a helper process
-  (:mod:`.ordered_worker`, started with the BTT analysis) instead of in the arrivals'
-  callback; its result, and every BTT result behind it, is published in order once it is
-  done (at the next BTT block, or within :data:`FIT_POLL_S`).
+  (0.1-0.2 CPU s, about 1 s on a loaded machine) runs in a helper process, its
+  revolutions joined on a worker thread (:mod:`.ordered_worker`, started with the BTT
+  analysis), instead of in the arrivals' callback; its result, and every BTT result behind
+  it, is published in order once it is done (at the next BTT block, or within
+  :data:`FIT_POLL_S`).
 
 Every message is validated before use (:func:`~bladerotor_ros.wire.blocks.msg_to_block`); a
 refused one is dropped, logged (throttled) and counted once, per topic and reason
@@ -47,6 +48,14 @@ refused one is dropped, logged (throttled) and counted once, per topic and reaso
 (``dropped.<topic>.<reason>``), keyphasor blocks included; a channel status shows its
 topic's total (``dropped``).  An exception of the analysis of one block is caught, counted
 (``analysis_error``) and logged: no message stops the monitor.
+
+Why this module is longer than ~600 lines: it is one concern, the monitor's ROS adapter
+(topics in, statuses and alarm out); every computation is in ``analysis/`` (tracker,
+detector, :class:`~bladerotor_ros.analysis.btt_monitor.BttMonitor`), the join buffers'
+and drops' rules are here because they are the messages'.  Its shaft and BTT halves share
+the crack alarm, the crack status and the parameters: apart, each would need the other's
+state passed in.  A split along that seam (the BTT half, ~200 lines) is the one to make if
+it grows.
 
 Parameters: :data:`~bladerotor_ros.analysis.monitor_config.MONITOR_PARAMETERS` (validated by
 ``MonitorConfig``; a refused set-request keeps the old values).  Changing a structural one
@@ -219,7 +228,8 @@ class MonitorNode(Node):
             DiagnosticArray, BTT_CONFIG_TOPIC, self.btt_config_callback, latched_qos()))
         self._btt_publisher = self.create_publisher(Float64MultiArray, BTT_BLADES_TOPIC, 10,
                                                     event_callbacks=pub_events)
-        # a sweep's resonance fit runs in a helper process (started with the BTT analysis);
+        # a sweep's resonance fit runs in a helper process (started with the BTT analysis),
+        # its revolutions joined on a worker thread;
         # its result, and the results behind it, are applied in order on the executor's
         # thread: at the next BTT block or poll (the EventsExecutor has no guard conditions)
         self._btt_worker: OrderedWorker | None = None
@@ -375,8 +385,8 @@ class MonitorNode(Node):
             return
         self._btt = make_btt_monitor(self._config, self._btt_layout, defer_sweep_fits=True)
         if self._btt_worker is None:
-            self._btt_worker = OrderedWorker(self._btt_deliver, None, quiet_process_pool(),
-                                             name='monitor_btt_fit')
+            self._btt_worker = OrderedWorker(self._btt_deliver, None, name='monitor_btt_fit',
+                                             helper=quiet_process_pool())
             self._btt_poll = self.create_timer(FIT_POLL_S, self._drain_btt,
                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -418,7 +428,8 @@ class MonitorNode(Node):
         monitor = self._btt
         for item in results:
             if isinstance(item, SweepFit):
-                self._btt_worker.submit((monitor, item), item.fit)   # pickled, 1-6 ms
+                # joined on the worker thread, fitted in the helper process
+                self._btt_worker.submit((monitor, item), item.fit, self._btt_worker.helper)
             else:
                 self._btt_worker.put((monitor, None), item)
 

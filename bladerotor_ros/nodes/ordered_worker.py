@@ -3,19 +3,20 @@
 """A node's slow jobs off its executor thread, their outcomes handed back in submission order.
 
 The monitor node fits each BTT speed sweep's resonances (0.1-0.2 CPU s a sweep, ~1 s on a
-loaded machine) in a helper process instead of in the arrivals' callback, so that shaft
-blocks and ``/diagnostics`` are not held up meanwhile (doc/benchmarks.md, "monitor
-callbacks").  A thread would not do: the fit is mostly small numpy operations that hold the
-GIL, and with it running the node's callbacks waited for the GIL at every release (worst
-block 0.3-1.0 s late on a loaded machine against 0.03-0.04 s with the process).
-
-:class:`OrderedWorker` runs the jobs one at a time on a ``concurrent.futures`` executor
-(:func:`quiet_process_pool`: one spawned process); :meth:`OrderedWorker.drain`, called on
+loaded machine) here instead of in the arrivals' callback, so that shaft blocks and
+``/diagnostics`` are not held up meanwhile (doc/benchmarks.md, "monitor callbacks").
+:class:`OrderedWorker` runs the jobs one at a time on a thread (a
+``concurrent.futures.ThreadPoolExecutor`` of one); :meth:`OrderedWorker.drain`, called on
 the owner's thread (the monitor: at each BTT block and from a steady timer, rclpy's
-EventsExecutor having no guard conditions), hands each finished outcome to ``deliver`` in the
-order the jobs and the ready values were submitted: a later job never overtakes an earlier
-one, and a value put behind a job waits for it.  ``wake``, if given, is called from the
-executor's thread when a job finished.
+EventsExecutor having no guard conditions), hands each finished outcome to ``deliver`` in
+the order the jobs and the ready values were submitted: a later job never overtakes an
+earlier one, and a value put behind a job waits for it.
+
+A job may hand its heavy part on to a helper process (:func:`quiet_process_pool`) and wait
+for it: the fit is mostly small numpy operations that hold the GIL, and run on the thread
+itself the node's callbacks wait for the GIL at each of their releases meanwhile.  The
+monitor joins a sweep's revolutions on the thread (10-30 ms, a Python loop) and fits them in
+the helper process (only the joined arrays are pickled).
 """
 
 from __future__ import annotations
@@ -77,19 +78,22 @@ class OrderedWorker:
         Called (from the executor's thread) when a job finished: it may make the owner call
         :meth:`drain` on its own thread soon.  An exception of it is ignored (the node may be
         going down).
-    executor : concurrent.futures.Executor
-        Runs the jobs (its own): one worker, so that they run one at a time.
     name : str
-        What :meth:`shutdown` reports when a job could not be stopped.
+        The worker thread's name, and what :meth:`shutdown` reports when a job could not be
+        stopped.
+    helper : concurrent.futures.ProcessPoolExecutor or None
+        A helper pool the jobs hand work to (its own: :meth:`shutdown` stops it too).
     """
 
     def __init__(self, deliver: Callable[[Any, concurrent.futures.Future], None],
-                 wake: Callable[[], None] | None, executor: concurrent.futures.Executor,
-                 name: str = 'worker') -> None:
+                 wake: Callable[[], None] | None, name: str = 'worker',
+                 helper: concurrent.futures.ProcessPoolExecutor | None = None) -> None:
         self._deliver = deliver
         self._wake = wake
         self.name = name
-        self._pool = executor
+        self.helper = helper
+        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1,
+                                                           thread_name_prefix=name)
         self._queue: collections.deque[tuple[Any, concurrent.futures.Future]] = \
             collections.deque()
         self._closed = False
@@ -100,10 +104,9 @@ class OrderedWorker:
         return len(self._queue)
 
     def submit(self, token: Any, job: Callable[..., Any], *args: Any) -> None:
-        """Run ``job(*args)`` on the executor; deliver ``(token, its future)`` in turn.
+        """Run ``job(*args)`` on the thread; deliver ``(token, its future)`` in turn.
 
-        For a process pool ``job`` and ``args`` are pickled (a module-level function or a
-        picklable object's method).  Nothing is run once :meth:`shutdown` was called.
+        Nothing is run once :meth:`shutdown` was called.
         """
         if self._closed:
             return
@@ -136,23 +139,25 @@ class OrderedWorker:
             future.cancel()
 
     def shutdown(self, timeout_s: float) -> list[str]:
-        """Stop: nothing more runs or is delivered; return what was left running.
+        """Stop: nothing more runs or is delivered; return the thread left running, if any.
 
         Jobs not started are cancelled; a running one is waited for up to ``timeout_s``
-        (s), then a process pool's process is killed (``[]`` is returned), a thread cannot
-        be (``[name]``: what a node's ``shutdown()`` reports to :func:`.params.run_node`).
+        (s).  Then the helper's process is killed (SIGKILL: it ignores SIGTERM; Python has no
+        public API for it before 3.14), which ends a job waiting for it at once; a job still
+        running after that is reported (``[name]``: what a node's ``shutdown()`` returns to
+        :func:`.params.run_node`).
         """
         self._closed = True
         running = [f for _, f in self._queue if not f.done()]
         self.discard()
         self._pool.shutdown(wait=False, cancel_futures=True)
         _, left = concurrent.futures.wait(running, timeout=timeout_s)
-        if left and isinstance(self._pool, concurrent.futures.ProcessPoolExecutor):
-            # no public API before Python 3.14 (terminate_workers); SIGKILL: the process
-            # ignores SIGTERM
-            for process in list((getattr(self._pool, '_processes', None) or {}).values()):
-                process.kill()
-            return []
+        if self.helper is not None:
+            if left:
+                for process in list((getattr(self.helper, '_processes', None) or {}).values()):
+                    process.kill()
+                _, left = concurrent.futures.wait(left, timeout=timeout_s)
+            self.helper.shutdown(wait=not left, cancel_futures=True)
         return [self.name] if left else []
 
     def _done(self, _future: concurrent.futures.Future) -> None:
