@@ -16,7 +16,9 @@ after it: the sweep ends :data:`~.btt_monitor.SWEEP_SETTLE_REVOLUTIONS` revoluti
 
 import concurrent.futures
 import math
+import signal
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -26,7 +28,7 @@ from ros_helpers import ros_context, spin_until
 
 from bladerotor_ros.analysis.btt import BttConfig
 from bladerotor_ros.analysis.btt_monitor import BttMonitor, SweepFit
-from bladerotor_ros.nodes.ordered_worker import OrderedWorker
+from bladerotor_ros.nodes.ordered_worker import OrderedWorker, quiet_process_pool
 from bladerotor_ros.wire.btt import arrivals_to_msg, config_to_msg, opr_to_msg
 
 TWO_PI = 2.0 * math.pi
@@ -109,6 +111,28 @@ def test_discarded_jobs_are_not_delivered_and_a_running_job_is_reported_at_shutd
     release.set()
     worker.drain()
     assert delivered == ['new']
+
+
+def test_a_fit_hung_in_the_helper_process_does_not_hang_shutdown():
+    # the job waits for the helper (as the monitor's fit does) and the helper never ends:
+    # shutdown kills the helper's process, the job ends with it, nothing is left running
+    worker = OrderedWorker(lambda token, f: None, None, name='test_fit_helper',
+                           helper=quiet_process_pool())
+    helper = worker.helper
+    started = threading.Event()
+
+    def job():
+        future = helper.submit(time.sleep, 3600.0)
+        started.set()
+        return future.result()
+
+    worker.submit('hung', job)
+    started.wait()
+    processes = list(helper._processes.values())
+    assert worker.shutdown(timeout_s=0.01) == []
+    for process in processes:
+        process.join()
+        assert process.exitcode == -signal.SIGKILL
 
 
 def _synchronous_sweep(stream):

@@ -30,6 +30,9 @@ from typing import Any, Callable
 __all__ = ['OrderedWorker', 'quiet_process_pool']
 
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: How long :meth:`OrderedWorker.shutdown` waits, once the helper's process is killed, for
+#: the job that waited on it to fail (s).
+BROKEN_HELPER_WAIT_S = 5.0
 
 
 def _ignore_stop_signals() -> None:
@@ -156,7 +159,10 @@ class OrderedWorker:
             if left:
                 for process in list((getattr(self.helper, '_processes', None) or {}).values()):
                     process.kill()
-                _, left = concurrent.futures.wait(left, timeout=timeout_s)
+                    process.join()
+                # the pool's manager thread fails the waiting job once it sees the process
+                # gone (milliseconds); this only bounds it
+                _, left = concurrent.futures.wait(left, timeout=BROKEN_HELPER_WAIT_S)
             self.helper.shutdown(wait=not left, cancel_futures=True)
         return [self.name] if left else []
 
