@@ -22,6 +22,14 @@ us per arrival; the periodic state's arrivals are exact roots at fixed angles, n
 needed), +12 % in 10 ms blocks (+25 % before the sensor model went into a compiled loop);
 with a crack (every arrival from the sampled state) +49 % (5 blades, 4 probes) to +229 %
 (12 blades, 8 probes) in 1 s blocks (2.5-3 us per arrival): the 10 % target is not met there.
+25 Dec, after the arrivals went into the crack kernel's loop (two rows per sample of the walk,
+one row product per part, a ring of states instead of a whole stretch's): interleaved with the
+tree before (d8a2c04), machine at load 12-14 on 2 cores, medians of 4-5 interleaved rounds:
+12 blades x 8 probes, 1 s blocks, +163 % -> +105 % (with the BTT 23.3 -> 17.6 ms CPU per
+simulated s, the stepper alone 9.4 / 8.7, i.e. the BTT's own cost ~14 -> ~8.5 ms/s, 1.8 us
+per arrival); 12 x 4 +100 % -> +67 %, 5 x 4 +45 % -> +27-36 %; 10 ms blocks within the noise
+at that load (doc/benchmarks.md).  With a crack the 10 % target is
+still not met: the floor is ~12 row products of the 46 modes per arrival.
 """
 
 import argparse

@@ -30,7 +30,10 @@ a cubic Hermite interpolant reproduces it exactly, so the only interpolation err
 of the deflection, ``~ (omega h)^4 / 384`` of a vibration at ``omega`` (5e-6 of the vane-passing
 response at the defaults; linear interpolation would be ``(omega h)^2 / 8``, 0.5 %).  The
 rows are evaluated only at the samples next to an expected arrival (within
-``window`` of the undeflected blade), so the cost follows the number of arrivals.
+``window`` of the undeflected blade), so the cost follows the number of arrivals; the walk
+to the crossing evaluates the seen displacement and its rate only (two rows), the parts one
+row each at the root.  Where the crack kernel steps the state, it solves the arrivals as it
+goes from a small ring of the last states (:meth:`BttSensor.kernel_args`).
 
 The once-per-revolution reference (OPR) of the BTT system fires when ``theta`` passes 0,
 solved the same way (exact).  The sensor model then adds (in this order) arrival-time noise,
