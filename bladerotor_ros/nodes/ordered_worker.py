@@ -46,13 +46,16 @@ def _ready() -> bool:
 
 
 def quiet_process_pool() -> concurrent.futures.ProcessPoolExecutor:
-    """Return a pool of one spawned process that Ctrl-C and SIGTERM do not reach.
+    """Return a pool of one spawned process that Ctrl-C and SIGTERM do not stop.
 
-    The process is started now (from the calling thread, with SIGINT and SIGTERM blocked
-    for the moment, a mask it inherits) and imports the fit's modules; it ignores both
-    signals: a Ctrl-C at the terminal, which reaches the whole process group, stops the node
-    only, which then stops the pool (:meth:`OrderedWorker.shutdown`).  Without a signal
-    mask API (not POSIX) the process only ignores them once started.
+    The process is started now (SIGINT and SIGTERM blocked in the calling thread meanwhile)
+    and imports the fit's modules; its initializer makes it ignore both signals: a Ctrl-C
+    at the terminal, which reaches the whole process group, stops the node only, which then
+    stops the pool (:meth:`OrderedWorker.shutdown`).  Measured (25 Dec, load 14): ready 3.5 s
+    after the call, 126 MB resident (spawn imports the node's main module, rclpy included),
+    SIGINT and SIGTERM ignored and none blocked once it runs, so a signal in the first
+    instants of its start, before the node's stop handlers (:mod:`.stop`) are in, is not
+    covered.
     """
     block = hasattr(signal, 'pthread_sigmask')
     if block:
