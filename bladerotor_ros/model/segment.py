@@ -32,9 +32,9 @@ CRACK_SUBSTEPS = 2
 #: Width (rpm) of the speed bands of a ramp: one eigen-analysis per band (_SpeedBand); the
 #: run-up figures of doc/model.md section 6 are the same from 50 to 800 rpm.
 RAMP_BAND_RPM = 100.0
-#: Relative change of the last iteration at which a band's periodic response is converged.
+#: Relative error bound at which a band's periodic response is converged.
 RAMP_PERIODIC_TOL = 1e-9
-#: Most iterations of a band's periodic response (typically 3-6 converge).
+#: Most iterations of a band's periodic response (typically 1-4 converge).
 RAMP_PERIODIC_ITERATIONS = 12
 
 
@@ -453,7 +453,7 @@ class _SpeedBand:
         # degenerate pairs (identical blades): no second-order term between them
         gap[np.abs(gap) <= 1e-9 * np.abs(lam).max()] = np.inf
         self._shift2 = np.sum(self._off1 * self._off1.T / gap, axis=1)
-        self._operator: tuple | None = None   # (speed, orders), coupling^T, resolvent
+        self._operator: tuple | None = None   # (speed, orders), coupling^T, resolvent, bound
 
     def speed_derivative(self, omega: float) -> np.ndarray:
         """Return ``W dA/dOmega V`` at ``omega`` (rad/s): ``P_1 + 2 delta P_2``, exactly."""
@@ -468,24 +468,35 @@ class _SpeedBand:
                  scale: float = 0.0):
         """Return the modal periodic response to the loads ``modal_f`` (K+1, 2n), or None.
 
-        Converged when the last iteration changed it by at most :data:`RAMP_PERIODIC_TOL`
-        times its largest value or ``scale`` (whichever is larger: a small correction need
-        not be resolved beyond what it adds to the response); None if not converged.
+        Converged when the error left is at most :data:`RAMP_PERIODIC_TOL` times the largest
+        value of the first iterate or ``scale`` (whichever is larger: a small correction need
+        not be resolved beyond what it adds to the response); None if not converged.  The
+        error is bounded by the last change times ``rho / (1 - rho)``, ``rho`` a bound of the
+        iteration's contraction (its max-norm, typically 0.03): this saves the iteration
+        that only confirmed convergence (12 -> 7 per ramp update).
         """
         key = (omega, orders.tobytes())
         if self._operator is None or self._operator[0] != key:
             # a ramp's segment solves five times at one speed (doc/model.md section 6)
             d = omega - self.omega_r
-            self._operator = (key, (d * self._off1 + d * d * self._off2).T,
-                              1.0 / (1j * omega * orders[:, None]
-                                     - (self._lam + d * self._d1 + d * d * self._d2)[None, :]))
-        _, coupling_t, resolvent = self._operator
+            coupling_t = (d * self._off1 + d * d * self._off2).T
+            resolvent = 1.0 / (1j * omega * orders[:, None]
+                               - (self._lam + d * self._d1 + d * d * self._d2)[None, :])
+            # |(x C^T) r|_max <= rho |x|_max per harmonic
+            rho = float((np.abs(resolvent) * np.abs(coupling_t).sum(axis=0)).max())
+            self._operator = (key, coupling_t, resolvent,
+                              rho / (1.0 - rho) if rho < 0.5 else 1.0)
+        _, coupling_t, resolvent, bound = self._operator
         out = modal_f * resolvent
+        limit = RAMP_PERIODIC_TOL * max(np.abs(out).max(), scale)
         for _ in range(RAMP_PERIODIC_ITERATIONS):
-            new = (modal_f + out @ coupling_t) * resolvent
-            change = np.abs(new - out).max()
+            new = out @ coupling_t
+            new += modal_f
+            new *= resolvent
+            out -= new
+            change = np.abs(out).max()
             out = new
-            if change <= RAMP_PERIODIC_TOL * max(np.abs(out).max(), scale):
+            if change * bound <= limit:
                 return out
         return None
 
