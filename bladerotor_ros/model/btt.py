@@ -291,7 +291,7 @@ class BttSensor:
         self._settings = settings
         self._spurious_next: np.ndarray | None = None
         self._segment_rows: tuple | None = None
-        self._rows_on_modes: tuple | None = None    # modes, the rows on them (per band)
+        self._rows_on_modes: tuple | None = None    # modes, the rows on them, on the kept ones
         self.rebuild(rotor)
         self.reset()
 
@@ -596,31 +596,45 @@ class BttSensor:
         if not np.array_equal(segment.orders, segment.vane_count * np.arange(
                 len(segment.orders))):
             raise ValueError('the BTT rows need the harmonics k * vane_count, k = 0, 1, ...')
-        n = self._n
         b_count, p_count = self._rows_q.shape[:2]
-        rows = np.zeros((b_count, 2 * p_count + 2, 2 * n))
-        rows[:, :p_count, :n] = self._rows_q                         # each part on q
-        rows[:, p_count, n:] = self._rows_q.sum(axis=1)              # their sum's rate, on q'
-        rows[:, p_count + 1:2 * p_count + 1, n:] = self._rows_q      # each part's rate
-        rows[:, -1, :n] = self._rows_q.sum(axis=1)                   # their sum, on q
-        flat = rows.reshape(-1, 2 * n)
+        shape = (b_count, 2 * p_count + 2)
         # the rows on all modes: the same for every segment of a ramp's speed band (its
-        # modes), so made once per band (the two products were ~1.8 ms of a ramp's segment)
+        # modes), so made once per band (the two products were ~1.8 ms of a ramp's segment),
+        # and on its kept modes
         on_modes = self._rows_on_modes
         if on_modes is None or on_modes[0] is not segment._vec_full:
+            n = self._n
+            rows = np.zeros(shape + (2 * n,))
+            rows[:, :p_count, :n] = self._rows_q                         # each part on q
+            rows[:, p_count, n:] = self._rows_q.sum(axis=1)              # their sum's rate
+            rows[:, p_count + 1:2 * p_count + 1, n:] = self._rows_q      # each part's rate
+            rows[:, -1, :n] = self._rows_q.sum(axis=1)                   # their sum, on q
+            flat = rows.reshape(-1, 2 * n)
             # einsum, not BLAS (segment.py: threaded BLAS is slow on a loaded machine)
-            on_modes = (segment._vec_full, np.einsum('rm,mn->rn', flat, segment._vec_full))
-            self._rows_on_modes = on_modes
-        full = on_modes[1]                                           # (R, 2n), all modes
+            on_modes = (segment._vec_full, np.einsum('rm,mn->rn', flat, segment._vec_full),
+                        None)
+        full, kept = on_modes[1], on_modes[2]                        # (R, 2n), all modes
+        if kept is None or not (np.array_equal(kept[0], segment.kept_modes)
+                                and np.array_equal(kept[1], segment.kept_weights)):
+            kept = (segment.kept_modes, segment.kept_weights,
+                    _rows_ri(full[:, segment.kept_modes] * segment.kept_weights, shape))
+            on_modes = on_modes[:2] + (kept,)
+        self._rows_on_modes = on_modes
+        m_ri = kept[2]
         # once per segment: BLAS (single-threaded, bladerotor_ros/__init__.py) is 7x faster
         # than einsum for these small complex products (62 -> 8 us each, measured)
-        shape = rows.shape[:2]
-        p_ri = _rows_ri(full @ segment.modal_particular.T, shape)
-        m_ri = _rows_ri(full[:, segment.kept_modes] * segment.kept_weights, shape)
-        s_ri = c_ri = _NO_SLOPE
-        if getattr(segment, 'modal_slope', None) is not None:
-            s_ri = _rows_ri(full @ segment.modal_slope.T, shape)
-            c_ri = _rows_ri(full @ segment.modal_curvature.T, shape)
+        terms = getattr(segment, 'modal_terms', None)
+        if terms is None:
+            p_ri = _rows_ri(full @ segment.modal_particular.T, shape)
+            s_ri = c_ri = _NO_SLOPE
+            if getattr(segment, 'modal_slope', None) is not None:
+                s_ri = _rows_ri(full @ segment.modal_slope.T, shape)
+                c_ri = _rows_ri(full @ segment.modal_curvature.T, shape)
+        else:   # a ramp's P0, P1, P2: one product, one split
+            k_count = terms.shape[1]
+            prod = (full @ terms.reshape(-1, terms.shape[2]).T).reshape(shape + (3, k_count))
+            p_ri, s_ri, c_ri = np.ascontiguousarray(
+                np.stack((prod.real, prod.imag), axis=-2).transpose(2, 0, 1, 3, 4))
         self._segment_rows = (segment, p_ri, s_ri, c_ri, m_ri)
         return p_ri, s_ri, c_ri, m_ri
 

@@ -83,7 +83,6 @@ class Segment:
     def _setup(self, rotor: Rotor, cfg: RigConfig, h: float, omega: float,
                banded: bool) -> None:
         self.omega = omega
-        n = rotor.n_dof
         cache = _cache_of(rotor)
         cracks = [BreathingCrack(b, cfg.crack_depth_ratio, cfg.crack_position)
                   for b in cfg.crack_blades] if cfg.crack_depth_ratio > 0 else []
@@ -131,6 +130,7 @@ class Segment:
         # (doc/model.md section 6).  Without P1 a ramp's error was first order in the model
         # update; without P2 and the system's and loads' change, second order.
         self.modal_slope = self.modal_curvature = None                      # P1, P2 (K+1, 2n)
+        self.modal_terms = None                                  # a ramp's P0, P1, P2 (3, ...)
         if self.alpha:
             if band is None:
                 def solve(f, scale=0.0):
@@ -158,14 +158,15 @@ class Segment:
             x = self.modal_particular
             size, half = np.abs(x).max(), max(self.t_mid, 1e-3)
             first = solve(drive(x) + load_rate, size / half)
-            curvature = solve(drive(first), size / half ** 2)
-            slope = first - 2.0 * solve(curvature, size / half)
-            self.modal_particular = x - solve(slope, size)
-            self.modal_slope, self.modal_curvature = slope, curvature
+            # P0, P1, P2 in one array (K+1, 2n each): their rows are one product each
+            self.modal_terms = terms = np.empty((3,) + x.shape, dtype=complex)
+            terms[2] = solve(drive(first), size / half ** 2)
+            terms[1] = first - 2.0 * solve(terms[2], size / half)
+            terms[0] = x - solve(terms[1], size)
+            self.modal_particular, self.modal_slope, self.modal_curvature = terms
         # the breathing crack(s): feedback on the linear system through the curvature
         self.cracks = cracks
         nc = len(cracks)
-        self.c_kappa_modal = np.zeros((nc, 2 * n), dtype=complex)
         self.w_a = np.zeros((len(lam_kept), nc), dtype=complex)
         self.w_b = np.zeros((len(lam_kept), nc), dtype=complex)
         self.kc_inv = np.zeros(nc)
@@ -177,7 +178,6 @@ class Segment:
         for j, crack in enumerate(cracks):
             blade = rotor.blades[crack.blade]
             kc = proj.crack_stiffness[j]
-            self.c_kappa_modal[j] = proj.c_kappa_modal[j]
             w = proj.crack_input[j][keep]
             # linear interpolation of the crack force over a sub-step, u_n -> u_{n+1}
             self.w_a[:, j], self.w_b[:, j] = w * (phi1 - phi2), w * phi2
@@ -187,36 +187,36 @@ class Segment:
             self.e_mod[j] = blade.stiffness_factor * blade.youngs_modulus
             self.top[j] = 0.5 * blade.thickness
             self.tip[j] = 0.5 * blade.thickness - crack.depth_ratio * blade.thickness
+        # the kept modes, weighted, on the band's or speed's modes (the same for every
+        # segment of a band: made once per band and crack set)
+        kept = cache.kept(vec, vec_inv, keep, np.where(lam_kept.imag > 0.0, 2.0, 1.0), proj)
+        (self.kept_modes, self.kept_weights, self.vec_inv, self.vec, self.c_out_modal,
+         self.c_kappa_modal, self.c_out_ri, self.c_kappa_ri, rows) = kept
         # phasors of the sampled rows (sensor outputs, then crack curvatures) per harmonic
-        rows = np.vstack([self.c_out_modal, self.c_kappa_modal])
-        self.row_phasors = rows @ self.modal_particular.T                     # (4+nc, K+1)
-        # and their change per second (and per second squared) from the segment's middle
-        # (zero at a constant speed)
-        ramp = self.modal_slope is not None
-        row_slopes = rows @ self.modal_slope.T if ramp else np.zeros_like(self.row_phasors)
-        row_curvatures = (rows @ self.modal_curvature.T if ramp
-                          else np.zeros_like(self.row_phasors))
-        weight = np.where(lam_kept.imag > 0.0, 2.0, 1.0)
-        self.kept_modes, self.kept_weights = np.flatnonzero(keep), weight   # vec's columns
-        self.vec_inv = vec_inv[keep]
-        self.vec = vec[:, keep] * weight
-        self.c_out_modal = self.c_out_modal[:, keep] * weight
-        self.c_kappa_modal = self.c_kappa_modal[:, keep] * weight
+        outs = len(self.c_out_modal)
+        if self.modal_slope is None:
+            self.row_phasors = rows @ self.modal_particular.T                 # (4+nc, K+1)
+            zeros = split_ri(np.zeros_like(self.row_phasors))
+            p_ri = (split_ri(self.row_phasors), zeros, zeros)
+        else:
+            # and their change per second (and per second squared) from the segment's
+            # middle: the three terms in one product and one split (~20 array operations
+            # fewer per ramp update)
+            terms = self.modal_terms
+            k_count = terms.shape[1]
+            prod = rows @ terms.reshape(-1, terms.shape[2]).T                  # (R, 3 (K+1))
+            self.row_phasors = prod[:, :k_count]
+            p_ri = split_ri(prod.reshape(len(rows), 3, k_count).transpose(1, 0, 2))
         self.beta = np.real(self.c_kappa_modal @ self.w_b)                  # (nc, nc)
         self.gamma = np.real(self.c_kappa_modal @ self.w_a)                 # (nc, nc)
         # the crack kernel's operands as [real, imag] rows (it vectorises real arithmetic)
         self.e_sub_ri = split_ri(self.e_sub)
         self.e_ri = split_ri(self.e)
         self.w_a_ri, self.w_b_ri = split_ri(self.w_a.T), split_ri(self.w_b.T)
-        self.c_kappa_ri = split_ri(self.c_kappa_modal)
         self.c_kappa_e_ri = split_ri(self.c_kappa_modal * self.e_sub)
-        self.c_out_ri = split_ri(self.c_out_modal)
-        self.p_out_ri = split_ri(self.row_phasors[:len(self.c_out_modal)])
-        self.p_kappa_ri = split_ri(self.row_phasors[len(self.c_out_modal):])
-        self.p_out_slope_ri = split_ri(row_slopes[:len(self.c_out_modal)])
-        self.p_kappa_slope_ri = split_ri(row_slopes[len(self.c_out_modal):])
-        self.p_out_curv_ri = split_ri(row_curvatures[:len(self.c_out_modal)])
-        self.p_kappa_curv_ri = split_ri(row_curvatures[len(self.c_out_modal):])
+        self.p_out_ri, self.p_kappa_ri = p_ri[0][:outs], p_ri[0][outs:]
+        self.p_out_slope_ri, self.p_kappa_slope_ri = p_ri[1][:outs], p_ri[1][outs:]
+        self.p_out_curv_ri, self.p_kappa_curv_ri = p_ri[2][:outs], p_ri[2][outs:]
 
     def particular_state(self, theta: float, s: float = 0.0) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real).
@@ -324,6 +324,7 @@ class _RotorCache:
         self._aero: dict[tuple, np.ndarray] = {}
         self._cracks: dict[tuple, tuple] = {}
         self._projected: tuple | None = None    # modes, key, _Projected of the last segment
+        self._kept: tuple | None = None         # modes, _Projected, keep, weights, result
         self._speed_matrices: tuple | None = None
 
     def modes(self, omega: float):
@@ -389,6 +390,28 @@ class _RotorCache:
             crack_stiffness=[kc for _, _, kc in crack_rows])
         self._projected = (vec, key, proj)
         return proj
+
+    def kept(self, vec: np.ndarray, vec_inv: np.ndarray, keep: np.ndarray,
+             weight: np.ndarray, proj: '_Projected') -> tuple:
+        """Return the kept modes' columns and rows (kept for the last modes and weights).
+
+        ``keep`` (2n) marks one mode of each conjugate pair and the real modes, ``weight``
+        their weights (2 and 1).  Returns the kept columns, the weights, ``vec^-1`` on them,
+        ``vec`` on them weighted, the output and crack curvature rows weighted, the two as
+        ``[re, im]``, and the rows on all modes (outputs, then curvatures).  A ramp's
+        segments share their band's modes: ~15 array operations fewer per update.
+        """
+        hit = self._kept
+        if (hit is not None and hit[0] is vec and hit[1] is proj
+                and np.array_equal(hit[2], keep) and np.array_equal(hit[3], weight)):
+            return hit[4]
+        c_out = proj.c_out_modal[:, keep] * weight
+        c_kappa = proj.c_kappa_modal[:, keep] * weight
+        result = (np.flatnonzero(keep), weight, vec_inv[keep], vec[:, keep] * weight, c_out,
+                  c_kappa, split_ri(c_out), split_ri(c_kappa),
+                  np.vstack([proj.c_out_modal, proj.c_kappa_modal]))
+        self._kept = (vec, proj, keep, weight, result)
+        return result
 
     def aero_key(self, cfg: RigConfig) -> tuple:
         """Return what the aerodynamic load phasors of ``cfg`` depend on."""
