@@ -30,14 +30,17 @@ __all__ = ['CRACK_SUBSTEPS', 'Segment', 'split_ri']
 #: changes the crack lines by < 0.5 %, test_convergence).
 CRACK_SUBSTEPS = 2
 #: Width (rpm) of the speed bands of a ramp: one eigen-analysis per band (_SpeedBand); the
-#: run-up figures of doc/model.md section 6 are the same from 50 to 800 rpm.  At 400 rpm an
-#: eigen-analysis (~2 ms with the band's products) every 8 s of a 50 rpm/s ramp instead of
-#: every 2 s, for 2.7 more iterations of the periodic response per update (~30 us each).
-RAMP_BAND_RPM = 400.0
+#: run-up figures of doc/model.md section 6 are the same from 50 to 800 rpm.  At 200 rpm an
+#: eigen-analysis (~2 ms with the band's products) every 4 s of a 50 rpm/s ramp instead of
+#: every 2 s, for 1 more iteration of the periodic response per update (~35 us); the band's
+#: own error (against an eigen-analysis per update: a cracked run-up's BTT deflections within
+#: 1.5e-5 of their peak at 100 rpm, 3.8e-5 at 200, 7.3e-5 at 400) stays far below the ramp
+#: model's (~1e-3).
+RAMP_BAND_RPM = 200.0
 #: Relative error bound at which a band's periodic response is converged: far below the
 #: expansion's own error (third order in ``s R D``, ~1e-3 at the blades' EO 7 crossing over a
 #: 15 rpm update, doc/model.md section 6); 1e-9 took 9.1 iterations per update, 1e-7 6.3 (100
-#: rpm bands), with the same run-up figures to 4 digits.
+#: rpm bands; 7.4 in 200 rpm bands), with the same run-up figures to 4 digits.
 RAMP_PERIODIC_TOL = 1e-7
 #: Most iterations of a band's periodic response (typically 1-4 converge).
 RAMP_PERIODIC_ITERATIONS = 12
