@@ -101,7 +101,7 @@ class _NoBtt:
             np.zeros(2), np.zeros(2), 0, np.zeros((1, 1)), none, index, index, index,
             np.zeros(1), 1, 1.0, 1.0, rows, rows[:0], rows[:0], 0.0, 1.0, rows, 1,
             np.zeros(1, np.int64), (none, index, none, np.empty((0, 4))),
-            np.array([0, 0, 0, btt.KERNEL_BATCH], np.int64), np.zeros(1), scratch)
+            np.array([0, 0, 0, btt.KERNEL_BATCH], np.int64), np.zeros(1), scratch, True)
 
     def solve(self, index, segment, z_at, s0=0.0):
         pass

@@ -422,7 +422,7 @@ class BttSensor:
         h = 1.0 / self._fs
         args = (theta_e, speed_e, has, carry, *windows, self._predicted,
                 self._targets.shape[1], self._radius, h, p_rows, s_rows, c_rows, float(s0), h,
-                m_rows, int(segment.vane_count), row_of, out, state, biggest, cached[2])
+                m_rows, int(segment.vane_count), row_of, out, state, biggest, cached[2], True)
         self._streamed = (carry, z_ring, out + (state, biggest))
         return z_ring, args
 

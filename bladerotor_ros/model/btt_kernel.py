@@ -284,25 +284,27 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
     biggest = max(biggest, abs(v0), abs(v1))
     found = True
     while (f0 < 0.0) == (f1 < 0.0):
-        if f1 < 0.0 and j < hi:      # not there yet: one interval later
+        later = f1 < 0.0 and j < hi          # not there yet: one interval later
+        if later:
             j += 1
             f0, d0 = f1, d1
             ph0[:] = ph1
-            f1, d1, v1 = _total_at(b, j + 1, t, theta_e, speed_e, has, carry, p_rows,
-                                   s_rows, c_rows, s0, h_s, m_rows, vane_count, z, row_of,
-                                   use_z, ph1, radius, h)
-            biggest = max(biggest, abs(v1))
-        elif f0 >= 0.0 and j > lo:   # already past: one interval earlier
+        elif f0 >= 0.0 and j > lo:           # already past: one interval earlier
             j -= 1
             f1, d1 = f0, d0
             ph1[:] = ph0
-            f0, d0, v0 = _total_at(b, j, t, theta_e, speed_e, has, carry, p_rows, s_rows,
-                                   c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
-                                   ph0, radius, h)
-            biggest = max(biggest, abs(v0))
         else:
             found = False
             break
+        # the new end, evaluated at one place (each inlined copy costs compile time)
+        f, d, v = _total_at(b, j + 1 if later else j, t, theta_e, speed_e, has, carry, p_rows,
+                            s_rows, c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
+                            ph1 if later else ph0, radius, h)
+        if later:
+            f1, d1 = f, d
+        else:
+            f0, d0 = f, d
+        biggest = max(biggest, abs(v))
     if not found:
         return n, j, biggest
     tau = _hermite_root(f0, f1, d0, d1)
@@ -380,17 +382,15 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
     pair = np.empty(nw, np.int64)
     total = np.empty(nw)
     parts = np.empty((nw, (p_rows.shape[1] - 2) // 2))
-    outs = (position, pair, total, parts)
-    scratch = window_scratch(p_rows, z)
-    n, j = 0, 0
-    biggest = 0.0
-    for w in range(nw):
-        n, j, big = _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair,
-                                  w_lo, w_hi, predicted, p_count, radius, h, p_rows, s_rows,
-                                  c_rows, s0, h_s, m_rows, vane_count, z, row_of, use_z,
-                                  outs, scratch)
-        biggest = max(biggest, big)
-    return position[:n], pair[:n], total[:n], parts[:n], biggest
+    state = np.zeros(4, np.int64)
+    biggest = np.zeros(1)
+    solve_ready(theta_e.shape[0], z, (theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
+                                      w_hi, predicted, p_count, radius, h, p_rows, s_rows,
+                                      c_rows, s0, h_s, m_rows, vane_count, row_of,
+                                      (position, pair, total, parts), state, biggest,
+                                      window_scratch(p_rows, z), use_z))
+    n = state[1]
+    return position[:n], pair[:n], total[:n], parts[:n], biggest[0]
 
 
 @njit(cache=True)
@@ -411,19 +411,20 @@ def solve_ready(e, z, btt):  # pragma: no cover - compiled
     for 12 blades x 8 probes, written and read back from memory).  ``btt`` is
     :func:`solve_arrivals`'s arguments but ``z`` and ``use_z``, its outputs ``(position,
     pair, total, parts)`` (full length), ``state`` (int64: next window, arrivals so far,
-    last interval, the call's batch of samples), ``biggest`` (1,) and the scratch of
-    :func:`window_scratch`; ``e`` the extended
+    last interval, the call's batch of samples), ``biggest`` (1,), the scratch of
+    :func:`window_scratch` and ``use_z``; ``e`` the extended
     index of the last sample recorded.  A window is ready when its last sample ``hi + 1`` is.
     """
     (theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted, p_count, radius,
      h, p_rows, s_rows, c_rows, s0, h_s, m_rows, vane_count, row_of, outs, state, biggest,
-     scratch) = btt
+     scratch, use_z) = btt
     w, n, j = state[0], state[1], state[2]
     big = biggest[0]
     while w < w_target.shape[0] and w_hi[w] + 1 <= e:
         n, j, b = _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
                                 w_hi, predicted, p_count, radius, h, p_rows, s_rows, c_rows,
-                                s0, h_s, m_rows, vane_count, z, row_of, True, outs, scratch)
+                                s0, h_s, m_rows, vane_count, z, row_of, use_z, outs,
+                                scratch)
         big = max(big, b)
         w += 1
     state[0], state[1], state[2] = w, n, j
