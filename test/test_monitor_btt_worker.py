@@ -117,8 +117,9 @@ def test_a_fit_hung_in_the_helper_process_does_not_hang_shutdown():
     # the job waits for the helper (as the monitor's fit does) and the helper never ends:
     # shutdown kills the helper's process, the job ends with it, nothing is left running
     worker = OrderedWorker(lambda token, f: None, None, name='test_fit_helper',
-                           helper=quiet_process_pool())
-    helper = worker.helper
+                           helper_factory=quiet_process_pool)
+    assert worker.started_helper is None     # made at its first use, not before
+    helper = worker.helper()
     started = threading.Event()
 
     def job():
@@ -183,8 +184,6 @@ def test_the_node_fits_a_sweep_on_its_worker_and_publishes_the_result(executor_c
         try:
             node.btt_config_callback(config_to_msg(PROBES, R, B, 0.0))
             worker = node._btt_worker
-            assert isinstance(worker.helper, concurrent.futures.ProcessPoolExecutor)
-            processes = list(worker.helper._processes.values())
             for k, t, p, o in blocks(stream):
                 node.btt_arrivals_callback(arrivals_to_msg(t, p, k, 1e-4))
                 node.btt_opr_callback(opr_to_msg(o, k, 1e-4))
@@ -195,6 +194,8 @@ def test_the_node_fits_a_sweep_on_its_worker_and_publishes_the_result(executor_c
             sweep = [r for r in published if r.source == 'resonance']
             assert [r.message for r in sweep] == [r.message for r in expected]
             assert worker.pending == 0
+            assert isinstance(worker.started_helper, concurrent.futures.ProcessPoolExecutor)
+            processes = list(worker.started_helper._processes.values())
             assert node.shutdown() == []
             for process in processes:
                 process.join()      # ends once the pool is shut down (evidence, no timer)

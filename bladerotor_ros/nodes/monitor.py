@@ -37,8 +37,8 @@ Publishes
   ``sensors/btt_config``, judged by :class:`~bladerotor_ros.analysis.btt_monitor.BttMonitor`.
   Without a BTT stream the status says so at level OK.  A speed sweep's resonance fit
   (0.1-0.2 CPU s, about 1 s on a loaded machine) runs in a helper process, its
-  revolutions joined on a worker thread (:mod:`.ordered_worker`, started with the BTT
-  analysis), instead of in the arrivals' callback; its result, and every BTT result behind
+  revolutions joined on a worker thread (:mod:`.ordered_worker`; the process started with the
+  BTT analysis), instead of in the arrivals' callback; its result, and every BTT result behind
   it, is published in order once it is done (at the next BTT block, or within
   :data:`FIT_POLL_S`).
 
@@ -386,7 +386,10 @@ class MonitorNode(Node):
         self._btt = make_btt_monitor(self._config, self._btt_layout, defer_sweep_fits=True)
         if self._btt_worker is None:
             self._btt_worker = OrderedWorker(self._btt_deliver, None, name='monitor_btt_fit',
-                                             helper=quiet_process_pool())
+                                             helper_factory=quiet_process_pool)
+            # started now, not at the first sweep: its start (seconds of imports) at a
+            # sweep's end made the callbacks seconds late (bench_monitor_callbacks.py)
+            self._btt_worker.helper()
             self._btt_poll = self.create_timer(FIT_POLL_S, self._drain_btt,
                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -429,7 +432,7 @@ class MonitorNode(Node):
         for item in results:
             if isinstance(item, SweepFit):
                 # joined on the worker thread, fitted in the helper process
-                self._btt_worker.submit((monitor, item), item.fit, self._btt_worker.helper)
+                self._btt_worker.submit((monitor, item), _fit_in_helper, item, self._btt_worker)
             else:
                 self._btt_worker.put((monitor, None), item)
 
@@ -657,6 +660,11 @@ def _channel_status(state: _StreamState, row: int, channel: str, dropped: int, n
     return DiagnosticStatus(level=level, name=f'{fqn}: channel {channel}', message=message,
                             hardware_id=fqn,
                             values=[KeyValue(key=k, value=v) for k, v in values])
+
+
+def _fit_in_helper(job: SweepFit, worker: OrderedWorker) -> Any:
+    """Join a sweep's revolutions here (the worker thread) and fit them in the helper."""
+    return job.fit(worker.helper())
 
 
 def _trim(buffer: dict[int, Any]) -> int:

@@ -25,6 +25,7 @@ import collections
 import concurrent.futures
 import multiprocessing
 import signal
+import threading
 from typing import Any, Callable
 
 __all__ = ['OrderedWorker', 'quiet_process_pool']
@@ -87,22 +88,47 @@ class OrderedWorker:
     name : str
         The worker thread's name, and what :meth:`shutdown` reports when a job could not be
         stopped.
-    helper : concurrent.futures.ProcessPoolExecutor or None
-        A helper pool the jobs hand work to (its own: :meth:`shutdown` stops it too).
+    helper_factory : callable or None
+        Makes the helper pool the jobs hand work to (:meth:`helper`), on first use (the
+        monitor calls it at once: a helper started at a sweep's end, seconds of imports,
+        made its callbacks seconds late).  :meth:`shutdown` stops it too.
     """
 
     def __init__(self, deliver: Callable[[Any, concurrent.futures.Future], None],
                  wake: Callable[[], None] | None, name: str = 'worker',
-                 helper: concurrent.futures.ProcessPoolExecutor | None = None) -> None:
+                 helper_factory: Callable[[], concurrent.futures.ProcessPoolExecutor] | None = None
+                 ) -> None:
         self._deliver = deliver
         self._wake = wake
         self.name = name
-        self.helper = helper
+        self._helper_factory = helper_factory
+        self._helper: concurrent.futures.ProcessPoolExecutor | None = None
+        self._helper_lock = threading.Lock()
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1,
                                                            thread_name_prefix=name)
         self._queue: collections.deque[tuple[Any, concurrent.futures.Future]] = \
             collections.deque()
         self._closed = False
+
+    def helper(self) -> concurrent.futures.ProcessPoolExecutor:
+        """Return the helper pool, made now if this is its first use (from any thread).
+
+        Raises
+        ------
+        RuntimeError
+            If there is no ``helper_factory``, or once :meth:`shutdown` was called.
+        """
+        with self._helper_lock:
+            if self._closed or self._helper_factory is None:
+                raise RuntimeError(f'{self.name}: no helper (none given, or shut down)')
+            if self._helper is None:
+                self._helper = self._helper_factory()
+            return self._helper
+
+    @property
+    def started_helper(self) -> concurrent.futures.ProcessPoolExecutor | None:
+        """Return the helper pool if it was made (None before its first use)."""
+        return self._helper
 
     @property
     def pending(self) -> int:
@@ -153,20 +179,22 @@ class OrderedWorker:
         running after that is reported (``[name]``: what a node's ``shutdown()`` returns to
         :func:`.params.run_node`).
         """
-        self._closed = True
+        with self._helper_lock:
+            self._closed = True
+            helper = self._helper
         running = [f for _, f in self._queue if not f.done()]
         self.discard()
         self._pool.shutdown(wait=False, cancel_futures=True)
         _, left = concurrent.futures.wait(running, timeout=timeout_s)
-        if self.helper is not None:
+        if helper is not None:
             if left:
-                for process in list((getattr(self.helper, '_processes', None) or {}).values()):
+                for process in list((getattr(helper, '_processes', None) or {}).values()):
                     process.kill()
                     process.join()
                 # the pool's manager thread fails the waiting job once it sees the process
                 # gone (milliseconds); this only bounds it
                 _, left = concurrent.futures.wait(left, timeout=BROKEN_HELPER_WAIT_S)
-            self.helper.shutdown(wait=not left, cancel_futures=True)
+            helper.shutdown(wait=not left, cancel_futures=True)
         return [self.name] if left else []
 
     def _done(self, _future: concurrent.futures.Future) -> None:
