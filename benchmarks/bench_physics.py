@@ -13,6 +13,20 @@ crack_kernel.py; see doc/benchmarks.md.
 
     python benchmarks/bench_physics.py [--repeats 15] [--sections rtf,btt]
 
+Cracked 50 rpm/s run-up (issue 22, target >= 100x and <= 1.5x the constant-speed step time):
+25 Dec, the ramp's model update cut (a band's periodic iteration stopped on a bound of the
+error left, RAMP_PERIODIC_TOL 1e-9 -> 1e-7: 12 -> 7.4 iterations per update; RAMP_BAND_RPM
+100 -> 200: an eigen-analysis every 4 s instead of 2 s at 50 rpm/s; the kept modes' rows once
+per band, the three terms' rows in one product, ~20 array operations fewer per update).
+Interleaved with the tree before (d66f8ab), load 7-14 on 2 cores: this benchmark, 4 rounds
+each, cracked run-up 35/58/44/33x -> 61/56/47/43x (medians 40x -> 52x), constant speed with
+crack 118-125x -> 85-135x; finely interleaved 1 s blocks of two processes (20 blocks, 3 runs):
+14.3 -> 13.7, 22.0 -> 22.6, 19.6 -> 20.2 ms CPU per simulated s, i.e. within the noise.  Not
+met: ~2x the constant-speed step time.  The update's expansion as one numba function (the
+five solves and two drives, BLAS products inside) cost 305 us against 295 us as numpy calls
+(min of 15 x 200 updates, loaded): the products (9 x 64 @ 64 x 64 complex, ~16 us each) are
+its cost, not numpy's per-call overhead, so it was not kept.
+
 ``--sections btt``: what the blade tip timing sensor (model/btt.py) adds to the stepper
 (issue 20, target <= 10 % at the defaults: 4-8 probes, 5-12 blades): the stepper's CPU time
 with the BTT and with it replaced by a stub that solves nothing, interleaved, medians, for 1 s

@@ -36,7 +36,7 @@ SCENARIO_TICK_S = 0.01
 #: 0.12 % and 0.001 rad of an update every 0.5 rpm (test/test_speed_model.py).  The first
 #: critical's error is second order in this step (0.33 % at 10 rpm, 1.2 % at 20), the blade
 #: crossing's nearly third (0.07 %, 0.20 %, 0.60 % at 10, 20, 30 rpm); each update costs
-#: ~1.5 ms (bench_physics).
+#: ~0.7-0.9 ms at load 7-14 (bench_physics, 25 Dec).
 RAMP_UPDATE_RPM = 15.0
 
 
