@@ -253,7 +253,8 @@ def crack(depths, steady_s=2.0):
         steady = btt.steady_stretches(defl, tolerance_rad_s=0.05,     # the first steady_s
                                       min_revolutions=20, margin_revolutions=8)[0]
         return btt.blade_state(btt.find_resonances(defl, engine_orders=[7]),
-                               btt.static_deflection(defl, steady), blade_count=B)
+                               btt.static_deflection(defl, steady, engine_orders=[7]),
+                               blade_count=B)
 
     baseline = btt.combine_states([state(ramp, 1), state(ramp, 2)])
     print('| crack depth (blade 0) | fn change % per blade (common part removed) | '

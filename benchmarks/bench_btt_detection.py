@@ -91,7 +91,7 @@ def _rows(defl: btt.TipDeflections, t0: float, t1: float) -> btt.TipDeflections:
 
 def _state(defl: btt.TipDeflections, static: tuple[float, float],
            sweep: tuple[float, float], blades: int) -> btt.BladeState:
-    st = btt.static_deflection(_rows(defl, *static))
+    st = btt.static_deflection(_rows(defl, *static), engine_orders=[EO])
     fits = btt.find_resonances(_rows(defl, *sweep), engine_orders=[EO])
     return btt.blade_state(fits, st, blade_count=blades, engine_order=EO)
 

@@ -29,16 +29,23 @@ COMMON = ['--vanes', '7', '--blades', '5', '--eccentricity', '1e-5', '--probe-no
 def files(tmp_path_factory):
     root = tmp_path_factory.mktemp('analyze')
     healthy, cracked, onset = root / 'healthy.npz', root / 'cracked.npz', root / 'onset.npz'
+    healthy_pulse = root / 'healthy_pulse.npz'
     assert cli.main(['simulate', '--out', str(healthy), *COMMON]) == 0
-    assert cli.main(['simulate', '--out', str(cracked), '--crack-depth', '0.3', *COMMON]) == 0
+    # the paper's full vane-wake pulse: crack lines ~20x the realistic ones, visible in an
+    # 8 s file (test_detection checks the realistic defaults over 60 s)
+    pulse = root / 'pulse.yaml'
+    pulse.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'aero_paper_pulse': True}}}))
+    assert cli.main(['simulate', '--out', str(healthy_pulse), '--config', str(pulse),
+                     *COMMON]) == 0
+    assert cli.main(['simulate', '--out', str(cracked), '--crack-depth', '0.3', '--config',
+                     str(pulse), *COMMON]) == 0
     config = root / 'onset.yaml'
     config.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
         'scenario': '6: crack_depth_ratio=0; 6.001: crack_depth_ratio=0.3',
-        # the paper's full vane-wake pulse: crack lines ~20x the realistic ones, visible in
-        # an 8 s file (test_detection checks the realistic defaults over 60 s)
         'aero_paper_pulse': True}}}))
     assert cli.main(['simulate', '--out', str(onset), '--config', str(config), *COMMON]) == 0
-    return {'healthy': healthy, 'cracked': cracked, 'onset': onset, 'root': root}
+    return {'healthy': healthy, 'healthy_pulse': healthy_pulse, 'cracked': cracked,
+            'onset': onset, 'root': root}
 
 
 def analyze_json(capsys, *argv):
@@ -67,7 +74,7 @@ def test_healthy_file_has_no_alarm_and_the_json_layout(files, capsys):
 
 
 def test_crack_from_the_start_is_flagged_against_a_healthy_baseline_file(files, capsys):
-    out = analyze_json(capsys, files['cracked'], '--baseline', files['healthy'])
+    out = analyze_json(capsys, files['cracked'], '--baseline', files['healthy_pulse'])
     assert out['crack_detected'] is True
     assert out['level'] == 'ERROR'
     active = {(e['channel'], e['order']) for e in out['indicators'] if e['active']}
@@ -87,7 +94,7 @@ def test_crack_switched_on_mid_file_is_flagged_within_2s(files, capsys):
 
 def test_saved_baseline_is_reused(files, capsys, tmp_path):
     base = tmp_path / 'base.json'
-    assert cli.main(['analyze', str(files['healthy']), '--save-baseline', str(base)]) == 0
+    assert cli.main(['analyze', str(files['healthy_pulse']), '--save-baseline', str(base)]) == 0
     text = capsys.readouterr().out
     assert 'no crack alarm' in text and 'N_s=7 N_d=5' in text
     saved = json.loads(base.read_text())
@@ -162,7 +169,7 @@ def test_no_warning_for_a_healthy_file_an_onset_after_learning_or_a_given_baseli
     # the onset file's crack starts at 6 s: after the 5 s learned from its first sample at 1 s
     assert analyze_json(capsys, files['onset'], '--baseline-duration', '5')['warnings'] == []
     assert analyze_json(capsys, files['cracked'], '--baseline',
-                        files['healthy'])['warnings'] == []
+                        files['healthy_pulse'])['warnings'] == []
     # a longer learning window reaches the onset
     (warning,) = analyze_json(capsys, files['onset'], '--baseline-duration', '5.5')['warnings']
     assert 't=6.001 s' in warning

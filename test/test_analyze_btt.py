@@ -225,7 +225,11 @@ def run_ups(tmp_path_factory):
 
 
 def test_a_run_up_names_the_cracked_blade_by_its_natural_frequency_in_words(run_ups, capsys):
-    """Offline, the same words as the monitor's (measured: blade 0 +0.76 %, 13.1 sigma)."""
+    """Offline, the same words as the monitor's (measured: blade 0 -2.0 %, z = -41).
+
+    Blade 3 rises by more sigmas (z = +43, the disk's coupling): the frequency test is
+    one-sided, a crack only lowers its blade's frequency, so blade 0 is named.
+    """
     from bladerotor_ros.model.config import RigConfig
     from bladerotor_ros.model.modal import modal_analysis
     from bladerotor_ros.model.rotor import Rotor
@@ -234,11 +238,11 @@ def test_a_run_up_names_the_cracked_blade_by_its_natural_frequency_in_words(run_
     b = out['btt']
     assert b['cracked_blades'][:1] == [0] and b['crack_detected'] is True
     z = np.array(b['decision']['frequency_z'], dtype=float)
-    assert abs(z[0]) > b['decision']['threshold_z'] and abs(z[0]) == np.nanmax(np.abs(z))
+    assert z[0] < -b['decision']['threshold_z'] and z[0] == np.nanmin(z)
     words = b['explanation']
     assert 'blade 0: first-bending natural frequency' in words
-    direction = 'below' if b['decision']['frequency_change_rel'][0] < 0 else 'above'
-    assert f'% {direction} its own baseline at the EO 7 crossing near' in words
+    assert b['decision']['frequency_change_rel'][0] < 0
+    assert '% below its own baseline at the EO 7 crossing near' in words
     # near the EO 7 crossing of the eigen-analysis's ND 2 blade modes (the crack moves it)
     rpm = int(words.split('crossing near ')[1].split()[0])
     cfg = RigConfig({'vane_count': 7, 'blade_count': 5, 'speed_rpm': float(rpm)})

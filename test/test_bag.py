@@ -113,6 +113,9 @@ def _record_live_session(tmp_path):
             'vane_count': 7, 'blade_count': 5, 'speed_rpm': SPEED_RPM, 'eccentricity': 1e-5,
             'probe_noise_m': 1e-7, 'mistuning': 0.02, 'real_time_factor': 1.0,
             'block_rate': 20.0, 'diagnostics_period': 0.5, 'wait_for_subscribers': 3,
+            # the paper's full vane-wake pulse: a 0.3 crack's shaft lines within seconds
+            # (at the realistic 10 % wake they change by 3-7 dB: test_detection)
+            'aero_paper_pulse': True,
             'scenario': f'{CRACK_AT_S}: crack_depth_ratio=0; {CRACK_AT_S + 0.05}: '
                         'crack_depth_ratio=0.3'})
         try:

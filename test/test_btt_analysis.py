@@ -428,6 +428,40 @@ def test_inputs_are_validated_with_one_line_errors():
         btt.tip_deflections([0.2], [0], [0.0, 0.02], config())
 
 
+def test_the_static_deflection_fits_the_forcings_engine_order_out_of_the_probe_means():
+    """A 40 um EO 7 vibration does not average out over the 4 unequal probes; fitted, it does.
+
+    Blade ``b`` at probe ``p`` arrives at the shaft angle ``psi_p - alpha_b`` (to 1e-3 rad),
+    so the probe means are biased by ``mean_p 40 um cos(7 (psi_p - alpha_b) + b)``.
+    """
+    profile = Profile(3000.0)
+    amplitude = 40e-6
+    stream = synthesise(profile, 60, lambda b, t: STATIC[b] + amplitude * np.cos(
+        7 * profile.theta(t) + b))
+    defl = analyse(stream)
+    alpha = TWO_PI * np.arange(B) / B
+    bias = np.array([np.mean(amplitude * np.cos(7 * (np.array(PROBES) - alpha[b]) + b))
+                     for b in range(B)])
+    assert np.max(np.abs(bias)) > 10e-6
+    plain = btt.static_deflection(defl)
+    np.testing.assert_allclose(plain.static_deflection_m, STATIC + bias, atol=0.5e-6)
+    fitted = btt.static_deflection(defl, engine_orders=(7,))
+    np.testing.assert_allclose(fitted.static_deflection_m, STATIC, atol=0.01e-6)
+    # missed pulses: a revolution without a probe's pulse drops out of the scatter only
+    keep = np.ones(stream['arrival_times_s'].size, dtype=bool)
+    keep[::37] = False
+    sparse = btt.tip_deflections(stream['arrival_times_s'][keep], stream['arrival_probes'][keep],
+                                 stream['opr_times_s'], config())
+    missed = btt.static_deflection(sparse, engine_orders=(7,))
+    np.testing.assert_allclose(missed.static_deflection_m, STATIC, atol=0.01e-6)
+    # two orders need 5 probes: with 4, the mean over the probes
+    np.testing.assert_array_equal(
+        btt.static_deflection(defl, engine_orders=(7, 14)).static_deflection_m,
+        plain.static_deflection_m)
+    with pytest.raises(ValueError, match='engine_orders'):
+        btt.static_deflection(defl, engine_orders=(0,))
+
+
 def test_the_static_indicator_of_healthy_blades_is_standard_normal(seed0=100):
     """The stated noise model holds: 40 healthy pairs, 200 blades, ``E z^2 = 1``.
 

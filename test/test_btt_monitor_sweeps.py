@@ -13,12 +13,12 @@ frequency from the first run-up and the first coast-down and judges the second r
 * blade 0 cracked (depth 0.3) from 29 s, between the learning sweeps and the judged one:
   the sweep names blade 0 alone by its natural frequency, and the words say the direction.
 
-Measured (seed 0): healthy |z_f| <= 1.4 in the judged run-up; cracked blade 0 +0.81 %
-(12.3 sigma), the other blades' |z_f| <= 8.8 (the disk's coupling spreads the change; only
-the largest is named).  The eigen-analysis tests show where the direction comes from: the
-fully open crack lowers blade 0's first bending (a mode localised on it, 3.3 % below the
-healthy ND 2 modes), the closed crack is the healthy rotor, and Eq. 15's law has a negative
-incremental stiffness loss while the crack is partly open.
+Measured (seed 0): healthy |z_f| <= 1.4 in the judged run-up; cracked blade 0 -2.01 %
+(z = -40), the other blades -1.38 to +1.71 % (z -24 to +39: the disk's coupling spreads the
+change; the frequency test is one-sided and names the blade that dropped most).  The
+eigen-analysis tests bound the change: the fully open crack lowers blade 0's first bending
+(a mode localised on it, 3.3 % below the healthy ND 2 modes), the closed crack is the
+healthy rotor, and Eq. 15's law as an incremental stiffness never stiffens the blade.
 """
 
 import math
@@ -138,10 +138,11 @@ def test_a_cracked_blade_is_named_by_its_natural_frequency_and_its_direction(cra
     assert 'blade 0' in words and 'first-bending natural frequency' in words
     assert f'% {direction} its own baseline at the EO 7 crossing near' in words
     crossing = int(words.split('crossing near ')[1].split()[0])
-    # the healthy EO 7 crossing of the eigen-analysis, moved by the crack (+1.1 % measured)
+    # the healthy EO 7 crossing of the eigen-analysis, moved by the crack (-1.5 % measured)
     assert crossing == pytest.approx(min(nd2_modes_hz(cfg, crossing)) / 7 * 60, rel=0.02)
-    if change > 0:      # the model's direction (see the eigen-analysis tests below)
-        assert 'a real crack lowers it' in words
+    # a crack softens its blade: below the healthy frequency, above the fully open crack's
+    # (the eigen-analysis tests below: -3.1 to -3.3 %)
+    assert -0.033 < change < 0
     # the monitor's verdict: the BTT status, the crack status and the crack alarm
     level, message, values = btt_status(monitor)
     assert level == 'ERROR' and 'blade 0' in message
@@ -186,31 +187,48 @@ def test_eigen_analysis_the_open_crack_lowers_the_cracked_blades_first_bending()
     assert -0.045 < drop < -0.025, drop                   # measured -3.1 % (386.7 Hz)
 
 
-def test_eq15_law_stiffens_the_blade_while_the_crack_is_partly_open():
-    """The crack force ``xi(kappa)^3 kappa``: its slope is negative once the crack closes.
+@pytest.mark.parametrize('depth', [1e-6, 0.1, 0.3, 0.6, 0.9])
+def test_eq15_law_never_stiffens_the_blade_and_integrates_the_open_fraction(depth):
+    """The crack force ``F(kappa) = int_0^kappa xi(s)^3 ds / k_c`` (Eq. 15 as incremental law).
 
-    Open fraction ``xi = (y0 - y_tip) / a``, ``y0 = sigma_d / (E kappa)``, so the slope is
-    ``xi^2 (-2 xi - 3 y_tip / a)`` < 0: a partly open crack's force falls as the blade bends,
-    the blade's incremental stiffness is above the healthy one (the fitted frequency rises).
+    Against a quadrature of the open fraction (``xi = (y0 - y_tip) / a``,
+    ``y0 = sigma_d / (E kappa)``; :func:`open_fraction`): fully open ``F = kappa / k_c`` up to
+    the curvature where the crack starts to close, constant once it is closed, and a slope
+    ``xi^3 / k_c`` between 0 and ``1 / k_c``: a partly open crack never makes the blade stiffer
+    than a healthy one (Eq. 15 read as a secant law, ``xi(kappa)^3 kappa``, did).
     """
+    from scipy.integrate import quad
+
+    from bladerotor_ros.model.crack_kernel import crack_force
     cfg = RigConfig(dict(RIG, speed_rpm=3450.0))
-    crack = BreathingCrack(0, 0.3, cfg.crack_position)
+    crack = BreathingCrack(0, depth, cfg.crack_position)
     sigma_d = crack.centrifugal_stress(cfg.omega, cfg.density, cfg.disk_outer_radius,
                                        cfg.blade_length)
-    youngs, h, depth = cfg.youngs_modulus, cfg.blade_thickness, 0.3
-    kappa_closing = sigma_d / (youngs * h / 2)           # the crack starts to close
-    kappa = np.linspace(0.5, 3.0, 200) * kappa_closing
+    youngs, h = cfg.youngs_modulus, cfg.blade_thickness
+    top, tip = h / 2, h / 2 - depth * h
+    kappa_closing = sigma_d / (youngs * top)          # the crack starts to close
+    kc_inv = 1 / 7.0                                  # any open-crack compliance
+    kappa_closed = sigma_d / (youngs * tip) if tip > 0 else 4 * kappa_closing
+    kappa = np.concatenate([np.linspace(-4.0, 4.0, 801) * kappa_closing,   # and the closing:
+                            np.linspace(kappa_closing, min(kappa_closed, 4 * kappa_closing), 40)])
+    force, xi, slope = np.array([crack_force(k, kc_inv, sigma_d, youngs, top, tip)
+                                 for k in kappa]).T
+    np.testing.assert_allclose(xi, open_fraction(kappa, sigma_d, youngs, h, depth), atol=1e-12)
+    kinks = [kappa_closing] + ([sigma_d / (youngs * tip)] if tip != 0 else [])
 
-    def force(k):
-        return open_fraction(k, sigma_d, youngs, h, depth) ** 3 * k
+    def integral(k):
+        inside = [p for p in kinks if min(0, k) < p < max(0, k)]
+        return quad(lambda s: float(open_fraction(s, sigma_d, youngs, h, depth)) ** 3, 0.0, k,
+                    points=inside or None, epsabs=0, epsrel=1e-11)[0] * kc_inv
 
-    slope = (force(kappa * (1 + 1e-7)) - force(kappa * (1 - 1e-7))) / (2e-7 * kappa)
-    xi = open_fraction(kappa, sigma_d, youngs, h, depth)
+    reference = np.array([integral(k) for k in kappa])
+    np.testing.assert_allclose(force, reference, rtol=1e-8, atol=1e-12 * kappa_closing * kc_inv)
+    np.testing.assert_allclose(slope, xi ** 3 * kc_inv, rtol=1e-12)
+    assert np.all(slope >= 0) and np.all(slope <= kc_inv)
+    opening = (kappa >= 0) & (kappa <= kappa_closing)
+    np.testing.assert_allclose(force[opening], kappa[opening] * kc_inv, rtol=1e-12)
     partly = (xi > 0.01) & (xi < 0.99)
-    open_part = kappa < 0.99 * kappa_closing
-    assert np.count_nonzero(partly) > 50 and np.all(xi[open_part] == 1.0)
-    assert np.all(slope[open_part] == pytest.approx(1.0))
-    assert np.all(slope[partly] < 0)
+    assert np.count_nonzero(partly) > 20
 
 
 def test_the_status_is_never_ok_while_tip_timing_is_not_working():

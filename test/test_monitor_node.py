@@ -119,7 +119,10 @@ def test_rig_and_monitor_flag_a_crack_injected_at_runtime():
     with ros_context(domain) as ctx:
         rig = NodeProcess.start(RIG, domain, params={
             'vane_count': 7, 'blade_count': 5, 'eccentricity': 1e-5, 'probe_noise_m': 1e-7,
-            'mistuning': 0.02, 'real_time_factor': 2.0, 'diagnostics_period': 0.5})
+            'mistuning': 0.02, 'real_time_factor': 2.0, 'diagnostics_period': 0.5,
+            # the paper's full vane-wake pulse: the 0.3 crack's shaft lines within seconds (at
+            # the realistic 10 % wake they change by 3-7 dB at 2900 rpm: test_detection)
+            'aero_paper_pulse': True})
         monitor = NodeProcess.start(MONITOR, domain, params={
             'vane_count': 7, 'blade_count': 5, 'baseline_duration': 3.0,
             'diagnostics_period': 0.5})

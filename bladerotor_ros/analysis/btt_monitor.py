@@ -24,19 +24,20 @@ revolutions takes each blade's static deflection (:func:`~.btt.static_deflection
    first ``frequency_baseline_sweeps`` sweeps of an engine order and direction are each
    blade's healthy natural-frequency baseline, later ones are judged against it with
    :func:`~.btt.detect_cracks`: ``z_f`` from the fits' clustered standard errors (the stated
-   noise model), the part common to the other blades removed, the blade with the largest
-   ``|z_f|`` named beyond the threshold.  Run-up and coast-down have their own baselines:
-   the fitted frequency of a 50 rpm/s sweep depends on its direction (seed 0: 0.2 %).
+   noise model), the part common to the other blades removed, the blade with the most
+   negative ``z_f`` named beyond the threshold.  Run-up and coast-down have their own
+   baselines: the fitted frequency of a 50 rpm/s sweep depends on its direction (seed 0: 0.2 %).
 
-The indicator is two-sided and says its direction in words.  In this model a crack of depth
-0.3 **raises** its blade's fitted frequency (+0.81 % run-up, +1.03 % coast-down at 3150 <->
-3750 rpm, 12-15 sigma; doc/btt.md, "Direction of the frequency change"): the eigen-analysis
-with the crack fully open lowers the cracked blade's first bending by 3.3 % (a mode localised
-on it at 386.7 Hz), closed it changes nothing, and the rise comes from Eq. 15's law, whose
-incremental stiffness while the crack is partly open exceeds the healthy blade's: the crack
-breathes with the crossing's own vibration, and the law's first-harmonic describing function
-there is -0.7 to +0.2 of the open crack's stiffness loss (linear estimates).  Healthy
-sweeps give |z_f| <= 1.9 (2 seeds x 5 blades).
+The frequency indicator is one-sided: a crack only ever softens its blade (doc/model.md
+section 5), so the blade whose frequency dropped most beyond the threshold is named.  Through
+the disk's coupling the other blades' fitted frequencies move too, either way: on the rig
+(3150 <-> 3750 rpm, seed 0) a crack of depth 0.3 on blade 0 gives -2.01 % (z = -40) on
+blade 0 and -1.38 to +1.71 % (z -24 to +39) on the others; the eigen-analysis with the crack
+fully open gives -3.3 % (a mode localised on the cracked blade).  Healthy sweeps give
+|z_f| <= 1.9 (2 seeds x 5 blades).  A steady window's static deflection fits the sweep's
+engine orders with the constant across the probes (:func:`~.btt.static_deflection`), so a
+crack's change of the neighbours' synchronous vibration does not read as their static
+deflection.
 
 The combined verdict (:attr:`BttMonitor.cracked_blades`, :func:`btt_status`,
 :func:`with_btt_crack`, :func:`crack_alarm`) names a blade when the latest steady window or the
@@ -255,6 +256,9 @@ class BttMonitor:
         Candidate engine orders of the resonance crossings a sweep is searched for
         (:func:`~.btt.find_resonances`; the node passes the vane count: the vanes excite
         ``k N_s``, and the rig's first-bending crossings in 2900-4900 rpm are at EO N_s).
+        A steady window's static deflection fits them with the constant across the probes
+        when the probes can resolve them (``1 + 2 E`` probes or more;
+        :func:`~.btt.static_deflection`), else takes the mean over the probes.
     frequency_baseline_sweeps : int
         Sweeps of one engine order and direction (run-up, coast-down) averaged into each
         blade's natural-frequency baseline (:func:`~.btt.combine_states`; >= 1).
@@ -548,7 +552,7 @@ class BttMonitor:
 
     def _finish(self, defl: TipDeflections, revolutions: int) -> BttBladeResults:
         self.windows += 1
-        static = static_deflection(defl)
+        static = static_deflection(defl, engine_orders=self.engine_orders)
         state = blade_state(static=static, blade_count=self.config.blade_count)
         nan = np.full(self.config.blade_count, np.nan)
         time_s = float(np.nanmax(defl.time_s))

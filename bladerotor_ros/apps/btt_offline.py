@@ -140,7 +140,8 @@ class _Run:
     note: str
 
 
-def _analyse(stream: dict[str, Any], engine_orders, speed_wanted: float | None) -> _Run:
+def _analyse(stream: dict[str, Any], engine_orders, speed_wanted: float | None,
+             static_orders=()) -> _Run:
     config = stream['config']
     B = config.blade_count
     empty = btt.blade_state(blade_count=B)
@@ -161,7 +162,7 @@ def _analyse(stream: dict[str, Any], engine_orders, speed_wanted: float | None) 
         else:
             stretch = min(stretches, key=lambda s: (abs(np.nanmean(speed[s]) - speed_wanted),
                                                     s.start - s.stop))
-        static = btt.static_deflection(defl, stretch)
+        static = btt.static_deflection(defl, stretch, static_orders)
     resonances = btt.find_resonances(defl, engine_orders) if defl.revolution.size >= 20 else []
     note = '' if static is not None else (
         f'no steady stretch of {STEADY_MIN_REVOLUTIONS} revolutions within '
@@ -269,14 +270,16 @@ def analyze_btt(file_btt: dict[str, Any], base_btt: dict[str, Any] | None, *,
     file_btt, base_btt : dict
         From :func:`load_btt` (the layouts already checked alike, :func:`check_same_layout`).
     vane_count : int, optional
-        Added to :data:`ENGINE_ORDERS` when larger.
+        Added to :data:`ENGINE_ORDERS` when larger; the static deflection fits its engine
+        order with the constant across the probes (:func:`~.btt.static_deflection`).
     baseline_note : str
         Why there is no decision when ``base_btt`` is None.
     """
     orders = sorted(set(ENGINE_ORDERS) | ({int(vane_count)} if vane_count else set()))
-    base = _analyse(base_btt, orders, None) if base_btt is not None else None
+    forcing = (int(vane_count),) if vane_count else ()
+    base = _analyse(base_btt, orders, None, forcing) if base_btt is not None else None
     wanted = base.state.static_speed_rad_s if base is not None else None
-    run = _analyse(file_btt, orders, wanted)
+    run = _analyse(file_btt, orders, wanted, forcing)
     decision, note = None, run.note
     if base is None:
         note = baseline_note or 'no BTT baseline: give --baseline HEALTHY.npz of the same rig'

@@ -35,37 +35,73 @@ from .jit import drop_stale_cache, HAVE_NUMBA, njit
 __all__ = ['HAVE_NUMBA', 'PHASOR_ANCHOR_SUBSTEPS', 'crack_force', 'crack_kernel', 'modal_rows']
 
 
+#: Gauss-Legendre nodes and weights on [0, 1] for :func:`_closing_integral`.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+
+
+@njit(cache=True)
+def _closing_integral(xi_end, m):  # pragma: no cover - compiled
+    """Return ``int_{xi_end}^1 xi^3 / (xi + m)^2 d xi`` (``0 <= xi_end <= 1``, ``m > -xi_end``).
+
+    The crack force over the curvatures where it closes, in the open fraction
+    (``s = c / (d xi + y_tip)``, ``m = y_tip / d``).  Exact in closed form, whose terms cancel
+    for a shallow crack (large ``m``: they grow as ``m^3``); there, 12-point Gauss-Legendre
+    (the integrand's pole at ``-m`` is far from ``[0, 1]``: error < 1e-15 for ``m >= 1``).
+    """
+    if m >= 1.0:
+        total = 0.0
+        half = 1.0 - xi_end
+        for k in range(_GL_X.size):
+            x = xi_end + half * _GL_X[k]
+            total += _GL_W[k] * x ** 3 / (x + m) ** 2
+        return half * total
+    # xi^3 = (xi + m)^2 (xi - 2 m) + 3 m^2 (xi + m) - m^3
+    return (0.5 * (1.0 - xi_end * xi_end) - 2.0 * m * (1.0 - xi_end)
+            + 3.0 * m * m * math.log((1.0 + m) / (xi_end + m))
+            + m ** 3 * (1.0 / (1.0 + m) - 1.0 / (xi_end + m)))
+
+
 @njit(cache=True)
 def crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
-    """Return the crack force factor ``F = xi^3 kappa / k_c``, open fraction ``xi``, ``dF/dkappa``.
+    """Return the crack force factor ``F``, open fraction ``xi`` and ``dF/dkappa = xi^3 / k_c``.
 
-    ``dF/dkappa`` is for the Newton iteration of :func:`crack_kernel`.
+    Eq. 15's ``K_crack = k_c / xi^3`` is the crack's incremental stiffness at the present
+    opening, so ``F(kappa) = int_0^kappa xi(s)^3 ds / k_c`` (``xi`` of the curvature ``s``,
+    doc/model.md section 5): exact, with ``xi = (c / s - tip) / depth`` between the curvatures
+    at which the crack starts and ends closing (``c = sigma_d / E``), and its mirror for
+    cracks deeper than mid-section bent the other way.  ``dF/dkappa`` (>= 0) is for the
+    Newton iteration of :func:`crack_kernel`.
     """
     depth = top - tip
     if depth <= 0.0:      # shallower than the round-off of the thickness: no crack at all
         return 0.0, 0.0, 0.0
-    ek = e_mod * kappa
-    slope = 0.0           # kappa * d(open_len)/d(kappa) where open_len is not clamped
-    if ek > 0.0:
-        ratio = sigma_d / ek
-        open_len = ratio - tip
-        slope = -ratio
-    elif ek < 0.0:
-        ratio = sigma_d / ek
-        if ratio > tip:
-            open_len = top - ratio
-            slope = ratio
+    c = sigma_d / e_mod   # the curvature c / y at which the stress at y is zero
+    if kappa == 0.0:
+        xi = 1.0 if c > 0.0 else 0.0
+        return 0.0, xi, xi ** 3 * kc_inv
+    if c <= 0.0:          # no centrifugal stress: open on one side of zero, closed on the other
+        if kappa > 0.0:
+            xi = min(max(-tip / depth, 0.0), 1.0)
         else:
-            open_len = depth
-    else:
-        open_len = depth if sigma_d > 0.0 else 0.0
-    if open_len <= 0.0:
-        open_len, slope = 0.0, 0.0
-    elif open_len >= depth:
-        open_len, slope = depth, 0.0
-    xi = open_len / depth
-    xi2_kc = xi * xi * kc_inv
-    return xi2_kc * xi * kappa, xi, xi2_kc * (xi + 3.0 * slope / depth)
+            xi = min(max(top / depth, 0.0), 1.0)
+        return xi ** 3 * kappa * kc_inv, xi, xi ** 3 * kc_inv
+    b = c / depth
+    if kappa > 0.0:
+        k_open = c / top                      # fully open up to here
+        if kappa <= k_open:
+            return kappa * kc_inv, 1.0, kc_inv
+        m = tip / depth
+        xi = max(b / kappa - m, 0.0)          # 0 (closed) beyond c / tip
+        return (k_open + b * _closing_integral(xi, m)) * kc_inv, xi, xi ** 3 * kc_inv
+    if tip >= 0.0 or kappa >= c / tip:        # bent to open the cracked face: fully open
+        return kappa * kc_inv, 1.0, kc_inv
+    # a crack past mid-section bent to close it: open above y0 = c / kappa (< 0), so
+    # xi = (top - c / kappa) / depth, and by s = c / (top - d xi) the force over
+    # [c / tip, kappa] is -b int_{xi}^{1} xi^3 / (xi - top / d)^2 (no cancellation: m < 0)
+    k_open = c / tip
+    xi = top / depth - b / kappa
+    return (k_open - b * _closing_integral(xi, -top / depth)) * kc_inv, xi, xi ** 3 * kc_inv
 
 
 @njit(cache=True, fastmath={'reassoc'})

@@ -30,6 +30,11 @@ fully open, and the cubic law of Eq. 15 in between.  Eq. 15 as printed switches 
 at mid-depth and so jumps there; measuring the open fraction over the whole depth keeps the
 transition continuous.  The crack is put on the face that the mean aerodynamic load
 compresses, so that it breathes under the vane-passing vibration.
+
+``K_crack`` is the incremental stiffness at the present opening, so the crack's force on
+``V''`` is ``(E I)^2 / k_c int_0^kappa xi(s)^3 ds`` (:func:`.crack_kernel.crack_force`): its
+slope is between 0 and the open crack's, so a cracked blade is never stiffer than a healthy
+one (doc/model.md section 5).
 """
 
 from __future__ import annotations
@@ -109,7 +114,7 @@ def open_fraction(curvature, centrifugal_stress: float, youngs_modulus: float,
 
     Stress across the section ``sigma(y) = sigma_d - E kappa y``, the crack occupying
     ``y`` in ``[h/2 - a, h/2]``; the fraction of that interval in tension is open (Eq. 15).
-    This function mirrors the compiled kernel in :mod:`.simulation` and is its reference.
+    This function mirrors :func:`.crack_kernel.crack_force` and is its reference.
     """
     kappa = np.asarray(curvature, dtype=float)
     a = depth_ratio * thickness

@@ -64,7 +64,6 @@ from .detection import (
     detect_cracks,
     frequency_words,
     LINE_MIN_SPREAD,
-    RISE_NOTE,
 )
 from .resonance import (
     CLUSTER_REVOLUTIONS,
@@ -93,7 +92,7 @@ __all__ = ['blade_state', 'BladeState', 'BttConfig', 'BttCrackDecision', 'BttStr
            'LINE_MIN_SPREAD', 'MAX_CONDITION', 'MAX_DAMPING_RATIO', 'MAX_PROBES',
            'MIN_BAND_REVOLUTIONS', 'opr_spline_noise_gain', 'PEAK_FLOOR_SIGMAS',
            'predicted_deflection_noise_m', 'RECENTRE_HALF_WIDTHS', 'REFERENCE_HALF_WINDOW',
-           'ResonanceFit', 'RISE_NOTE', 'SCATTER_HALF_WINDOW', 'ShaftAngle', 'static_deflection',
+           'ResonanceFit', 'SCATTER_HALF_WINDOW', 'ShaftAngle', 'static_deflection',
            'StaticDeflection', 'steady_stretches', 'STREAM_LEAD_REVOLUTIONS',
            'synchronous_response', 'SynchronousResponse', 'tip_deflections', 'TipDeflections',
            'TWO_PI']

@@ -26,7 +26,7 @@ from .resonance import ResonanceFit
 from .response import StaticDeflection
 
 __all__ = ['blade_state', 'BladeState', 'BttCrackDecision', 'combine_states', 'COMMON_SCREEN_Z',
-           'detect_cracks', 'frequency_words', 'LINE_MIN_SPREAD', 'RISE_NOTE']
+           'detect_cracks', 'frequency_words', 'LINE_MIN_SPREAD']
 
 
 
@@ -295,24 +295,18 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
     return out, out_var
 
 
-#: Why a crack can raise the fitted frequency in this model (doc/btt.md, "Direction").
-RISE_NOTE = ('a rise: in this model the breathing crack, partly open under centrifugal '
-             'tension, closes as the blade bends, so its incremental stiffness exceeds the '
-             "healthy blade's; a real crack lowers it")
-
-
 def frequency_words(change_rel: float, z: float, engine_order: int,
                     speed_rpm: float = math.nan) -> str:
-    """Return a natural-frequency change in words, honest about its direction.
+    """Return a natural-frequency change in words.
 
     E.g. ``first-bending natural frequency 1.80 % below its own baseline at the EO 7
-    crossing near 4150 rpm (4.6 sigma)``; a rise adds :data:`RISE_NOTE` in the parentheses.
+    crossing near 4150 rpm (4.6 sigma)``.
     """
     where = f'at the EO {engine_order} crossing' + (
         f' near {speed_rpm:.0f} rpm' if math.isfinite(speed_rpm) else '')
     return (f'first-bending natural frequency {abs(100 * change_rel):.2f} % '
             f'{"below" if change_rel < 0 else "above"} its own baseline {where} '
-            f'({abs(z):.1f} sigma' + ('' if change_rel < 0 else f'; {RISE_NOTE}') + ')')
+            f'({abs(z):.1f} sigma)')
 
 
 def detect_cracks(baseline: BladeState, current: BladeState, *,
@@ -326,11 +320,12 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
     * natural frequency at the resonance crossing: ``z_f = (df_b - common) / sigma_f``,
       ``df_b = f_b / f0_b - 1``, ``sigma_f^2 = (se_b^2 + se0_b^2 / runs) / f0_b^2`` (+ the
       common part's variance), the common part a constant over the other blades (a
-      temperature).  Two-sided, and only the blade with the largest ``|z_f|`` is named:
-      a crack lowers its blade's stiffness, but through the disk's coupling a mistuned
-      disk's blades share modes, so the fitted frequencies of the other blades move too and
-      the cracked blade's own may even rise (the rig at crack depth 0.3: blade 0 +0.77 %,
-      its neighbours -0.6 to +0.3 %; bench_btt_analysis.py ``crack``);
+      temperature).  One-sided, a drop (a crack only ever softens its blade: doc/model.md
+      section 5), and only the blade with the most negative ``z_f`` is named: through the
+      disk's coupling a mistuned disk's blades share modes, so the fitted frequencies of
+      the other blades move too, up and down (the rig's EO 7 run-up at crack depth 0.3:
+      blade 0 -2.0 % at z = -40, the others -1.4 to +1.7 %, z -24 to +39;
+      test/test_btt_monitor_sweeps.py);
     * static deflection: ``z_s = |ds_b - mu - lambda s0_b| / sigma_s``, ``sigma_s^2 = se_b^2
       + se0_b^2`` (+ the common part's variance), ``mu + lambda s0_b`` the change common to
       the other blades (a load change scales them, :func:`_common_removed`): the same load
@@ -348,7 +343,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
     measured run-to-run scatter if larger (:func:`combine_states`), and the standard error of
     the static mean.  The threshold is the two-sided normal quantile ``1 - p / (2 n B)``
     (``p`` per decision shared by the ``n`` indicators that can alarm, 2 or 3 with
-    ``damping_alarm``, of the ``B`` blades: a union bound; 5.33 at p = 1e-6 and 5 blades).
+    ``damping_alarm``, of the ``B`` blades: a union bound; 5.33 at p = 1e-6 and 5 blades); the
+    one-sided frequency and damping tests take it too, which halves their share.
     """
     if not 0 < false_alarm_probability < 0.5:
         raise _fail('false_alarm_probability', false_alarm_probability, '0 to 0.5')
@@ -380,10 +376,10 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
                  + baseline.static_deflection_se_m ** 2 / baseline.runs)
         ds, var_s = _common_removed(ds, var_s, common_mode, baseline.static_deflection_m)
         z_s = np.abs(ds) / np.sqrt(var_s)
-    # the frequency: the blade that moved most, if beyond the threshold (coupling through
+    # the frequency: the blade that dropped most, if beyond the threshold (coupling through
     # the disk spreads a crack's change over the other blades' fitted frequencies)
     by_f = np.zeros(B, dtype=bool)
-    size_f = np.nan_to_num(np.abs(z_f), nan=-np.inf)
+    size_f = np.nan_to_num(-z_f, nan=-np.inf)
     if np.max(size_f, initial=-np.inf) > threshold:
         by_f[int(np.argmax(size_f))] = True
     by_s = np.nan_to_num(z_s, nan=-np.inf) > threshold
