@@ -809,7 +809,10 @@ def test_keyphasor_pulses_topic_gives_one_pulse_per_revolution_at_the_angle_wrap
     wrap_times = np.array([(s + 100 - 0.5) / fs for s in runs if angle[s + 100][0] <
                            angle[s][-1]] + [(s + w - 0.5) / fs for s in starts
                                             for w in np.flatnonzero(np.diff(angle[s]) < 0) + 1])
-    covered = [t for t in times if any(s / fs <= t < (s + 100) / fs for s in starts)]
+    # a pulse after a block's last sample has its wrap at the next block's first: covered
+    # only if that block came too (best effort: the last ones may not, the rig is stopped)
+    covered = [t for t in times if any(s / fs <= t < (s + 100) / fs and (
+        s + 100 in angle or t < (s + 99) / fs - 1e-5) for s in starts)]
     assert len(covered) >= 10
     for t in covered:      # each pulse sits between the samples around a wrap (+- jitter)
         assert np.min(np.abs(wrap_times - t)) <= 0.5 / fs + 1e-5, t
