@@ -44,6 +44,10 @@ The combined verdict (:attr:`BttMonitor.cracked_blades`, :func:`btt_status`,
 latest judged sweep of each kind names it.  :attr:`BttMonitor.fault` says when the tip-timing
 part is not working (no arrivals, no OPR); the status is then never OK.  Pure numpy: no rclpy
 (the node is a thin adapter).
+
+One module of ~700 lines for one concern, the monitor's BTT judgement: the state machine
+:class:`BttMonitor` (steady windows, sweeps, baselines, verdict), its result types and the
+status words the node publishes from it; the analysis it calls lives in :mod:`.btt`.
 """
 
 from __future__ import annotations

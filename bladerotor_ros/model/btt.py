@@ -40,6 +40,11 @@ solved the same way (exact).  The sensor model then adds (in this order) arrival
 missed and spurious pulses, OPR jitter and the counter's quantisation; the probes really sit
 at their nominal angle plus an installation error drawn once per probe from the seed.  The
 stream never says which blade arrived; the truth does.
+
+One module of ~700 lines for one concern, the BTT sensor: its records (settings, truth,
+block) and :class:`BttSensor`, which plans the crossings, hands the compiled loops of
+:mod:`.btt_kernel` their arguments and applies the sensor model to the roots; the loops
+themselves live in btt_kernel.
 """
 
 from __future__ import annotations
