@@ -18,6 +18,7 @@ import pytest
 
 from bladerotor_ros.analysis import btt
 from bladerotor_ros.analysis.btt import BttConfig
+from bladerotor_ros.analysis.btt_monitor import BttMonitor
 
 TWO_PI = 2.0 * math.pi
 PROBES = (0.3491, 0.6458, 1.4137, 2.3213)
@@ -460,6 +461,31 @@ def test_the_static_deflection_fits_the_forcings_engine_order_out_of_the_probe_m
         plain.static_deflection_m)
     with pytest.raises(ValueError, match='engine_orders'):
         btt.static_deflection(defl, engine_orders=(0,))
+
+
+@pytest.mark.parametrize('orders', [(0,), (7.5,), ('seven',), (7, -1)])
+def test_every_btt_entry_point_refuses_a_bad_engine_order_in_the_same_words(orders):
+    """One validator: static, synchronous, resonance fits and the monitor name the value."""
+    profile = Profile(3000.0)
+    defl = analyse(synthesise(profile, 20, lambda b, t: STATIC[b] + 0 * t))
+    calls = [lambda: btt.static_deflection(defl, engine_orders=orders),
+             lambda: btt.synchronous_response(defl, engine_orders=orders),
+             lambda: btt.find_resonances(defl, engine_orders=orders),
+             lambda: btt.fit_resonance(defl, 0, orders, (300.0, 320.0)),
+             lambda: BttMonitor(config(), engine_orders=orders)]
+    for call in calls:
+        with pytest.raises(ValueError) as info:
+            call()
+        message = str(info.value)
+        assert message.startswith(f'engine_orders={orders!r} is out of range: allowed ')
+        assert 'integers >= 1' in message and '\n' not in message
+    # empty: no forcing order is fine for the static deflection only
+    btt.static_deflection(defl, engine_orders=())
+    for call in (lambda: btt.synchronous_response(defl, engine_orders=()),
+                 lambda: BttMonitor(config(), engine_orders=())):
+        with pytest.raises(ValueError, match=r'engine_orders=\(\) is out of range: allowed one '
+                                             r'or more integers >= 1'):
+            call()
 
 
 def test_the_static_indicator_of_healthy_blades_is_standard_normal(seed0=100):

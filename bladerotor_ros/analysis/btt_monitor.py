@@ -72,6 +72,7 @@ from .btt import (
     combine_states,
     concatenate,
     detect_cracks,
+    engine_orders_arg,
     find_resonances,
     ResonanceFit,
     static_deflection,
@@ -295,11 +296,7 @@ class BttMonitor:
         if int(margin_revolutions) != margin_revolutions or margin_revolutions < 0:
             raise ConfigError(f'margin_revolutions={margin_revolutions!r} is out of range: '
                               'allowed an integer >= 0')
-        orders = tuple(int(e) for e in np.atleast_1d(engine_orders))
-        if not orders or min(orders) < 1 or any(e != o for e, o in
-                                                zip(np.atleast_1d(engine_orders), orders)):
-            raise ConfigError(f'engine_orders={engine_orders!r} is out of range: allowed one '
-                              'or more integers >= 1')
+        orders = engine_orders_arg(engine_orders)
         if int(frequency_baseline_sweeps) != frequency_baseline_sweeps \
                 or frequency_baseline_sweeps < 1:
             raise ConfigError(f'frequency_baseline_sweeps={frequency_baseline_sweeps!r} is out '

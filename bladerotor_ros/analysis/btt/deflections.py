@@ -58,6 +58,24 @@ def _fail(name: str, value, allowed: str) -> ConfigError:
     return ConfigError(f'{name}={value!r} is out of range: allowed {allowed}')
 
 
+def engine_orders_arg(engine_orders, *, required: bool = True) -> tuple[int, ...]:
+    """Return ``engine_orders`` (an int or an iterable of ints) as a tuple of ints >= 1.
+
+    Raises :class:`ConfigError` naming the value unless every item is a whole number >= 1,
+    and when it is empty while ``required``.
+    """
+    items = np.atleast_1d(np.asarray(engine_orders, dtype=object)).tolist()
+    try:
+        orders = tuple(int(e) for e in items)
+        whole = all(float(e) == o for e, o in zip(items, orders))
+    except (TypeError, ValueError):
+        whole = False
+    if not whole or (required and not orders) or (orders and min(orders) < 1):
+        raise _fail('engine_orders', engine_orders,
+                    'one or more integers >= 1' if required else 'integers >= 1')
+    return orders
+
+
 @dataclasses.dataclass(frozen=True)
 class BttConfig:
     """The BTT system's layout: what the analysis needs besides the stream.

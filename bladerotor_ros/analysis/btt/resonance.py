@@ -20,7 +20,7 @@ from scipy.ndimage import median_filter
 from scipy.optimize import least_squares
 from scipy.signal import find_peaks, peak_widths
 
-from .deflections import _fail, TipDeflections, TWO_PI
+from .deflections import _fail, engine_orders_arg, TipDeflections, TWO_PI
 
 __all__ = ['CLUSTER_REVOLUTIONS', 'find_resonances', 'fit_resonance', 'MAX_DAMPING_RATIO',
            'MIN_BAND_REVOLUTIONS', 'PEAK_FLOOR_SIGMAS', 'RECENTRE_HALF_WIDTHS', 'ResonanceFit']
@@ -201,10 +201,7 @@ def fit_resonance(defl: TipDeflections, blade: int, engine_orders: int | Iterabl
     B = defl.config.blade_count
     if int(blade) != blade or not 0 <= blade < B:
         raise _fail('blade', blade, f'0 to {B - 1}')
-    eos = (int(engine_orders),) if np.isscalar(engine_orders) else \
-        tuple(int(e) for e in engine_orders)
-    if not eos or min(eos) < 1:
-        raise _fail('engine_orders', eos, 'one or more integers >= 1')
+    eos = engine_orders_arg(engine_orders)
     lo, hi = (float(v) for v in speed_range_rad_s)
     if not 0 < lo < hi:
         raise _fail('speed_range_rad_s', (lo, hi), '0 < low < high rad/s')
@@ -345,7 +342,7 @@ def find_resonances(defl: TipDeflections, engine_orders: Iterable[int], *,
     list of ResonanceFit
         Sorted by blade, then speed.
     """
-    eos = tuple(int(e) for e in engine_orders)
+    eos = engine_orders_arg(engine_orders)
     speed_rev = defl.revolution_speed_rad_s()
     fits = []
     for b in range(defl.config.blade_count):

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from .deflections import _fail, TipDeflections
+from .deflections import _fail, engine_orders_arg, TipDeflections
 
 __all__ = ['engine_order_condition', 'MAX_CONDITION', 'static_deflection', 'StaticDeflection',
            'steady_stretches', 'synchronous_response', 'SynchronousResponse']
@@ -79,9 +79,7 @@ def static_deflection(defl: TipDeflections, revolutions=None,
     and -3.0 um on its neighbour (the crack changes the EO 7 vibration of both), ``c`` with
     EO 7 by +10.7 um on blade 2 and at most 0.13 um on the others.
     """
-    eos = tuple(int(e) for e in engine_orders)
-    if eos and min(eos) < 1:
-        raise _fail('engine_orders', eos, 'integers >= 1')
+    eos = engine_orders_arg(engine_orders, required=False)
     rows = _rows(defl, revolutions)
     s = defl.deflection_m[rows]
     if 1 + 2 * len(eos) > s.shape[2]:
@@ -231,9 +229,7 @@ def synchronous_response(defl: TipDeflections, engine_orders: Iterable[int],
     response.  Take it from :attr:`StaticDeflection.per_probe_m` at a speed without
     resonance, less its mean over the probes (so that ``c`` keeps the static deflection).
     """
-    eos = tuple(int(e) for e in engine_orders)
-    if not eos or min(eos) < 1:
-        raise _fail('engine_orders', eos, 'one or more integers >= 1')
+    eos = engine_orders_arg(engine_orders)
     if int(revolutions_per_fit) != revolutions_per_fit or revolutions_per_fit < 1:
         raise _fail('revolutions_per_fit', revolutions_per_fit, 'an integer >= 1')
     n_rev, B, P = defl.deflection_m.shape
