@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bladerotor_ros.analysis import btt
-from bladerotor_ros.analysis.btt import BttConfig
+from bladerotor_ros.analysis.btt import BttConfig, detection
 from bladerotor_ros.analysis.btt_monitor import BttMonitor
 
 TWO_PI = 2.0 * math.pi
@@ -412,6 +412,30 @@ def test_a_static_deflection_change_names_the_blade_and_a_common_change_does_not
     # a load change moves every blade alike: each against the others' median, nobody alarms
     common = btt.detect_cracks(baseline, constant_speed_state(1.03 * ones, 34))
     assert common.cracked_blades == ()
+
+
+def test_one_cracked_blade_of_five_does_not_tilt_the_common_line_onto_a_healthy_one():
+    """The rig's 5 blades (levels spread 21 % by mistuning): only the cracked one is named.
+
+    Measured on the rig (1000 -> 2900 rpm run-up, crack 0.3 on blade 0, seed 0): blade 0's
+    static deflection +5.36 um, the others within 0.2 um of their baselines (the truth:
+    within 0.04 um), standard errors ~0.19 um.  Left out for blade 3, the others' robust
+    line must not pass through blade 0: a line through the three healthy others predicts
+    ~0 at blade 3, one through blade 0 too ~+2 um (what Siegel's repeated median gave).
+    """
+    level = np.array([198.45, 222.47, 216.81, 190.89, 179.66]) * 1e-6
+    change = np.array([5.36, -0.2, 0.19, 0.0, 0.08]) * 1e-6
+    var = np.full(5, 0.19e-6) ** 2
+    out, out_var = detection._common_removed(change, var, True, level)
+    z = out / np.sqrt(out_var)
+    assert z[0] > 20
+    assert np.all(np.abs(z[1:]) < 3), z
+    # a load change (1 %: every deflection scaled, plus 0.5 um seen by all) still cancels
+    # on every blade, the cracked one's change on top of it
+    loaded = change + 0.01 * level + 0.5e-6
+    out, out_var = detection._common_removed(loaded, var, True, level)
+    z = out / np.sqrt(out_var)
+    assert z[0] > 20 and np.all(np.abs(z[1:]) < 3), z
 
 
 def test_inputs_are_validated_with_one_line_errors():

@@ -233,6 +233,34 @@ def _repeated_median_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     return float(np.median(y - slope * x)), slope
 
 
+def _trimmed_line(x: np.ndarray, y: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    """Return the weighted line ``(offset, slope)`` through all points but the worst one.
+
+    Least trimmed squares with one point trimmed: of the lines through every set of all
+    points but one (weights ``1 / v``), the one with the least weighted residual sum.  For
+    the few points of a small disk, where Siegel's repeated median breaks down with a single
+    outlier: among 4 points each good point's median of its 3 slopes includes the outlier's
+    (measured: a 5-blade rig, crack 0.3 on blade 0, +5.4 um; left out for blade 3, the
+    repeated median line predicted +2.0 um there, and blade 3 was named at -1.7 um, z = 9).
+    """
+    best, line = math.inf, (float(np.median(y)), 0.0)
+    for j in range(x.size):
+        keep = np.arange(x.size) != j
+        w = 1.0 / v[keep]
+        design = np.stack([np.ones(np.count_nonzero(keep)), x[keep]], axis=1)
+        try:
+            coef = np.linalg.solve(design.T @ (design * w[:, None]), design.T @ (w * y[keep]))
+        except np.linalg.LinAlgError:
+            continue
+        chi2 = float(np.sum(w * (y[keep] - design @ coef) ** 2))
+        if chi2 < best:
+            best, line = chi2, (float(coef[0]), float(coef[1]))
+    return line
+
+
+#: From 4 to this many points the common line is found by :func:`_trimmed_line`, beyond by
+#: Siegel's repeated median (whose breakdown point is near 50 % for many points).
+TRIMMED_LINE_MAX_POINTS = 8
 #: The line ``mu + lambda level`` is fitted only when the other blades' levels spread by at
 #: least this fraction of their mean size; closer together the slope is not determined (a
 #: load change then moves them all alike, which the constant ``mu`` takes).
@@ -252,8 +280,9 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
     blades' baseline static deflections, 5 or more blades, spread by at least
     :data:`LINE_MIN_SPREAD`) ``mu + lambda level_b``, a load change scaling every deflection
     by ``1 + lambda`` plus an offset ``mu`` seen alike by all (an OPR or probe shift).  It
-    is first found robustly (median, or Siegel's repeated median line; the rig's blades all
-    deflect ~259 um, where a line's slope is noise), the other blades further than
+    is first found robustly (median, or for the line :func:`_trimmed_line` for up to
+    :data:`TRIMMED_LINE_MAX_POINTS` other blades and Siegel's repeated median line for more;
+    when the blades all deflect alike, a line's slope is noise), the other blades further than
     :data:`COMMON_SCREEN_Z` standard
     deviations from it are left out, and the rest give the weighted least-squares fit
     (weights ``1 / var``), whose prediction variance at blade ``b`` is added to the
@@ -271,7 +300,8 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
         y, v = change[others], var[others]
         x = level[others] if use_line else None
         if use_line and np.ptp(x) >= LINE_MIN_SPREAD * np.mean(np.abs(x)):
-            offset, slope = _repeated_median_line(x, y)
+            offset, slope = (_trimmed_line(x, y, v) if 4 <= x.size <= TRIMMED_LINE_MAX_POINTS
+                             else _repeated_median_line(x, y))
             near = np.abs(y - offset - slope * x) <= COMMON_SCREEN_Z * np.sqrt(v)
             if np.count_nonzero(near) < 3:
                 near[:] = True
