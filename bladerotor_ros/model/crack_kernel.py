@@ -264,6 +264,15 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                 kappa += s_mid * (_real_dot(p_kappa_slope[j], harm)
                                   + s_mid * _real_dot(p_kappa_curv[j], harm))
             u[j], _, _ = crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
+    # the closing branch of crack 0's force (crack_force, kappa > 0): xi = b / kappa - m
+    # between k_open and k_shut, where F is smooth (its Newton error bound holds)
+    smooth = False
+    b_0 = m_0 = k_open_0 = k_shut_0 = 0.0
+    if nc == 1 and top[0] - tip[0] > 0.0 and sigma_d[0] / e_mod[0] > 0.0 and tip[0] > 0.0:
+        c_0 = sigma_d[0] / e_mod[0]
+        b_0, m_0 = c_0 / (top[0] - tip[0]), tip[0] / (top[0] - tip[0])
+        k_open_0, k_shut_0 = c_0 / top[0], c_0 / tip[0]
+        smooth = True
     alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
@@ -315,15 +324,32 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                     acc += gamma[j, k] * u[k]
                 alpha_k[j] = acc
                 u_new[j] = u[j]
-            if nc == 1:   # the usual case, on scalars (10 % of the kernel's time)
+            if nc == 1:   # the usual case, on scalars
                 b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
                 for _ in range(50):
-                    force, xi_new[0], slope = crack_force(a0 + b11 * un, kc_inv[0],
-                                                           sigma_d[0], e_mod[0], top[0], tip[0])
+                    kappa = a0 + b11 * un
+                    force, xi, slope = crack_force(kappa, kc_inv[0], sigma_d[0], e_mod[0],
+                                                   top[0], tip[0])
+                    xi_new[0] = xi
                     denom = 1.0 - b11 * slope
                     step = force - un
                     u_try[0] = un + (step / denom if denom > 0.0 else step)
                     change = abs(u_try[0] - un)
+                    if smooth and denom > 0.0 and 0.0 < xi < 1.0:
+                        # Newton's next change is ~ |g'' / 2 g'| change^2 (g = u - F(a0 +
+                        # b u), g'' = -b^2 F'', F'' = -3 xi^2 (xi + m) / (kappa k_c) on the
+                        # closing branch): below round-off if the new iterate is on that
+                        # branch too, so the step that would only confirm it is not taken
+                        # (3 -> 2 evaluations of the crack force per sub-step; the result
+                        # within 1 ulp of the confirmed one)
+                        k_try = a0 + b11 * u_try[0]
+                        curv = 3.0 * xi * xi * (xi + m_0) * kc_inv[0] / kappa
+                        if k_open_0 < k_try < k_shut_0 and \
+                                b11 * b11 * curv * change * change <= \
+                                2.2e-16 * denom * abs(u_try[0]):
+                            un = u_try[0]
+                            xi_new[0] = max(b_0 / k_try - m_0, 0.0)   # as crack_force's
+                            break
                     un = u_try[0]
                     if change <= 1e-14 * max(abs(un), 1e-300):
                         break
