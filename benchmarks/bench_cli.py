@@ -31,6 +31,7 @@ import time
 
 SETTLE_S = 2.0   # simulate's default
 CRACK = ['--crack-depth-ratio', '0.3']
+RUN_UP = '0: speed_rpm=2900; 40: speed_rpm=4900'   # 50 rpm/s (issue 22)
 
 
 def measure(argv: list[str]) -> tuple[float, float, float]:
@@ -70,12 +71,13 @@ def startup(repeats: int) -> None:
                   f'({repeats} runs)')
 
 
-def _stepper_rtf(blades: int, repeats: int, duration: float = 60.0) -> float:
+def _stepper_rtf(blades: int, repeats: int, duration: float = 60.0,
+                 scenario: str = '') -> float:
     """Median simulated s per CPU s of the bare stepper, what ``simulate`` runs inside."""
     from bladerotor_ros.model.config import RigConfig
     from bladerotor_ros.model.simulation import recorded_blocks
 
-    cfg = RigConfig({'crack_depth_ratio': 0.3, 'blade_count': blades})
+    cfg = RigConfig({'crack_depth_ratio': 0.3, 'blade_count': blades, 'scenario': scenario})
     list(recorded_blocks(cfg, 1.0))  # the crack kernel loaded (numba cache) before timing
     cpus = []
     for _ in range(repeats):
@@ -155,6 +157,21 @@ def end_to_end(durations: list[float], repeats: int) -> None:
                       f'{simulated / wall:7.0f}x {simulated / cpu:7.0f}x {marginal:7.0f}x '
                       f'{marginal_cpu:8.0f}x '
                       f'{rss:11.1f} {os.path.getsize(out) / 1e6:8.1f}')
+        # issue 22: a cracked 50 rpm/s run-up 2900 -> 4900 rpm (the ramp from t = 0, its
+        # first 2 s the settling), 5 blades; the 2 s run it is measured against ramps too
+        common = ['simulate', '--out', out, *CRACK, '--scenario', RUN_UP, '--quiet']
+        duration = min(max(durations), 38.0)        # within the ramp (40 s with the settle)
+        print(f'     5 run-up stepper alone (recorded_blocks in this process, {duration:g} s): '
+              f'{_stepper_rtf(5, repeats, duration, RUN_UP):.0f}x on CPU')
+        runs = [(measure([*common, '--duration', '2']),
+                 measure([*common, '--duration', f'{duration:g}'])) for _ in range(repeats)]
+        short_wall, short_cpu = (statistics.median(r[0][i] for r in runs) for i in range(2))
+        wall, cpu, rss = (statistics.median(r[1][i] for r in runs) for i in range(3))
+        print(f'{"5 run-up":>6} {duration:10g} {wall:7.2f} {cpu:7.2f} '
+              f'{(duration + SETTLE_S) / wall:7.0f}x {(duration + SETTLE_S) / cpu:7.0f}x '
+              f'{(duration - 2.0) / (wall - short_wall):7.0f}x '
+              f'{(duration - 2.0) / (cpu - short_cpu):8.0f}x {rss:11.1f} '
+              f'{os.path.getsize(out) / 1e6:8.1f}')
 
 
 def _fsync_tree(path: Path) -> None:

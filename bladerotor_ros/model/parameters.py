@@ -274,9 +274,10 @@ class ParameterSet:
                 new[spec.name] = spec.validate(changes[spec.name])
         self.check_relations(new)
         copy = object.__new__(type(self))
-        for name, value in new.items():
-            object.__setattr__(copy, name, value)
-        object.__setattr__(copy, '_values', new)
+        # the instance's dict at once (what object.__setattr__ per field does, frozen or
+        # not): 58 calls of it were 60 us, ~10 % of a ramp's model update
+        copy.__dict__.update(new)
+        copy.__dict__['_values'] = new
         return copy
 
     def to_dict(self) -> dict[str, Any]:

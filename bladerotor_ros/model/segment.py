@@ -51,6 +51,11 @@ def _phi_functions(lam: np.ndarray, h: float):
     x = lam * h
     e = np.exp(x)
     small = np.abs(x) < 1e-4
+    if not small.any():
+        # the usual case (no mode that slow): the same values, one expm1 and no selection
+        # (~40 us fewer per segment, a ramp builds 3.3 a second)
+        em1 = np.expm1(x)
+        return e, em1 / x * h, (em1 - x) / (x * x) * h
     xs = np.where(small, 1.0, x)
     phi1 = np.where(small, h * (1 + x / 2 + x * x / 6), np.expm1(xs) / xs * h)
     phi2 = np.where(small, h * (0.5 + x / 6 + x * x / 24), (np.expm1(xs) - xs) / (xs * xs) * h)
@@ -92,6 +97,7 @@ class Segment:
         # a ramp's segment: the band's modes (one eigen-analysis per RAMP_BAND_RPM); at a
         # constant speed, or if the band's periodic response does not converge, its own
         band = cache.band(self.omega) if self.alpha and banded else None
+        self.band = band
         if band is None:
             lam, vec, vec_inv, m_inv = cache.modes(self.omega)
         else:
@@ -234,6 +240,18 @@ class Segment:
             modal = modal + s * np.einsum('k,kn->n', ph, self.modal_slope) + s * s * np.einsum(
                 'k,kn->n', ph, self.modal_curvature)
         return np.real(np.einsum('mn,n->m', self._vec_full, modal))
+
+    def periodic_modal(self, theta: float, s: float) -> np.ndarray:
+        """Return a ramp's modal periodic phasor sum at angle ``theta`` and ``s`` from the middle.
+
+        ``(P0 + s P1 + s^2 P2)`` summed over the harmonics ``exp(i k N_s theta)``, on all the
+        modes (complex, 2n): the three terms in one product.  For a ramp's segment only
+        (:meth:`RigSimulator._switch` re-expresses the state between two segments of one
+        band on their shared modes with it).
+        """
+        ph = np.exp(1j * self.orders * theta)
+        weights = np.concatenate([ph, s * ph, (s * s) * ph])
+        return weights @ self.modal_terms.reshape(-1, self.modal_terms.shape[2])
 
     def particular_rows(self, theta: np.ndarray) -> np.ndarray:
         """Return the healthy periodic outputs then curvatures at angles ``theta``, (rows, N).
@@ -480,10 +498,20 @@ class _SpeedBand:
         self._lam, self._d1, self._d2 = lam, np.diag(p1).copy(), np.diag(p2).copy()
         self._off1 = p1 - np.diag(self._d1)
         self._off2 = p2 - np.diag(self._d2)
+        # the coupling's row sums |N_ij| <= |delta| |P1_ij| + delta^2 |P2_ij| off the
+        # diagonal: a bound of the iteration's contraction without a 2n x 2n pass per update
+        self._off1_sum = np.abs(self._off1).sum(axis=1)
+        self._off2_sum = np.abs(self._off2).sum(axis=1)
         gap = lam[:, None] - lam[None, :]
         # degenerate pairs (identical blades): no second-order term between them
         gap[np.abs(gap) <= 1e-9 * np.abs(lam).max()] = np.inf
         self._shift2 = np.sum(self._off1 * self._off1.T / gap, axis=1)
+        # the conjugate partner of each mode (LAPACK returns a complex pair as consecutive
+        # columns, the one with the positive imaginary part first, exactly conjugate
+        # vectors), or None if the modes are not in that form: a real state's modal
+        # coordinates are then conjugate pairs, W x = (a + conj(a[partner])) / 2 for
+        # x = Re(V a), without forming x (RigSimulator._switch)
+        self.partner = _conjugate_partners(lam, vec)
         self._operator: tuple | None = None   # (speed, orders), coupling^T, resolvent, bound
 
     def speed_derivative(self, omega: float) -> np.ndarray:
@@ -510,11 +538,15 @@ class _SpeedBand:
         if self._operator is None or self._operator[0] != key:
             # a ramp's segment solves five times at one speed (doc/model.md section 6)
             d = omega - self.omega_r
-            coupling_t = (d * self._off1 + d * d * self._off2).T
+            coupling = self._off1 * d
+            coupling += self._off2 * (d * d)
+            coupling_t = coupling.T
             resolvent = 1.0 / (1j * omega * orders[:, None]
                                - (self._lam + d * self._d1 + d * d * self._d2)[None, :])
-            # |(x C^T) r|_max <= rho |x|_max per harmonic
-            rho = float((np.abs(resolvent) * np.abs(coupling_t).sum(axis=0)).max())
+            # |(x C^T) r|_max <= rho |x|_max per harmonic (C's row sums bounded by the
+            # band's, the triangle inequality: at most a few 1e-3 above the exact sums)
+            rho = float((np.abs(resolvent) * (abs(d) * self._off1_sum
+                                              + d * d * self._off2_sum)).max())
             self._operator = (key, coupling_t, resolvent,
                               rho / (1.0 - rho) if rho < 0.5 else 1.0)
         _, coupling_t, resolvent, bound = self._operator
@@ -530,6 +562,24 @@ class _SpeedBand:
             if change * bound <= limit:
                 return out
         return None
+
+
+def _conjugate_partners(lam: np.ndarray, vec: np.ndarray) -> np.ndarray | None:
+    """Return the index of each mode's conjugate partner, or None (see _SpeedBand)."""
+    partner = np.arange(len(lam))
+    i = 0
+    while i < len(lam):
+        if lam[i].imag == 0.0:
+            if np.any(vec[:, i].imag != 0.0):
+                return None
+            i += 1
+            continue
+        if (i + 1 >= len(lam) or lam[i].imag < 0.0 or lam[i + 1] != np.conj(lam[i])
+                or not np.array_equal(vec[:, i + 1], np.conj(vec[:, i]))):
+            return None
+        partner[i], partner[i + 1] = i + 1, i
+        i += 2
+    return partner
 
 
 def _speed_matrices(rotor: Rotor, m_inv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

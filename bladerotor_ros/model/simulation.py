@@ -364,12 +364,33 @@ class RigSimulator:
 
     def _switch(self, effective: RigConfig) -> None:
         """Re-express the current physical state on the system of ``effective``."""
-        x = self._physical_state()
+        old = self._segment
         theta = self._theta_at(self._index)
-        self._start_segment_at(self._index, theta)
-        seg = self._new_segment(effective, self._index)
-        self._z = np.einsum('mn,n->m', seg.vec_inv,
-                            x - seg.particular_state(theta, -seg.t_mid))
+        seg = self._new_segment(effective, self._index)   # depends on the index alone
+        band = old.band
+        if (old.alpha and seg.alpha and band is not None and seg.band is band
+                and band.partner is not None
+                and np.array_equal(seg.kept_modes, old.kept_modes)):
+            # two segments of a ramp's band share its modes V, W = V^-1: the state x =
+            # Re(V (p_old + z^)) (p the periodic part, z^ the kept coordinates weighted, 2
+            # per pair) is W x = (a + conj(a[partner])) / 2 on them, so the new deviation is
+            # z + (d + conj(d[partner])) / 2 on the kept modes, d = p_old - p_new, without
+            # forming x (five products of the 2n states fewer per update)
+            d = (old.periodic_modal(theta, self._from_mid(self._index))
+                 - seg.periodic_modal(theta, -seg.t_mid))
+            kept = seg.kept_modes
+            pair = band.partner[kept]
+            z = self._z + 0.5 * (d[kept] + np.conj(d[pair]))
+            real = pair == kept
+            if np.any(real):
+                z[real] = z[real].real
+            self._start_segment_at(self._index, theta)
+            self._z = z
+        else:
+            x = self._physical_state()
+            self._start_segment_at(self._index, theta)
+            self._z = np.einsum('mn,n->m', seg.vec_inv,
+                                x - seg.particular_state(theta, -seg.t_mid))
         self._segment, self._effective = seg, effective
         settings = SensorSettings.from_config(effective)
         if settings != self._sensors.settings:
