@@ -11,13 +11,15 @@ rpm), from a stated revolution on.  Sensor noise as the rig's realistic defaults
 arrival, 30 ns OPR jitter.
 """
 
+import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
 
-from bladerotor_ros.analysis.btt import BttConfig
-from bladerotor_ros.analysis.btt_monitor import BttMonitor
+from bladerotor_ros.analysis.btt import BttConfig, resonance, ResonanceFit
+from bladerotor_ros.analysis.btt_monitor import BttMonitor, SweepFit
 from bladerotor_ros.model.parameters import ConfigError
 
 TWO_PI = 2.0 * math.pi
@@ -28,24 +30,37 @@ STATIC_M = 259e-6 + np.array([3.0, -2.0, 1.0, -4.0, 2.0]) * 1e-6
 CRACK_CHANGE_M = 8.67e-6
 
 
-def synthesise(revolutions, crack_from=None, seed=0):
-    """Return (arrival times, probes, OPR times) of ``revolutions`` turns at 2900 rpm."""
+def synthesise(revolutions, crack_from=None, seed=0, w=W):
+    """Return (arrival times, probes, OPR times) of ``revolutions`` turns at ``w`` (rad/s).
+
+    The static deflections scale with the square of the speed (centrifugal and aerodynamic
+    loads), ``STATIC_M`` at 2900 rpm.
+    """
     rng = np.random.default_rng(seed)
     n = np.arange(revolutions)
     times, probes = [], []
     for b in range(B):
-        s = np.full(n.size, STATIC_M[b])
+        s = np.full(n.size, STATIC_M[b] * (w / W) ** 2)
         if b == 0 and crack_from is not None:
             s[n >= crack_from] += CRACK_CHANGE_M
         for p, psi in enumerate(PROBES):
             target = np.mod(psi - TWO_PI * b / B, TWO_PI) + TWO_PI * n
-            times.append((target - s / R) / W)
+            times.append((target - s / R) / w)
             probes.append(np.full(n.size, p))
     t, p = np.concatenate(times), np.concatenate(probes)
     t = t + rng.normal(0.0, 20e-9, t.size)
     order = np.argsort(t)
-    opr = TWO_PI * np.arange(revolutions + 3) / W + rng.normal(0.0, 30e-9, revolutions + 3)
+    opr = TWO_PI * np.arange(revolutions + 3) / w + rng.normal(0.0, 30e-9, revolutions + 3)
     return t[order], p[order], opr
+
+
+def joined(*streams):
+    """Return the streams one after the other (each shifted to start at the previous end)."""
+    out, t_end = [], 0.0
+    for t, p, opr in streams:
+        out.append((t + t_end, p, opr + t_end))
+        t_end += opr[-1] + 1e-3
+    return tuple(np.concatenate(parts) for parts in zip(*out))
 
 
 def run(monitor, stream, block_s=0.1, lost=0.0):
@@ -97,6 +112,36 @@ def test_blade_0_cracked_after_the_baseline_is_named_with_its_mechanism():
     assert np.all(last.static_z[1:] < last.decision.threshold_z)
 
 
+def test_each_speed_has_its_own_baseline_and_a_crack_after_a_run_up_is_named_there():
+    """A crack that appears after a run-up is judged at the new speed against its own baseline.
+
+    2900 rpm, then 3500 rpm (static deflections 46 % larger): the first window at 3500 rpm
+    is that speed's baseline, a crack appearing at 3500 rpm is judged against it and named,
+    and back at 2900 rpm against the 2900 rpm one.
+    """
+    fast = 3500 * TWO_PI / 60.0
+    m = monitor()
+    results = run(m, joined(synthesise(450, seed=6), synthesise(450, seed=7, w=fast),
+                            synthesise(450, crack_from=0, seed=8, w=fast),
+                            synthesise(450, crack_from=0, seed=9)))
+    results = [r for r in results if r.source == 'static']   # the speed jumps: sweeps too
+    rpm = [round(r.speed_rad_s * 30 / math.pi, -2) for r in results]
+    phases = [(p, r.phase) for p, r in zip(rpm, results)]
+    assert phases[:4] == [(2900, 'learning'), (2900, 'judging'), (3500, 'learning'),
+                          (3500, 'judging')], phases
+    assert [r.cracked_blades for r in results[:4]] == [()] * 4
+    assert len(m.static_baselines) == 2
+    cracked = results[4:]
+    assert [(p, r.phase) for p, r in zip(rpm[4:], cracked)] == [
+        (3500, 'judging'), (3500, 'judging'), (2900, 'judging'), (2900, 'judging')]
+    for r in cracked:
+        assert r.cracked_blades == (0,), r.message
+    # the change at each speed is the synthesised one, not the 46 % load difference
+    for r in cracked:
+        assert r.static_change_m[0] == pytest.approx(CRACK_CHANGE_M, abs=0.5e-6)
+    assert m.current_baseline.static_speed_rad_s == pytest.approx(W, abs=1.0)
+
+
 def test_lost_blocks_skip_revolutions_but_do_not_restart_the_window():
     # 5 % of the 10 ms blocks lost: 200 + 2 x 8 margin revolutions make the baseline, 200
     # more the first judged window; single revolutions whose speed the stream gets wrong
@@ -113,3 +158,60 @@ def test_inputs_are_validated_with_one_line_errors():
         BttMonitor(BttConfig(PROBES, R, B), baseline_revolutions=5)
     with pytest.raises(ConfigError, match='speed_tolerance_rad_s=0'):
         BttMonitor(BttConfig(PROBES, R, B), speed_tolerance_rad_s=0)
+
+
+def _fit(blade, rpm, fn_hz, zeta=0.01, eo=7):
+    w = rpm * math.pi / 30
+    return ResonanceFit(blade=blade, engine_order=eo, natural_frequency_hz=fn_hz,
+                        natural_frequency_se_hz=0.05, damping_ratio=zeta,
+                        damping_ratio_se=1e-4, resonance_speed_rad_s=w,
+                        resonance_speed_rpm=rpm, amplitude_m=20e-6, phase_rad=0.0,
+                        static_deflection_m=259e-6, residual_rms_m=0.5e-6, arrivals=4000,
+                        speed_range_rad_s=(w * 0.97, w * 1.03), engine_order_cost_ratio=0.1)
+
+
+def test_a_crossing_the_sweep_does_not_pass_is_no_crossing():
+    """A peak on the steady end of a set-point step 3000 -> 2900 rpm is not a resonance.
+
+    Seen on the rig (bench_transients.py, 25 Dec): fitted as an EO 7 crossing at 3001 rpm,
+    its 'natural frequency' 7 x 3001 / 60 = 350 Hz was 12 % below the true crossing's and
+    named a healthy blade.  The same fit inside a 3200 -> 3700 rpm run-up is a crossing.
+    """
+    rad = math.pi / 30
+    wander = np.random.default_rng(0).normal(0.0, 1.0, 40)     # the drive's wander, rpm
+    step = np.concatenate([3001.0 + wander, np.linspace(3001, 2902, 60),
+                           2902.0 + wander]) * rad
+    # the rig's fit (seed 0, blade 1): 3000.9 rpm, zeta 1e-4, fitted over 2992.5-3001.8 rpm
+    at_end = dataclasses.replace(_fit(1, 3000.9, 350.10, zeta=0.0001),
+                                 speed_range_rad_s=(2992.5 * rad, 3001.8 * rad))
+    assert not resonance._is_crossing(at_end, 1e-6, step)
+    run_up = np.concatenate([np.full(40, 3200.0), np.linspace(3200, 3700, 600),
+                             np.full(40, 3700.0)]) * rad
+    inside = _fit(0, 3430.0, 7 * 3430 / 60)
+    assert resonance._is_crossing(inside, 1e-6, run_up)
+
+
+def test_a_sweep_is_judged_only_against_a_baseline_of_the_same_crossing():
+    """A crossing fitted 12 % from the baseline's is not compared; one 2 % lower in frequency is.
+
+    The run-up baseline's EO 7 crossing is near 3430 rpm: a crossing fitted near 3000 rpm
+    names nobody; the same crossing with blade 2 2 % lower names blade 2.
+    """
+    m = monitor()
+    rad = math.pi / 30
+    defl = types.SimpleNamespace(time_s=np.array([1.0]))
+
+    def sweep(fits, lo=3200.0, hi=3700.0):
+        job = SweepFit((), np.linspace(lo, hi, 600) * rad, (7,))
+        return m.apply_sweep(job, (defl, fits))
+
+    base = [_fit(b, 3430.0 + b, 400.0 + b) for b in range(B)]
+    assert sweep(base).phase == 'learning'
+    other = [_fit(b, 3001.0 + b, 350.0 + b) for b in range(B)]
+    result = sweep(other)
+    assert result.phase == 'paused' and result.cracked_blades == ()
+    assert "not the baseline's near 3432 rpm" in result.message
+    assert m.cracked_blades == ()
+    cracked = [_fit(b, 3430.0 + b, (400.0 + b) * (0.98 if b == 2 else 1.0)) for b in range(B)]
+    result = sweep(cracked)
+    assert result.phase == 'judging' and result.cracked_blades == (2,), result.message

@@ -10,11 +10,14 @@ speed within ``speed_tolerance_rad_s`` of the first one of the stretch, and
 a speed change, :func:`~.btt.steady_stretches`), and every ``baseline_revolutions`` steady
 revolutions takes each blade's static deflection (:func:`~.btt.static_deflection`):
 
-1. the first such window is the healthy baseline of every blade (:func:`~.btt.blade_state`);
-2. each later window at the baseline's speed (within the tolerance) is judged against it with
-   :func:`~.btt.detect_cracks`, which names the cracked blades and the mechanism in words; a
-   window at another speed is not judged (``paused``: the static deflection follows the
-   speed).
+1. the first such window at a speed is the healthy baseline of every blade at that speed
+   (:func:`~.btt.blade_state`; one baseline per speed within ``speed_tolerance_rad_s``, as the
+   shaft detector learns speed bands: the static deflection follows the speed, so a crack
+   that appears after a run-up is judged at the new speed against that speed's baseline,
+   and one already present at a speed's first visit is in its baseline);
+2. each later window at a speed with a baseline (the nearest within the tolerance) is
+   judged against it with :func:`~.btt.detect_cracks`, which names the cracked blades and the
+   mechanism in words.
 
 3. **Speed sweeps** (the natural-frequency indicator, issue 20 section 3): every revolution
    from the end of one steady stretch to :data:`SWEEP_SETTLE_REVOLUTIONS` steady ones after
@@ -80,7 +83,8 @@ from .btt import (
 )
 
 __all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'btt_status', 'MARGIN_REVOLUTIONS',
-           'SILENT_BLOCKS', 'SILENT_REVOLUTIONS', 'SWEEP_MAX_REVOLUTIONS', 'SWEEP_MIN_SPAN_RAD_S',
+           'SAME_CROSSING_FRACTION', 'SILENT_BLOCKS', 'SILENT_REVOLUTIONS',
+           'SWEEP_MAX_REVOLUTIONS', 'SWEEP_MIN_SPAN_RAD_S',
            'SWEEP_SETTLE_REVOLUTIONS', 'SweepFit', 'crack_alarm', 'with_btt_crack']
 
 BttPhase = Literal['waiting', 'learning', 'judging', 'paused']
@@ -103,6 +107,10 @@ OUTLIER_REVOLUTIONS = 2
 #: stretches (rad/s, 50 rpm): less holds no resolved crossing at the rig's damping (a
 #: crossing's half-power band is 2 zeta Omega_r = 140 rpm at zeta 0.02 and 3500 rpm).
 SWEEP_MIN_SPAN_RAD_S = 50.0 * math.pi / 30.0
+#: A sweep's crossing is compared with its kind's baseline only within this fraction of the
+#: baseline's crossing speed: a crack lowers its blade's frequency by a few % (fully open at
+#: depth 0.3, -3.3 %), so a crossing further away is another one (or none).
+SAME_CROSSING_FRACTION = 0.1
 #: Revolutions steady (within the tolerance) that end a sweep; as many before its start are
 #: kept as its lead-in (the fit's static trend on either side of a crossing).
 SWEEP_SETTLE_REVOLUTIONS = 40
@@ -126,8 +134,8 @@ class BttBladeResults:
     Attributes
     ----------
     phase : str
-        ``'learning'`` (this window is the baseline), ``'judging'`` (compared with it) or
-        ``'paused'`` (at another speed than the baseline's: not compared).
+        ``'learning'`` (this window is the baseline at its speed), ``'judging'`` (compared
+        with it) or ``'paused'`` (a sweep that is not compared).
     time_s : float
         Last arrival of the window (s, the stream's clock).
     speed_rad_s : float
@@ -317,7 +325,11 @@ class BttMonitor:
         self._off_speed = 0                        # revolutions in a row off its speed
         self._pending: list[TipDeflections] = []   # steady, waiting for margin more
         self._window: list[TipDeflections] = []    # committed steady revolutions
+        #: the first static baseline, and one per speed (within the tolerance) seen steady
         self.baseline: BladeState | None = None
+        self.static_baselines: list[BladeState] = []
+        #: the baseline the latest steady window was judged against (or learned as)
+        self.current_baseline: BladeState | None = None
         self.latest: BttBladeResults | None = None
         self.revolutions = 0
         self.windows = 0
@@ -480,6 +492,8 @@ class BttMonitor:
                      natural_frequency_se_hz=state.natural_frequency_se_hz,
                      resonance_speed_rpm=state.resonance_speed_rpm, engine_order=eo)
         baseline = self.frequency_baselines.get(key)
+        base_speed = math.nan if baseline is None else \
+            float(np.nanmean(baseline.resonance_speed_rpm)) * math.pi / 30
         if baseline is None:
             learned = self.frequency_learning.setdefault(key, [])
             learned.append(state)
@@ -493,6 +507,13 @@ class BttMonitor:
                 message=f'{sweep}: healthy natural frequencies at the EO {eo} crossing near '
                         f'{speed * 30 / math.pi:.0f} rpm learned ({len(learned)} of '
                         f'{self.frequency_baseline_sweeps} sweeps): {fn}', **common, **found)
+        elif abs(speed - base_speed) > SAME_CROSSING_FRACTION * base_speed:
+            result = BttBladeResults(
+                phase='paused', speed_rad_s=speed, frequency_change_rel=nan, frequency_z=nan,
+                cracked=np.zeros(B, dtype=bool), decision=None,
+                message=f'{sweep}: not judged: its EO {eo} crossing near '
+                        f'{speed * 30 / math.pi:.0f} rpm is not the baseline\'s near '
+                        f'{base_speed * 30 / math.pi:.0f} rpm', **common, **found)
         else:
             decision = detect_cracks(baseline, state,
                                      false_alarm_probability=self.false_alarm_probability)
@@ -562,25 +583,27 @@ class BttMonitor:
                       revolutions=revolutions,
                       static_deflection_m=static.static_deflection_m,
                       static_deflection_se_m=static.standard_error_m)
-        if self.baseline is None:
-            self.baseline = state
+        base = self._baseline_at(static.speed_rad_s)
+        if base is None:
+            # the first window at this speed: its baseline (the static deflection follows
+            # the speed); a crack already present here is in it, as in the shaft
+            # detector's speed bands
+            first = self.baseline is None
+            self.static_baselines.append(state)
+            self.baseline = self.baseline or state
+            self.current_baseline = state
             result = BttBladeResults(
                 phase='learning', static_change_m=nan, static_z=nan,
                 frequency_change_rel=nan, frequency_z=nan,
                 cracked=np.zeros(nan.size, dtype=bool), decision=None,
                 message=f'healthy baseline learned from {revolutions} steady '
-                        f'revolutions at {rpm:.1f} rpm', **common)
-        elif abs(static.speed_rad_s - self.baseline.static_speed_rad_s) > self.tolerance:
-            base_rpm = self.baseline.static_speed_rad_s * 30.0 / math.pi
-            result = BttBladeResults(
-                phase='paused', static_change_m=nan, static_z=nan,
-                frequency_change_rel=nan, frequency_z=nan,
-                cracked=np.zeros(nan.size, dtype=bool), decision=None,
-                message=f'not judged: steady at {rpm:.1f} rpm, the baseline is at '
-                        f'{base_rpm:.1f} rpm (the static deflection follows the speed)',
+                        f'revolutions at {rpm:.1f} rpm' + (
+                            '' if first else f' (speed {len(self.static_baselines)}: no '
+                            f'baseline within {self.tolerance * 30.0 / math.pi:g} rpm yet)'),
                 **common)
         else:
-            decision = detect_cracks(self.baseline, state,
+            self.current_baseline = base
+            decision = detect_cracks(base, state,
                                      false_alarm_probability=self.false_alarm_probability)
             cracked = np.zeros(nan.size, dtype=bool)
             cracked[list(decision.cracked_blades)] = True
@@ -591,6 +614,12 @@ class BttMonitor:
                 message=decision.explanation, **common)
         self.latest = result
         return result
+
+    def _baseline_at(self, speed_rad_s: float) -> BladeState | None:
+        """Return the static baseline nearest ``speed_rad_s`` within the tolerance, or None."""
+        near = [b for b in self.static_baselines
+                if abs(speed_rad_s - b.static_speed_rad_s) <= self.tolerance]
+        return min(near, key=lambda b: abs(speed_rad_s - b.static_speed_rad_s), default=None)
 
 
 def _rpm(speed_rad_s: float) -> str:
@@ -617,7 +646,8 @@ def btt_status(monitor: BttMonitor | None, *, blocks_without_btt: int = 0
     r = monitor.latest
     phase = monitor.phase
     cracked = monitor.cracked_blades
-    base = '' if monitor.baseline is None else _rpm(monitor.baseline.static_speed_rad_s)
+    against = monitor.current_baseline
+    base = '' if against is None else _rpm(against.static_speed_rad_s)
     shown = r if r is not None else monitor.latest_sweep
     values = [('btt_phase', phase),
               ('btt_cracked_blades', ','.join(map(str, cracked))),

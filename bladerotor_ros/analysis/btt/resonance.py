@@ -37,6 +37,13 @@ RECENTRE_HALF_WIDTHS = 6.0
 PEAK_FLOOR_SIGMAS = 3.0
 #: A crossing's half-power band must hold this many revolutions of the sweep.
 MIN_BAND_REVOLUTIONS = 3
+#: A crossing must be passed: the sweep holds MIN_BAND_REVOLUTIONS revolutions below and above
+#: the resonance by at least this fraction of its speed (and 1.5 half-power half-widths).
+#: 0.5 % is 15 rpm at 3000 rpm, 10 times the drive's 1.5 rpm rms wander.  Without it, the
+#: steady end of a set-point step 3000 -> 2900 rpm at 100 rpm/s was fitted as an EO 7
+#: crossing at 3001 rpm, 12 % below the true crossing's frequency (~3430 rpm), and named a
+#: healthy blade (bench_transients.py, 25 Dec).
+CROSSING_EDGE_FRACTION = 0.005
 
 
 @dataclasses.dataclass(frozen=True)
@@ -303,14 +310,20 @@ def _is_crossing(fit: ResonanceFit, floor: float, speed: np.ndarray) -> bool:
     Dropped: an overdamped fit of a shoulder (``zeta >`` :data:`MAX_DAMPING_RATIO`), an
     amplitude below the floor, a resonance closer than 1.5 half-power half-widths
     (``zeta Omega_r``) to an end of the stretch (at constant speed any order "resonates"
-    there), and one whose half-power band ``2 zeta Omega_r`` spans fewer than
-    :data:`MIN_BAND_REVOLUTIONS` revolutions of the sweep (too sharp for the data).
+    there), one the sweep does not pass (fewer than :data:`MIN_BAND_REVOLUTIONS`
+    revolutions below or above it by :data:`CROSSING_EDGE_FRACTION` of its speed), and one
+    whose half-power band ``2 zeta Omega_r`` spans fewer than :data:`MIN_BAND_REVOLUTIONS`
+    revolutions of the sweep (too sharp for the data).
     """
     lo, hi = fit.speed_range_rad_s
     w_r, half = fit.resonance_speed_rad_s, fit.damping_ratio * fit.resonance_speed_rad_s
     if not (fit.damping_ratio < MAX_DAMPING_RATIO and fit.amplitude_m > floor
             and lo + 1.5 * half <= w_r <= hi - 1.5 * half):
         return False
+    margin = max(1.5 * half, CROSSING_EDGE_FRACTION * w_r)
+    if min(np.count_nonzero(speed <= w_r - margin),
+           np.count_nonzero(speed >= w_r + margin)) < MIN_BAND_REVOLUTIONS:
+        return False    # not passed: at an end of the sweep
     inside = np.abs(speed - w_r) <= half
     return int(np.count_nonzero(inside)) >= MIN_BAND_REVOLUTIONS
 
