@@ -39,8 +39,9 @@ the blades whose static deflection changed beyond the threshold**, decided at th
 steady stretch (latency: revolutions from the onset to then); the natural-frequency
 indicator, decided 1 s after the test run-up, is reported beside it (which blade it would
 name) but does not name a blade: the mistuned disk's blades share modes, so a crack moves its
-neighbours' fitted frequencies as much as its own (measured here: at 0.1-0.15 the cracked
-blade's own frequency did not drop beyond the noise while a neighbour's rose by z 4.6-12.9).
+neighbours' fitted frequencies as much as its own (6 seeds, 25 Dec: at 0.1 the cracked
+blade's z_f -3.6 to +1.4 while a neighbour rose by up to +6.5; it named another blade in
+0, 1, 1, 0, 3 of 6 at 0.1, 0.15, 0.2, 0.3, 0.4; the static deflection blade 0 alone in 30/30).
 Its share of the union bound is kept, so the static test is at p/2 per decision, the
 threshold unchanged.  The table also shows today's :func:`detect_cracks` naming (either
 indicator).  The shaft detector (analysis/detector.py at the monitor's defaults, streamed
