@@ -9,6 +9,10 @@ settling), 5 and 12 blades: the real-time factor is the simulated time (duration
 over the wall time of the whole process (imports, model, stepper, file, fsync), median of
 ``--repeats`` runs; also on CPU time, and the marginal factor against a 2 s run (the start-up
 taken out).  The stepper alone (``recorded_blocks``, in this process) is the reference.
+The last end-to-end row is a cracked 50 rpm/s run-up (``--scenario '0: speed_rpm=2900; 40:
+speed_rpm=4900'``, 5 blades, issue 22's >= 100x): 25 Dec at load 5-6, marginal 79x CPU (36x
+wall), whole process 22x CPU, the stepper alone 67x, against 109x / 123x at a constant speed
+in the same run (doc/benchmarks.md).
 Writing (``--sections writing``, also printed with end_to_end): what ``simulate`` spends
 outside the stepper, ``write_simulation`` around blocks made beforehand (in this process,
 interleaved with the stepper that made them), in CPU ms per simulated s.

@@ -26,6 +26,19 @@ met: ~2x the constant-speed step time.  The update's expansion as one numba func
 five solves and two drives, BLAS products inside) cost 305 us against 295 us as numpy calls
 (min of 15 x 200 updates, loaded): the products (9 x 64 @ 64 x 64 complex, ~16 us each) are
 its cost, not numpy's per-call overhead, so it was not kept.
+25 Dec, later (fe79e3b: two segments of one band re-expressed on the band's shared modes
+without the physical state, one expm1 per segment, RigConfig.replace 60 -> <1 us per tick):
+two processes stepping alternate 1 s blocks (20 per case), against main before (725a66d),
+load 4-5: cracked run-up 11.94 -> 11.98 ms CPU per simulated s (84x; no change measurable),
+healthy run-up 9.33 -> 8.95 (107x -> 112x), constant speed with crack 7.23 -> 7.27 (138x):
+the cracked run-up costs 1.65x the constant-speed step.  Where the gap goes (ramp minus
+constant speed, ms CPU per simulated s, 30 x 1 s blocks with the functions wrapped, load 4,
+13.2 against 7.75): the segment builds 3.1 (the band's five periodic solves 1.1: ~8.4
+products of 9 x 64 by 64 x 64 complex per update at ~23 us; the eigen-analysis and band set-up
+per 200 rpm 0.56; the rest of the operands 1.5), the state's re-expression and settings at the
+switch 0.4, the scenario tick 0.26, the BTT's rows and restart per segment +0.95 (4.3 kernel
+calls a second instead of 2), the kernel's ramp terms +0.3, the rest +0.2: ~1.6 ms per update
+at 3.3 updates a second.  Still not met; see doc/benchmarks.md for what would meet it.
 
 ``--sections btt``: what the blade tip timing sensor (model/btt.py) adds to the stepper
 (issue 20, target <= 10 % at the defaults: 4-8 probes, 5-12 blades): the stepper's CPU time
