@@ -266,13 +266,16 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
             u[j], _, _ = crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
     # the closing branch of crack 0's force (crack_force, kappa > 0): xi = b / kappa - m
     # between k_open and k_shut, where F is smooth (its Newton error bound holds)
-    smooth = False
-    b_0 = m_0 = k_open_0 = k_shut_0 = 0.0
+    # (crack_force's closed form there if m < 1, _closing_integral; its constants here)
+    smooth = closed_0 = False
+    b_0 = m_0 = k_open_0 = k_shut_0 = m1_0 = m2_0 = m3_0 = inv_m1_0 = kc_0 = 0.0
     if nc == 1 and top[0] - tip[0] > 0.0 and sigma_d[0] / e_mod[0] > 0.0 and tip[0] > 0.0:
         c_0 = sigma_d[0] / e_mod[0]
         b_0, m_0 = c_0 / (top[0] - tip[0]), tip[0] / (top[0] - tip[0])
         k_open_0, k_shut_0 = c_0 / top[0], c_0 / tip[0]
-        smooth = True
+        m1_0, m2_0, m3_0 = 1.0 + m_0, 3.0 * m_0 * m_0, m_0 ** 3
+        inv_m1_0, kc_0 = 1.0 / (1.0 + m_0), kc_inv[0]
+        smooth, closed_0 = True, m_0 < 1.0
     alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
@@ -328,8 +331,18 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                 b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
                 for _ in range(50):
                     kappa = a0 + b11 * un
-                    force, xi, slope = crack_force(kappa, kc_inv[0], sigma_d[0], e_mod[0],
-                                                   top[0], tip[0])
+                    if closed_0 and k_open_0 < kappa < k_shut_0:
+                        # crack_force's closing branch, its constants hoisted out of the loop
+                        # (the same operations on the same values: the same doubles)
+                        xi = max(b_0 / kappa - m_0, 0.0)
+                        integral = (0.5 * (1.0 - xi * xi) - 2.0 * m_0 * (1.0 - xi)
+                                    + m2_0 * math.log(m1_0 / (xi + m_0))
+                                    + m3_0 * (inv_m1_0 - 1.0 / (xi + m_0)))
+                        force = (k_open_0 + b_0 * integral) * kc_0
+                        slope = xi ** 3 * kc_0
+                    else:
+                        force, xi, slope = crack_force(kappa, kc_inv[0], sigma_d[0], e_mod[0],
+                                                       top[0], tip[0])
                     xi_new[0] = xi
                     denom = 1.0 - b11 * slope
                     step = force - un
@@ -343,10 +356,10 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                         # (3 -> 2 evaluations of the crack force per sub-step; the result
                         # within 1 ulp of the confirmed one)
                         k_try = a0 + b11 * u_try[0]
-                        curv = 3.0 * xi * xi * (xi + m_0) * kc_inv[0] / kappa
+                        curv = 3.0 * xi * xi * (xi + m_0) * kc_0       # kappa F'' (kappa > 0)
                         if k_open_0 < k_try < k_shut_0 and \
                                 b11 * b11 * curv * change * change <= \
-                                2.2e-16 * denom * abs(u_try[0]):
+                                2.2e-16 * denom * abs(u_try[0]) * kappa:
                             un = u_try[0]
                             xi_new[0] = max(b_0 / k_try - m_0, 0.0)   # as crack_force's
                             break
