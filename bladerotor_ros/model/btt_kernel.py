@@ -324,6 +324,39 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
             r = n_parts + 1 + q
             parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
                            + h01 * hi_rows[q] + h11 * h * hi_rows[r])
+    elif n_parts == 4 and not use_s:
+        # the four parts at once, the same sums as below: one pass over the harmonics and one
+        # over the modes with four sums each, the Hermite mixes formed on the fly (8 row
+        # products as 2 passes, no mixed arrays: ~1.2 -> ~0.x us per arrival, measured)
+        hh10, hh11 = h * h10, h * h11
+        a0 = a1 = a2 = a3 = 0.0
+        for k in range(ph0.shape[1]):
+            vr, vi = h00 * ph0[0, k] + h01 * ph1[0, k], h00 * ph0[1, k] + h01 * ph1[1, k]
+            rr, ri = hh10 * ph0[0, k] + hh11 * ph1[0, k], hh10 * ph0[1, k] + hh11 * ph1[1, k]
+            a0 += (p_rows[b, 0, 0, k] * vr - p_rows[b, 0, 1, k] * vi
+                   + p_rows[b, 5, 0, k] * rr - p_rows[b, 5, 1, k] * ri)
+            a1 += (p_rows[b, 1, 0, k] * vr - p_rows[b, 1, 1, k] * vi
+                   + p_rows[b, 6, 0, k] * rr - p_rows[b, 6, 1, k] * ri)
+            a2 += (p_rows[b, 2, 0, k] * vr - p_rows[b, 2, 1, k] * vi
+                   + p_rows[b, 7, 0, k] * rr - p_rows[b, 7, 1, k] * ri)
+            a3 += (p_rows[b, 3, 0, k] * vr - p_rows[b, 3, 1, k] * vi
+                   + p_rows[b, 8, 0, k] * rr - p_rows[b, 8, 1, k] * ri)
+        if use_z:
+            ring = z.shape[0]
+            ra, rb = row_of[j - has] % ring, row_of[j + 1 - has] % ring
+            for k in range(z.shape[2]):
+                zar, zai, zbr, zbi = z[ra, 0, k], z[ra, 1, k], z[rb, 0, k], z[rb, 1, k]
+                vr, vi = h00 * zar + h01 * zbr, h00 * zai + h01 * zbi
+                rr, ri = hh10 * zar + hh11 * zbr, hh10 * zai + hh11 * zbi
+                a0 += (m_rows[b, 0, 0, k] * vr - m_rows[b, 0, 1, k] * vi
+                       + m_rows[b, 5, 0, k] * rr - m_rows[b, 5, 1, k] * ri)
+                a1 += (m_rows[b, 1, 0, k] * vr - m_rows[b, 1, 1, k] * vi
+                       + m_rows[b, 6, 0, k] * rr - m_rows[b, 6, 1, k] * ri)
+                a2 += (m_rows[b, 2, 0, k] * vr - m_rows[b, 2, 1, k] * vi
+                       + m_rows[b, 7, 0, k] * rr - m_rows[b, 7, 1, k] * ri)
+                a3 += (m_rows[b, 3, 0, k] * vr - m_rows[b, 3, 1, k] * vi
+                       + m_rows[b, 8, 0, k] * rr - m_rows[b, 8, 1, k] * ri)
+        parts[n, 0], parts[n, 1], parts[n, 2], parts[n, 3] = a0, a1, a2, a3
     else:
         # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
         # harmonic phasors (times s, s^2 during a ramp) and the modal states
