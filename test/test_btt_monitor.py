@@ -30,7 +30,7 @@ STATIC_M = 259e-6 + np.array([3.0, -2.0, 1.0, -4.0, 2.0]) * 1e-6
 CRACK_CHANGE_M = 8.67e-6
 
 
-def synthesise(revolutions, crack_from=None, seed=0, w=W):
+def synthesise(revolutions, crack_from=None, seed=0, w=W, crack_change_m=CRACK_CHANGE_M):
     """Return (arrival times, probes, OPR times) of ``revolutions`` turns at ``w`` (rad/s).
 
     The static deflections scale with the square of the speed (centrifugal and aerodynamic
@@ -42,7 +42,7 @@ def synthesise(revolutions, crack_from=None, seed=0, w=W):
     for b in range(B):
         s = np.full(n.size, STATIC_M[b] * (w / W) ** 2)
         if b == 0 and crack_from is not None:
-            s[n >= crack_from] += CRACK_CHANGE_M
+            s[n >= crack_from] += crack_change_m
         for p, psi in enumerate(PROBES):
             target = np.mod(psi - TWO_PI * b / B, TWO_PI) + TWO_PI * n
             times.append((target - s / R) / w)
@@ -140,6 +140,29 @@ def test_each_speed_has_its_own_baseline_and_a_crack_after_a_run_up_is_named_the
     for r in cracked:
         assert r.static_change_m[0] == pytest.approx(CRACK_CHANGE_M, abs=0.5e-6)
     assert m.current_baseline.static_speed_rad_s == pytest.approx(W, abs=1.0)
+
+
+def test_a_change_too_small_for_the_short_window_is_named_by_the_long_one():
+    """Two time scales: 250-revolution windows and the 2000-revolution one ending with each.
+
+    A 0.5 um change of blade 0 (a 0.1 crack's is ~0.6 um on the rig) is z ~4 over 250
+    revolutions against a 2000-revolution baseline (measured 3.1-4.3 here), under the
+    threshold (5.45: each scale at half of 1e-6); over 2000 it is z ~8.
+    """
+    m = BttMonitor(BttConfig(PROBES, R, B), baseline_revolutions=2000, window_revolutions=250,
+                   speed_tolerance_rad_s=1.0)
+    results = run(m, synthesise(5000, crack_from=2100, seed=11, crack_change_m=0.5e-6))
+    assert [(r.phase, r.revolutions) for r in results[:2]] == [('learning', 2000),
+                                                                ('judging', 250)]
+    short = [r for r in results[1:] if r.revolutions == 250]
+    long = [r for r in results[1:] if r.revolutions == 2000]
+    assert len(short) >= 6 and len(long) >= 3
+    assert all(r.cracked_blades == () for r in short)
+    assert all(r.cracked_blades == (0,) for r in long)
+    assert long[-1].static_change_m[0] == pytest.approx(0.5e-6, abs=0.15e-6)
+    assert long[-1].decision.threshold_z == pytest.approx(5.45, abs=0.01)
+    assert 'the last 250 and 2000 are each judged' in long[-1].message
+    assert m.cracked_blades == (0,)
 
 
 def test_lost_blocks_skip_revolutions_but_do_not_restart_the_window():

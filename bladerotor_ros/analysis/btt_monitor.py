@@ -79,6 +79,7 @@ from .btt import (
     find_resonances,
     ResonanceFit,
     static_deflection,
+    StaticDeflection,
     TipDeflections,
 )
 
@@ -291,9 +292,13 @@ class BttMonitor:
                  speed_tolerance_rad_s: float = 1.0, false_alarm_probability: float = 1e-6,
                  margin_revolutions: int = MARGIN_REVOLUTIONS,
                  engine_orders=tuple(range(1, 13)), frequency_baseline_sweeps: int = 1,
-                 defer_sweep_fits: bool = False) -> None:
+                 defer_sweep_fits: bool = False, window_revolutions: int | None = None) -> None:
         if int(baseline_revolutions) != baseline_revolutions or baseline_revolutions < 20:
             raise ConfigError(f'btt_baseline_revolutions={baseline_revolutions!r} is out of '
+                              'range: allowed an integer >= 20 (rev)')
+        if window_revolutions is not None and (
+                int(window_revolutions) != window_revolutions or window_revolutions < 20):
+            raise ConfigError(f'btt_window_revolutions={window_revolutions!r} is out of '
                               'range: allowed an integer >= 20 (rev)')
         if not (math.isfinite(speed_tolerance_rad_s) and speed_tolerance_rad_s > 0):
             raise ConfigError(f'speed_tolerance_rad_s={speed_tolerance_rad_s!r} is out of '
@@ -314,6 +319,11 @@ class BttMonitor:
         self.frequency_baseline_sweeps = int(frequency_baseline_sweeps)
         self.config = config
         self.baseline_revolutions = int(baseline_revolutions)
+        self.window_revolutions = min(int(window_revolutions or baseline_revolutions),
+                                      self.baseline_revolutions)
+        # this stretch's windows and their revolutions with data, newest last: the long
+        # window, or the baseline being learned
+        self._recent: list[tuple[TipDeflections, int]] = []
         self.tolerance = float(speed_tolerance_rad_s)
         self.false_alarm_probability = float(false_alarm_probability)
         self.margin = int(margin_revolutions)
@@ -363,10 +373,16 @@ class BttMonitor:
 
     def progress(self) -> str:
         """Return where the learning or the current window stands, in words."""
+        speed = self._stretch_speed
         steady = len(self._window)
-        what = 'baseline' if self.baseline is None else 'window'
-        return (f'{steady} of {self.baseline_revolutions} steady revolutions of the {what} '
-                f'({self.revolutions} revolutions seen)')
+        if speed is None or self._baseline_at(speed) is None:
+            steady += sum(n for _, n in self._recent)
+            what, of = 'baseline' + ('' if self.baseline is None else ' at this speed'), \
+                self.baseline_revolutions
+        else:
+            what, of = 'window', self.window_revolutions
+        return f'{steady} of {of} steady revolutions of the {what} ({self.revolutions} ' \
+            'revolutions seen)'
 
     # ------------------------------------------------------------------ input
     def push(self, arrival_times_s, arrival_probes, opr_times_s
@@ -558,6 +574,7 @@ class BttMonitor:
             if self._off_speed > OUTLIER_REVOLUTIONS or self._stretch_speed is None:
                 # a new stretch: the window belonged to the old speed
                 self._window.clear()
+                self._recent.clear()
                 self._stretch_speed = speed
             self._off_speed = 0
         self._stretch_seen += 1
@@ -567,53 +584,98 @@ class BttMonitor:
         if len(self._pending) <= self.margin:
             return None
         self._window.append(self._pending.pop(0))
-        if len(self._window) < self.baseline_revolutions:
+        if len(self._window) < self.window_revolutions:
             return None
-        window, self._window = self._window, []
-        return self._finish(concatenate(window), len(window))
+        window = (concatenate(self._window), len(self._window))
+        self._window = []
+        self._recent.append(window)
+        # the last windows of this stretch that make up baseline_revolutions (the long one)
+        total = 0
+        for k in range(len(self._recent) - 1, -1, -1):
+            total += self._recent[k][1]
+            if total >= self.baseline_revolutions:
+                del self._recent[:k]
+                break
+        return self._finish(*window)
 
-    def _finish(self, defl: TipDeflections, revolutions: int) -> BttBladeResults:
-        self.windows += 1
+    def _static(self, defl: TipDeflections) -> tuple[StaticDeflection, BladeState]:
         static = static_deflection(defl, engine_orders=self.engine_orders)
-        state = blade_state(static=static, blade_count=self.config.blade_count)
-        nan = np.full(self.config.blade_count, np.nan)
-        time_s = float(np.nanmax(defl.time_s))
+        return static, blade_state(static=static, blade_count=self.config.blade_count)
+
+    def _finish(self, window: TipDeflections, count: int) -> BttBladeResults | None:
+        """Learn or judge the static deflection at the end of a short window.
+
+        ``self._recent`` holds this stretch's windows up to ``baseline_revolutions`` (the
+        window just ended last).  Without a baseline at this speed they are learned as one
+        once they are that long (None until then); with one, the short window and (once it
+        is that long) the long one are each judged at half the false-alarm probability.
+        """
+        self.windows += 1
+        B = self.config.blade_count
+        nan = np.full(B, np.nan)
+        static, state = self._static(window)
         rpm = static.speed_rad_s * 30.0 / math.pi
-        common = dict(time_s=time_s, speed_rad_s=static.speed_rad_s,
-                      revolutions=revolutions,
-                      static_deflection_m=static.static_deflection_m,
-                      static_deflection_se_m=static.standard_error_m)
+        steady = sum(n for _, n in self._recent)
+        long_window = concatenate([w for w, _ in self._recent]) \
+            if steady >= self.baseline_revolutions and len(self._recent) > 1 else None
         base = self._baseline_at(static.speed_rad_s)
-        if base is None:
-            # the first window at this speed: its baseline (the static deflection follows
-            # the speed); a crack already present here is in it, as in the shaft
-            # detector's speed bands
+        shown, shown_state, revolutions = static, state, count
+        if base is None and steady >= self.baseline_revolutions:
+            # the first baseline_revolutions steady at this speed: its baseline (the static
+            # deflection follows the speed); a crack already present here is in it, as in
+            # the shaft detector's speed bands
+            if long_window is not None:
+                shown, shown_state = self._static(long_window)
+                revolutions = steady
+            self._recent.clear()    # a judged window never overlaps its baseline
             first = self.baseline is None
-            self.static_baselines.append(state)
-            self.baseline = self.baseline or state
-            self.current_baseline = state
+            self.static_baselines.append(shown_state)
+            self.baseline = self.baseline or shown_state
+            self.current_baseline = shown_state
             result = BttBladeResults(
                 phase='learning', static_change_m=nan, static_z=nan,
                 frequency_change_rel=nan, frequency_z=nan,
-                cracked=np.zeros(nan.size, dtype=bool), decision=None,
+                cracked=np.zeros(B, dtype=bool), decision=None,
                 message=f'healthy baseline learned from {revolutions} steady '
                         f'revolutions at {rpm:.1f} rpm' + (
                             '' if first else f' (speed {len(self.static_baselines)}: no '
                             f'baseline within {self.tolerance * 30.0 / math.pi:g} rpm yet)'),
-                **common)
+                **self._columns(shown, window, revolutions))
+        elif base is None:
+            return None     # learning this speed's baseline: progress() says how far
         else:
             self.current_baseline = base
-            decision = detect_cracks(base, state,
-                                     false_alarm_probability=self.false_alarm_probability)
-            cracked = np.zeros(nan.size, dtype=bool)
-            cracked[list(decision.cracked_blades)] = True
+            p = self.false_alarm_probability / (2 if long_window is not None else 1)
+            decisions = [detect_cracks(base, state, false_alarm_probability=p)]
+            if long_window is not None:
+                shown, shown_state = self._static(long_window)
+                revolutions = steady
+                decisions.append(detect_cracks(base, shown_state, false_alarm_probability=p))
+            named = sorted({b for d in decisions for b in d.cracked_blades})
+            cracked = np.zeros(B, dtype=bool)
+            cracked[named] = True
+            decision = decisions[-1]
+            if len(decisions) > 1 and decisions[0].cracked_blades and \
+                    not decisions[1].cracked_blades:
+                decision = decisions[0]     # the short window names a blade, the long not
+                shown, revolutions = static, count
+            words = decision.explanation + (
+                f' (the last {revolutions} steady revolutions; the last '
+                f'{count} and {steady} are each judged at p = {p:.2g})'
+                if long_window is not None else '')
             result = BttBladeResults(
                 phase='judging', static_change_m=decision.static_change_m,
                 static_z=decision.static_z, frequency_change_rel=decision.frequency_change_rel,
                 frequency_z=decision.frequency_z, cracked=cracked, decision=decision,
-                message=decision.explanation, **common)
+                message=words, **self._columns(shown, window, revolutions))
         self.latest = result
         return result
+
+    @staticmethod
+    def _columns(static: StaticDeflection, window: TipDeflections, revolutions: int) -> dict:
+        return dict(time_s=float(np.nanmax(window.time_s)), speed_rad_s=static.speed_rad_s,
+                    revolutions=revolutions, static_deflection_m=static.static_deflection_m,
+                    static_deflection_se_m=static.standard_error_m)
 
     def _baseline_at(self, speed_rad_s: float) -> BladeState | None:
         """Return the static baseline nearest ``speed_rad_s`` within the tolerance, or None."""

@@ -151,11 +151,17 @@ class MonitorConfig(ParameterSet):
         description='JSON baseline to load instead of learning one (written by '
                     'CrackDetector.baseline.save or bladerotor analyze --save-baseline)')
     btt_baseline_revolutions: int = parameter(
+        default=3000, minimum=20, maximum=1000000, unit='rev', structural=True, group='btt',
+        description='Steady revolutions of the blade tip timing baseline at each speed and of '
+                    'the long judged window (3000: 62 s at 2900 rpm, like the shaft\'s 60 s '
+                    'baseline; a 0.1 crack needs ~2400-3200 of them, the static mean\'s '
+                    'standard error falls as 1/sqrt of it, doc/btt.md)')
+    btt_window_revolutions: int = parameter(
         default=500, minimum=20, maximum=1000000, unit='rev', structural=True, group='btt',
-        description='Steady revolutions of the blade tip timing baseline and of every judged '
-                    'window (500: 10 s at 2900 rpm; the static mean\'s standard error falls as '
-                    '1/sqrt of it, doc/btt.md); the first window is every blade\'s healthy '
-                    'baseline')
+        description='Steady revolutions of the short judged BTT window (500: 10 s at 2900 '
+                    'rpm; a 0.2 crack or deeper is named within one): every short window and '
+                    'the long one ending with it are judged, each at half the false-alarm '
+                    'probability (at most btt_baseline_revolutions)')
     btt_speed_tolerance_rpm: float = parameter(
         default=10.0, minimum=0.01, maximum=1e4, unit='rpm', structural=True, group='btt',
         description='BTT steady running: every revolution within this of the stretch\'s first '
@@ -248,6 +254,7 @@ def make_btt_monitor(config: MonitorConfig, layout: Any, *, defer_sweep_fits: bo
     from .btt_monitor import BttMonitor
 
     return BttMonitor(layout, baseline_revolutions=config.btt_baseline_revolutions,
+                      window_revolutions=config.btt_window_revolutions,
                       speed_tolerance_rad_s=config.btt_speed_tolerance_rpm * math.pi / 30,
                       false_alarm_probability=config.btt_false_alarm_probability,
                       engine_orders=(config.vane_count,),
