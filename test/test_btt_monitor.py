@@ -215,10 +215,11 @@ def test_a_crossing_the_sweep_does_not_pass_is_no_crossing():
 
 
 def test_a_sweep_is_judged_only_against_a_baseline_of_the_same_crossing():
-    """A crossing fitted 12 % from the baseline's is not compared; one 2 % lower in frequency is.
+    """A crossing fitted 12 % from a baseline's has its own; one 2 % lower in frequency is judged.
 
-    The run-up baseline's EO 7 crossing is near 3430 rpm: a crossing fitted near 3000 rpm
-    names nobody; the same crossing with blade 2 2 % lower names blade 2.
+    The rig's EO 7 crosses 280 Hz modes near 2400 rpm and 400 Hz ones near 3430 rpm: the
+    3000 rpm crossing here is learned as another one and names nobody; the 3430 rpm crossing
+    with blade 2 2 % lower names blade 2, and the 3000 rpm one with blade 4 2 % lower blade 4.
     """
     m = monitor()
     rad = math.pi / 30
@@ -228,13 +229,16 @@ def test_a_sweep_is_judged_only_against_a_baseline_of_the_same_crossing():
         job = SweepFit((), np.linspace(lo, hi, 600) * rad, (7,))
         return m.apply_sweep(job, (defl, fits))
 
-    base = [_fit(b, 3430.0 + b, 400.0 + b) for b in range(B)]
-    assert sweep(base).phase == 'learning'
-    other = [_fit(b, 3001.0 + b, 350.0 + b) for b in range(B)]
-    result = sweep(other)
-    assert result.phase == 'paused' and result.cracked_blades == ()
-    assert "not the baseline's near 3432 rpm" in result.message
+    def fits(rpm, fn, blade=None):
+        return [_fit(b, rpm + b, (fn + b) * (0.98 if b == blade else 1.0)) for b in range(B)]
+
+    assert sweep(fits(3430.0, 400.0)).phase == 'learning'
+    result = sweep(fits(3001.0, 350.0))
+    assert result.phase == 'learning' and result.cracked_blades == ()
+    assert 'crossing near 3003 rpm learned' in result.message
     assert m.cracked_blades == ()
-    cracked = [_fit(b, 3430.0 + b, (400.0 + b) * (0.98 if b == 2 else 1.0)) for b in range(B)]
-    result = sweep(cracked)
+    result = sweep(fits(3430.0, 400.0, blade=2))
     assert result.phase == 'judging' and result.cracked_blades == (2,), result.message
+    result = sweep(fits(3001.0, 350.0, blade=4))
+    assert result.phase == 'judging' and result.cracked_blades == (4,), result.message
+    assert m.cracked_blades == (2, 4)

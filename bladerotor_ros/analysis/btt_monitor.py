@@ -24,8 +24,9 @@ revolutions takes each blade's static deflection (:func:`~.btt.static_deflection
    the next speed change is a sweep (a run-up or a coast-down; a move of less than
    :data:`SWEEP_MIN_SPAN_RAD_S` is no sweep).  Its resonance crossings are fitted
    (:func:`~.btt.find_resonances`, SDOF per blade, engine orders ``engine_orders``); the
-   first ``frequency_baseline_sweeps`` sweeps of an engine order and direction are each
-   blade's healthy natural-frequency baseline, later ones are judged against it with
+   first ``frequency_baseline_sweeps`` sweeps of an engine order, direction and crossing
+   (within :data:`SAME_CROSSING_FRACTION` of its speed) are each blade's healthy
+   natural-frequency baseline, later ones are judged against it with
    :func:`~.btt.detect_cracks`: ``z_f`` from the fits' clustered standard errors (the stated
    noise model), the part common to the other blades removed, the blade with the most
    negative ``z_f`` named beyond the threshold.  Run-up and coast-down have their own
@@ -108,9 +109,11 @@ OUTLIER_REVOLUTIONS = 2
 #: stretches (rad/s, 50 rpm): less holds no resolved crossing at the rig's damping (a
 #: crossing's half-power band is 2 zeta Omega_r = 140 rpm at zeta 0.02 and 3500 rpm).
 SWEEP_MIN_SPAN_RAD_S = 50.0 * math.pi / 30.0
-#: A sweep's crossing is compared with its kind's baseline only within this fraction of the
+#: A sweep's crossing is compared with a baseline only within this fraction of the
 #: baseline's crossing speed: a crack lowers its blade's frequency by a few % (fully open at
-#: depth 0.3, -3.3 %), so a crossing further away is another one (or none).
+#: depth 0.3, -3.3 %), so a crossing further away is another one, with its own baseline (EO 7
+#: crosses the rig's 280 Hz modes near 2400 rpm and its 400 Hz ones near 3430 rpm: compared
+#: with each other, every blade "dropped" 30 %, which only the common part hid).
 SAME_CROSSING_FRACTION = 0.1
 #: Revolutions steady (within the tolerance) that end a sweep; as many before its start are
 #: kept as its lead-in (the fit's static trend on either side of a crossing).
@@ -349,10 +352,13 @@ class BttMonitor:
         self._sweeping = False
         self._sweep: list[tuple[TipDeflections, float]] = []
         #: (engine order, direction) -> the healthy states learned, then their baseline
-        self.frequency_learning: dict[tuple[int, str], list[BladeState]] = {}
-        self.frequency_baselines: dict[tuple[int, str], BladeState] = {}
-        #: (engine order, direction) -> the latest judged sweep of that kind
-        self.sweep_results: dict[tuple[int, str], BttBladeResults] = {}
+        #: (engine order, direction, crossing) -> the healthy states learned, then their
+        #: baseline; the crossing's speed (its first sweep's, rad/s)
+        self.frequency_learning: dict[tuple[int, str, int], list[BladeState]] = {}
+        self.frequency_baselines: dict[tuple[int, str, int], BladeState] = {}
+        self._crossing_speeds: dict[tuple[int, str, int], float] = {}
+        #: (engine order, direction, crossing) -> the latest judged sweep of that kind
+        self.sweep_results: dict[tuple[int, str, int], BttBladeResults] = {}
         self.latest_sweep: BttBladeResults | None = None
         self.sweeps = 0
         # the stream's health: evidence that the tip-timing part works
@@ -502,14 +508,12 @@ class BttMonitor:
             return result
         state = blade_state(fits, blade_count=B)
         eo = state.engine_order
-        key = (eo, direction)
         speed = float(np.nanmean(state.resonance_speed_rpm)) * math.pi / 30
+        key = self._crossing_key(eo, direction, speed)
         found = dict(natural_frequency_hz=state.natural_frequency_hz,
                      natural_frequency_se_hz=state.natural_frequency_se_hz,
                      resonance_speed_rpm=state.resonance_speed_rpm, engine_order=eo)
         baseline = self.frequency_baselines.get(key)
-        base_speed = math.nan if baseline is None else \
-            float(np.nanmean(baseline.resonance_speed_rpm)) * math.pi / 30
         if baseline is None:
             learned = self.frequency_learning.setdefault(key, [])
             learned.append(state)
@@ -523,13 +527,6 @@ class BttMonitor:
                 message=f'{sweep}: healthy natural frequencies at the EO {eo} crossing near '
                         f'{speed * 30 / math.pi:.0f} rpm learned ({len(learned)} of '
                         f'{self.frequency_baseline_sweeps} sweeps): {fn}', **common, **found)
-        elif abs(speed - base_speed) > SAME_CROSSING_FRACTION * base_speed:
-            result = BttBladeResults(
-                phase='paused', speed_rad_s=speed, frequency_change_rel=nan, frequency_z=nan,
-                cracked=np.zeros(B, dtype=bool), decision=None,
-                message=f'{sweep}: not judged: its EO {eo} crossing near '
-                        f'{speed * 30 / math.pi:.0f} rpm is not the baseline\'s near '
-                        f'{base_speed * 30 / math.pi:.0f} rpm', **common, **found)
         else:
             decision = detect_cracks(baseline, state,
                                      false_alarm_probability=self.false_alarm_probability)
@@ -543,6 +540,22 @@ class BttMonitor:
             self.sweep_results[key] = result
         self.latest_sweep = result
         return result
+
+    def _crossing_key(self, eo: int, direction: str, speed_rad_s: float
+                      ) -> tuple[int, str, int]:
+        """Return the key of a sweep's crossing: engine order, direction and which crossing.
+
+        The crossing is the one within :data:`SAME_CROSSING_FRACTION` of its first sweep's
+        speed, else a new one (an engine order crosses the blades' modes at several speeds).
+        """
+        same = [k for k in self._crossing_speeds if k[:2] == (eo, direction)]
+        for k in same:
+            ref = self._crossing_speeds[k]
+            if abs(speed_rad_s - ref) <= SAME_CROSSING_FRACTION * ref:
+                return k
+        key = (eo, direction, len(same))
+        self._crossing_speeds[key] = speed_rad_s
+        return key
 
     # ------------------------------------------------------------------ combined
     def judged(self) -> list[BttBladeResults]:
