@@ -3,7 +3,9 @@
 """ROS test of the monitor's blade tip timing results: rig + monitor, a crack injected later.
 
 The rig runs at 2900 rpm with its realistic BTT sensor; its scenario cracks blade 0 (depth
-0.3) at 12 s of simulated time, and waits for the monitor's subscriptions before it starts.
+0.3) at 20 s of simulated time, and waits for the monitor's subscriptions before it starts
+(at 12 s, once, on a loaded machine, the baseline was learned after the crack: the monitor
+starts its BTT part when the latched configuration arrives, which can lag the stepping).
 The monitor learns every blade's baseline from its first 100 steady revolutions (about 2.4 s
 with the margins), judges the next windows and must name
 blade 0 alone, on ``monitor/btt_blades`` and in its ``<node>: btt`` status; the windows
@@ -24,7 +26,7 @@ from bladerotor_ros.wire.topics import alarm_qos, CRACK_ALARM_TOPIC, SENSOR_STRE
 
 MONITOR = 'bladerotor_ros.nodes.monitor'
 RIG = 'bladerotor_ros.nodes.rig'
-CRACK_AT_S = 12.0
+CRACK_AT_S = 20.0
 
 
 def test_the_monitor_names_the_blade_cracked_after_its_btt_baseline():
