@@ -12,7 +12,10 @@ taken out).  The stepper alone (``recorded_blocks``, in this process) is the ref
 The last end-to-end row is a cracked 50 rpm/s run-up (``--scenario '0: speed_rpm=2900; 40:
 speed_rpm=4900'``, 5 blades, issue 22's >= 100x): 25 Dec at load 5-6, marginal 79x CPU (36x
 wall), whole process 22x CPU, the stepper alone 67x, against 109x / 123x at a constant speed
-in the same run (doc/benchmarks.md).
+in the same run (doc/benchmarks.md).  25 Dec 04:39, after the crack kernel's Newton change
+(two rounds alternating with the tree before, load 3.5-4.5): the stepper alone 117-121x ->
+144-152x (5 blades), 84-91x -> 100-106x (12); stepper + writing 98-100x -> 121-122x and
+78-81x -> 84-90x: the 150x target is not met (the marginals scattered too much to quote).
 Writing (``--sections writing``, also printed with end_to_end): what ``simulate`` spends
 outside the stepper, ``write_simulation`` around blocks made beforehand (in this process,
 interleaved with the stepper that made them), in CPU ms per simulated s.

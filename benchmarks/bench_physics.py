@@ -57,6 +57,15 @@ simulated s, the stepper alone 9.4 / 8.7, i.e. the BTT's own cost ~14 -> ~8.5 ms
 per arrival); 12 x 4 +100 % -> +67 %, 5 x 4 +45 % -> +27-36 %; 10 ms blocks within the noise
 at that load (doc/benchmarks.md).  With a crack the 10 % target is
 still not met: the floor is ~12 row products of the 46 modes per arrival.
+25 Dec 04:35, the crack kernel's Newton stopped on an error bound (2 instead of 3 force
+evaluations per sub-step: 490 -> 380 ns per sample at 5 blades, 595 -> 420-475 at 12) and an
+arrival's parts in two fused passes, against the tree before (1ceac64), 6 rounds of
+alternating processes, load 4-5, 1 s blocks, CPU ms per simulated s with the BTT: 5 x 4
+8.69 -> 7.36, 12 x 4 10.98 -> 9.44, 12 x 8 14.73 -> 12.65 (the stepper alone 7.37 -> 5.90,
+7.51 -> 6.16, 7.48 -> 6.70, so the BTT's share is +25 %, +53 %, +89 %); 10 ms blocks 35.8 ->
+33.3, 38.3 -> 36.8, 45.5 -> 41.1.  All in, an arrival costs ~1.5 us at 5 x 4 (in the kernel:
+ring records 0.12, batched calls 0.18, the walk's two evaluations 0.36, parts 0.26 us; outside
+it ~0.6 us of Python per arrival): the 10 % target needs <= ~0.6 us.
 """
 
 import argparse
