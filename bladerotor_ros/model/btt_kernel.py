@@ -11,8 +11,8 @@ Layout: complex rows are stored as real arrays with a ``[real, imag]`` axis, ``(
 re/im, k)``; a blade's rows are the values of the P parts of :data:`.btt.PARTS`, then the
 rate of their sum, then the rates of the parts, then their sum (``R = 2 P + 2``).  The
 search for a crossing evaluates the sum and its rate only; the parts are interpolated at the
-crossing from the two samples around it (cubic Hermite, like the total), one row product
-each on the two states mixed by the interpolant's weights.
+crossing from the two samples around it (cubic Hermite, like the total), the four of
+:data:`.btt.PARTS` in one pass over the harmonics and one over the modes.
 """
 
 import math
@@ -197,15 +197,6 @@ def _harmonics(angle, ph):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline='always')
-def _dot_ri(rows, b, q, v):  # pragma: no cover - compiled
-    """Return ``Re(rows[b, q] . v)``, complex vectors as ``[re, im]`` rows (v is (2, K))."""
-    acc = 0.0
-    for k in range(v.shape[1]):
-        acc += rows[b, q, 0, k] * v[0, k] - rows[b, q, 1, k] * v[1, k]
-    return acc
-
-
-@njit(cache=True, inline='always')
 def _total_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows, s0, h_s,
               m_rows, vane_count, z, row_of, use_z, ph, radius,
               h):  # pragma: no cover - compiled
@@ -242,14 +233,6 @@ def _total_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows
 
 
 @njit(cache=True, inline='always')
-def _mix(a, wa, b, wb, out):  # pragma: no cover - compiled
-    """Set ``out = wa a + wb b`` (arrays of one shape, (2, K))."""
-    for i in range(out.shape[0]):
-        for k in range(out.shape[1]):
-            out[i, k] = wa * a[i, k] + wb * b[i, k]
-
-
-@njit(cache=True, inline='always')
 def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi,
                   predicted, p_count, radius, h, p_rows, s_rows, c_rows, s0, h_s, m_rows,
                   vane_count, z, row_of, use_z, outs, scratch):  # pragma: no cover - compiled
@@ -261,14 +244,11 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
     30 arguments: CPython passes more as one tuple, which numba cannot inline.)
     """
     position, pair, total, parts = outs
-    ph, mix, z_mix, rows2 = scratch
+    ph, _, _, rows2 = scratch
     n_rows = p_rows.shape[1]
     n_parts = (n_rows - 2) // 2
     use_s = s_rows.shape[0] > 0
     ph0, ph1 = ph[0], ph[1]
-    mix_v, mix_r, mix_sv, mix_sr = mix[0], mix[1], mix[2], mix[3]
-    mix_cv, mix_cr = mix[4], mix[5]
-    z_v, z_r = z_mix[0], z_mix[1]
     lo_rows, hi_rows = rows2[0], rows2[1]
     biggest = 0.0
     b = w_pair[w] // p_count
@@ -324,15 +304,19 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
             r = n_parts + 1 + q
             parts[n, q] = (h00 * lo_rows[q] + h10 * h * lo_rows[r]
                            + h01 * hi_rows[q] + h11 * h * hi_rows[r])
-    elif n_parts == 4 and not use_s:
-        # the four parts at once, the same sums as below: one pass over the harmonics and one
-        # over the modes with four sums each, the Hermite mixes formed on the fly (8 row
-        # products as 2 passes, no mixed arrays: ~1.2 -> ~0.x us per arrival, measured)
+    else:
+        # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
+        # harmonic phasors (times s, s^2 during a ramp) and the modal states: the four parts
+        # (PARTS) at once, one pass over the harmonics and one over the modes with four sums
+        # each, the mixes formed on the fly (before: 8-24 row products on mixed arrays)
         hh10, hh11 = h * h10, h * h11
+        sa = s0 + (j - has) * h_s
+        sb = s0 + (j + 1 - has) * h_s
         a0 = a1 = a2 = a3 = 0.0
         for k in range(ph0.shape[1]):
-            vr, vi = h00 * ph0[0, k] + h01 * ph1[0, k], h00 * ph0[1, k] + h01 * ph1[1, k]
-            rr, ri = hh10 * ph0[0, k] + hh11 * ph1[0, k], hh10 * ph0[1, k] + hh11 * ph1[1, k]
+            p0r, p0i, p1r, p1i = ph0[0, k], ph0[1, k], ph1[0, k], ph1[1, k]
+            vr, vi = h00 * p0r + h01 * p1r, h00 * p0i + h01 * p1i
+            rr, ri = hh10 * p0r + hh11 * p1r, hh10 * p0i + hh11 * p1i
             a0 += (p_rows[b, 0, 0, k] * vr - p_rows[b, 0, 1, k] * vi
                    + p_rows[b, 5, 0, k] * rr - p_rows[b, 5, 1, k] * ri)
             a1 += (p_rows[b, 1, 0, k] * vr - p_rows[b, 1, 1, k] * vi
@@ -341,6 +325,21 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
                    + p_rows[b, 7, 0, k] * rr - p_rows[b, 7, 1, k] * ri)
             a3 += (p_rows[b, 3, 0, k] * vr - p_rows[b, 3, 1, k] * vi
                    + p_rows[b, 8, 0, k] * rr - p_rows[b, 8, 1, k] * ri)
+            if use_s:   # a ramp: (P0 + s P1 + s^2 P2), see _rows_at
+                for order in range(1, 3):
+                    ta, tb = sa ** order, sb ** order
+                    vr, vi = h00 * ta * p0r + h01 * tb * p1r, h00 * ta * p0i + h01 * tb * p1i
+                    rr = hh10 * ta * p0r + hh11 * tb * p1r
+                    ri = hh10 * ta * p0i + hh11 * tb * p1i
+                    rows = s_rows if order == 1 else c_rows
+                    a0 += (rows[b, 0, 0, k] * vr - rows[b, 0, 1, k] * vi
+                           + rows[b, 5, 0, k] * rr - rows[b, 5, 1, k] * ri)
+                    a1 += (rows[b, 1, 0, k] * vr - rows[b, 1, 1, k] * vi
+                           + rows[b, 6, 0, k] * rr - rows[b, 6, 1, k] * ri)
+                    a2 += (rows[b, 2, 0, k] * vr - rows[b, 2, 1, k] * vi
+                           + rows[b, 7, 0, k] * rr - rows[b, 7, 1, k] * ri)
+                    a3 += (rows[b, 3, 0, k] * vr - rows[b, 3, 1, k] * vi
+                           + rows[b, 8, 0, k] * rr - rows[b, 8, 1, k] * ri)
         if use_z:
             ring = z.shape[0]
             ra, rb = row_of[j - has] % ring, row_of[j + 1 - has] % ring
@@ -357,32 +356,6 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
                 a3 += (m_rows[b, 3, 0, k] * vr - m_rows[b, 3, 1, k] * vi
                        + m_rows[b, 8, 0, k] * rr - m_rows[b, 8, 1, k] * ri)
         parts[n, 0], parts[n, 1], parts[n, 2], parts[n, 3] = a0, a1, a2, a3
-    else:
-        # value rows on h00 x_j + h01 x_j+1, rate rows on h (h10 x_j + h11 x_j+1), x the
-        # harmonic phasors (times s, s^2 during a ramp) and the modal states
-        hh10, hh11 = h * h10, h * h11
-        _mix(ph0, h00, ph1, h01, mix_v)
-        _mix(ph0, hh10, ph1, hh11, mix_r)
-        if use_s:
-            sa, sb = s0 + (j - has) * h_s, s0 + (j + 1 - has) * h_s
-            _mix(ph0, h00 * sa, ph1, h01 * sb, mix_sv)
-            _mix(ph0, hh10 * sa, ph1, hh11 * sb, mix_sr)
-            _mix(ph0, h00 * sa * sa, ph1, h01 * sb * sb, mix_cv)
-            _mix(ph0, hh10 * sa * sa, ph1, hh11 * sb * sb, mix_cr)
-        if use_z:
-            ring = z.shape[0]
-            za, zb = z[row_of[j - has] % ring], z[row_of[j + 1 - has] % ring]
-            _mix(za, h00, zb, h01, z_v)
-            _mix(za, hh10, zb, hh11, z_r)
-        for q in range(n_parts):
-            r = n_parts + 1 + q
-            acc = _dot_ri(p_rows, b, q, mix_v) + _dot_ri(p_rows, b, r, mix_r)
-            if use_s:
-                acc += (_dot_ri(s_rows, b, q, mix_sv) + _dot_ri(s_rows, b, r, mix_sr)
-                        + _dot_ri(c_rows, b, q, mix_cv) + _dot_ri(c_rows, b, r, mix_cr))
-            if use_z:
-                acc += _dot_ri(m_rows, b, q, z_v) + _dot_ri(m_rows, b, r, z_r)
-            parts[n, q] = acc
     for q in range(n_parts):
         biggest = max(biggest, abs(parts[n, q]))
     position[n] = j + tau
