@@ -26,6 +26,12 @@ block, as the node gets them, so memory does not grow with the machine time):
    through the first critical, and 2900 -> 4900 rpm; for reference, the same crack
    appearing at a steady 2900 and 4900 rpm (latency after the onset).
 
+Both tables run the monitor's two crack judgements as the node does: the shaft detector and
+the blade tip timing judgement (``BttMonitor`` at the monitor's defaults: 500-revolution
+static windows judged at the speed of the first one, the sweeps' EO N_s crossings against
+the first healthy sweep of each direction), from the published streams only; the monitor's
+crack alarm is on when either is.
+
 Nothing is asserted; the figures go into doc/benchmarks.md.
 """
 
@@ -42,8 +48,13 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from bladerotor_ros.analysis.btt import BttConfig  # noqa: E402
 from bladerotor_ros.analysis.detector import CrackDetector  # noqa: E402
-from bladerotor_ros.analysis.monitor_config import make_tracker, MonitorConfig  # noqa: E402
+from bladerotor_ros.analysis.monitor_config import (  # noqa: E402
+    make_btt_monitor,
+    make_tracker,
+    MonitorConfig,
+)
 from bladerotor_ros.model.config import RigConfig  # noqa: E402
 from bladerotor_ros.model.simulation import RigSimulator  # noqa: E402
 
@@ -106,18 +117,32 @@ def operation_cycle(cycles: int, seed: int) -> tuple[str, float]:
     return f.text(), f.t
 
 
-def _stream(rig: dict, seconds: float, onset_s: float | None = None,
-            steady_s: float | None = None) -> dict:
-    """Run rig and monitor block by block; stop 0.5 s after the first alarm past the onset."""
+def _stream(rig: dict, seconds: float, onset_s: float | None = None) -> dict:
+    """Run rig and monitor block by block; stop 0.5 s after the first alarm past the onset.
+
+    The monitor is both of its crack judgements, as the node runs them: the shaft detector
+    on the order spectra and the BTT judgement (``BttMonitor`` at the monitor's defaults) on
+    the arrivals and OPR; its crack alarm is on when either is.  Stops once both have
+    alarmed past the onset (or at the end).
+    """
     sim = RigSimulator(RigConfig(rig))
     cfg = sim.config
     mon = MonitorConfig({'vane_count': cfg.vane_count, 'blade_count': cfg.blade_count})
     tracker = make_tracker(mon, 4, cfg.sample_rate)
     detector = CrackDetector(mon, CHANNELS)
-    out = {'spectra': 0, 'paused': 0, 'alarms': [], 'warns': [], 'max_joint': 0.0}
+    btt = make_btt_monitor(mon, BttConfig(probe_angles_rad=tuple(cfg.btt_probe_angles_rad),
+                                          tip_radius_m=cfg.disk_outer_radius + cfg.blade_length,
+                                          blade_count=cfg.blade_count))
+    out = {'spectra': 0, 'paused': 0, 'alarms': [], 'warns': [], 'max_joint': 0.0,
+           'btt_alarms': [], 'btt_windows': 0, 'btt_sweeps': 0}
     prev_level, block = 'OK', int(round(0.1 * cfg.sample_rate))
+    btt_named: tuple[int, ...] = ()
     n_total = int(round(seconds * cfg.sample_rate))
     stop_at = math.inf
+
+    def past_onset(alarms: list) -> bool:
+        return onset_s is not None and any(a[0] > onset_s for a in alarms)
+
     while sim.sample_index < min(n_total, stop_at):
         b = sim.step(block)
         data = b.data
@@ -131,11 +156,18 @@ def _stream(rig: dict, seconds: float, onset_s: float | None = None,
                                        detector.joint.statistic / detector.joint.threshold)
             if a.level == 'ERROR' and prev_level != 'ERROR':
                 out['alarms'].append((a.time_s, a.state.speed_rpm, a.message))
-                if onset_s is not None and a.time_s > onset_s:
-                    stop_at = sim.sample_index + int(0.5 * cfg.sample_rate)
             if a.level == 'WARN' and prev_level == 'OK':
                 out['warns'].append((a.time_s, a.state.speed_rpm, a.message))
             prev_level = a.level
+        for r in btt.push(b.btt.arrival_times_s, b.btt.arrival_probes, b.btt.opr_times_s):
+            out['btt_windows'] += r.source == 'static' and r.phase == 'judging'
+            out['btt_sweeps'] += r.source == 'resonance' and r.phase == 'judging'
+            named = btt.cracked_blades
+            if named and named != btt_named:
+                out['btt_alarms'].append((float(r.time_s), named, btt.crack_words()))
+            btt_named = named
+        if stop_at == math.inf and past_onset(out['alarms']) and past_onset(out['btt_alarms']):
+            stop_at = sim.sample_index + int(0.5 * cfg.sample_rate)
     out['bands'] = detector.state.bands_rpm if detector.state else ()
     out['seconds'] = sim.sample_index / cfg.sample_rate
     return out
@@ -148,8 +180,9 @@ def bench_false_alarms(cases: tuple[tuple[int, int], ...], cycles: int) -> None:
           f'{RAMP_RPM_S:g} rpm/s 2900<->4900 and 2900<->1000 rpm, steps +-{STEP_RPM:g} rpm at '
           f'{STEP_RPM_S:g} rpm/s, +-25 rpm set-point wander (5 s ramps) while held')
     print(f'  {"N_s/N_d":8s} {"seed":>4s} {"mach. h":>7s} {"spectra":>8s} {"alarms":>7s} '
-          f'{"WARNs":>6s} {"paused":>7s} {"max T/thr":>9s} {"CPU s":>6s}  bands learned (rpm)')
-    total_h = total_alarms = 0.0
+          f'{"WARNs":>6s} {"paused":>7s} {"max T/thr":>9s} {"BTT al.":>7s} {"BTT win/sw":>10s} '
+          f'{"CPU s":>6s}  bands learned (rpm)')
+    total_h = total_alarms = total_btt = 0.0
     for vanes, seed in cases:
         t0 = time.process_time()
         scenario, duration = operation_cycle(cycles, seed)
@@ -158,14 +191,20 @@ def bench_false_alarms(cases: tuple[tuple[int, int], ...], cycles: int) -> None:
         cpu = time.process_time() - t0
         total_h += run['seconds'] / 3600.0
         total_alarms += len(run['alarms'])
+        total_btt += len(run['btt_alarms'])
+        judged = f'{run["btt_windows"]}/{run["btt_sweeps"]}'
         print(f'  {vanes}/5{"":5s} {seed:4d} {run["seconds"] / 3600:7.2f} {run["spectra"]:8d} '
               f'{len(run["alarms"]):7d} {len(run["warns"]):6d} '
               f'{100 * run["paused"] / max(1, run["spectra"]):6.1f}% {run["max_joint"]:9.2f} '
+              f'{len(run["btt_alarms"]):7d} {judged:>10s} '
               f'{cpu:6.0f}  {",".join(f"{b:.0f}" for b in run["bands"])}', flush=True)
         for what in ('alarms', 'warns'):
             for t, rpm, msg in run[what][:3]:
                 print(f'      {what[:-1]} at {t:.1f} s, {rpm:.0f} rpm: {msg[:200]}')
-    print(f'  total: {total_alarms:.0f} false alarm(s) in {total_h:.2f} machine hours')
+        for t, named, words in run['btt_alarms'][:3]:
+            print(f'      BTT alarm at {t:.1f} s, blades {named}: {words[:200]}')
+    print(f'  total: {total_alarms:.0f} shaft and {total_btt:.0f} BTT false alarm(s) in '
+          f'{total_h:.2f} machine hours')
 
 
 def latency_scenario(kind: str, onset_extra_s: float = 0.0) -> tuple[str, float, float, float]:
@@ -202,11 +241,12 @@ def latency_scenario(kind: str, onset_extra_s: float = 0.0) -> tuple[str, float,
 
 
 def bench_latency(cases: tuple[tuple[int, int], ...]) -> None:
-    print('\n== 2. a 0.3 crack through a run-up (appearing as it starts; both speeds learned '
-          'healthy before): latency after the run-up reaches its steady speed (target <= 60 s;'
-          ' watched for 120 s)')
-    print(f'  {"run-up":18s} {"N_s/N_d":8s} {"seed":>4s} {"latency s":>9s} {"CPU s":>6s}  '
-          'what raised it')
+    print('\n== 2. a 0.3 crack on blade 0 through a run-up (appearing as it starts; both '
+          'speeds learned healthy before): latency after the run-up reaches its steady speed '
+          '(target <= 60 s; watched for 120 s) of the shaft detector, of the BTT judgement '
+          '(the blades it names) and of the monitor (its crack alarm: either)')
+    print(f'  {"run-up":18s} {"N_s/N_d":8s} {"seed":>4s} {"shaft s":>8s} {"BTT s":>8s} '
+          f'{"named":>6s} {"monitor s":>9s} {"CPU s":>6s}  what raised it first')
     for kind, label in (('critical', '1000->2900 rpm'), ('4900', '2900->4900 rpm'),
                         ('steady2900', 'steady 2900 (ref.)'),
                         ('steady4900', 'steady 4900 (ref.)')):
@@ -214,16 +254,25 @@ def bench_latency(cases: tuple[tuple[int, int], ...]) -> None:
             t0 = time.process_time()
             scenario, onset, steady, duration = latency_scenario(kind)
             run = _stream({**HEALTHY, 'vane_count': vanes, 'seed': seed,
-                           'scenario': scenario}, duration, onset_s=onset, steady_s=steady)
+                           'scenario': scenario}, duration, onset_s=onset)
             cpu = time.process_time() - t0
-            before = [a for a in run['alarms'] if a[0] <= onset]
-            after = [a for a in run['alarms'] if a[0] > onset]
-            latency = f'{after[0][0] - steady:9.1f}' if after else f'{"missed":>9s}'
-            what = after[0][2][:110] if after else ''
+            before = ([f'shaft at {a[0]:.1f} s' for a in run['alarms'] if a[0] <= onset]
+                      + [f'BTT at {a[0]:.1f} s' for a in run['btt_alarms'] if a[0] <= onset])
+            shaft = [a for a in run['alarms'] if a[0] > onset]
+            btt = [a for a in run['btt_alarms'] if a[0] > onset]
+            first = min(shaft[:1] + btt[:1], key=lambda a: a[0], default=None)
+
+            def late(alarms):
+                return f'{alarms[0][0] - steady:8.1f}' if alarms else f'{"missed":>8s}'
+
+            named = ','.join(map(str, btt[0][1])) if btt else '-'
+            monitor = f'{first[0] - steady:9.1f}' if first else f'{"missed":>9s}'
+            what = '' if first is None else (('shaft: ' if first in shaft else 'BTT: ')
+                                              + str(first[-1])[:100])
             if before:
-                what = f'FALSE ALARM before the onset at {before[0][0]:.1f} s; ' + what
-            print(f'  {label:18s} {vanes}/5{"":5s} {seed:4d} {latency} {cpu:6.0f}  {what}',
-                  flush=True)
+                what = f'FALSE ALARM before the onset ({", ".join(before[:2])}); ' + what
+            print(f'  {label:18s} {vanes}/5{"":5s} {seed:4d} {late(shaft)} {late(btt)} '
+                  f'{named:>6s} {monitor} {cpu:6.0f}  {what}', flush=True)
 
 
 def main() -> None:
