@@ -123,8 +123,10 @@ def test_each_speed_has_its_own_baseline_and_a_crack_after_a_run_up_is_named_the
     m = monitor()
     results = run(m, joined(synthesise(450, seed=6), synthesise(450, seed=7, w=fast),
                             synthesise(450, crack_from=0, seed=8, w=fast),
-                            synthesise(450, crack_from=0, seed=9)))
+                            synthesise(450, crack_from=0, seed=9),
+                            synthesise(450, crack_from=0, seed=10, w=3200 * TWO_PI / 60.0)))
     results = [r for r in results if r.source == 'static']   # the speed jumps: sweeps too
+    results, held = results[:8], results[8:]
     rpm = [round(r.speed_rad_s * 30 / math.pi, -2) for r in results]
     phases = [(p, r.phase) for p, r in zip(rpm, results)]
     assert phases[:4] == [(2900, 'learning'), (2900, 'judging'), (3500, 'learning'),
@@ -140,6 +142,10 @@ def test_each_speed_has_its_own_baseline_and_a_crack_after_a_run_up_is_named_the
     for r in cracked:
         assert r.static_change_m[0] == pytest.approx(CRACK_CHANGE_M, abs=0.5e-6)
     assert m.current_baseline.static_speed_rad_s == pytest.approx(W, abs=1.0)
+    # named, the monitor does not learn a new speed (3200 rpm) as healthy: verdict held
+    assert held and all(r.phase == 'paused' for r in held), [r.message for r in held]
+    assert 'a cracked machine is not learned as healthy' in held[0].message
+    assert len(m.static_baselines) == 2 and m.cracked_blades == (0,)
 
 
 def test_a_change_too_small_for_the_short_window_is_named_by_the_long_one():

@@ -139,7 +139,8 @@ class BttBladeResults:
     ----------
     phase : str
         ``'learning'`` (this window is the baseline at its speed), ``'judging'`` (compared
-        with it) or ``'paused'`` (a sweep that is not compared).
+        with it) or ``'paused'`` (not compared: a sweep without a crossing, or a window at a
+        speed without a baseline while blades are named, which is not learned as healthy).
     time_s : float
         Last arrival of the window (s, the stream's clock).
     speed_rad_s : float
@@ -633,6 +634,18 @@ class BttMonitor:
             if steady >= self.baseline_revolutions and len(self._recent) > 1 else None
         base = self._baseline_at(static.speed_rad_s)
         shown, shown_state, revolutions = static, state, count
+        if base is None and self.cracked_blades:
+            # as the shaft detector: a cracked machine is not learned as healthy; the verdict
+            # (self.latest) is held
+            self._recent.clear()
+            return BttBladeResults(
+                phase='paused', static_change_m=nan, static_z=nan,
+                frequency_change_rel=nan, frequency_z=nan,
+                cracked=np.zeros(B, dtype=bool), decision=None,
+                message=f'no healthy baseline at {rpm:.1f} rpm, and blades '
+                        f'{",".join(map(str, self.cracked_blades))} are named: a cracked '
+                        'machine is not learned as healthy (verdict held)',
+                **self._columns(static, window, count))
         if base is None and steady >= self.baseline_revolutions:
             # the first baseline_revolutions steady at this speed: its baseline (the static
             # deflection follows the speed); a crack already present here is in it, as in
