@@ -233,6 +233,23 @@ def _total_at(b, e, target, theta_e, speed_e, has, carry, p_rows, s_rows, c_rows
 
 
 @njit(cache=True, inline='always')
+def _four_sums(rows, b, k, vr, vi, rr, ri):  # pragma: no cover - compiled
+    """Return the four parts' terms of column ``k``: value rows on ``v``, rate rows on ``r``.
+
+    ``rows[b, q]`` (q < 4) are part q's value rows, ``rows[b, q + 5]`` its rate rows, each
+    split into real and imaginary parts (:data:`PARTS`).
+    """
+    return ((rows[b, 0, 0, k] * vr - rows[b, 0, 1, k] * vi
+             + rows[b, 5, 0, k] * rr - rows[b, 5, 1, k] * ri),
+            (rows[b, 1, 0, k] * vr - rows[b, 1, 1, k] * vi
+             + rows[b, 6, 0, k] * rr - rows[b, 6, 1, k] * ri),
+            (rows[b, 2, 0, k] * vr - rows[b, 2, 1, k] * vi
+             + rows[b, 7, 0, k] * rr - rows[b, 7, 1, k] * ri),
+            (rows[b, 3, 0, k] * vr - rows[b, 3, 1, k] * vi
+             + rows[b, 8, 0, k] * rr - rows[b, 8, 1, k] * ri))
+
+
+@njit(cache=True, inline='always')
 def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi,
                   predicted, p_count, radius, h, p_rows, s_rows, c_rows, s0, h_s, m_rows,
                   vane_count, z, row_of, use_z, outs, scratch):  # pragma: no cover - compiled
@@ -317,29 +334,23 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
             p0r, p0i, p1r, p1i = ph0[0, k], ph0[1, k], ph1[0, k], ph1[1, k]
             vr, vi = h00 * p0r + h01 * p1r, h00 * p0i + h01 * p1i
             rr, ri = hh10 * p0r + hh11 * p1r, hh10 * p0i + hh11 * p1i
-            a0 += (p_rows[b, 0, 0, k] * vr - p_rows[b, 0, 1, k] * vi
-                   + p_rows[b, 5, 0, k] * rr - p_rows[b, 5, 1, k] * ri)
-            a1 += (p_rows[b, 1, 0, k] * vr - p_rows[b, 1, 1, k] * vi
-                   + p_rows[b, 6, 0, k] * rr - p_rows[b, 6, 1, k] * ri)
-            a2 += (p_rows[b, 2, 0, k] * vr - p_rows[b, 2, 1, k] * vi
-                   + p_rows[b, 7, 0, k] * rr - p_rows[b, 7, 1, k] * ri)
-            a3 += (p_rows[b, 3, 0, k] * vr - p_rows[b, 3, 1, k] * vi
-                   + p_rows[b, 8, 0, k] * rr - p_rows[b, 8, 1, k] * ri)
+            d0, d1, d2, d3 = _four_sums(p_rows, b, k, vr, vi, rr, ri)
+            a0 += d0
+            a1 += d1
+            a2 += d2
+            a3 += d3
             if use_s:   # a ramp: (P0 + s P1 + s^2 P2), see _rows_at
                 for order in range(1, 3):
                     ta, tb = sa ** order, sb ** order
                     vr, vi = h00 * ta * p0r + h01 * tb * p1r, h00 * ta * p0i + h01 * tb * p1i
                     rr = hh10 * ta * p0r + hh11 * tb * p1r
                     ri = hh10 * ta * p0i + hh11 * tb * p1i
-                    rows = s_rows if order == 1 else c_rows
-                    a0 += (rows[b, 0, 0, k] * vr - rows[b, 0, 1, k] * vi
-                           + rows[b, 5, 0, k] * rr - rows[b, 5, 1, k] * ri)
-                    a1 += (rows[b, 1, 0, k] * vr - rows[b, 1, 1, k] * vi
-                           + rows[b, 6, 0, k] * rr - rows[b, 6, 1, k] * ri)
-                    a2 += (rows[b, 2, 0, k] * vr - rows[b, 2, 1, k] * vi
-                           + rows[b, 7, 0, k] * rr - rows[b, 7, 1, k] * ri)
-                    a3 += (rows[b, 3, 0, k] * vr - rows[b, 3, 1, k] * vi
-                           + rows[b, 8, 0, k] * rr - rows[b, 8, 1, k] * ri)
+                    d0, d1, d2, d3 = _four_sums(s_rows if order == 1 else c_rows, b, k,
+                                                vr, vi, rr, ri)
+                    a0 += d0
+                    a1 += d1
+                    a2 += d2
+                    a3 += d3
         if use_z:
             ring = z.shape[0]
             ra, rb = row_of[j - has] % ring, row_of[j + 1 - has] % ring
@@ -347,14 +358,11 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
                 zar, zai, zbr, zbi = z[ra, 0, k], z[ra, 1, k], z[rb, 0, k], z[rb, 1, k]
                 vr, vi = h00 * zar + h01 * zbr, h00 * zai + h01 * zbi
                 rr, ri = hh10 * zar + hh11 * zbr, hh10 * zai + hh11 * zbi
-                a0 += (m_rows[b, 0, 0, k] * vr - m_rows[b, 0, 1, k] * vi
-                       + m_rows[b, 5, 0, k] * rr - m_rows[b, 5, 1, k] * ri)
-                a1 += (m_rows[b, 1, 0, k] * vr - m_rows[b, 1, 1, k] * vi
-                       + m_rows[b, 6, 0, k] * rr - m_rows[b, 6, 1, k] * ri)
-                a2 += (m_rows[b, 2, 0, k] * vr - m_rows[b, 2, 1, k] * vi
-                       + m_rows[b, 7, 0, k] * rr - m_rows[b, 7, 1, k] * ri)
-                a3 += (m_rows[b, 3, 0, k] * vr - m_rows[b, 3, 1, k] * vi
-                       + m_rows[b, 8, 0, k] * rr - m_rows[b, 8, 1, k] * ri)
+                d0, d1, d2, d3 = _four_sums(m_rows, b, k, vr, vi, rr, ri)
+                a0 += d0
+                a1 += d1
+                a2 += d2
+                a3 += d3
         parts[n, 0], parts[n, 1], parts[n, 2], parts[n, 3] = a0, a1, a2, a3
     for q in range(n_parts):
         biggest = max(biggest, abs(parts[n, q]))
