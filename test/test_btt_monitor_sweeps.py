@@ -27,12 +27,11 @@ import numpy as np
 import pytest
 
 from bladerotor_ros.analysis.btt import BttConfig
-from bladerotor_ros.analysis.btt_monitor import (
+from bladerotor_ros.analysis.btt_monitor import BttMonitor, SweepFit
+from bladerotor_ros.analysis.btt_status import (
     btt_status,
-    BttMonitor,
     crack_alarm,
     SILENT_BLOCKS,
-    SweepFit,
     with_btt_crack,
 )
 from bladerotor_ros.model.config import RigConfig

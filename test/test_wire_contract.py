@@ -212,12 +212,8 @@ def test_the_btt_status_writes_only_contract_keys_and_phases():
     import numpy as np
 
     from bladerotor_ros.analysis.btt import blade_state, BttConfig
-    from bladerotor_ros.analysis.btt_monitor import (
-        btt_status,
-        BttBladeResults,
-        BttMonitor,
-        BttPhase,
-    )
+    from bladerotor_ros.analysis.btt_monitor import BttBladeResults, BttMonitor, BttPhase
+    from bladerotor_ros.analysis.btt_status import btt_status
 
     assert typing.get_args(BttPhase) == diagnostic_keys.BTT_PHASES
     plain = set(diagnostic_keys.BTT_KEYS)

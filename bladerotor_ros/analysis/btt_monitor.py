@@ -43,15 +43,15 @@ engine orders with the constant across the probes (:func:`~.btt.static_deflectio
 crack's change of the neighbours' synchronous vibration does not read as their static
 deflection.
 
-The combined verdict (:attr:`BttMonitor.cracked_blades`, :func:`btt_status`,
-:func:`with_btt_crack`, :func:`crack_alarm`) names a blade when the latest steady window or the
-latest judged sweep of each kind names it.  :attr:`BttMonitor.fault` says when the tip-timing
+The combined verdict (:attr:`BttMonitor.cracked_blades`; the node's status words from it are
+in :mod:`.btt_status`) names a blade when the latest steady window or the latest judged sweep
+of each kind names it.  :attr:`BttMonitor.fault` says when the tip-timing
 part is not working (no arrivals, no OPR); the status is then never OK.  Pure numpy: no rclpy
 (the node is a thin adapter).
 
-One module of ~700 lines for one concern, the monitor's BTT judgement: the state machine
-:class:`BttMonitor` (steady windows, sweeps, baselines, verdict), its result types and the
-status words the node publishes from it; the analysis it calls lives in :mod:`.btt`.
+One module of ~690 lines for one concern, the monitor's BTT judgement: the state machine
+:class:`BttMonitor` (steady windows on two time scales, sweeps, per-speed and per-crossing
+baselines, verdict) and its result types; the analysis it calls lives in :mod:`.btt`.
 """
 
 from __future__ import annotations
@@ -64,7 +64,6 @@ from typing import Literal
 import numpy as np
 from scipy.ndimage import median_filter
 
-from bladerotor_ros.common import diagnostic_keys as keys
 from bladerotor_ros.model.parameters import ConfigError
 
 from .btt import (
@@ -84,10 +83,9 @@ from .btt import (
     TipDeflections,
 )
 
-__all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'btt_status', 'MARGIN_REVOLUTIONS',
-           'SAME_CROSSING_FRACTION', 'SILENT_BLOCKS', 'SILENT_REVOLUTIONS',
-           'SWEEP_MAX_REVOLUTIONS', 'SWEEP_MIN_SPAN_RAD_S',
-           'SWEEP_SETTLE_REVOLUTIONS', 'SweepFit', 'crack_alarm', 'with_btt_crack']
+__all__ = ['BttBladeResults', 'BttMonitor', 'BttPhase', 'MARGIN_REVOLUTIONS',
+           'SAME_CROSSING_FRACTION', 'SILENT_REVOLUTIONS', 'SWEEP_MAX_REVOLUTIONS',
+           'SWEEP_MIN_SPAN_RAD_S', 'SWEEP_SETTLE_REVOLUTIONS', 'SweepFit']
 
 BttPhase = Literal['waiting', 'learning', 'judging', 'paused']
 #: Revolutions kept out at each end of a steady stretch: a step in acceleration (a ramp's
@@ -125,10 +123,6 @@ SWEEP_MAX_REVOLUTIONS = 4000
 #: OPR pulse, that mean the tip-timing part is not working (a probe chain or the OPR down):
 #: a healthy stream has B P arrivals per OPR pulse.
 SILENT_REVOLUTIONS = 3
-#: Shaft-sensor blocks (10 ms each at the rig's defaults) received since the last BTT block
-#: that mean the BTT topics are not arriving (1 s: the BTT blocks come with every sensor
-#: block).
-SILENT_BLOCKS = 100
 
 
 @dataclasses.dataclass(frozen=True)
@@ -708,103 +702,3 @@ class BttMonitor:
         near = [b for b in self.static_baselines
                 if abs(speed_rad_s - b.static_speed_rad_s) <= self.tolerance]
         return min(near, key=lambda b: abs(speed_rad_s - b.static_speed_rad_s), default=None)
-
-
-def _rpm(speed_rad_s: float) -> str:
-    return f'{speed_rad_s * 30.0 / math.pi:.1f}' if math.isfinite(speed_rad_s) else ''
-
-
-def btt_status(monitor: BttMonitor | None, *, blocks_without_btt: int = 0
-               ) -> tuple[str, str, list[tuple[str, str]]]:
-    """Return ``(level, message, key values)`` of the ``<node>: btt`` status.
-
-    ``monitor`` None: no BTT configuration received yet (a rig without BTT): level OK, phase
-    ``waiting``.  Level ERROR while a judged result names a blade (the latest steady window's
-    static deflection, or the latest judged sweep of each engine order and direction: its
-    natural frequencies), else WARN while the tip-timing part is not working
-    (:attr:`BttMonitor.fault`, or ``blocks_without_btt``: the shaft sensors' blocks received
-    since the last BTT block, :data:`SILENT_BLOCKS` or more), else OK.  Keys
-    :data:`~bladerotor_ros.common.diagnostic_keys.BTT_KEYS` and per blade
-    ``blade.<b>.<field>`` (:data:`~bladerotor_ros.common.diagnostic_keys.BTT_BLADE_FIELDS`;
-    the frequency fields from the latest judged sweep).
-    """
-    if monitor is None:
-        return 'OK', 'no blade tip timing stream (sensors/btt_config not received)', [
-            ('btt_phase', 'waiting')]
-    r = monitor.latest
-    phase = monitor.phase
-    cracked = monitor.cracked_blades
-    against = monitor.current_baseline
-    base = '' if against is None else _rpm(against.static_speed_rad_s)
-    shown = r if r is not None else monitor.latest_sweep
-    values = [('btt_phase', phase),
-              ('btt_cracked_blades', ','.join(map(str, cracked))),
-              ('btt_time_s', '' if shown is None else f'{shown.time_s:.3f}'),
-              ('btt_speed_rpm', '' if shown is None else _rpm(shown.speed_rad_s)),
-              ('btt_baseline_speed_rpm', base), ('btt_progress', monitor.progress())]
-    assert tuple(k for k, _ in values) == keys.BTT_KEYS
-    fault = monitor.fault
-    if fault is None and blocks_without_btt >= SILENT_BLOCKS:
-        fault = (f'no blade tip timing block while the shaft sensors delivered '
-                 f'{blocks_without_btt} blocks (sensors/btt_arrivals or sensors/btt_opr '
-                 'not received)')
-    sweeps = [s for s in monitor.sweep_results.values()]
-    latest_sweep = max(sweeps, key=lambda s: s.time_s) if sweeps else None
-    B = monitor.config.blade_count
-    if r is None and latest_sweep is None:
-        message = ('learning the healthy baseline: ' if phase == 'learning'
-                   else 'waiting for blade tip timing revolutions: ') + monitor.progress()
-    else:
-        nan = np.full(B, np.nan)
-        static = r if r is not None else None
-        columns = (nan if static is None else static.static_deflection_m,
-                   nan if static is None else static.static_change_m,
-                   nan if static is None else static.static_z,
-                   nan if latest_sweep is None else latest_sweep.frequency_change_rel,
-                   nan if latest_sweep is None else latest_sweep.frequency_z)
-        for b in range(B):
-            for field, column in zip(keys.BTT_BLADE_FIELDS, columns):
-                fmt = '.4g' if field.endswith('_m') else '.3g'
-                values.append((f'blade.{b}.{field}', format(float(column[b]), fmt)))
-            values.append((f'blade.{b}.cracked', 'true' if b in cracked else 'false'))
-        if cracked:
-            message = monitor.crack_words()
-        else:
-            message = r.message if r is not None else ''
-            if phase == 'learning' or (r is not None and r.phase == 'learning'
-                                       and monitor.baseline is not None):
-                message += '; judging from the next window: ' + monitor.progress()
-            if latest_sweep is not None:
-                message += ('; ' if message else '') + latest_sweep.message
-    if monitor.latest_sweep is not None and monitor.latest_sweep.phase != 'judging':
-        message += '; ' + monitor.latest_sweep.message
-    if cracked:
-        return 'ERROR', message + (f'; blade tip timing not working: {fault}' if fault else ''), \
-            values
-    if fault is not None:
-        return 'WARN', f'blade tip timing not working: {fault}; ' + message, values
-    return 'OK', message, values
-
-
-def with_btt_crack(level: str, message: str, values: list[tuple[str, str]],
-                   monitor: BttMonitor | None) -> tuple[str, str, list[tuple[str, str]]]:
-    """Return the monitor's crack status ``(level, message, key values)`` with the BTT verdict.
-
-    The shaft detector's status (``level``, ``message``, ``values`` with
-    :data:`~bladerotor_ros.common.diagnostic_keys.CRACK_DETECTED_KEY`) is kept; when the
-    blade tip timing names a blade (:attr:`BttMonitor.cracked_blades`) the level is ERROR,
-    ``crack_detected`` is ``'true'`` and the message gains ``blade tip timing: ...`` naming
-    the blade and the mechanism (:meth:`BttMonitor.crack_words`).
-    """
-    if monitor is None or not monitor.cracked_blades:
-        return level, message, values
-    words = f'blade tip timing: {monitor.crack_words()}'
-    values = [(k, 'true' if k == keys.CRACK_DETECTED_KEY else v) for k, v in values]
-    if not any(k == keys.CRACK_DETECTED_KEY for k, _ in values):
-        values.insert(0, (keys.CRACK_DETECTED_KEY, 'true'))
-    return 'ERROR', f'{words}; shaft: {message}', values
-
-
-def crack_alarm(shaft_detected: bool, monitor: BttMonitor | None) -> bool:
-    """Return the monitor's crack alarm: the shaft detector's or a blade named by BTT."""
-    return bool(shaft_detected) or bool(monitor is not None and monitor.cracked_blades)

@@ -77,14 +77,8 @@ from rclpy.node import Node
 from std_msgs.msg import Bool, Float64MultiArray
 
 from bladerotor_ros.analysis.btt import BttConfig
-from bladerotor_ros.analysis.btt_monitor import (
-    btt_status,
-    BttBladeResults,
-    BttMonitor,
-    crack_alarm,
-    SweepFit,
-    with_btt_crack,
-)
+from bladerotor_ros.analysis.btt_monitor import BttBladeResults, BttMonitor, SweepFit
+from bladerotor_ros.analysis.btt_status import btt_status, crack_alarm, with_btt_crack
 from bladerotor_ros.analysis.detector import CrackDetector
 from bladerotor_ros.analysis.indicators import CrackAssessment
 from bladerotor_ros.analysis.monitor_config import (
