@@ -43,10 +43,12 @@ neighbours' fitted frequencies as much as its own (6 seeds, 25 Dec: at 0.1 the c
 blade's z_f -3.6 to +1.4 while a neighbour rose by up to +6.5; it named another blade in
 0, 1, 1, 0, 3 of 6 at 0.1, 0.15, 0.2, 0.3, 0.4; the static deflection blade 0 alone in 30/30).
 Its share of the union bound is kept, so the static test is at p/2 per decision, the
-threshold unchanged.  The table also shows today's :func:`detect_cracks` naming (either
-indicator).  The shaft detector (analysis/detector.py at the monitor's defaults, streamed
-block by block as in bench_transients.py) watches the whole record; its latency is from the
-onset to its first ERROR.  False alarms: any BTT blade named at d = 0, any shaft ERROR in a
+threshold unchanged.  The table also shows today's :func:`detect_cracks` verdict, recomputed
+from the stored states (also by ``--load``): the static blades, else the frequency's
+(:func:`~bladerotor_ros.analysis.btt.attributed_blades`).  The shaft detector
+(analysis/detector.py at the monitor's defaults, streamed block by block as in
+bench_transients.py) watches the whole record; its latency is from the onset to its first
+ERROR.  False alarms: any BTT blade named at d = 0, any shaft ERROR in a
 healthy stretch (before the onset, or all of a d = 0 record).
 
 Also printed: the static indicator's z against the length of the steady stretch after the
@@ -289,14 +291,15 @@ def report(seeds: list[int], depths: list[float], per_seed: list[list[dict]]) ->
           f'{threshold:.2f}; the static verdict at {UP2 - 0.5 - ONSET:.1f} s after the onset '
           f'({np.mean(revs):.0f} rev), the frequency {DECIDE - ONSET:.0f} s')
     print('| crack depth (blade 0) | BTT POD: blade 0 named by its static deflection (alone) | '
-          'frequency indicator: blade 0 / another named | either indicator (today\'s '
-          'detect_cracks): blade 0 / another | BTT latency rev (s) | shaft POD (to '
-          f'{END - ONSET:.0f} s after the onset) | shaft latency rev (s) |')
+          'frequency indicator: blade 0 / another named | the verdict (detect_cracks: the '
+          'static blades, else the frequency\'s): blade 0 / another | BTT latency rev (s) | '
+          f'shaft POD (to {END - ONSET:.0f} s after the onset) | shaft latency rev (s) |')
     print('| --- | --- | --- | --- | --- | --- | --- |')
     for depth, res in rows:
         static = [_static_named(r) for r in res]
         freq = [_frequency_named(r) for r in res]
-        either = [r['decision'].cracked_blades for r in res]
+        # the verdict of today's detect_cracks on the stored states (so --load reports it)
+        either = [btt.detect_cracks(r['baseline'], r['current']).cracked_blades for r in res]
         shaft_lat = []
         for r in res:
             after = [t for t, _ in r['alarms'] if t > ONSET]
@@ -319,7 +322,7 @@ def report(seeds: list[int], depths: list[float], per_seed: list[list[dict]]) ->
               f'{e_own}/{n} / {e_other}/{n} | {np.mean(revs):.0f} ({UP2 - 0.5 - ONSET:.1f}) | '
               f'{len(shaft_lat)}/{n} | {shaft} |')
     btt_decisions = sum(len(res) for depth, res in rows if depth == 0)
-    print(f'\nfalse alarms: BTT (either indicator) {btt_fa} in {btt_decisions} healthy decisions; '
+    print(f'\nfalse alarms: BTT (the verdict) {btt_fa} in {btt_decisions} healthy decisions; '
           f'shaft {shaft_fa} in {healthy_s / 3600:.3f} healthy machine hours')
 
 

@@ -11,6 +11,7 @@ out from its formula ``F / (wn^2 - w^2 + 2 i zeta wn w)``.  Nothing here comes f
 under test except what it is asked to recover.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -633,3 +634,34 @@ def test_a_run_up_from_rest_is_counted_right():
     assert result.revolution[0] == 0 and result.revolution[-1] == 119
     assert np.array_equal(np.isfinite(result.deflection_m), np.isfinite(truth))
     assert np.nanmax(np.abs(result.deflection_m - truth)) < 1e-8
+
+
+def test_a_frequency_drop_beside_a_static_change_is_attributed_to_the_static_blade():
+    """One decision with both indicators names the static blade; the frequency's is reported.
+
+    The mistuned disk's blades share modes: at depth 0.4 on the rig's blade 0 the fitted
+    frequency dropped most on blade 2 while the static deflection named blade 0 alone
+    (doc/btt.md, "Detection table").  Hand-made states: blade 0's static deflection +8.6 um
+    (z ~ 60 against 0.1 um standard errors), blade 2's frequency -2 % (z ~ 110).
+    """
+    n = np.arange(B)
+    baseline = detection.BladeState(
+        engine_order=7, natural_frequency_hz=400.0 + n, natural_frequency_se_hz=np.full(B, 0.05),
+        damping_ratio=np.full(B, 0.01), static_deflection_m=(259.0 + n) * 1e-6,
+        static_deflection_se_m=np.full(B, 0.1e-6), static_speed_rad_s=3200 * math.pi / 30,
+        damping_ratio_se=np.full(B, 1e-4), resonance_speed_rpm=np.full(B, 3430.0))
+    dropped = baseline.natural_frequency_hz * np.where(n == 2, 0.98, 1.0)
+    softened = baseline.static_deflection_m + np.where(n == 0, 8.6e-6, 0.0)
+    both = dataclasses.replace(baseline, natural_frequency_hz=dropped,
+                               static_deflection_m=softened)
+    decision = btt.detect_cracks(baseline, both)
+    assert decision.cracked_blades == (0,), decision.explanation
+    assert decision.frequency_z[2] < -decision.threshold_z      # measured, not named
+    assert 'blade 2: first-bending natural frequency 2.' in decision.explanation
+    assert 'not attributed to it' in decision.explanation
+    alone = btt.detect_cracks(baseline, dataclasses.replace(baseline,
+                                                            natural_frequency_hz=dropped))
+    assert alone.cracked_blades == (2,) and 'not attributed' not in alone.explanation
+    assert btt.attributed_blades((0,), (2,)) == (0,)
+    assert btt.attributed_blades((), (2,)) == (2,)
+    assert btt.attributed_blades((3, 1), (1,)) == (1, 3)

@@ -248,3 +248,37 @@ def test_a_sweep_is_judged_only_against_a_baseline_of_the_same_crossing():
     result = sweep(fits(3001.0, 350.0, blade=4))
     assert result.phase == 'judging' and result.cracked_blades == (4,), result.message
     assert m.cracked_blades == (2, 4)
+
+
+def test_a_sweeps_frequency_drop_on_a_neighbour_is_attributed_to_the_static_blade():
+    """The verdict names the blade whose static deflection changed, not a frequency neighbour.
+
+    The rig at depth 0.4 on blade 0 (doc/btt.md, "Detection table"): the sweep's fitted
+    frequency dropped most on blade 2 (blade 0's crossing left the sweep), while the static
+    deflection named blade 0 alone.  Here the static stream carries blade 0's crack and a
+    sweep drops blade 2 by 2 %: the verdict is blade 0, and the words say why blade 2 is not
+    named; without the static change the same sweep names blade 2.
+    """
+    rad = math.pi / 30
+    defl = types.SimpleNamespace(time_s=np.array([1.0]))
+
+    def sweep(m, blade=None):
+        fits = [_fit(b, 3430.0 + b, (400.0 + b) * (0.98 if b == blade else 1.0))
+                for b in range(B)]
+        return m.apply_sweep(SweepFit((), np.linspace(3200, 3700, 600) * rad, (7,)),
+                             (defl, fits))
+
+    cracked, healthy = monitor(), monitor()
+    run(cracked, synthesise(900, crack_from=300, seed=2))
+    run(healthy, synthesise(900, seed=2))
+    assert cracked.cracked_blades == (0,) and healthy.cracked_blades == ()
+    for m in (cracked, healthy):
+        assert sweep(m).phase == 'learning'
+        result = sweep(m, blade=2)
+        assert result.phase == 'judging' and result.cracked_blades == (2,), result.message
+    assert cracked.cracked_blades == (0,)
+    words = cracked.crack_words()
+    assert 'blade 0: static deflection' in words
+    assert 'blade 2 not named: the static deflection names blade 0' in words, words
+    assert healthy.cracked_blades == (2,)
+    assert 'not named' not in healthy.crack_words()

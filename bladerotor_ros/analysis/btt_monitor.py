@@ -44,10 +44,11 @@ crack's change of the neighbours' synchronous vibration does not read as their s
 deflection.
 
 The combined verdict (:attr:`BttMonitor.cracked_blades`; the node's status words from it are
-in :mod:`.btt_status`) names a blade when the latest steady window or the latest judged sweep
-of each kind names it.  :attr:`BttMonitor.fault` says when the tip-timing
-part is not working (no arrivals, no OPR); the status is then never OK.  Pure numpy: no rclpy
-(the node is a thin adapter).
+in :mod:`.btt_status`) names the blades the latest steady window names; while it names none,
+those the latest judged sweep of each kind names (:func:`~.btt.attributed_blades`: the static
+deflection is the blade's own, the fitted frequencies are the disk's shared modes).
+:attr:`BttMonitor.fault` says when the tip-timing part is not working (no arrivals, no OPR);
+the status is then never OK.  Pure numpy: no rclpy (the node is a thin adapter).
 
 One module of ~690 lines for one concern, the monitor's BTT judgement: the state machine
 :class:`BttMonitor` (steady windows on two time scales, sweeps, per-speed and per-crossing
@@ -67,6 +68,7 @@ from scipy.ndimage import median_filter
 from bladerotor_ros.model.parameters import ConfigError
 
 from .btt import (
+    attributed_blades,
     blade_state,
     BladeState,
     BttConfig,
@@ -78,6 +80,7 @@ from .btt import (
     engine_orders_arg,
     find_resonances,
     ResonanceFit,
+    SHARED_MODES_WORDS,
     static_deflection,
     StaticDeflection,
     TipDeflections,
@@ -559,14 +562,34 @@ class BttMonitor:
             else []
         return out + list(self.sweep_results.values())
 
+    def _named(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """Return the blades the latest static window and the judged sweeps name."""
+        static = self.latest.cracked_blades \
+            if self.latest is not None and self.latest.phase == 'judging' else ()
+        return static, tuple(b for r in self.sweep_results.values() for b in r.cracked_blades)
+
     @property
     def cracked_blades(self) -> tuple[int, ...]:
-        """Return the blades named by the static or the natural-frequency indicator."""
-        return tuple(sorted({b for r in self.judged() for b in r.cracked_blades}))
+        """Return the blades named: the static deflection's, else the natural frequency's.
+
+        :func:`~.btt.attributed_blades`: a sweep's fitted frequencies move on the cracked
+        blade's neighbours too, its static deflection is the blade's own.
+        """
+        return attributed_blades(*self._named())
 
     def crack_words(self) -> str:
         """Return what names the cracked blades, in words ('' when none is named)."""
-        return '; '.join(r.message for r in self.judged() if r.cracked_blades)
+        static, _ = self._named()
+        named = set(self.cracked_blades)
+        words = []
+        for r in self.judged():
+            if not r.cracked_blades:
+                continue
+            other = sorted(set(r.cracked_blades) - named)
+            words.append(r.message if not other else (
+                f'{r.message} (blade {",".join(map(str, other))} not named: the static '
+                f'deflection names blade {",".join(map(str, static))}; {SHARED_MODES_WORDS})'))
+        return '; '.join(words)
 
     def _revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
         if not math.isfinite(speed):

@@ -34,11 +34,11 @@ def btt_status(monitor: BttMonitor | None, *, blocks_without_btt: int = 0
     """Return ``(level, message, key values)`` of the ``<node>: btt`` status.
 
     ``monitor`` None: no BTT configuration received yet (a rig without BTT): level OK, phase
-    ``waiting``.  Level ERROR while a judged result names a blade (the latest steady window's
-    static deflection, or the latest judged sweep of each engine order and direction: its
-    natural frequencies), else WARN while the tip-timing part is not working
-    (:attr:`BttMonitor.fault`, or ``blocks_without_btt``: the shaft sensors' blocks received
-    since the last BTT block, :data:`SILENT_BLOCKS` or more), else OK.  Keys
+    ``waiting``.  Level ERROR while blades are named (:attr:`BttMonitor.cracked_blades`: the
+    latest steady window's static deflection, else the latest judged sweep of each engine
+    order and direction: its natural frequencies), else WARN while the tip-timing part is not
+    working (:attr:`BttMonitor.fault`, or ``blocks_without_btt``: the shaft sensors' blocks
+    received since the last BTT block, :data:`SILENT_BLOCKS` or more), else OK.  Keys
     :data:`~bladerotor_ros.common.diagnostic_keys.BTT_KEYS` and per blade
     ``blade.<b>.<field>`` (:data:`~bladerotor_ros.common.diagnostic_keys.BTT_BLADE_FIELDS`;
     the frequency fields from the latest judged sweep).

@@ -57,6 +57,7 @@ from .deflections import (
     TWO_PI,
 )
 from .detection import (
+    attributed_blades,
     blade_state,
     BladeState,
     BttCrackDecision,
@@ -65,6 +66,7 @@ from .detection import (
     detect_cracks,
     frequency_words,
     LINE_MIN_SPREAD,
+    SHARED_MODES_WORDS,
 )
 from .resonance import (
     CLUSTER_REVOLUTIONS,
@@ -86,7 +88,8 @@ from .response import (
     SynchronousResponse,
 )
 
-__all__ = ['blade_state', 'BladeState', 'BttConfig', 'BttCrackDecision', 'BttStream',
+__all__ = ['attributed_blades', 'blade_state', 'BladeState', 'BttConfig', 'BttCrackDecision',
+           'BttStream',
            'CLUSTER_REVOLUTIONS', 'combine_states', 'COMMON_SCREEN_Z', 'concatenate',
            'DEFAULT_PROBE_ANGLES_RAD', 'detect_cracks', 'engine_order_condition',
            'engine_orders_arg', 'find_resonances', 'fit_resonance', 'frequency_words',
@@ -94,7 +97,8 @@ __all__ = ['blade_state', 'BladeState', 'BttConfig', 'BttCrackDecision', 'BttStr
            'LINE_MIN_SPREAD', 'MAX_CONDITION', 'MAX_DAMPING_RATIO', 'MAX_PROBES',
            'MIN_BAND_REVOLUTIONS', 'opr_spline_noise_gain', 'PEAK_FLOOR_SIGMAS',
            'predicted_deflection_noise_m', 'RECENTRE_HALF_WIDTHS', 'REFERENCE_HALF_WINDOW',
-           'ResonanceFit', 'SCATTER_HALF_WINDOW', 'ShaftAngle', 'static_deflection',
+           'ResonanceFit', 'SCATTER_HALF_WINDOW', 'ShaftAngle', 'SHARED_MODES_WORDS',
+           'static_deflection',
            'StaticDeflection', 'steady_stretches', 'STREAM_LEAD_REVOLUTIONS',
            'synchronous_response', 'SynchronousResponse', 'tip_deflections', 'TipDeflections',
            'TWO_PI']

@@ -25,9 +25,40 @@ from .deflections import _fail
 from .resonance import ResonanceFit
 from .response import StaticDeflection
 
-__all__ = ['blade_state', 'BladeState', 'BttCrackDecision', 'combine_states', 'COMMON_SCREEN_Z',
-           'detect_cracks', 'frequency_words', 'LINE_MIN_SPREAD']
+__all__ = ['attributed_blades', 'blade_state', 'BladeState', 'BttCrackDecision', 'combine_states',
+           'COMMON_SCREEN_Z', 'detect_cracks', 'frequency_words', 'LINE_MIN_SPREAD',
+           'SHARED_MODES_WORDS']
 
+#: Why a natural-frequency drop is attributed to the blades the static deflection names.
+SHARED_MODES_WORDS = ('the mistuned disk\'s blades share modes, so a crack moves its '
+                      'neighbours\' fitted frequencies too; the static deflection is each '
+                      'blade\'s own')
+
+
+def attributed_blades(static_blades: Sequence[int], frequency_blades: Sequence[int]
+                      ) -> tuple[int, ...]:
+    """Return the blades a crack is attributed to, from the two indicators' blades.
+
+    The static deflection is each blade's own: the same load deflects a softened blade more,
+    and its neighbours within 1 um (:func:`detect_cracks`).  The natural frequency fitted at
+    a resonance crossing is that of the disk's modes the blade vibrates in: a mistuned disk's
+    blades share them, so a crack moves the neighbours' fitted frequencies too, and the blade
+    whose frequency dropped most is not always the cracked one (the rig at depth 0.4 on blade
+    0: blade 0's crossing left the sweep, blade 2 dropped most, in 3 of 6 seeds; doc/btt.md,
+    "Detection table").  So while the static indicator names blades, they are the ones named,
+    and the frequency indicator adds none; without a static name the frequency's blade is.
+
+    Parameters
+    ----------
+    static_blades, frequency_blades : sequence of int
+        The blades each indicator names.
+
+    Returns
+    -------
+    tuple of int
+        Sorted blade indices.
+    """
+    return tuple(sorted(set(static_blades) if len(static_blades) else set(frequency_blades)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -355,7 +386,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
       disk's coupling a mistuned disk's blades share modes, so the fitted frequencies of
       the other blades move too, up and down (the rig's EO 7 run-up at crack depth 0.3:
       blade 0 -2.0 % at z = -40, the others -1.4 to +1.7 %, z -24 to +39;
-      test/test_btt_monitor_sweeps.py);
+      test/test_btt_monitor_sweeps.py), and only where the static deflection names no
+      blade (:func:`attributed_blades`; else the explanation reports it, not attributed);
     * static deflection: ``z_s = |ds_b - mu - lambda s0_b| / sigma_s``, ``sigma_s^2 = se_b^2
       + se0_b^2`` (+ the common part's variance), ``mu + lambda s0_b`` the change common to
       the other blades (a load change scales them, :func:`_common_removed`): the same load
@@ -414,6 +446,11 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
         by_f[int(np.argmax(size_f))] = True
     by_s = np.nan_to_num(z_s, nan=-np.inf) > threshold
     by_d = (np.nan_to_num(z_d, nan=-np.inf) > threshold) & damping_alarm
+    # the frequency's blade counts only where the static deflection names none (attributed)
+    named_f = np.zeros(B, dtype=bool)
+    named_f[list(attributed_blades(np.flatnonzero(by_s), np.flatnonzero(by_f)))] = True
+    unattributed = by_f & ~named_f
+    by_f &= named_f
     cracked = tuple(int(b) for b in np.flatnonzero(by_f | by_s | by_d))
     words = []
     for b in cracked:
@@ -430,6 +467,10 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
         explanation = ('crack suspected on ' + '; '.join(words)
                        + f', each blade against its own healthy baseline (threshold z = '
                        f'{threshold:.2f})')
+        for b in np.flatnonzero(unattributed):
+            explanation += (f'; blade {b}: ' + frequency_words(
+                df[b], z_f[b], current.engine_order, current.resonance_speed_rpm[b])
+                + ', not attributed to it: ' + SHARED_MODES_WORDS)
     else:
         explanation = (f'no blade changed beyond z = {threshold:.2f} from its healthy '
                        'baseline')
