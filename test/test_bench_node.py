@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 from bladerotor_ros.bench.suite import load_suite
+from bladerotor_ros.common.domains import LOCK_DIR
 
 SUITES = Path(__file__).resolve().parents[1] / 'config' / 'suites'
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -133,9 +134,13 @@ def test_the_node_stops_when_bench_node_is_killed_or_stopped(tmp_path, sig):
     suite.write_text(yaml.safe_dump(ONE_SUITE))
     pid_file = tmp_path / 'node.pid'
     node = shlex.join([sys.executable, '-c', _PID_NODE, str(pid_file)])
+    scratch = tmp_path / 'tmp'   # bench-node's temporary directory: removed unless killed
+    scratch.mkdir()
     bench = subprocess.Popen([sys.executable, '-m', 'bladerotor_ros.apps.cli', 'bench-node',
                               str(suite), '--node', node], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=_env())
+                             stderr=subprocess.PIPE, text=True,
+                             env={**_env(), 'TMPDIR': str(scratch),
+                                  'BLADEROTOR_DOMAIN_LOCK_DIR': str(LOCK_DIR)})
     try:
         deadline = time.monotonic() + 120
         while not (pid_file.exists() and pid_file.read_text().strip()):
@@ -152,6 +157,7 @@ def test_the_node_stops_when_bench_node_is_killed_or_stopped(tmp_path, sig):
             assert bench.returncode == 128 + signal.SIGTERM, stderr
             assert stderr.strip() == ('bladerotor bench-node: stopped by SIGTERM; the rig and '
                                       'node processes are stopped'), stderr
+            assert not list(scratch.glob('bench_node_*')), 'the temporary directory is left'
     finally:
         if bench.poll() is None:
             bench.kill()

@@ -43,6 +43,7 @@ from test_recording import (blade_tip_heights, blueprint_views, column_values,  
 
 from bladerotor_ros import recording  # noqa: E402
 from bladerotor_ros.common.child_status import last_status, STATUS_FILE_ENV  # noqa: E402
+from bladerotor_ros.common.domains import LOCK_DIR  # noqa: E402
 from bladerotor_ros.wire.topics import LATERAL, sensor_qos  # noqa: E402
 
 
@@ -329,13 +330,16 @@ def test_demo_nodes_stop_when_the_demo_is_stopped_or_killed(tmp_path, sig):
     """
     rrd = tmp_path / 'demo.rrd'
     log = tmp_path / 'demo.out'
+    scratch = tmp_path / 'tmp'   # the demo's temporary directory: removed unless killed
+    scratch.mkdir()
     with open(log, 'w') as out_file:
         demo = subprocess.Popen(
             [sys.executable, '-m', 'bladerotor_ros.apps.demo', 'demo', '--domain-id',
              str(domain(62)), '--duration', '600', '--crack-at', '500', '--real-time-factor',
              '1', '--rrd', str(rrd)],
-            cwd=tmp_path, env=ros_env(62), stdout=out_file, stderr=subprocess.STDOUT,
-            text=True)
+            cwd=tmp_path, env={**ros_env(62), 'TMPDIR': str(scratch),
+                 'BLADEROTOR_DOMAIN_LOCK_DIR': str(LOCK_DIR)}, stdout=out_file,
+            stderr=subprocess.STDOUT, text=True)
     try:
         # the rig is the last of the three nodes to start
         _wait(lambda: len(_children_of(demo.pid)) >= 3 or demo.poll() is not None,
@@ -355,6 +359,7 @@ def test_demo_nodes_stop_when_the_demo_is_stopped_or_killed(tmp_path, sig):
     if sig != signal.SIGKILL:
         assert demo.returncode == 128 + sig, out
         assert f'stopped by {signal.Signals(sig).name}' in out, out
+        assert not list(scratch.glob('bladerotor_demo_*')), 'the temporary directory is left'
     assert temporal_rows(rrd)[SENSORS] > 0  # closed with its footer: store() reads it
 
 
