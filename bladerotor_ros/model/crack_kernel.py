@@ -256,6 +256,12 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
         _advance(harm_all[0], harm_all[1], harm_all[2])
         q += 1
     harm = harm_all[0]
+    # during a ramp the centrifugal stress ~ Omega^2 at the sub-step's speed (the segment's
+    # sigma_d is its mid speed's): held, it put a sawtooth into the cracked blade's static
+    # deflection over each update (the stress moves the crack's opening: -0.23 um per +2 %
+    # at 3100 rpm; +-250 nm over a 60 rpm update, +-45 nm over 15 rpm)
+    sig = sigma_d.copy()
+    omega_mid = omega0 + alpha * t_mid
     if not u_valid:
         for j in range(nc):
             kappa = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa[j], z)
@@ -263,7 +269,9 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                 s_mid = q * h - t_mid
                 kappa += s_mid * (_real_dot(p_kappa_slope[j], harm)
                                   + s_mid * _real_dot(p_kappa_curv[j], harm))
-            u[j], _, _ = crack_force(kappa, kc_inv[j], sigma_d[j], e_mod[j], top[j], tip[j])
+                ratio = (omega0 + alpha * (q * h)) / omega_mid
+                sig[j] = sigma_d[j] * (ratio * ratio)
+            u[j], _, _ = crack_force(kappa, kc_inv[j], sig[j], e_mod[j], top[j], tip[j])
     # the closing branch of crack 0's force (crack_force, kappa > 0): xi = b / kappa - m
     # between k_open and k_shut, where F is smooth (its Newton error bound holds)
     # (crack_force's closed form there if m < 1, _closing_integral; its constants here)
@@ -276,6 +284,7 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
         m1_0, m2_0, m3_0 = 1.0 + m_0, 3.0 * m_0 * m_0, m_0 ** 3
         inv_m1_0, kc_0 = 1.0 / (1.0 + m_0), kc_inv[0]
         smooth, closed_0 = True, m_0 < 1.0
+    smooth_0 = smooth
     alpha_k = np.zeros(nc)
     u_new = np.zeros(nc)
     u_try = np.zeros(nc)
@@ -317,6 +326,16 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
             else:
                 _advance(frame[0], frame[1], frame[2])
                 _advance(harm_all[0], harm_all[1], harm_all[2])
+            if ramp and nc:
+                ratio = (omega0 + alpha * (q * h)) / omega_mid
+                for j in range(nc):
+                    sig[j] = sigma_d[j] * (ratio * ratio)
+                if smooth_0:
+                    # crack 0's closing-branch constants at this stress (as above)
+                    c_0 = sig[0] / e_mod[0]
+                    smooth = c_0 > 0.0
+                    b_0 = c_0 / (top[0] - tip[0])
+                    k_open_0, k_shut_0 = c_0 / top[0], c_0 / tip[0]
             for j in range(nc):
                 acc = _real_dot(p_kappa[j], harm) + _real_dot(c_kappa_e[j], z)
                 if ramp:
@@ -331,7 +350,7 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                 b11, un, a0 = beta[0, 0], u_new[0], alpha_k[0]
                 for _ in range(50):
                     kappa = a0 + b11 * un
-                    if closed_0 and k_open_0 < kappa < k_shut_0:
+                    if closed_0 and smooth and k_open_0 < kappa < k_shut_0:
                         # crack_force's closing branch, its constants hoisted out of the loop
                         # (the same operations on the same values: the same doubles)
                         xi = max(b_0 / kappa - m_0, 0.0)
@@ -341,7 +360,7 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                         force = (k_open_0 + b_0 * integral) * kc_0
                         slope = xi ** 3 * kc_0
                     else:
-                        force, xi, slope = crack_force(kappa, kc_inv[0], sigma_d[0], e_mod[0],
+                        force, xi, slope = crack_force(kappa, kc_inv[0], sig[0], e_mod[0],
                                                        top[0], tip[0])
                     xi_new[0] = xi
                     denom = 1.0 - b11 * slope
@@ -374,7 +393,7 @@ def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_
                     kappa = alpha_k[j]
                     for k in range(nc):
                         kappa += beta[j, k] * u_new[k]
-                    force, xi_new[j], slope = crack_force(kappa, kc_inv[j], sigma_d[j],
+                    force, xi_new[j], slope = crack_force(kappa, kc_inv[j], sig[j],
                                                            e_mod[j], top[j], tip[j])
                     # Newton on u - F(alpha + beta u); a plain fixed-point step where the
                     # feedback would make it non-monotone
