@@ -3,10 +3,11 @@
 """The speed-parametric ramp model against an independent fine-step reference (doc/model.md 6).
 
 A 50 rpm/s run-up through the first critical speed (~2418 rpm) of the default rotor
-(healthy, unbalance only): the stepper (a model update every RAMP_UPDATE_RPM, one
-eigen-analysis per RAMP_BAND_RPM band) against an exponential-midpoint integration of Eq. 12
-with the rotor's matrices at every 2 ms (``scipy.linalg.expm`` of the system at the step's
-mid speed with its constant load; nothing of the stepper's segment, schedule or modes).  In
+(healthy, unbalance only): the stepper (a model update where ramp_interval's bound puts it,
+11-14 rpm there, one eigen-analysis per RAMP_BAND_RPM band) against an exponential-midpoint
+integration of Eq. 12 with the rotor's matrices at every 2 ms (``scipy.linalg.expm`` of the
+system at the step's mid speed with its constant load; nothing of the stepper's segment,
+schedule or modes).  In
 the rotating frame the 1x response is the probe's (xi, eta) itself, so the 1x phasor is the
 demodulated probe signal, sample by sample, in both.
 """
@@ -81,11 +82,11 @@ def test_run_up_1x_matches_the_fine_reference_within_1_percent(run_up):
     speed, one_x, ref = run_up
     peak_ref = np.abs(ref).max()
     assert 1.2e-4 < peak_ref < 1.0e-3  # a resonance: ~18x the 1e-5 m eccentricity at 50 rpm/s
-    # amplitude and phase, at every sample of the sweep (measured at the 15 rpm update:
-    # 0.71 % and 0.012 rad)
+    # amplitude and phase, at every sample of the sweep (measured: 0.38 % and 0.012 rad; at
+    # a fixed 15 rpm update 0.71 %, 20 rpm 1.2 %)
     assert np.abs(np.abs(one_x) - np.abs(ref)).max() < 0.01 * peak_ref
     assert np.abs(np.angle(one_x / ref)).max() < 0.01 * math.pi     # < 0.031 rad
-    # the complex 1x (amplitude and phase together): 0.71 % of the peak (1.75 % at a 10 rpm
+    # the complex 1x (amplitude and phase together): 0.39 % of the peak (1.75 % at a 10 rpm
     # update before the periodic response had the system's and the unbalance's change
     # with the speed: it was exact for frozen dynamics only)
     assert np.abs(one_x - ref).max() < 0.01 * peak_ref
@@ -160,10 +161,11 @@ def _order_7(theta, tips):
 
 def test_blade_engine_order_crossing_matches_a_fine_model_update():
     # the reference: the model updated at every 10 ms grid point (0.5 rpm), each with its own
-    # eigen-analysis; the stepper: every RAMP_UPDATE_RPM in RAMP_BAND_RPM bands.  Measured:
-    # the 7x amplitude within 0.12 % of its peak at 15 rpm (0.9 % with the periodic response
+    # eigen-analysis; the stepper: where ramp_interval's bound puts it (15-17 rpm there) in
+    # RAMP_BAND_RPM bands.  Measured: the 7x amplitude within 0.12 % of its peak (the same at
+    # a fixed 15 rpm, 0.20 % at 20, 0.60 % at 30; 0.9 % with the periodic response
     # to first order in the time from the segment's middle, 5.6 % without the chirp terms),
-    # the phase within 0.0012 rad; the peak a few rpm off: the resonance is flat-topped, so
+    # the phase within 0.0024 rad; the peak a few rpm off: the resonance is flat-topped, so
     # that much of its height moves the maximum that far
     rpm, theta, tips_ref = _blade_run_up(1e-3, 0.0)
     _, _, tips = _blade_run_up(schedule.RAMP_UPDATE_RPM, segment.RAMP_BAND_RPM)
@@ -179,3 +181,65 @@ def test_blade_engine_order_crossing_matches_a_fine_model_update():
     peak_rpm = speed[np.argmax(np.abs(ref), axis=0)]
     assert np.all((3400 < peak_rpm) & (peak_rpm < 3550))
     assert np.abs(speed[np.argmax(np.abs(new), axis=0)] - peak_rpm).max() < 0.01 * 3450
+
+
+def _updates(settings, rpm0, rpm1, rate_rpm_s=50.0):
+    """Return the start speed (rpm) and speed change (rpm) of each model update of a ramp."""
+    cfg = RigConfig({**settings, 'speed_rpm': rpm0, 'scenario': (
+        f'0: speed_rpm={rpm0}; {abs(rpm1 - rpm0) / rate_rpm_s}: speed_rpm={rpm1}')})
+    plan = schedule.ScenarioSchedule()
+    plan.configure(cfg, cfg.sample_rate, rotor=Rotor.from_config(cfg))
+    fs, index, end = cfg.sample_rate, 0, int(abs(rpm1 - rpm0) / rate_rpm_s * cfg.sample_rate)
+    starts, changes = [], []
+    while index < end - int(fs * schedule.SCENARIO_TICK_S):
+        nxt = plan.next_tick(index)
+        starts.append(rpm0 + rate_rpm_s * index / fs)
+        changes.append(rate_rpm_s * (nxt - index) / fs)
+        index = nxt
+    return np.array(starts), np.array(changes)
+
+
+def test_ramp_updates_are_short_at_the_resonances_and_long_between():
+    # the realistic defaults with a crack, 50 rpm/s from below the first critical (~2418
+    # rpm, test above) past the blades' EO 7 crossings (3400-3550 rpm, test above)
+    starts, changes = _updates({'crack_depth_ratio': 0.3}, 2200.0, 4900.0)
+    ends = starts + changes
+    assert np.all(changes[(ends > 2390) & (starts < 2450)] <= 15.0)
+    assert np.all(changes[(ends > 3400) & (starts < 3460)] <= 20.0)
+    far = ((starts > 2900) & (ends < 3150)) | ((starts > 3800) & (ends < 4800))
+    assert far.sum() > 10 and np.median(changes[far]) >= 50.0
+    # the bench's run-up (2900 -> ~3650 rpm in its 15 s): fewer than half of the updates of
+    # a fixed 15 rpm (the ramp's cost over a constant speed is ~1.6 ms per update)
+    bench = (starts >= 2900) & (starts < 3650)
+    assert bench.sum() < 0.5 * 750 / 15
+
+
+def test_cracked_run_up_blade_deflection_matches_a_fine_model_update():
+    # off the resonances a cracked blade's tip deflection (BTT truth) over the long updates
+    # (60 rpm at 2900-3150 rpm) against a model update every 10 ms grid point (0.5 rpm).
+    # Measured: within 42 nm (12-42 nm per 50 rpm); with the crack's centrifugal stress
+    # held at each segment's mid speed it was a sawtooth of +-250 nm over each update
+    # (the stress ~ Omega^2 moves the crack's opening, 0.23 um per 2 % at 3100 rpm), and
+    # 125-155 nm at a fixed 15 rpm update
+    cfg = RigConfig({'crack_depth_ratio': 0.3,
+                     'scenario': '0: speed_rpm=2900; 40: speed_rpm=4900'})
+
+    def deflections(update_rpm):
+        old = schedule.RAMP_UPDATE_RPM
+        try:
+            schedule.RAMP_UPDATE_RPM = update_rpm
+            segment._CACHES.clear()
+            sim = RigSimulator(cfg)
+            truth = [sim.step(2500).btt.truth for _ in range(20)]         # 5 s, 250 rpm
+        finally:
+            schedule.RAMP_UPDATE_RPM = old
+            segment._CACHES.clear()
+        return (np.concatenate([t.deflection_m for t in truth]),
+                np.concatenate([t.blade for t in truth]))
+
+    ref, blades = deflections(1e-3)
+    new, blades_new = deflections(None)
+    np.testing.assert_array_equal(blades, blades_new)
+    cracked = blades == 0
+    assert np.ptp(ref[cracked]) > 5e-6                          # m: the blade vibrates
+    assert np.abs(new - ref).max() < 0.1e-6

@@ -21,23 +21,29 @@ import numpy as np
 from bladerotor_ros.common.units import rpm_to_rad_s
 
 from .config import RigConfig
+from .ramp_interval import ramp_update_rpm
+from .rotor import Rotor
 from .scenario import scenario_values
 
 __all__ = ['RAMP_UPDATE_RPM', 'SCENARIO_TICK_S', 'ScenarioSchedule', 'SpeedWander']
 
 #: Scheduled settings (``scenario``) are evaluated on this grid.
 SCENARIO_TICK_S = 0.01
-#: Speed change (rpm) of one model update during a ramp of the speed alone: the tick then
-#: falls every ``RAMP_UPDATE_RPM / rate`` s (whole grid intervals, at least one; 0.3 s at
-#: 50 rpm/s).  A segment's periodic response is expanded to second order in the time from
-#: its middle (doc/model.md section 6), its free vibration is held at the mid speed's
-#: modes: through the default rotor's first critical at 50 rpm/s the 1x is within 0.71 % of
-#: the peak and 0.012 rad of a 2 ms update, through the blades' EO 7 crossing the 7x within
-#: 0.12 % and 0.001 rad of an update every 0.5 rpm (test/test_speed_model.py).  The first
-#: critical's error is second order in this step (0.33 % at 10 rpm, 1.2 % at 20), the blade
-#: crossing's nearly third (0.07 %, 0.20 %, 0.60 % at 10, 20, 30 rpm); each update costs
-#: ~0.7-0.9 ms at load 7-14 (bench_physics, 25 Dec).
-RAMP_UPDATE_RPM = 15.0
+#: Speed change (rpm) of one model update during a ramp of the speed alone, if fixed: None
+#: (the default) takes it from :func:`.ramp_interval.ramp_update_rpm`, a bound of the
+#: periodic response's error at the segment's ends (short near a resonance, up to
+#: ``RAMP_UPDATE_MAX_RPM`` = 60 rpm far from them; 11.5-14 rpm at the default rotor's first
+#: critical, 16-17 rpm at the blades' EO 7 crossing: 22 updates in the 15 s of
+#: bench_physics's run-up instead of 50); a number fixes it (a reference, an A/B).  The tick then falls every ``update / rate`` s (whole grid intervals, at least one).
+#: A segment's periodic response is expanded to second order in the time from its middle
+#: (doc/model.md section 6), its free vibration is held at the mid speed's modes: the
+#: first critical's error is second order in the update (0.33 % at 10 rpm, 0.71 % at 15,
+#: 1.2 % at 20 of the 1x peak at 50 rpm/s), the blade crossing's nearly third (0.07 %, 0.20 %,
+#: 0.60 % of the 7x peak at 10, 20, 30 rpm); with the bound 0.39 % and 0.12 %
+#: (test/test_speed_model.py).
+RAMP_UPDATE_RPM: float | None = None
+#: The update (rpm) of a schedule configured without a rotor (no bound to evaluate).
+RAMP_UPDATE_FALLBACK_RPM = 15.0
 
 
 #: Sub-stream of ``SeedSequence([seed, k])`` of the speed wander (1-9: mistuning, sensors).
@@ -125,16 +131,22 @@ class ScenarioSchedule:
         self._breakpoints: list[float] = []
         self._tick_cache = (-1, -1)
         self._wander: SpeedWander | None = None
+        self._config: RigConfig | None = None
+        self._rotor: Rotor | None = None
 
     def configure(self, config: RigConfig, fs_hz: float,
-                  drive: Sequence[tuple[float, dict[str, float]]] = ()) -> None:
+                  drive: Sequence[tuple[float, dict[str, float]]] = (),
+                  rotor: Rotor | None = None) -> None:
         """Take the scenario of ``config`` at sample rate ``fs_hz`` (Hz) into use.
 
         ``drive`` are the key frames of a runtime speed change at the drive's rate limit
         (:meth:`~.simulation.RigSimulator.apply`); a scenario that schedules the speed
-        itself overrides them.
+        itself overrides them.  ``rotor`` (with ``config``'s loads) sets the update interval
+        of a speed ramp (:data:`RAMP_UPDATE_RPM`); without it the interval is
+        :data:`RAMP_UPDATE_FALLBACK_RPM`.
         """
         self._fs = fs_hz
+        self._config, self._rotor = config, rotor
         self._frames = config.scenario_keyframes
         if drive and not any('speed_rpm' in values for _, values in self._frames):
             self._frames = sorted([*self._frames, *drive], key=lambda frame: frame[0])
@@ -173,8 +185,8 @@ class ScenarioSchedule:
 
         Ticks fall on the once-a-second grid and, with a scenario, on its SCENARIO_TICK_S
         grid wherever its values change: every grid point during a ramp (every
-        :data:`RAMP_UPDATE_RPM` of speed, in whole grid intervals, during a ramp of the speed
-        alone, up to the grid point before the ramp's end; then not on the once-a-second
+        update of :data:`RAMP_UPDATE_RPM` of speed, in whole grid intervals, during a ramp of
+        the speed alone, up to the grid point before the ramp's end; then not on the once-a-second
         grid), and the grid point before and
         the one at (or after) a step, so that the speed's look-ahead sees a scheduled speed
         change one grid point ahead.  A function of the index and the scenario only, so the
@@ -202,7 +214,7 @@ class ScenarioSchedule:
                 nxt = min(nxt, max((index // grid + 1) * grid, (k - 1) * grid))
             elif later:
                 steps = self._speed_ramp_steps(now, later[0] - t,
-                                               scenario_values(self._frames, later[0]))
+                                               scenario_values(self._frames, later[0]), t)
                 ramp_tick = max((index // grid + 1) * grid,
                                 min((index // grid + steps) * grid, (k - 1) * grid))
                 # during a ramp of the speed alone the ticks are its model updates: the
@@ -214,19 +226,25 @@ class ScenarioSchedule:
         self._tick_cache = (index, nxt)
         return nxt
 
-    def _speed_ramp_steps(self, now: dict, span_s: float, then: dict) -> int:
+    def _speed_ramp_steps(self, now: dict, span_s: float, then: dict, time_s: float) -> int:
         """Return the grid intervals per tick of a ramp from ``now`` to ``then`` (values).
 
         One while anything but the speed ramps; for the speed alone, the whole intervals
-        over which it changes by at most :data:`RAMP_UPDATE_RPM` (at least one).
+        over which it changes by at most the update of :data:`RAMP_UPDATE_RPM` from the speed
+        now (at least one).
         """
         if set(now) != set(then) or 'speed_rpm' not in now or any(
                 now[name] != then[name] for name in now if name != 'speed_rpm'):
             return 1
-        rate = abs(then['speed_rpm'] - now['speed_rpm']) / span_s        # rpm/s
+        change = then['speed_rpm'] - now['speed_rpm']
+        rate = abs(change) / span_s                                      # rpm/s
         if rate == 0.0:
             return 1
-        return max(1, int(RAMP_UPDATE_RPM / (rate * self._grid / self._fs) + 1e-9))
+        update = RAMP_UPDATE_RPM
+        if update is None:
+            update = RAMP_UPDATE_FALLBACK_RPM if self._rotor is None else ramp_update_rpm(
+                self._rotor, self.scheduled(self._config, time_s), now['speed_rpm'], change)
+        return max(1, int(update / (rate * self._grid / self._fs) + 1e-9))
 
     def ramp_rate(self, effective: RigConfig, index: int, base_speed_rpm: float) -> float:
         """Return the scheduled angular acceleration (rad/s^2) from ``index`` to the next tick.

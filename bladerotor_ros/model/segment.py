@@ -347,6 +347,7 @@ class _RotorCache:
         self._projected: tuple | None = None    # modes, key, _Projected of the last segment
         self._kept: tuple | None = None         # modes, _Projected, keep, weights, result
         self._speed_matrices: tuple | None = None
+        self.interval_maps: dict = {}   # ramp_interval's bounds, per load set
 
     def modes(self, omega: float):
         """Return ``lam, vec, vec^-1, M^-1`` of Eq. 12's state matrix at ``omega`` (rad/s)."""
@@ -522,6 +523,10 @@ class _SpeedBand:
         """Return the eigenvalues (1/s) at ``omega`` (rad/s), to second order in delta."""
         d = omega - self.omega_r
         return self._lam + d * self._d1 + d * d * (self._d2 + self._shift2)
+
+    def eigenvalue_rates(self, omega: float) -> np.ndarray:
+        """Return ``d lambda / d Omega`` (1) at ``omega`` (rad/s), of :meth:`eigenvalues`."""
+        return self._d1 + 2.0 * (omega - self.omega_r) * (self._d2 + self._shift2)
 
     def periodic(self, omega: float, orders: np.ndarray, modal_f: np.ndarray,
                  scale: float = 0.0):

@@ -186,7 +186,7 @@ class RigSimulator:
         self._index = 0
         self._theta0, self._seg_index0 = 0.0, 0
         self._drive = []   # key frames of a runtime speed change (apply): none at the start
-        self._schedule.configure(self._base, self._fs)
+        self._schedule.configure(self._base, self._fs, rotor=self._rotor)
         self._effective = self._schedule.scheduled(self._base, 0.0)
         self._sensors = SensorChain(SensorSettings.from_config(self._effective),
                                     self._base.seed, self._fs)
@@ -215,7 +215,7 @@ class RigSimulator:
             self._drive = []
         self._base = config
         # a new scenario is not structural
-        self._schedule.configure(config, self._fs, self._drive)
+        self._schedule.configure(config, self._fs, self._drive, self._rotor)
         effective = self._schedule.scheduled(config, self.time)
         if structural:
             self._build(config)
@@ -307,7 +307,7 @@ class RigSimulator:
     def _build(self, config: RigConfig) -> None:
         self._rotor = Rotor.from_config(config)
         self._fs = config.sample_rate
-        self._schedule.configure(config, self._fs)
+        self._schedule.configure(config, self._fs, rotor=self._rotor)
 
     def _theta_at(self, index):
         """Return the shaft angle (rad) at sample ``index`` (may be fractional or an array).
