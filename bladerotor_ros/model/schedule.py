@@ -29,18 +29,17 @@ __all__ = ['RAMP_UPDATE_RPM', 'SCENARIO_TICK_S', 'ScenarioSchedule', 'SpeedWande
 
 #: Scheduled settings (``scenario``) are evaluated on this grid.
 SCENARIO_TICK_S = 0.01
-#: Speed change (rpm) of one model update during a ramp of the speed alone, if fixed: None
-#: (the default) takes it from :func:`.ramp_interval.ramp_update_rpm`, a bound of the
-#: periodic response's error at the segment's ends (short near a resonance, up to
-#: ``RAMP_UPDATE_MAX_RPM`` = 60 rpm far from them; 11.5-14 rpm at the default rotor's first
-#: critical, 16-17 rpm at the blades' EO 7 crossing: 22 updates in the 15 s of
-#: bench_physics's run-up instead of 50); a number fixes it (a reference, an A/B).  The tick then falls every ``update / rate`` s (whole grid intervals, at least one).
-#: A segment's periodic response is expanded to second order in the time from its middle
-#: (doc/model.md section 6), its free vibration is held at the mid speed's modes: the
-#: first critical's error is second order in the update (0.33 % at 10 rpm, 0.71 % at 15,
-#: 1.2 % at 20 of the 1x peak at 50 rpm/s), the blade crossing's nearly third (0.07 %, 0.20 %,
-#: 0.60 % of the 7x peak at 10, 20, 30 rpm); with the bound 0.39 % and 0.12 %
-#: (test/test_speed_model.py).
+#: Speed change (rpm) of one model update during a ramp of the speed alone, if fixed: None (the
+#: default) takes it from :func:`.ramp_interval.ramp_update_rpm`, a bound of the periodic
+#: response's error at the segment's ends (short near a resonance, up to ``RAMP_UPDATE_MAX_RPM`` =
+#: 60 rpm far from them; 11.5-14 rpm at the default rotor's first critical, 16-17 rpm at the
+#: blades' EO 7 crossing: 22 updates in the 15 s of bench_physics's run-up instead of 50); a number
+#: fixes it (a reference, an A/B).  The tick then falls every ``update / rate`` s (whole grid
+#: intervals, at least one).  A segment's periodic response is expanded to second order in the time
+#: from its middle (doc/model.md section 6), its free vibration is held at the mid speed's modes:
+#: the first critical's error is second order in the update (0.33 % at 10 rpm, 0.71 % at 15, 1.2 %
+#: at 20 of the 1x peak at 50 rpm/s), the blade crossing's nearly third (0.07 %, 0.20 %, 0.60 % of
+#: the 7x peak at 10, 20, 30 rpm); with the bound 0.39 % and 0.12 % (test/test_speed_model.py).
 RAMP_UPDATE_RPM: float | None = None
 #: The update (rpm) of a schedule configured without a rotor (no bound to evaluate).
 RAMP_UPDATE_FALLBACK_RPM = 15.0
