@@ -44,7 +44,7 @@ def _seek(a, x, strict, p):  # pragma: no cover - compiled
     return i
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - compiled
     """Return the search windows and the sample offsets whose state is needed.
 
@@ -114,7 +114,7 @@ def plan_windows(theta_e, targets, window, has, count):  # pragma: no cover - co
     return w_target[:nw], w_pair[:nw], w_lo[:nw], w_hi[:nw], offsets[:k], row_of, span
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def periodic_arrivals(theta_e, speed_e, h, angles, n_pairs, p_count, total, parts, first,
                       fs):  # pragma: no cover - compiled
     """Return :func:`split_crossings` of :func:`angle_crossings` (one compiled call)."""
@@ -371,7 +371,8 @@ def _solve_window(w, n, j, theta_e, speed_e, has, carry, w_target, w_pair, w_lo,
     return n + 1, j, biggest
 
 
-@njit(cache=True, fastmath={'reassoc'})  # the row sums in SIMD lanes (helpers are inlined)
+# the row sums in SIMD lanes (helpers are inlined)
+@njit(cache=True, nogil=True, fastmath={'reassoc'})
 def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, predicted,
                    p_count, radius, h, p_rows, s_rows, c_rows,
                    s0, h_s, m_rows, vane_count, z, row_of,
@@ -407,7 +408,7 @@ def solve_arrivals(theta_e, speed_e, has, carry, w_target, w_pair, w_lo, w_hi, p
     return position[:n], pair[:n], total[:n], parts[:n], biggest[0]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def window_scratch(p_rows, z):  # pragma: no cover - compiled
     """Return the scratch arrays of :func:`_solve_window` for rows ``p_rows``, states ``z``."""
     n_k = p_rows.shape[3]
@@ -415,7 +416,7 @@ def window_scratch(p_rows, z):  # pragma: no cover - compiled
             np.empty((2, p_rows.shape[1])))
 
 
-@njit(cache=True, fastmath={'reassoc'})
+@njit(cache=True, nogil=True, fastmath={'reassoc'})
 def solve_ready(e, z, btt):  # pragma: no cover - compiled
     """Solve, in order, the windows of ``btt`` whose samples are all in ``z`` by sample ``e``.
 
@@ -445,7 +446,7 @@ def solve_ready(e, z, btt):  # pragma: no cover - compiled
     biggest[0] = big
 
 
-@njit(cache=True, fastmath={'reassoc'})
+@njit(cache=True, nogil=True, fastmath={'reassoc'})
 def rows_of_all(e, theta_e, has, carry, p_rows, s_rows, c_rows,
                 s0, h_s, m_rows, vane_count, z, row_of,
                 use_z
@@ -460,7 +461,7 @@ def rows_of_all(e, theta_e, has, carry, p_rows, s_rows, c_rows,
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def angle_crossings(theta_e, speed_e, h, angles):  # pragma: no cover - compiled
     """Return where ``theta`` passes ``angles[i] + 2 pi m``: ``(position, i)`` by position.
 
@@ -511,7 +512,7 @@ def angle_crossings(theta_e, speed_e, h, angles):  # pragma: no cover - compiled
     return position[:n], index[:n]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def split_crossings(position, which, n_pairs, p_count, total, parts, first, fs
                     ):  # pragma: no cover - compiled
     """Return the arrivals and OPR pulses of :func:`angle_crossings` in the periodic state.
@@ -550,7 +551,7 @@ def split_crossings(position, which, n_pairs, p_count, total, parts, first, fs
     return time_s, probe, blade, tot, par, opr
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def measure_events(time_s, probe, missed_u, noise, fraction, sigma, opr_true, opr_noise,
                    jitter, clock):  # pragma: no cover - compiled
     """Return ``(times, probes, opr, missed)``: the sensor model without spurious pulses.

@@ -22,6 +22,10 @@ machine, 17 Dec: 75x real time with the first kernel, 214x with this one; with n
 
 Determinism: every sum runs in an order fixed by the code and the array sizes, never by the
 data or by where a block starts, so the stream does not depend on how it is cut into blocks.
+
+The loops called from Python release the interpreter lock (``nogil=True``, also those of
+:mod:`.btt_kernel`): ``bladerotor simulate`` writes, measures and solves the blade tip timing
+of one block in a second thread while the next block is stepped (:mod:`..apps.cli`).
 """
 
 import math
@@ -40,7 +44,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _closing_integral(xi_end, m):  # pragma: no cover - compiled
     """Return ``int_{xi_end}^1 xi^3 / (xi + m)^2 d xi`` (``0 <= xi_end <= 1``, ``m > -xi_end``).
 
@@ -62,7 +66,7 @@ def _closing_integral(xi_end, m):  # pragma: no cover - compiled
             + m ** 3 * (1.0 / (1.0 + m) - 1.0 / (xi_end + m)))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - compiled
     """Return the crack force factor ``F``, open fraction ``xi`` and ``dF/dkappa = xi^3 / k_c``.
 
@@ -104,7 +108,7 @@ def crack_force(kappa, kc_inv, sigma_d, e_mod, top, tip):  # pragma: no cover - 
     return (k_open - b * _closing_integral(xi, -top / depth)) * kc_inv, xi, xi ** 3 * kc_inv
 
 
-@njit(cache=True, fastmath={'reassoc'})
+@njit(cache=True, nogil=True, fastmath={'reassoc'})
 def _real_dot(a, z):  # pragma: no cover - compiled
     """Return ``Re(a . z)`` for complex vectors stored as rows ``[real, imag]``, shape (2, n).
 
@@ -127,7 +131,7 @@ def _real_dot(a, z):  # pragma: no cover - compiled
 PHASOR_ANCHOR_SUBSTEPS = 32
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _angle_phasors(q, theta0, omega0, alpha, h, multiple):  # pragma: no cover - compiled
     """Return ``exp(i m theta_q)`` and ``exp(i m (theta_{q+1} - theta_q))`` as 4 floats.
 
@@ -159,7 +163,7 @@ def _advance(ph, ratio, chirp):  # pragma: no cover - compiled
         ratio[1, k] = rr * chirp[1, k] + ri * chirp[0, k]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm):  # pragma: no cover
     """Set the phasors ``[Re, Im]`` at sub-step ``q`` (see :func:`_angle_phasors`).
 
@@ -173,7 +177,7 @@ def _phasors_at(q, theta0, omega0, alpha, h, vane_count, frame, harm):  # pragma
     _powers(dc, ds, harm[1])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def modal_rows(z0, lam_h, rows, k0, out):  # pragma: no cover - compiled
     """Set ``out[r, j] = Re(sum_m rows[r, m] z0[m] exp(lam_h[m] (k0 + j)))`` (free modes).
 
@@ -208,7 +212,7 @@ def modal_rows(z0, lam_h, rows, k0, out):  # pragma: no cover - compiled
             out[r, j] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def crack_kernel(z, u, u_valid, e, w_a, w_b, gamma, beta, c_kappa, c_kappa_e, c_out,
                   p_kappa, p_out, p_kappa_slope, p_out_slope, p_kappa_curv, p_out_curv, angle,
                   q0, vane_count, kc_inv,
