@@ -14,7 +14,8 @@ from bladerotor_ros.model.config import RigConfig
 
 @pytest.mark.parametrize('values', [{}, {'crack_depth_ratio': 0.3}, {'speed_rpm': 100.0}])
 def test_exercise_calls_both_loops(monkeypatch, values):
-    calls = {'crack_kernel': 0, 'modal_rows': 0, 'window_scratch': 0, 'periodic_arrivals': 0}
+    calls = {'crack_kernel': 0, 'modal_rows': 0, 'window_scratch': 0, 'periodic_arrivals': 0,
+             'solve_arrivals': 0}
 
     def counted(name, function):
         def call(*args):
@@ -25,7 +26,7 @@ def test_exercise_calls_both_loops(monkeypatch, values):
     monkeypatch.setattr(simulation, '_crack_kernel',
                         counted('crack_kernel', simulation._crack_kernel))
     monkeypatch.setattr(simulation, '_modal_rows', counted('modal_rows', simulation._modal_rows))
-    for name in ('window_scratch', 'periodic_arrivals'):     # the BTT's, called from Python
+    for name in ('window_scratch', 'periodic_arrivals', 'solve_arrivals'):   # the BTT's
         monkeypatch.setattr(btt, name, counted(name, getattr(btt, name)))
     config = RigConfig.from_mapping(values)
     assert config.speed_ramp_rate > 0   # a runtime speed change is a ramp by default

@@ -265,3 +265,56 @@ def test_a_healthy_transient_is_cut_independent():
                                  '0.06: crack_depth_ratio=0', 'seed': 2})
     whole = _stream(cfg, [3000])
     np.testing.assert_array_equal(whole, _stream(cfg, [613, 1, 1130, 7, 1249]))
+
+
+def _same_blocks(expected, got):
+    assert len(expected) == len(got)
+    for want, block in zip(expected, got):
+        assert block.start_index == want.start_index
+        np.testing.assert_array_equal(block.data, want.data)
+        np.testing.assert_array_equal(block.keyphasor_times_s, want.keyphasor_times_s)
+        want_btt, got_btt = want.btt.records(), block.btt.records()
+        assert want_btt.keys() == got_btt.keys()
+        for name, values in want_btt.items():
+            np.testing.assert_array_equal(got_btt[name], values, err_msg=name)
+
+
+@pytest.mark.parametrize('values', [
+    {'crack_depth_ratio': 0.3, 'blade_count': 12, 'probe_noise_m': 1e-7},
+    # a run-up (ramp segments, cracked), sensor and crack changes on the schedule
+    {'crack_depth_ratio': 0.2, 'scenario': '0: speed_rpm=2900; 0.6: speed_rpm=3300',
+     'torsion_noise_rad': 1e-5},
+    {'crack_depth_ratio': 0.2, 'scenario': '0.2: probe_noise_m=2e-6; 0.35: crack_depth_ratio=0;'
+     ' 0.5: speed_rpm=2500', 'probe_lowpass_hz': 2000.0, 'btt_spurious_pulse_rate_hz': 50.0,
+     'btt_missed_pulse_fraction': 0.05, 'btt_arrival_noise_s': 1e-7}])
+def test_deferred_sensors_finished_after_later_steps_give_the_serial_stream(values):
+    """step_deferred + finish (after the next blocks are stepped) is step, bit for bit."""
+    cfg = RigConfig(values)
+    cuts = [2500, 7, 993, 1500, 1, 3999]
+    serial = RigSimulator(cfg)
+    expected = [serial.step(n) for n in cuts]
+    deferred = RigSimulator(cfg, deferred=True)
+    pending = [deferred.step_deferred(n) for n in cuts]     # all stepped before any finish
+    assert not any(np.array_equal(p.data, b.data) for p, b in zip(pending, expected))
+    _same_blocks(expected, [p.finish() for p in pending])
+    with pytest.raises(RuntimeError, match='once'):
+        pending[0].finish()
+    with pytest.raises(RuntimeError, match='deferred=True'):
+        serial.step_deferred(10)
+
+
+def test_deferred_sensors_follow_runtime_changes_between_steps():
+    """apply() between deferred steps (BTT, sensors, structural) lands between the blocks."""
+    cfg = CRACKED
+    changes = [cfg.replace(probe_noise_m=3e-7, btt_arrival_noise_s=2e-7),
+               cfg.replace(blade_count=7, mistuning=0.0), cfg.replace(seed=9)]
+    serial = RigSimulator(cfg)
+    expected = [serial.step(1200)]
+    deferred = RigSimulator(cfg, deferred=True)
+    pending = [deferred.step_deferred(1200)]
+    for change in changes:
+        serial.apply(change)
+        deferred.apply(change)
+        expected.append(serial.step(1200))
+        pending.append(deferred.step_deferred(1200))
+    _same_blocks(expected, [p.finish() for p in pending])

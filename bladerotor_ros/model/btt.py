@@ -66,8 +66,8 @@ from .btt_kernel import (
 )
 
 __all__ = ['BTT_PARAMETER_NAMES', 'BttBlock', 'BttSensor', 'BttSettings', 'BttTruth',
-           'KERNEL_BATCH', 'MAX_PROBES', 'PARTS', 'RECORDS', 'concatenate', 'seen_tip_rows',
-           'tip_radius_m']
+           'KERNEL_BATCH', 'MAX_PROBES', 'PARTS', 'RECORDS', 'concatenate', 'record_every_sample',
+           'seen_tip_rows', 'tip_radius_m']
 
 TWO_PI = 2.0 * math.pi
 #: Most casing probes of the BTT system.
@@ -101,6 +101,25 @@ def _rows_ri(rows: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Return complex rows (B * R, K) as the kernels' contiguous ``[re, im]`` (B, R, 2, K)."""
     rows = rows.reshape(shape + (-1,))
     return np.ascontiguousarray(np.stack((rows.real, rows.imag), axis=2))
+
+
+def record_every_sample(count: int, n_modes: int) -> tuple[np.ndarray, tuple]:
+    """Return a record of the modal state at every sample and crack-kernel BTT arguments.
+
+    For a stepper that leaves the arrivals to :meth:`BttSensor.solve_recorded` (in another
+    thread, later): the crack kernel fills the record ``(count, 2, n_modes)`` (``[re, im]``)
+    and solves nothing (no windows).  The arguments have the types of
+    :meth:`BttSensor.kernel_args`' (the same compiled kernel, no new specialisation).
+    """
+    rows = 2 * len(PARTS) + 2
+    states = np.empty((count, 2, n_modes))
+    p_rows = np.zeros((1, rows, 2, 1))
+    out = (np.empty(0), np.empty(0, np.int64), np.empty(0), np.empty((0, len(PARTS))))
+    state = np.array([0, 0, 0, max(count, 1)], np.int64)   # one call of solve_ready at the end
+    args = (np.zeros(1), np.zeros(1), 0, np.zeros((1, rows)), *_NO_WINDOWS, np.zeros(1), 1,
+            1.0, 1.0, p_rows, _NO_SLOPE, _NO_SLOPE, 0.0, 1.0, np.zeros((1, rows, 2, n_modes)),
+            1, _ROW0, out, state, np.zeros(1), window_scratch(p_rows, states), True)
+    return states, args
 
 
 @dataclasses.dataclass(frozen=True)
@@ -430,6 +449,33 @@ class BttSensor:
                 m_rows, int(segment.vane_count), row_of, out, state, biggest, cached[2], True)
         self._streamed = (carry, z_ring, out + (state, biggest))
         return z_ring, args
+
+    def solve_recorded(self, index: int, theta: np.ndarray, speed: np.ndarray,
+                       periodic: bool, segment: Any, states: Any, s0: float = 0.0) -> None:
+        """Plan and solve a stretch whose states were recorded at every sample.
+
+        :meth:`plan` then :meth:`solve`, for a stepper that did not plan (it steps the next
+        stretches while this runs in another thread: ``bladerotor simulate``): ``states`` is
+        the modal state at every sample of the stretch (``(count, 2, modes)``, ``[re, im]``:
+        :func:`record_every_sample`), or ``(z0, lam_h, k0)`` on a healthy segment at a
+        constant speed (the state ``z0 exp(lam_h (k0 + offset))``), or None in the periodic
+        state; the other arguments as for :meth:`plan` and :meth:`solve`.  The same arrivals,
+        bit for bit, as planned and solved inline; a plan depends on the stretches solved
+        before it (the carried sample, the largest displacement seen): call in their order.
+        """
+        offsets = self.plan(theta, speed, periodic)
+        if states is None:
+            z_at = None
+        elif isinstance(states, np.ndarray):
+            # every sample's row is its own offset (no gathering copy: 1.7 ms per simulated
+            # s at 12 blades); the kernels read the rows of the offsets only
+            row_of = self._plan[4]
+            self._plan = self._plan[:4] + (np.where(row_of >= 0, np.arange(len(row_of)), -1),)
+            z_at = states
+        else:
+            z0, lam_h, k0 = states
+            z_at = z0[None, :] * np.exp(np.outer(k0 + offsets, lam_h))
+        self.solve(index, segment, z_at, s0)
 
     def solve(self, index: int, segment: Any, z_at: np.ndarray | None,
               s0: float = 0.0) -> None:

@@ -32,7 +32,7 @@ import os
 import time
 from typing import Literal
 
-from .btt_kernel import periodic_arrivals, window_scratch
+from .btt_kernel import periodic_arrivals, solve_arrivals, window_scratch
 from .config import RigConfig
 from .crack_kernel import crack_kernel, HAVE_NUMBA, modal_rows
 from .segment import CRACK_SUBSTEPS
@@ -51,8 +51,9 @@ BUILD_CODE = 'from bladerotor_ros.model.kernel_cache import build; build()'
 CacheState = Literal['built', 'not built', 'no jit']
 #: The loops whose cache :func:`cache_state` checks: the crack kernel (with the BTT's
 #: arrivals solved inside it, ``btt_kernel.solve_ready``, compiled into it), the free modes'
-#: rows, and the BTT's loops called from Python on the cracked and the periodic paths only.
-LOOPS = (crack_kernel, modal_rows, window_scratch, periodic_arrivals)
+#: rows, and the BTT's loops called from Python on the cracked and the periodic paths only,
+#: and on the deferred one (``bladerotor simulate``: the arrivals solved after the kernel).
+LOOPS = (crack_kernel, modal_rows, window_scratch, periodic_arrivals, solve_arrivals)
 
 
 def jit_enabled() -> bool:
@@ -82,7 +83,8 @@ def exercise(sim: RigSimulator) -> RigSimulator:
     """Step a copy of ``sim`` through both compiled loops; return the copy (cracked).
 
     A crack (the configured one, else depth :data:`WARM_UP_CRACK_DEPTH`) calls
-    ``crack_kernel`` (and the BTT's ``window_scratch``); a healthy rotor from its start the
+    ``crack_kernel`` (and the BTT's ``window_scratch``; stepped deferred, as ``bladerotor
+    simulate`` does, its ``solve_arrivals`` after the kernel); a healthy rotor from its start the
     BTT's ``periodic_arrivals``; switching the copy to a healthy rotor at another speed leaves
     it free modes, which ``modal_rows`` evaluates (a step of :data:`_SPEED_STEP_RPM`, down
     unless the speed is below two steps, so it stays in the speed's range).  Raises whatever
@@ -103,6 +105,7 @@ def exercise(sim: RigSimulator) -> RigSimulator:
     if config.crack_depth_ratio <= 0:
         cracked.apply(config.replace(crack_depth_ratio=WARM_UP_CRACK_DEPTH))
     cracked.step(2 * CRACK_SUBSTEPS)
+    RigSimulator(cracked.config, deferred=True).step(2 * CRACK_SUBSTEPS)
     return cracked
 
 

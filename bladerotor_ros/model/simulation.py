@@ -45,7 +45,7 @@ import numpy as np
 
 from bladerotor_ros.common.units import rad_s_to_rpm
 
-from .btt import BttBlock, BttSensor, BttSettings
+from .btt import BttBlock, BttSensor, BttSettings, record_every_sample
 from .btt import concatenate as btt_concatenate
 from .config import RigConfig
 from .crack_kernel import crack_kernel as _crack_kernel
@@ -56,8 +56,9 @@ from .schedule import ScenarioSchedule
 from .segment import CRACK_SUBSTEPS, Segment, split_ri
 from .sensors import SensorChain, SensorSettings
 
-__all__ = ['CHANNELS', 'CHANNEL_UNITS', 'SensorBlock', 'RigSimulator', 'SimulationError',
-           'ground_truth', 'recorded_blocks', 'recorded_length', 'simulate']
+__all__ = ['CHANNELS', 'CHANNEL_UNITS', 'PendingBlock', 'SensorBlock', 'RigSimulator',
+           'SimulationError', 'deferred_blocks', 'ground_truth', 'recorded_blocks',
+           'recorded_length', 'simulate']
 
 CHANNELS = ('x', 'y', 'torsion_angle', 'torsion_rate', 'shaft_angle', 'speed')
 CHANNEL_UNITS = ('m', 'm', 'rad', 'rad/s', 'rad', 'rad/s')
@@ -105,6 +106,38 @@ class SensorBlock:
     speed = property(lambda self: self.data[:, 5], doc='Shaft speed (rad/s).')
 
 
+class PendingBlock:
+    """A block stepped by :meth:`RigSimulator.step_deferred`, its sensors not applied yet.
+
+    ``data`` holds the true channels (the physics) until :meth:`finish` runs the sensor
+    chain and the blade tip timing over them, in the order the stepper met them, and
+    returns the :class:`SensorBlock` that :meth:`RigSimulator.step` would have returned,
+    bit for bit.  The blocks of one simulator must be finished in the order they were
+    stepped, each once; :meth:`finish` may run in another thread than the stepping (it
+    touches only the simulator's sensor chain and BTT, which the stepping leaves alone).
+    """
+
+    def __init__(self, start_index: int, sample_rate: float, data: np.ndarray,
+                 ops: list) -> None:
+        self.start_index, self.sample_rate, self.data = start_index, sample_rate, data
+        self._ops = ops
+
+    def finish(self) -> SensorBlock:
+        """Apply the sensors; return the block (call once, in the order of the steps)."""
+        ops, self._ops = self._ops, None
+        if ops is None:
+            raise RuntimeError('a PendingBlock is finished once')
+        pulses, btt = [], BttBlock.empty()
+        for kind, call, args in ops:
+            result = call(*args)
+            if kind == 'pulses':
+                pulses.append(result)
+            elif kind == 'btt':
+                btt = result
+        times = np.concatenate(pulses) if pulses else np.empty(0)
+        return SensorBlock(self.start_index, self.sample_rate, self.data, times, btt)
+
+
 def ground_truth(effective: RigConfig, sample_index: int, fs_hz: float,
                  open_fraction: float | None, scenario: str = '') -> GroundTruth:
     """Return the rig's true state at sample ``sample_index`` under ``effective``.
@@ -139,6 +172,12 @@ class RigSimulator:
     Parameters
     ----------
     config : RigConfig
+    deferred : bool, optional
+        Leave the sensor chain and the blade tip timing of each block to
+        :meth:`PendingBlock.finish` (:meth:`step_deferred`), which may run in another thread
+        while the next block is stepped; the stream is the same.  The BTT then needs the
+        modal state of every sample of a cracked stretch (recorded by the kernel) instead
+        of solving the arrivals from a small ring as the kernel goes: on one core slower.
 
     Examples
     --------
@@ -149,7 +188,9 @@ class RigSimulator:
     ((100, 6), 0, 100)
     """
 
-    def __init__(self, config: RigConfig) -> None:
+    def __init__(self, config: RigConfig, deferred: bool = False) -> None:
+        self._deferred = bool(deferred)
+        self._ops: list = []   # deferred: the sensor and BTT calls of the block being stepped
         self._base = config
         self._schedule = ScenarioSchedule()
         self._build(config)
@@ -188,12 +229,14 @@ class RigSimulator:
         self._drive = []   # key frames of a runtime speed change (apply): none at the start
         self._schedule.configure(self._base, self._fs, rotor=self._rotor)
         self._effective = self._schedule.scheduled(self._base, 0.0)
-        self._sensors = SensorChain(SensorSettings.from_config(self._effective),
-                                    self._base.seed, self._fs)
+        self._ops = []
+        # the settings in force, as the stepping sees them (the chain's may lag: deferred)
+        self._sensor_settings = SensorSettings.from_config(self._effective)
+        self._btt_settings = BttSettings.from_config(self._effective)
+        self._sensors = SensorChain(self._sensor_settings, self._base.seed, self._fs)
         self._sensors_seed_fs = (self._base.seed, self._fs)
         self._sensor_settings_due: SensorSettings | None = None
-        self._btt = BttSensor(self._rotor, BttSettings.from_config(self._effective),
-                              self._base.seed, self._fs)
+        self._btt = BttSensor(self._rotor, self._btt_settings, self._base.seed, self._fs)
         self._segment = self._new_segment(self._effective, 0)
         self._z = np.zeros(len(self._segment.e), dtype=complex)
         self._reset_crack_state()
@@ -227,9 +270,10 @@ class RigSimulator:
                 self._sensors = SensorChain(settings, config.seed, self._fs)
                 self._btt = BttSensor(self._rotor, btt, config.seed, self._fs)
                 self._sensors_seed_fs = (config.seed, self._fs)
-            self._sensors.update(settings)
-            self._btt.update(btt)
-            self._btt.rebuild(self._rotor)   # the state restarts: no arrival across
+            self._sensor_settings, self._btt_settings = settings, btt
+            self._later(None, self._sensors.update, settings)
+            self._later(None, self._btt.update, btt)
+            self._later(None, self._btt.rebuild, self._rotor)   # the state restarts
             self._start_segment_at(self._index, self._theta_at(self._index))
             self._segment = self._new_segment(effective, self._index)
             self._z = np.zeros(len(self._segment.e), dtype=complex)
@@ -246,6 +290,38 @@ class RigSimulator:
         SimulationError
             If the state becomes non-finite.
         """
+        if self._deferred:
+            return self.step_deferred(n).finish()
+        return self._step(n)
+
+    def step_deferred(self, n: int) -> PendingBlock:
+        """Step the next ``n`` samples; their sensors run in :meth:`PendingBlock.finish`.
+
+        Only for a simulator made with ``deferred=True``.  :meth:`PendingBlock.finish`,
+        called in order (in any thread), returns what :meth:`step` would have; the next
+        blocks may be stepped before.
+
+        Raises
+        ------
+        SimulationError
+            If the state becomes non-finite.
+        """
+        if not self._deferred:
+            raise RuntimeError('step_deferred needs RigSimulator(config, deferred=True)')
+        return self._step(n)
+
+    def _later(self, kind: str | None, call: Callable, *args):
+        """Call ``call(*args)`` now (serial), or queue it for :meth:`PendingBlock.finish`.
+
+        ``kind`` says what finish does with the result: ``'pulses'`` (keyphasor times),
+        ``'btt'`` (the block's BTT), None (nothing).  Returns the result, None if queued.
+        """
+        if not self._deferred:
+            return call(*args)
+        self._ops.append((kind, call, args))
+        return None
+
+    def _step(self, n: int):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f'n={n!r} must be an integer >= 0')
         n = int(n)
@@ -264,20 +340,27 @@ class RigSimulator:
                 self._on_tick()
                 if self._sensor_settings_due is not None:
                     # the samples so far through the old sensor settings, then the new ones
-                    pulses.append(self._sensors.measure(out[measured:done], start + measured))
+                    pulses.append(self._later('pulses', self._sensors.measure,
+                                              out[measured:done], start + measured))
                     measured = done
                     self._take_sensor_settings()
         # the sensor chain runs once over the samples since the last change of its settings:
         # per segment it cost 0.2 ms, 10 times a second in a ramp (the same values bit for bit)
-        pulses.append(self._sensors.measure(out[measured:], start + measured))
+        pulses.append(self._later('pulses', self._sensors.measure, out[measured:],
+                                  start + measured))
         if n and len(open_sum) == len(self._segment.cracks) and len(open_sum):
             self._open_fraction = open_sum / n
+        # deferred: the true channels (the sensors keep them finite, or non-finite, alike)
         if not (np.all(np.isfinite(out)) and np.all(np.isfinite(self._z))):
             raise SimulationError(
                 f'the model state became non-finite between t={start / self._fs:.6f} s and '
                 f't={self._index / self._fs:.6f} s; check the parameters '
                 f'(speed_rpm={self._effective.speed_rpm!r}, '
                 f'crack_depth_ratio={self._effective.crack_depth_ratio!r})')
+        if self._deferred:
+            self._later('btt', self._btt.take)
+            ops, self._ops = self._ops, []
+            return PendingBlock(start, self._fs, out, ops)
         times = np.concatenate(pulses) if pulses else np.empty(0)
         return SensorBlock(start, self._fs, out, times, self._btt.take())
 
@@ -393,17 +476,19 @@ class RigSimulator:
                                 x - seg.particular_state(theta, -seg.t_mid))
         self._segment, self._effective = seg, effective
         settings = SensorSettings.from_config(effective)
-        if settings != self._sensors.settings:
+        if settings != self._sensor_settings:
             self._sensor_settings_due = settings  # taken into use by step or apply
         btt = BttSettings.from_config(effective)
-        if btt != self._btt.settings:
-            self._btt.update(btt)
+        if btt != self._btt_settings:
+            self._btt_settings = btt
+            self._later(None, self._btt.update, btt)
         self._reset_crack_state()
 
     def _take_sensor_settings(self) -> None:
         """Take the sensor settings of the last switch into use (if they changed)."""
         if self._sensor_settings_due is not None:
-            self._sensors.update(self._sensor_settings_due)
+            self._sensor_settings = self._sensor_settings_due
+            self._later(None, self._sensors.update, self._sensor_settings_due)
             self._sensor_settings_due = None
 
     def _on_tick(self) -> None:
@@ -431,8 +516,11 @@ class RigSimulator:
         count = len(out)
         theta = self._theta_at(np.arange(self._index, self._index + count))
         speed = self._speed_at(self._index + np.arange(count))
-        # the samples whose state the BTT needs (none in the periodic state)
-        btt_at = self._btt.plan(theta, speed, not self._stepped and not np.any(self._z))
+        # the samples whose state the BTT needs (none in the periodic state); deferred: the
+        # BTT plans and solves in PendingBlock.finish, from every sample's state (solve_recorded)
+        periodic = not self._stepped and not np.any(self._z)
+        btt_at = None if self._deferred else self._btt.plan(theta, speed, periodic)
+        states = None
         if self._stepped:
             # the crack's sub-steps; a healthy ramp's segment steps its free response once
             # per sample in the same loop (5x cheaper than the vectorised path below, whose
@@ -444,8 +532,14 @@ class RigSimulator:
             z = split_ri(self._z)
             angle = np.array([self._theta0, seg.omega0, seg.alpha, 1.0 / (self._fs * sub),
                               seg.t_mid])
-            # the BTT's states (a ring) and arguments: its arrivals are solved in the loop
-            z_btt, btt_args = self._btt.kernel_args(seg, len(self._z), self._from_mid(self._index))
+            if self._deferred:
+                btt_at = np.arange(count, dtype=np.int64)
+                z_btt, btt_args = record_every_sample(count, len(self._z))
+                states = z_btt
+            else:
+                # the BTT's states (a ring) and arguments: its arrivals are solved in the loop
+                z_btt, btt_args = self._btt.kernel_args(seg, len(self._z),
+                                                        self._from_mid(self._index))
             _crack_kernel(z, self._u, self._u_valid,
                           seg.e_sub_ri if seg.cracks else seg.e_ri, seg.w_a_ri, seg.w_b_ri,
                           seg.gamma, seg.beta, seg.c_kappa_ri, seg.c_kappa_e_ri, seg.c_out_ri,
@@ -465,7 +559,10 @@ class RigSimulator:
                 rot = (y_p + rows).T
                 # the modal state at the samples the BTT needs (exact powers: a function of
                 # the sample index alone, whatever the block cuts)
-                z_btt = self._z[None, :] * np.exp(np.outer(k0 + btt_at, seg.lam_h))
+                if self._deferred:
+                    states = (self._z.copy(), seg.lam_h, k0)
+                else:
+                    z_btt = self._z[None, :] * np.exp(np.outer(k0 + btt_at, seg.lam_h))
             else:
                 rot = y_p.T
                 z_btt = None   # the periodic state: no modal part
@@ -474,7 +571,11 @@ class RigSimulator:
             out[:, 0] = c * rot[:, 0] - s * rot[:, 1]
             out[:, 1] = s * rot[:, 0] + c * rot[:, 1]
             out[:, 2:4] = rot[:, 2:4]
-        self._btt.solve(self._index, seg, z_btt, self._from_mid(self._index))
+        if self._deferred:
+            self._later(None, self._btt.solve_recorded, self._index, theta, speed, periodic,
+                        seg, states, self._from_mid(self._index))
+        else:
+            self._btt.solve(self._index, seg, z_btt, self._from_mid(self._index))
         out[:, 4] = np.mod(theta, TWO_PI)
         out[:, 5] = speed
         return open_sum
@@ -542,25 +643,59 @@ def recorded_blocks(config: RigConfig, duration_s: float, settle_s: float = 0.0,
     ValueError
         If ``duration_s`` is not > 0 or ``settle_s`` not >= 0 (both finite).
     """
+    sim, n_settle, n_total, block = _offline_run(config, duration_s, settle_s, block_s)
+    while sim.sample_index < n_total:
+        record = _recorded(sim.step(min(block, n_total - sim.sample_index)), n_settle)
+        if record is not None:
+            yield record
+        if progress is not None:
+            progress(sim.sample_index / n_total)
+
+
+def deferred_blocks(config: RigConfig, duration_s: float, settle_s: float = 0.0,
+                    progress: Callable[[float], None] | None = None, block_s: float = 1.0
+                    ) -> Iterator[Callable[[], tuple | None]]:
+    """Step an offline run block by block; yield for each block a ``finish`` callable.
+
+    :func:`recorded_blocks` in two parts: the stepping here (:meth:`RigSimulator.step_deferred`)
+    and each block's sensor chain and blade tip timing in its ``finish()``, which returns
+    what :func:`recorded_blocks` yields for the block (the same values, bit for bit), None
+    for a block within the settling.  Call the ``finish`` callables in their order, each
+    once, in one thread (any), while the next blocks are stepped if wished: what a pipeline
+    over two cores needs (``bladerotor simulate``).  Parameters and errors are those of
+    :func:`recorded_blocks` (a :class:`SimulationError` raised here, by the stepping).
+    """
+    sim, n_settle, n_total, block = _offline_run(config, duration_s, settle_s, block_s,
+                                                 deferred=True)
+    while sim.sample_index < n_total:
+        pending = sim.step_deferred(min(block, n_total - sim.sample_index))
+        yield lambda pending=pending: _recorded(pending.finish(), n_settle)
+        if progress is not None:
+            progress(sim.sample_index / n_total)
+
+
+def _offline_run(config: RigConfig, duration_s: float, settle_s: float, block_s: float,
+                 deferred: bool = False) -> tuple[RigSimulator, int, int, int]:
+    """Return the simulator, settling and total sample counts and block length of a run."""
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f'duration_s={duration_s!r} must be > 0 (s)')
     if not (settle_s >= 0 and math.isfinite(settle_s)):
         raise ValueError(f'settle_s={settle_s!r} must be >= 0 (s)')
-    sim = RigSimulator(config)
     fs = config.sample_rate
     n_settle = int(round(settle_s * fs))
-    n_total = n_settle + recorded_length(fs, duration_s)
-    block = max(1, int(round(block_s * fs)))
-    while sim.sample_index < n_total:
-        b = sim.step(min(block, n_total - sim.sample_index))
-        keep = max(0, n_settle - b.start_index)
-        if keep < len(b):
-            times = b.keyphasor_times_s
-            t0 = (n_settle - 1) / fs
-            btt = b.btt.since(t0) if b.start_index < n_settle else b.btt
-            yield b.start_index + keep, b.data[keep:], times[times >= t0], btt
-        if progress is not None:
-            progress(sim.sample_index / n_total)
+    return (RigSimulator(config, deferred), n_settle,
+            n_settle + recorded_length(fs, duration_s), max(1, int(round(block_s * fs))))
+
+
+def _recorded(b: SensorBlock, n_settle: int) -> tuple | None:
+    """Return a block's record after the ``n_settle`` discarded samples (None: all of it)."""
+    keep = max(0, n_settle - b.start_index)
+    if keep >= len(b):
+        return None
+    times = b.keyphasor_times_s
+    t0 = (n_settle - 1) / b.sample_rate
+    btt = b.btt.since(t0) if b.start_index < n_settle else b.btt
+    return b.start_index + keep, b.data[keep:], times[times >= t0], btt
 
 
 def stderr_progress(label: str = 'simulate') -> Callable[[float], None]:
