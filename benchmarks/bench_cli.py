@@ -95,6 +95,33 @@ def _stepper_rtf(blades: int, repeats: int, duration: float = 60.0,
     return (duration + SETTLE_S) / statistics.median(cpus)
 
 
+def _pipeline_stages(blades: int, repeats: int, duration: float = 40.0) -> tuple[float, float]:
+    """Return CPU ms per simulated s of ``simulate``'s two stages, each alone in this process.
+
+    The stepping thread (``deferred_blocks``: the kernel recording every sample's state) and
+    the sensor chain + BTT of the second thread (the blocks' ``finish``), without the
+    writing; medians of ``repeats`` runs.
+    """
+    from bladerotor_ros.model.config import RigConfig
+    from bladerotor_ros.model.simulation import deferred_blocks
+
+    cfg = RigConfig({'crack_depth_ratio': 0.3, 'blade_count': blades})
+    for finish in deferred_blocks(cfg, 1.0):   # the kernels loaded (numba cache)
+        finish()
+    steps, finishes = [], []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        pending = list(deferred_blocks(cfg, duration, SETTLE_S))
+        steps.append(time.process_time() - c0)
+        c0 = time.process_time()
+        for finish in pending:
+            finish()
+        finishes.append(time.process_time() - c0)
+    simulated = duration + SETTLE_S
+    return (1e3 * statistics.median(steps) / simulated,
+            1e3 * statistics.median(finishes) / simulated)
+
+
 def _writing_alone(blades: int, repeats: int, duration: float = 40.0) -> tuple[float, float]:
     """Return CPU ms per simulated s of the writer around ready blocks, and of the stepper.
 
@@ -110,7 +137,7 @@ def _writing_alone(blades: int, repeats: int, duration: float = 40.0) -> tuple[f
     from bladerotor_ros.model.config import RigConfig
 
     cfg = RigConfig({'crack_depth_ratio': 0.3, 'blade_count': blades})
-    made = simulation.recorded_blocks
+    made, deferred = simulation.recorded_blocks, simulation.deferred_blocks
     list(made(cfg, 1.0))  # the crack kernel loaded (numba cache) before timing
     steps, writes = [], []
     with tempfile.TemporaryDirectory(dir='.') as tmp:  # the repository's disk, as a user's
@@ -118,14 +145,15 @@ def _writing_alone(blades: int, repeats: int, duration: float = 40.0) -> tuple[f
             c0 = time.process_time()
             blocks = list(made(cfg, duration, SETTLE_S))
             steps.append(time.process_time() - c0)
-            simulation.recorded_blocks = lambda *args, **kwargs: iter(blocks)
+            simulation.deferred_blocks = lambda *args, **kwargs: iter(
+                [lambda block=block: block for block in blocks])
             (Path(tmp) / 'run.npz').unlink(missing_ok=True)  # a new file, as in end_to_end
             try:
                 c0 = time.process_time()
                 cli.write_simulation(Path(tmp) / 'run.npz', cfg, duration, SETTLE_S)
                 writes.append(time.process_time() - c0)
             finally:
-                simulation.recorded_blocks = made
+                simulation.deferred_blocks = deferred
     simulated = duration + SETTLE_S
     return (1e3 * statistics.median(writes) / simulated,
             1e3 * statistics.median(steps) / simulated)
@@ -150,6 +178,11 @@ def end_to_end(durations: list[float], repeats: int) -> None:
                   f'process, 42 s): {writing:.2f} CPU ms per simulated s, '
                   f'{100 * writing / stepping:.0f} % of the stepper ({stepping:.2f} ms/s); '
                   f'stepper + writing {1e3 / (writing + stepping):.0f}x')
+            step, finish = _pipeline_stages(blades, repeats)
+            print(f'{blades:6d} pipeline stages alone (this process, 42 s, CPU ms per simulated '
+                  f's): stepping thread {step:.2f} ({1e3 / step:.0f}x), sensors + BTT '
+                  f'{finish:.2f}, with the writing {finish + writing:.2f} '
+                  f'({1e3 / (finish + writing):.0f}x)')
             for duration in durations:
                 runs = [(measure([*common, '--duration', '2']),
                          measure([*common, '--duration', f'{duration:g}']))

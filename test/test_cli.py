@@ -297,6 +297,88 @@ def test_a_full_disk_during_simulate_gives_one_line_and_keeps_the_previous_file(
     assert out.read_bytes() == b'previous result'
 
 
+def test_simulate_steps_at_most_the_pipeline_depth_ahead_of_the_writer(tmp_path, monkeypatch):
+    """Memory stays flat: the stepping waits for the writer when it is that far ahead."""
+    import concurrent.futures
+    import threading
+
+    from bladerotor_ros.apps import cli
+    from bladerotor_ros.model import simulation
+
+    depth = cli.SIMULATE_PIPELINE_DEPTH
+    real_blocks, real_result = simulation.deferred_blocks, concurrent.futures.Future.result
+    seen = {'stepped': 0, 'finished': 0, 'waits': 0, 'done': False, 'ahead': []}
+    change = threading.Condition()
+
+    def result(future, timeout=None):      # evidence that the stepping waits for the writer
+        with change:
+            seen['waits'] += 1
+            change.notify_all()
+        return real_result(future, timeout)
+
+    def lagging(finish, k):
+        def run():
+            with change:   # a slow writer: block k is finished once the stepping waits for
+                change.wait_for(lambda: seen['waits'] > k or seen['done']   # it, or has
+                                or seen['stepped'] > k + depth + 1)         # gone past that
+            record = finish()
+            with change:
+                seen['finished'] += 1
+            return record
+        return run
+
+    def counted(*args, **kwargs):
+        for k, finish in enumerate(real_blocks(*args, **kwargs)):
+            with change:
+                seen['ahead'].append(k - seen['finished'])
+                seen['stepped'] = k + 1
+                change.notify_all()
+            yield lagging(finish, k)
+        with change:
+            seen['done'] = True
+            change.notify_all()
+
+    monkeypatch.setattr(simulation, 'deferred_blocks', counted)
+    monkeypatch.setattr(concurrent.futures.Future, 'result', result)
+    out = tmp_path / 'run.npz'
+    assert cli.main(['simulate', '--out', str(out), '--duration', '9', '--settle', '0',
+                     '--crack-depth-ratio', '0.3', '--quiet']) == 0
+    assert seen['stepped'] == 9 and seen['finished'] == 9
+    assert max(seen['ahead']) == depth, seen['ahead']
+    with np.load(out) as record:
+        assert len(record['x']) == 9 * 10000 and np.all(np.diff(record['t']) > 0)
+
+
+@pytest.mark.parametrize('where', ['stepping', 'writer'])
+def test_a_simulation_error_in_either_thread_gives_one_line_and_keeps_the_previous_file(
+        tmp_path, monkeypatch, capsys, where):
+    from bladerotor_ros.apps import cli
+    from bladerotor_ros.model import simulation
+
+    out = tmp_path / 'run.npz'
+    out.write_bytes(b'previous result')
+    real_blocks = simulation.deferred_blocks
+    message = 'the model state became non-finite (a test)'
+
+    def failing(*args, **kwargs):
+        for k, finish in enumerate(real_blocks(*args, **kwargs)):
+            if k == 3 and where == 'stepping':
+                raise simulation.SimulationError(message)
+            if k == 3:
+                def finish():
+                    raise simulation.SimulationError(message)
+            yield finish
+
+    monkeypatch.setattr(simulation, 'deferred_blocks', failing)
+    with pytest.raises(SystemExit) as stop:
+        cli.main(['simulate', '--out', str(out), '--duration', '6', '--settle', '0',
+                  '--quiet'])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f'bladerotor: error: {message}']
+    assert [p.name for p in tmp_path.iterdir()] == ['run.npz']
+    assert out.read_bytes() == b'previous result'
+
+
 def test_a_killed_simulate_leaves_no_file_under_the_final_name(tmp_path):
     """SIGKILL (no clean-up at all) mid-write: only the hidden .part file remains."""
     import signal

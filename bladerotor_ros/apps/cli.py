@@ -190,6 +190,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 SIMULATE_COLUMNS = ('t', 'x', 'y', 'torsion', 'torsion_rate', 'shaft_angle', 'speed')
 
 
+#: Blocks (1 s each by default) that ``simulate`` steps ahead of the one being written at
+#: most: the memory stays flat whatever the duration (each block in flight holds its
+#: channels and, while cracked, the modal state of every sample: 5-7 MB).
+SIMULATE_PIPELINE_DEPTH = 2
+
+
 def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: float,
                      progress: Callable[[float], None] | None = None,
                      block_s: float = 1.0) -> tuple[int, float]:
@@ -203,28 +209,66 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     members, not compressed: doc/benchmarks.md, "simulate"), byte for byte in each member,
     without holding the record in memory: the blade tip timing records (their length is
     known only at the end) are spooled (:class:`~.outputs.NpzStreamWriter`).
+
+    A pipeline over two threads: this one steps the model
+    (:func:`~bladerotor_ros.model.simulation.deferred_blocks`; the compiled crack kernel
+    releases the interpreter lock), a second one runs each block's sensor chain and blade
+    tip timing, its transposes and peak orbit, and writes it, at most
+    :data:`SIMULATE_PIPELINE_DEPTH` blocks behind.  An error of the second thread (a full
+    disk) is raised here, as it was raised by the serial loop before; the output stays
+    atomic (the writer is stopped before the temporary file is removed).
     """
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
     import numpy as np
 
     from bladerotor_ros.common.outputs import atomic_path, NpzStreamWriter
     from bladerotor_ros.model.btt import RECORDS
     from bladerotor_ros.model.checks import peak_orbit_m as peak_orbit
-    from bladerotor_ros.model.simulation import recorded_blocks, recorded_length
+    from bladerotor_ros.model.simulation import deferred_blocks, recorded_length
     fs = cfg.sample_rate
     peak_orbit_m = 0.0
     pulses = []  # keyphasor pulse times: ~50 per simulated second, kept in memory
     rows = recorded_length(fs, duration_s)
     with atomic_path(out, 'out') as tmp, \
             NpzStreamWriter(tmp, SIMULATE_COLUMNS, rows, RECORDS) as writer:
-        for first, d, times, btt in recorded_blocks(cfg, duration_s, settle_s, progress,
-                                                    block_s):
-            columns = np.ascontiguousarray(d.T)   # one transposing copy, not one per column
-            peak_orbit_m = max(peak_orbit_m, peak_orbit(columns[0], columns[1]))
-            pulses.append(times)
-            t = np.arange(first, first + len(d), dtype=np.float64)
-            t /= fs   # (first + k) / fs, as before, without the integer temporary
-            writer.append({'t': t, **dict(zip(SIMULATE_COLUMNS[1:], columns))})
-            writer.extend(btt.records())
+
+        failed = []   # the writer's first error: the blocks queued after it are skipped
+
+        def write(finish: Callable[[], tuple | None]) -> float:
+            """Finish one block (sensors, BTT) and write it; return its peak orbit (m)."""
+            if failed:
+                return 0.0
+            try:
+                record = finish()
+                if record is None:      # within the settling
+                    return 0.0
+                first, d, times, btt = record
+                columns = np.ascontiguousarray(d.T)   # one transposing copy, not one per column
+                pulses.append(times)
+                t = np.arange(first, first + len(d), dtype=np.float64)
+                t /= fs   # (first + k) / fs, as before, without the integer temporary
+                writer.append({'t': t, **dict(zip(SIMULATE_COLUMNS[1:], columns))})
+                writer.extend(btt.records())
+                return peak_orbit(columns[0], columns[1])
+            except BaseException:
+                failed.append(True)
+                raise
+
+        # measured (doc/benchmarks.md, "simulate end to end"): PIPELINE_GAIN
+        with ThreadPoolExecutor(1, thread_name_prefix='simulate-writer') as pool:
+            in_flight: deque = deque()
+            try:
+                for finish in deferred_blocks(cfg, duration_s, settle_s, progress, block_s):
+                    in_flight.append(pool.submit(write, finish))
+                    if len(in_flight) > SIMULATE_PIPELINE_DEPTH:
+                        peak_orbit_m = max(peak_orbit_m, in_flight.popleft().result())
+                while in_flight:
+                    peak_orbit_m = max(peak_orbit_m, in_flight.popleft().result())
+            finally:   # an error, a signal: the queued blocks are dropped, the running one ends
+                for future in in_flight:
+                    future.cancel()
         writer.finish({'sample_rate': fs, 'keyphasor_times_s': np.concatenate(pulses),
                        'speed_rpm': cfg.speed_rpm, 'vane_count': cfg.vane_count,
                        'blade_count': cfg.blade_count, 'config': cfg.to_json(),
