@@ -349,6 +349,23 @@ def test_simulate_steps_at_most_the_pipeline_depth_ahead_of_the_writer(tmp_path,
         assert len(record['x']) == 9 * 10000 and np.all(np.diff(record['t']) > 0)
 
 
+def test_simulate_on_one_core_writes_the_same_file_serially(tmp_path, monkeypatch):
+    import zipfile
+
+    from bladerotor_ros.apps import cli
+    from bladerotor_ros.model import simulation
+
+    cfg = cli.RigConfig({'crack_depth_ratio': 0.3, 'blade_count': 7, 'probe_noise_m': 1e-7})
+    cli.write_simulation(tmp_path / 'two.npz', cfg, 2.5, 0.4)
+    monkeypatch.setattr(os, 'sched_getaffinity', lambda pid: {0})
+    monkeypatch.setattr(simulation, 'deferred_blocks', None)       # not called on one core
+    cli.write_simulation(tmp_path / 'one.npz', cfg, 2.5, 0.4)
+    with zipfile.ZipFile(tmp_path / 'two.npz') as a, zipfile.ZipFile(tmp_path / 'one.npz') as b:
+        assert a.namelist() == b.namelist()
+        for name in a.namelist():
+            assert a.read(name) == b.read(name), name
+
+
 @pytest.mark.parametrize('where', ['stepping', 'writer'])
 def test_a_simulation_error_in_either_thread_gives_one_line_and_keeps_the_previous_file(
         tmp_path, monkeypatch, capsys, where):

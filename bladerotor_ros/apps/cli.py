@@ -216,21 +216,24 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
     tip timing, its transposes and peak orbit, and writes it, at most
     :data:`SIMULATE_PIPELINE_DEPTH` blocks behind.  An error of the second thread (a full
     disk) is raised here, as it was raised by the serial loop before; the output stays
-    atomic (the writer is stopped before the temporary file is removed).
+    atomic (the writer is stopped before the temporary file is removed).  A process allowed
+    one core only (``os.sched_getaffinity``) runs the serial loop: the pipeline's deferred
+    BTT costs ~13 % more CPU in all (doc/benchmarks.md).  The file is the same either way.
     """
     from collections import deque
     from concurrent.futures import ThreadPoolExecutor
+    import os
 
     import numpy as np
 
     from bladerotor_ros.common.outputs import atomic_path, NpzStreamWriter
+    from bladerotor_ros.model import simulation
     from bladerotor_ros.model.btt import RECORDS
     from bladerotor_ros.model.checks import peak_orbit_m as peak_orbit
-    from bladerotor_ros.model.simulation import deferred_blocks, recorded_length
     fs = cfg.sample_rate
     peak_orbit_m = 0.0
     pulses = []  # keyphasor pulse times: ~50 per simulated second, kept in memory
-    rows = recorded_length(fs, duration_s)
+    rows = simulation.recorded_length(fs, duration_s)
     with atomic_path(out, 'out') as tmp, \
             NpzStreamWriter(tmp, SIMULATE_COLUMNS, rows, RECORDS) as writer:
 
@@ -256,19 +259,26 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
                 failed.append(True)
                 raise
 
-        # measured (doc/benchmarks.md, "simulate end to end"): PIPELINE_GAIN
-        with ThreadPoolExecutor(1, thread_name_prefix='simulate-writer') as pool:
-            in_flight: deque = deque()
-            try:
-                for finish in deferred_blocks(cfg, duration_s, settle_s, progress, block_s):
-                    in_flight.append(pool.submit(write, finish))
-                    if len(in_flight) > SIMULATE_PIPELINE_DEPTH:
+        if len(os.sched_getaffinity(0)) < 2:   # one core: the serial loop costs less CPU
+            for record in simulation.recorded_blocks(cfg, duration_s, settle_s, progress,
+                                                     block_s):
+                peak_orbit_m = max(peak_orbit_m, write(lambda record=record: record))
+        else:
+            # two threads earn their place only with a second core free: measured 25 Dec
+            # (doc/benchmarks.md, "simulate end to end") PIPELINE_GAIN
+            with ThreadPoolExecutor(1, thread_name_prefix='simulate-writer') as pool:
+                in_flight: deque = deque()
+                try:
+                    for finish in simulation.deferred_blocks(cfg, duration_s, settle_s,
+                                                             progress, block_s):
+                        in_flight.append(pool.submit(write, finish))
+                        if len(in_flight) > SIMULATE_PIPELINE_DEPTH:
+                            peak_orbit_m = max(peak_orbit_m, in_flight.popleft().result())
+                    while in_flight:
                         peak_orbit_m = max(peak_orbit_m, in_flight.popleft().result())
-                while in_flight:
-                    peak_orbit_m = max(peak_orbit_m, in_flight.popleft().result())
-            finally:   # an error, a signal: the queued blocks are dropped, the running one ends
-                for future in in_flight:
-                    future.cancel()
+                finally:   # an error, a signal: the queued blocks dropped, the running one ends
+                    for future in in_flight:
+                        future.cancel()
         writer.finish({'sample_rate': fs, 'keyphasor_times_s': np.concatenate(pulses),
                        'speed_rpm': cfg.speed_rpm, 'vane_count': cfg.vane_count,
                        'blade_count': cfg.blade_count, 'config': cfg.to_json(),
