@@ -282,3 +282,29 @@ def test_a_sweeps_frequency_drop_on_a_neighbour_is_attributed_to_the_static_blad
     assert 'blade 2 not named: the static deflection names blade 0' in words, words
     assert healthy.cracked_blades == (2,)
     assert 'not named' not in healthy.crack_words()
+
+
+def test_a_stretch_shorter_than_the_baseline_is_its_speeds_baseline_when_the_speed_leaves():
+    """Set points held for less than a baseline each: the stretch is learned as it ends.
+
+    The transient suite's steps hold the drive 48-78 s at each set point, less than the
+    3000-revolution baseline at 2920 rpm (62 s): a crack appearing at a set point visited
+    before was learned as healthy.  Here 450 revolutions at 2900 rpm (two 200-revolution
+    windows of a 600-revolution baseline), 450 at 3500, and back at 2900 with blade 0
+    cracked: 2900's baseline is learned from its 400 steady revolutions when the speed
+    leaves, and the cracked return is judged against it and named.
+    """
+    m = BttMonitor(BttConfig(PROBES, R, B), baseline_revolutions=600, window_revolutions=200,
+                   speed_tolerance_rad_s=1.0)
+    fast = 3500 * TWO_PI / 60.0
+    results = run(m, joined(synthesise(450, seed=11), synthesise(450, seed=12, w=fast),
+                            synthesise(450, crack_from=0, seed=13)))
+    static = [r for r in results if r.source == 'static']
+    learned = [r for r in static if r.phase == 'learning']
+    assert [round(r.speed_rad_s * 30 / math.pi, -2) for r in learned] == [2900, 3500], \
+        [r.message for r in static]
+    assert learned[0].revolutions == 400 and 'the stretch ended before 600' in learned[0].message
+    np.testing.assert_allclose(learned[0].static_deflection_m, STATIC_M, atol=0.5e-6)
+    judged = [r for r in static if r.phase == 'judging']
+    assert judged and all(r.cracked_blades == (0,) for r in judged), [r.message for r in static]
+    assert judged[0].static_change_m[0] == pytest.approx(CRACK_CHANGE_M, abs=0.5e-6)

@@ -14,7 +14,9 @@ revolutions takes each blade's static deflection (:func:`~.btt.static_deflection
    (:func:`~.btt.blade_state`; one baseline per speed within ``speed_tolerance_rad_s``, as the
    shaft detector learns speed bands: the static deflection follows the speed, so a crack
    that appears after a run-up is judged at the new speed against that speed's baseline,
-   and one already present at a speed's first visit is in its baseline);
+   and one already present at a speed's first visit is in its baseline); a stretch that
+   ends before ``baseline_revolutions``, after at least one window, is its speed's baseline
+   from what it has (:meth:`BttMonitor._stretch_ended`);
 2. each later window at a speed with a baseline (the nearest within the tolerance) is
    judged against it with :func:`~.btt.detect_cracks`, which names the cracked blades and the
    mechanism in words.
@@ -416,7 +418,8 @@ class BttMonitor:
         for row, speed in enumerate(speeds):
             self.revolutions += 1
             one = _one_row(defl, row)
-            for result in (self._revolution(one, float(speed)),
+            for result in (self._stretch_ended(float(speed)),
+                           self._revolution(one, float(speed)),
                            self._sweep_revolution(one, float(speed))):
                 if result is not None:
                     out.append(result)
@@ -591,6 +594,54 @@ class BttMonitor:
                 f'deflection names blade {",".join(map(str, static))}; {SHARED_MODES_WORDS})'))
         return '; '.join(words)
 
+    def _stretch_ended(self, speed: float) -> BttBladeResults | None:
+        """Learn a short steady stretch as its speed's baseline when the speed leaves it.
+
+        A stretch that ends (a speed change) after at least one window but before
+        ``baseline_revolutions``, at a speed without a baseline, is learned as that speed's
+        baseline from the revolutions it has: a drive held at set points for less than a
+        minute each (the transient suite's steps of 20-100 rpm every 48-78 s) would else never
+        have one, and a crack appearing there would be learned as healthy.  Its standard
+        errors are those of its length, so a shorter baseline loses sensitivity, not
+        false-alarm rate (``detect_cracks`` adds the baseline's variance).  Not while blades
+        are named (a cracked machine is not learned as healthy).
+        """
+        if not (self._recent and math.isfinite(speed) and self._stretch_speed is not None
+                and abs(speed - self._stretch_speed) > self.tolerance
+                and self._off_speed >= OUTLIER_REVOLUTIONS):
+            return None     # the stretch goes on (or an outlier revolution)
+        recent, self._recent = self._recent, []
+        if self.cracked_blades:
+            return None
+        window = concatenate([w for w, _ in recent])
+        static, state = self._static(window)
+        if self._baseline_at(static.speed_rad_s) is not None:
+            return None
+        steady = sum(n for _, n in recent)
+        return self._learned(static, state, window, steady,
+                             f' (the stretch ended before {self.baseline_revolutions})')
+
+    def _learned(self, static: StaticDeflection, state: BladeState, window: TipDeflections,
+                 revolutions: int, note: str = '') -> BttBladeResults:
+        """Keep ``state`` as the baseline at its speed; return the learning result."""
+        first = self.baseline is None
+        self.static_baselines.append(state)
+        self.baseline = self.baseline or state
+        self.current_baseline = state
+        nan = np.full(self.config.blade_count, np.nan)
+        rpm = static.speed_rad_s * 30.0 / math.pi
+        result = BttBladeResults(
+            phase='learning', static_change_m=nan, static_z=nan, frequency_change_rel=nan,
+            frequency_z=nan, cracked=np.zeros(self.config.blade_count, dtype=bool),
+            decision=None,
+            message=f'healthy baseline learned from {revolutions} steady revolutions at '
+                    f'{rpm:.1f} rpm{note}' + (
+                        '' if first else f' (speed {len(self.static_baselines)}: no '
+                        f'baseline within {self.tolerance * 30.0 / math.pi:g} rpm yet)'),
+            **self._columns(static, window, revolutions))
+        self.latest = result
+        return result
+
     def _revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
         if not math.isfinite(speed):
             return None   # no arrival in this revolution (lost messages): skipped
@@ -671,19 +722,7 @@ class BttMonitor:
                 shown, shown_state = self._static(long_window)
                 revolutions = steady
             self._recent.clear()    # a judged window never overlaps its baseline
-            first = self.baseline is None
-            self.static_baselines.append(shown_state)
-            self.baseline = self.baseline or shown_state
-            self.current_baseline = shown_state
-            result = BttBladeResults(
-                phase='learning', static_change_m=nan, static_z=nan,
-                frequency_change_rel=nan, frequency_z=nan,
-                cracked=np.zeros(B, dtype=bool), decision=None,
-                message=f'healthy baseline learned from {revolutions} steady '
-                        f'revolutions at {rpm:.1f} rpm' + (
-                            '' if first else f' (speed {len(self.static_baselines)}: no '
-                            f'baseline within {self.tolerance * 30.0 / math.pi:g} rpm yet)'),
-                **self._columns(shown, window, revolutions))
+            return self._learned(shown, shown_state, window, revolutions)
         elif base is None:
             return None     # learning this speed's baseline: progress() says how far
         else:
