@@ -47,9 +47,10 @@ RAMP_UPDATE_BOUND = 0.12
 #: Longest update (rpm), far from every resonance (a cracked run-up 1.27-1.30x the constant
 #: speed's step time at 60 rpm, 1.24x at 100: bench_physics, 25 Dec).
 RAMP_UPDATE_MAX_RPM = 60.0
-#: Speed grid (rpm) on which the bound is evaluated (a blade resonance's half-power width in
-#: the shaft speed is ~10 rpm for EO 7).
-RAMP_MAP_RPM = 2.0
+#: Speed grid (rpm) on which the bound is evaluated: far below a resonance's half-power width
+#: (the default rotor's first critical ~100 rpm, its blades' EO 7 crossing ~130 rpm; ~35 rpm
+#: at zeta 0.005); ~1.5 ms per 200 rpm band (2 rpm: ~4 ms).
+RAMP_MAP_RPM = 5.0
 
 
 class _IntervalMap:
@@ -90,13 +91,12 @@ class _IntervalMap:
             centre = width * np.round(rpm_to_rad_s(grid * RAMP_MAP_RPM) / width)
             grid = grid[centre == band.omega_r]
             vec, vec_inv, m_inv = band.vec, band.vec_inv, band.m_inv
-            omegas = rpm_to_rad_s(grid * RAMP_MAP_RPM)
-            lams = np.stack([band.eigenvalues(w) for w in omegas])             # (S, 2n)
-            rates = np.stack([band.eigenvalue_rates(w) for w in omegas])
+            omegas = rpm_to_rad_s(grid * RAMP_MAP_RPM)[:, None]
+            lams, rates = band.eigenvalues(omegas), band.eigenvalue_rates(omegas)   # (S, 2n)
         omega = rpm_to_rad_s(grid * RAMP_MAP_RPM)
-        proj = cache.projected(vec, vec_inv, m_inv, cfg, self._cracks)
+        proj = cache.projected(vec, vec_inv, m_inv, cfg, self._cracks, remember=False)
         orders = np.arange(proj.aero.shape[0]) * cfg.vane_count
-        rows = np.vstack([proj.c_out_modal[:3], rotor.tip_rows @ vec[:n],
+        rows = np.vstack([proj.c_out_modal[:3], np.einsum('bn,nm->bm', rotor.tip_rows, vec[:n]),
                           proj.c_kappa_modal])                                 # (r, 2n)
         loads = np.repeat(proj.aero[None], len(grid), axis=0)                  # (S, K+1, 2n)
         loads[:, 0] += cfg.eccentricity * omega[:, None] ** 2 * proj.unbalance[None, :]
@@ -104,7 +104,6 @@ class _IntervalMap:
                            - lams[:, None, :])                                 # (S, K+1, 2n)
         growth = np.abs(resolvent * (rates[:, None, :] - 1j * orders[None, :, None])) ** 3
         x = loads * resolvent
-        terms = np.abs(rows[None, :, None, :] * x[:, None, :, :])              # (S, r, K+1, 2n)
         # each row against its group's largest harmonic: the probe's x and y together (at
         # the critical the 1x turns by 90 degrees: one of them is near 0), the blades' tips
         # together, the cracks' curvatures together
@@ -115,7 +114,8 @@ class _IntervalMap:
         for group in groups:
             if group.stop > group.start:
                 scale[:, group] = amplitude[:, group].max(axis=1, keepdims=True)
-        weighted = np.einsum('srkj,skj->sr', terms, growth)
+        # sum_kj |C_rj| |X_kj| |R G|^3 (einsum, not BLAS: the same sums at any thread count)
+        weighted = np.einsum('rj,skj->sr', np.abs(rows), np.abs(x) * growth)
         with np.errstate(divide='ignore', invalid='ignore'):
             per_row = np.where(scale > 0, weighted / scale, 0.0)
         bound = np.cbrt(per_row.max(axis=1))

@@ -38,8 +38,8 @@ CRACK_SUBSTEPS = 2
 #: model's (~1e-3).
 RAMP_BAND_RPM = 200.0
 #: Relative error bound at which a band's periodic response is converged: far below the
-#: expansion's own error (third order in ``s R D``, ~1e-3 at the blades' EO 7 crossing over a
-#: 15 rpm update, doc/model.md section 6); 1e-9 took 9.1 iterations per update, 1e-7 6.3 (100
+#: expansion's own error (third order in ``s R D``, ~1e-3 at the blades' EO 7 crossing over its
+#: 16-17 rpm update, doc/model.md section 6); 1e-9 took 9.1 iterations per update, 1e-7 6.3 (100
 #: rpm bands; 7.4 in 200 rpm bands), with the same run-up figures to 4 digits.
 RAMP_PERIODIC_TOL = 1e-7
 #: Most iterations of a band's periodic response (typically 1-4 converge).
@@ -383,11 +383,12 @@ class _RotorCache:
         return band
 
     def projected(self, vec: np.ndarray, vec_inv: np.ndarray, m_inv: np.ndarray,
-                  cfg: RigConfig, cracks: list) -> '_Projected':
+                  cfg: RigConfig, cracks: list, remember: bool = True) -> '_Projected':
         """Return the rows and loads of ``cfg`` on the modes ``vec`` (kept for the last modes).
 
         A ramp's segments share their band's modes, so these products are made once per
-        band instead of once per segment.
+        band instead of once per segment.  ``remember`` False leaves the kept ones alone
+        (:mod:`.ramp_interval` looks a band ahead of the segments).
         """
         key = (self.aero_key(cfg), tuple(cracks), cfg.poisson_ratio)
         hit = self._projected
@@ -410,7 +411,8 @@ class _RotorCache:
                                    dtype=complex).reshape(len(cracks), 2 * n),
             crack_input=[vec_inv @ b_u for _, b_u, _ in crack_rows],
             crack_stiffness=[kc for _, _, kc in crack_rows])
-        self._projected = (vec, key, proj)
+        if remember:
+            self._projected = (vec, key, proj)
         return proj
 
     def kept(self, vec: np.ndarray, vec_inv: np.ndarray, keep: np.ndarray,
