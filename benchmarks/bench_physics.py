@@ -39,6 +39,12 @@ per 200 rpm 0.56; the rest of the operands 1.5), the state's re-expression and s
 switch 0.4, the scenario tick 0.26, the BTT's rows and restart per segment +0.95 (4.3 kernel
 calls a second instead of 2), the kernel's ramp terms +0.3, the rest +0.2: ~1.6 ms per update
 at 3.3 updates a second.  Still not met; see doc/benchmarks.md for what would meet it.
+25 Dec 07:17, met: the update interval from a bound of the periodic response's error
+(model/ramp_interval.py; 11.5-13.5 rpm at the critical, 16-17 rpm at EO 7, 60 rpm between:
+22 updates in this run-up instead of 50).  Alternate 1 s blocks against main before (c80c5c3),
+5 runs x 15 blocks, load 3.8: cracked run-up 10.45 -> 8.28 ms CPU per simulated s (96x ->
+121x), constant speed with crack 6.15 / 6.13: 1.71x -> 1.35x (every block counted: 105x,
+1.47x); this benchmark in the same hour 112x and 152x.
 
 ``--sections btt``: what the blade tip timing sensor (model/btt.py) adds to the stepper
 (issue 20, target <= 10 % at the defaults: 4-8 probes, 5-12 blades): the stepper's CPU time
