@@ -218,7 +218,7 @@ class ScenarioSchedule:
                                 min((index // grid + steps) * grid, (k - 1) * grid))
                 # during a ramp of the speed alone the ticks are its model updates: the
                 # once-a-second one (it re-wraps the angle origin, as every update does)
-                # would add an update (4 a second instead of 3.3 at 50 rpm/s)
+                # would add an update (2 a second instead of 0.8 at 60 rpm updates, 50 rpm/s)
                 nxt = ramp_tick if steps > 1 else min(nxt, ramp_tick)
         if self._wander is not None:
             nxt = min(nxt, self._wander.next_knot(index))

@@ -53,7 +53,7 @@ def _phi_functions(lam: np.ndarray, h: float):
     small = np.abs(x) < 1e-4
     if not small.any():
         # the usual case (no mode that slow): the same values, one expm1 and no selection
-        # (~40 us fewer per segment, a ramp builds 3.3 a second)
+        # (~40 us fewer per segment, a 50 rpm/s ramp builds ~1.5 a second)
         em1 = np.expm1(x)
         return e, em1 / x * h, (em1 - x) / (x * x) * h
     xs = np.where(small, 1.0, x)
