@@ -308,3 +308,43 @@ def test_a_stretch_shorter_than_the_baseline_is_its_speeds_baseline_when_the_spe
     judged = [r for r in static if r.phase == 'judging']
     assert judged and all(r.cracked_blades == (0,) for r in judged), [r.message for r in static]
     assert judged[0].static_change_m[0] == pytest.approx(CRACK_CHANGE_M, abs=0.5e-6)
+
+
+def synthesise_speeds(w_rev, seed=0):
+    """Return a stream like :func:`synthesise` with revolution ``n`` at ``w_rev[n]`` (rad/s).
+
+    The shaft angle is continuous: revolution n starts at ``sum(2 pi / w_rev[:n])``.
+    """
+    rng = np.random.default_rng(seed)
+    w_rev = np.asarray(w_rev, dtype=float)
+    n = w_rev.size
+    starts = np.concatenate([[0.0], np.cumsum(TWO_PI / w_rev)])
+    opr = np.concatenate([starts, starts[-1] + TWO_PI / w_rev[-1] * np.arange(1, 3)])
+    times, probes = [], []
+    for b in range(B):
+        s = STATIC_M[b] * (w_rev / W) ** 2
+        for p, psi in enumerate(PROBES):
+            times.append(starts[:n] + (np.mod(psi - TWO_PI * b / B, TWO_PI) - s / R) / w_rev)
+            probes.append(np.full(n, p))
+    t, p = np.concatenate(times), np.concatenate(probes)
+    t = t + rng.normal(0.0, 20e-9, t.size)
+    order = np.argsort(t)
+    return t[order], p[order], opr + rng.normal(0.0, 30e-9, opr.size)
+
+
+def test_a_stretch_broken_by_drift_within_the_tolerance_of_its_mean_goes_on_learning():
+    """The tail of a ramp and the wander: the speed leaves the stretch's first revolution only.
+
+    100 revolutions at +0.8 rad/s, 150 at +0.1 (one stretch: within 1 rad/s of its first),
+    then 700 at -0.3 (1.1 from the first, 0.7 from the stretch's mean): the first stretch's
+    window is carried on, and the baseline is learned from 600 revolutions, not from 200 when
+    the first stretch ended (on the transient suite's coast-downs that short baseline missed
+    a 0.1 crack the full one names).
+    """
+    m = BttMonitor(BttConfig(PROBES, R, B), baseline_revolutions=600, window_revolutions=200,
+                   speed_tolerance_rad_s=1.0)
+    speeds = np.concatenate([np.full(100, W + 0.8), np.full(150, W + 0.1), np.full(700, W - 0.3)])
+    results = run(m, synthesise_speeds(speeds, seed=14))
+    learned = [r for r in results if r.source == 'static' and r.phase == 'learning']
+    assert [r.revolutions for r in learned] == [600], [r.message for r in learned]
+    assert 'stretch ended' not in learned[0].message

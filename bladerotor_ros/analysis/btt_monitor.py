@@ -327,6 +327,7 @@ class BttMonitor:
         # this stretch's windows and their revolutions with data, newest last: the long
         # window, or the baseline being learned
         self._recent: list[tuple[TipDeflections, int]] = []
+        self._carried: list[tuple[TipDeflections, int]] = []   # into the next stretch
         self.tolerance = float(speed_tolerance_rad_s)
         self.false_alarm_probability = float(false_alarm_probability)
         self.margin = int(margin_revolutions)
@@ -604,7 +605,11 @@ class BttMonitor:
         have one, and a crack appearing there would be learned as healthy.  Its standard
         errors are those of its length, so a shorter baseline loses sensitivity, not
         false-alarm rate (``detect_cracks`` adds the baseline's variance).  Not while blades
-        are named (a cracked machine is not learned as healthy).
+        are named (a cracked machine is not learned as healthy).  A speed that left the
+        stretch's first revolution but is within the tolerance of the stretch's mean (the
+        tail of a ramp, the wander) carries the windows into the next stretch instead (on
+        the transient suite's coast-downs a 500-revolution baseline was learned so, 10 s
+        after reaching 2900 rpm, where the 3000 revolutions that followed name a 0.1 crack).
         """
         if not (self._recent and math.isfinite(speed) and self._stretch_speed is not None
                 and abs(speed - self._stretch_speed) > self.tolerance
@@ -616,6 +621,11 @@ class BttMonitor:
         window = concatenate([w for w, _ in recent])
         static, state = self._static(window)
         if self._baseline_at(static.speed_rad_s) is not None:
+            return None
+        if abs(speed - static.speed_rad_s) <= self.tolerance:
+            # the speed drifted off the stretch's first revolution, not off its mean (the
+            # tail of a ramp and the wander): the next stretch goes on learning from these
+            self._carried = recent
             return None
         steady = sum(n for _, n in recent)
         return self._learned(static, state, window, steady,
@@ -656,7 +666,7 @@ class BttMonitor:
             if self._off_speed > OUTLIER_REVOLUTIONS or self._stretch_speed is None:
                 # a new stretch: the window belonged to the old speed
                 self._window.clear()
-                self._recent.clear()
+                self._recent, self._carried = self._carried, []
                 self._stretch_speed = speed
             self._off_speed = 0
         self._stretch_seen += 1
