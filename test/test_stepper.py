@@ -132,6 +132,19 @@ def test_runtime_speed_change_is_reached_at_the_drive_rate_limit():
     np.testing.assert_allclose(rpm[-1], 3000.0, atol=1e-9)
 
 
+def test_a_speed_change_with_a_structural_change_is_still_reached_at_the_rate_limit():
+    # 2900 -> 3000 rpm at 40 rpm/s together with a new blade count (the model rebuilt): the
+    # drive still ramps (it jumped to 3000 rpm when the rebuild reconfigured the schedule
+    # without the drive's key frames)
+    sim = RigSimulator(RigConfig({'speed_ramp_rate': 40.0, 'sample_rate': 2000.0}))
+    sim.step(1000)
+    sim.apply(sim.config.replace(speed_rpm=3000.0, blade_count=6))
+    rpm = sim.step(2000).speed * 60 / (2 * math.pi)     # 1 s
+    assert rpm[0] == pytest.approx(2900.0, abs=0.5)
+    assert rpm[-1] == pytest.approx(2940.0, abs=0.5)
+    assert len(sim.rotor.blades) == 6
+
+
 def test_structural_change_rebuilds_and_time_goes_on():
     sim = RigSimulator(RigConfig())
     sim.step(1000)

@@ -257,11 +257,12 @@ class RigSimulator:
         elif config.speed_rpm != self._base.speed_rpm:
             self._drive = []
         self._base = config
-        # a new scenario is not structural
+        if structural:
+            self._build(config)
+        # a new scenario is not structural; the drive's ramp goes with a structural change too
         self._schedule.configure(config, self._fs, self._drive, self._rotor)
         effective = self._schedule.scheduled(config, self.time)
         if structural:
-            self._build(config)
             self._effective = effective
             settings = SensorSettings.from_config(effective)
             btt = BttSettings.from_config(effective)
@@ -388,9 +389,9 @@ class RigSimulator:
 
     # ------------------------------------------------------------------ internals
     def _build(self, config: RigConfig) -> None:
+        """Assemble the rotor model of ``config`` (the schedule is configured by the caller)."""
         self._rotor = Rotor.from_config(config)
         self._fs = config.sample_rate
-        self._schedule.configure(config, self._fs, rotor=self._rotor)
 
     def _theta_at(self, index):
         """Return the shaft angle (rad) at sample ``index`` (may be fractional or an array).
