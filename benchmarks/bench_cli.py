@@ -16,6 +16,13 @@ in the same run (doc/benchmarks.md).  25 Dec 04:39, after the crack kernel's New
 (two rounds alternating with the tree before, load 3.5-4.5): the stepper alone 117-121x ->
 144-152x (5 blades), 84-91x -> 100-106x (12); stepper + writing 98-100x -> 121-122x and
 78-81x -> 84-90x: the 150x target is not met (the marginals scattered too much to quote).
+25 Dec 07:33-07:40, the two-thread pipeline of ``simulate`` (the stepping, the sensors + BTT
++ writing of each block in a second thread) against the serial tree before, 102 s runs
+alternating, each pair started on an idle machine: marginal wall 119-149x -> 156-198x
+(5 blades), 85-104x -> 127-149x (12), CPU unchanged within its scatter; no gain with both
+cores busy.  "pipeline stages alone" prints the two threads' CPU per simulated s (the
+model's build included).  The peak RSS column is at least the parent's (a child's
+``ru_maxrss`` starts from the RSS of the process that forked it): measure it alone.
 Writing (``--sections writing``, also printed with end_to_end): what ``simulate`` spends
 outside the stepper, ``write_simulation`` around blocks made beforehand (in this process,
 interleaved with the stepper that made them), in CPU ms per simulated s.

@@ -264,8 +264,12 @@ def write_simulation(out: Path, cfg: RigConfig, duration_s: float, settle_s: flo
                                                      block_s):
                 peak_orbit_m = max(peak_orbit_m, write(lambda record=record: record))
         else:
-            # two threads earn their place only with a second core free: measured 25 Dec
-            # (doc/benchmarks.md, "simulate end to end") PIPELINE_GAIN
+            # Two threads earn their place only with a second core free.  Measured 25 Dec
+            # 07:33-07:40 (doc/benchmarks.md, "simulate end to end"), crack 0.3, 102 s runs
+            # against the serial tree before, alternating, idle machine: marginal wall
+            # 119-149x -> 156-198x (5 blades), 85-104x -> 127-149x (12); the process's CPU
+            # the same within its scatter.  Both cores busy (another session): no gain
+            # (64x -> 60x, 44x -> 43x in-process at load 5), the stages' CPU +13-14 %.
             with ThreadPoolExecutor(1, thread_name_prefix='simulate-writer') as pool:
                 in_flight: deque = deque()
                 try:
