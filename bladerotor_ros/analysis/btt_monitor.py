@@ -52,7 +52,7 @@ deflection is the blade's own, the fitted frequencies are the disk's shared mode
 :attr:`BttMonitor.fault` says when the tip-timing part is not working (no arrivals, no OPR);
 the status is then never OK.  Pure numpy: no rclpy (the node is a thin adapter).
 
-One module of ~690 lines for one concern, the monitor's BTT judgement: the state machine
+One module of ~780 lines for one concern, the monitor's BTT judgement: the state machine
 :class:`BttMonitor` (steady windows on two time scales, sweeps, per-speed and per-crossing
 baselines, verdict) and its result types; the analysis it calls lives in :mod:`.btt`.
 """

@@ -41,7 +41,7 @@ missed and spurious pulses, OPR jitter and the counter's quantisation; the probe
 at their nominal angle plus an installation error drawn once per probe from the seed.  The
 stream never says which blade arrived; the truth does.
 
-One module of ~700 lines for one concern, the BTT sensor: its records (settings, truth,
+One module of ~750 lines for one concern, the BTT sensor: its records (settings, truth,
 block) and :class:`BttSensor`, which plans the crossings, hands the compiled loops of
 :mod:`.btt_kernel` their arguments and applies the sensor model to the roots; the loops
 themselves live in btt_kernel.

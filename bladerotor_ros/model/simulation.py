@@ -32,6 +32,11 @@ runout, quantisation, keyphasor jitter) are in :mod:`.sensors`.
 The stepper's state (modal coordinates, crack force, sensor chain) is one object,
 :class:`RigSimulator`; the segment that prepares the kernel's operands is in :mod:`.segment`,
 the scenario's schedule (tick grid, scheduled values, speed ramps) in :mod:`.schedule`.
+
+Why ~700 lines: one concern, the stepper's state and its stepping, serial or deferred
+(:class:`PendingBlock`: the same ``_step``, whose sensor and BTT calls ``_later`` either makes
+now or queues); the parts with their own concern already live beside it (segment, schedule,
+sensors, btt, the kernels).
 """
 
 from __future__ import annotations
