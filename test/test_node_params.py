@@ -97,3 +97,30 @@ def test_help_prints_the_parameter_table_and_exits_without_ros(tmp_path, module,
         assert name in done.stdout, done.stdout
     assert '[INFO]' not in done.stdout + done.stderr, done.stderr
     assert list(tmp_path.iterdir()) == []                   # recorder: no session.rrd
+
+
+def test_in_a_node_process_only_the_stop_handlers_act_on_a_signal():
+    """A node process starts rclpy without its signal handlers; a real SIGINT stops it, 0.
+
+    Else rclpy's thread shuts the context down while the EventsExecutor may still register
+    the node's entities (that race aborted a monitor, status -6, in about 1 of 15 double
+    Ctrl-Cs).
+    """
+    import subprocess
+    import sys
+
+    from ros_helpers import ros_env
+    code = ('import os, signal, sys; sys.argv = ["rig_node"]; import bladerotor_ros.nodes\n'
+            'import rclpy, rclpy.signals\n'
+            'from bladerotor_ros.nodes import params\n'
+            'seen = []\n'
+            'def factory():\n'
+            '    seen.append(rclpy.signals.get_current_signal_handlers_options().name)\n'
+            '    os.kill(os.getpid(), signal.SIGINT)\n'
+            '    return rclpy.create_node("signal_probe")\n'
+            'status = params.run_node(factory, args=[])\n'
+            'print(seen, status, rclpy.ok(), flush=True)\n')
+    done = subprocess.run([sys.executable, '-c', code], env=ros_env(22), capture_output=True,
+                          text=True, timeout=START_TIMEOUT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["['NO']", '0', 'False'], done.stdout + done.stderr

@@ -611,8 +611,7 @@ class BttMonitor:
         the transient suite's coast-downs a 500-revolution baseline was learned so, 10 s
         after reaching 2900 rpm, where the 3000 revolutions that followed name a 0.1 crack).
         """
-        if not (self._recent and math.isfinite(speed) and self._stretch_speed is not None
-                and abs(speed - self._stretch_speed) > self.tolerance
+        if not (self._recent and math.isfinite(speed) and self._off_stretch(speed)
                 and self._off_speed >= OUTLIER_REVOLUTIONS):
             return None     # the stretch goes on (or an outlier revolution)
         recent, self._recent = self._recent, []
@@ -652,10 +651,19 @@ class BttMonitor:
         self.latest = result
         return result
 
+    def _off_stretch(self, speed: float) -> bool:
+        """Return True if ``speed`` is off the stretch's first revolution (by > tolerance).
+
+        The ``OUTLIER_REVOLUTIONS + 1``-th such revolution in a row starts a new stretch
+        (:meth:`_revolution`), and ends the old one (:meth:`_stretch_ended`, called first).
+        """
+        return (self._stretch_speed is not None
+                and abs(speed - self._stretch_speed) > self.tolerance)
+
     def _revolution(self, rev: TipDeflections, speed: float) -> BttBladeResults | None:
         if not math.isfinite(speed):
             return None   # no arrival in this revolution (lost messages): skipped
-        if self._stretch_speed is not None and abs(speed - self._stretch_speed) > self.tolerance:
+        if self._off_stretch(speed):
             self._off_speed += 1
             # the margin before and after it is kept out; the window so far is kept
             self._pending.clear()

@@ -457,8 +457,8 @@ class BttSensor:
         :meth:`plan` then :meth:`solve`, for a stepper that did not plan (it steps the next
         stretches while this runs in another thread: ``bladerotor simulate``): ``states`` is
         the modal state at every sample of the stretch (``(count, 2, modes)``, ``[re, im]``:
-        :func:`record_every_sample`), or ``(z0, lam_h, k0)`` on a healthy segment at a
-        constant speed (the state ``z0 exp(lam_h (k0 + offset))``), or None in the periodic
+        :func:`record_every_sample`), or ``(z0, k0)`` on a healthy segment at a constant
+        speed (the state ``segment.modal_states(z0, k0 + offset)``), or None in the periodic
         state; the other arguments as for :meth:`plan` and :meth:`solve`.  The same arrivals,
         bit for bit, as planned and solved inline; a plan depends on the stretches solved
         before it (the carried sample, the largest displacement seen): call in their order.
@@ -473,8 +473,8 @@ class BttSensor:
             self._plan = self._plan[:4] + (np.where(row_of >= 0, np.arange(len(row_of)), -1),)
             z_at = states
         else:
-            z0, lam_h, k0 = states
-            z_at = z0[None, :] * np.exp(np.outer(k0 + offsets, lam_h))
+            z0, k0 = states
+            z_at = segment.modal_states(z0, k0 + offsets)
         self.solve(index, segment, z_at, s0)
 
     def solve(self, index: int, segment: Any, z_at: np.ndarray | None,

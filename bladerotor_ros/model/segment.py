@@ -227,6 +227,14 @@ class Segment:
         self.p_out_slope_ri, self.p_kappa_slope_ri = p_ri[1][:outs], p_ri[1][outs:]
         self.p_out_curv_ri, self.p_kappa_curv_ri = p_ri[2][:outs], p_ri[2][outs:]
 
+    def modal_states(self, z0: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        """Return the free modal state ``z0`` advanced by each of ``samples`` (samples, modes).
+
+        Exact powers, ``z0 exp(lam_h k)``: a healthy segment's state at sample ``k`` from the
+        one of ``z0`` is a function of ``k`` alone, however the stretch is cut into blocks.
+        """
+        return z0[None, :] * np.exp(np.outer(samples, self.lam_h))
+
     def particular_state(self, theta: float, s: float = 0.0) -> np.ndarray:
         """Return the healthy periodic state ``[q, q']`` at rotor angle ``theta`` (real).
 

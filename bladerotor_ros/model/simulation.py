@@ -566,9 +566,9 @@ class RigSimulator:
                 # the modal state at the samples the BTT needs (exact powers: a function of
                 # the sample index alone, whatever the block cuts)
                 if self._deferred:
-                    states = (self._z.copy(), seg.lam_h, k0)
+                    states = (self._z.copy(), k0)
                 else:
-                    z_btt = self._z[None, :] * np.exp(np.outer(k0 + btt_at, seg.lam_h))
+                    z_btt = seg.modal_states(self._z, k0 + btt_at)
             else:
                 rot = y_p.T
                 z_btt = None   # the periodic state: no modal part

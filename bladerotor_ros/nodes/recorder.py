@@ -282,7 +282,7 @@ class RecorderNode(Node):
                 f'{self.snapshots} rotor snapshot and {self.monitor_messages} monitor messages')
         if self.context.ok():
             self.get_logger().info(text)
-        else:  # after SIGINT/SIGTERM the context is down and /rosout cannot be published
+        else:  # the context is down (rclpy's signal handlers, outside a node process)
             print(f'[INFO] [recorder]: {text}', flush=True)
 
     def _close_bag(self) -> None:

@@ -20,9 +20,10 @@ before anything slow (rclpy, numpy, numba, scipy); the package calls
 
 * Until :func:`run_node <.params.run_node>` starts ROS (:func:`enter_ros`) nothing has been
   built that needs releasing, so a signal ends the process at once with status 0.
-* From then on a signal only counts (:func:`requested`): rclpy's own handlers, which call
-  the previous one after theirs, shut the context down, and ``run_node`` stops the node and
-  exits 0.  No KeyboardInterrupt is raised in the middle of whatever was running.
+* From then on a signal only counts (:func:`requested`): rclpy is started without its own
+  handlers, ``run_node`` sees the count, ends the spinning, stops the node, the executor
+  and the context in that order, and exits 0.  No KeyboardInterrupt is raised in the middle
+  of whatever was running, and no other thread shuts the context down under the executor.
 * Once ``run_node`` stops the node (:func:`ignore_from_now`) both signals are ignored: a
   second one while the node stops, or while the interpreter ends (which would put the
   default handlers back and die of the signal), changes nothing.
