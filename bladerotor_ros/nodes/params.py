@@ -428,15 +428,16 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None,
     not parse, and any error of rclpy's argument parsing, is one line and status 2.
 
     SIGINT and SIGTERM end the node cleanly with status 0, also when they arrive while the
-    node is being built.  In a node process the handlers of :mod:`.stop` are in place from
-    the first instant and stay the only ones (rclpy is started without its own): a signal
-    before ROS starts exits 0 at once; later it ends the spinning, and the node, the executor
-    and then the context are stopped in that order from this thread; a second one while the
-    node stops changes nothing.  rclpy's handlers would shut the context down from their own
-    thread while the executor may still be registering the node's entities; the
-    EventsExecutor then keeps callbacks it no longer tracks and aborts the process when it is
-    destroyed ("Destroying callback manager with callbacks remaining", status -6, seen in
-    about 1 of 15 double Ctrl-Cs).  Elsewhere (tests) rclpy's handlers are used.  A refused
+    node is being built (it ends once built).  In a node process the handlers of
+    :mod:`.stop` are in place from the first instant and stay the only ones (rclpy is
+    started without its own): a signal before ROS starts exits 0 at once; later it ends the
+    spinning, and the node, the executor and then the context are stopped in that order from
+    this thread; a second one while the node stops changes nothing.  rclpy's handlers would
+    shut the context down from their own thread while the executor may still be registering
+    the node's entities; the EventsExecutor then keeps callbacks it no longer tracks and
+    aborts the process when it is destroyed ("Destroying callback manager with callbacks
+    remaining", status -6, seen in about 1 of 15 double Ctrl-Cs).  Elsewhere (tests)
+    rclpy's handlers are used.  A refused
     configuration at start-up is logged as one line and returns 2.  The node's
     ``shutdown()`` method, if any, is called, and the executor is shut down, before the node
     is destroyed; if ``shutdown()`` returns threads it could not stop, a node process ends
@@ -457,7 +458,7 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None,
     problem = _params_file_problem(argv)
     context = None
     if problem is None:
-        node_stop.enter_ros()  # from here a signal is rclpy's to act on (see .stop)
+        node_stop.enter_ros()  # from here a signal only counts; run_node stops (see .stop)
         try:
             # the stop handlers alone act on a signal (see the docstring)
             options = ({'signal_handler_options': SignalHandlerOptions.NO}
