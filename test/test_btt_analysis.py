@@ -439,6 +439,39 @@ def test_one_cracked_blade_of_five_does_not_tilt_the_common_line_onto_a_healthy_
     assert z[0] > 20 and np.all(np.abs(z[1:]) < 3), z
 
 
+def test_a_named_blade_is_left_out_of_the_other_blades_common_line():
+    """Measured on the transient suite's coast-down (depth 0.1 on blade 0, seed 2, 2900 rpm).
+
+    The 3000-revolution windows against the baseline: blade 0 +0.60 um, the others within
+    0.11 um (their own changes, the same noise realisation with and without the crack).  Left
+    out for blade 4 (the smallest deflection, 32 um), the line through the other four passed
+    through blade 0 and, extrapolated, gave blades 3 and 4 -0.81 and -1.05 um at z = 6.5 and
+    6.7 (the monitor named blades 0, 3 and 4).  Named one at a time, blade 0 leaves the
+    others' lines: blade 0 alone.
+    """
+    level = np.array([52.10, 76.79, 68.67, 41.88, 32.25]) * 1e-6
+    change = np.array([0.60, -0.01, 0.11, 0.03, 0.04]) * 1e-6
+    se = np.full(5, 0.05e-6)
+
+    def state(static_m):
+        static = btt.StaticDeflection(static_deflection_m=static_m, standard_error_m=se,
+                                      per_probe_m=np.repeat(static_m[:, None], 4, axis=1),
+                                      revolutions=3000, speed_rad_s=2900 * math.pi / 30)
+        return btt.blade_state(static=static, blade_count=5)
+
+    decision = btt.detect_cracks(state(level), state(level + change))
+    assert decision.cracked_blades == (0,), decision.explanation
+    assert decision.static_z[0] > decision.threshold_z
+    assert np.all(np.abs(decision.static_change_m[1:]) < 0.2e-6), decision.static_change_m
+    # the single pass (each blade's line through all four others) named 3 and 4 too
+    out, out_var = detection._common_removed(change, 2 * se ** 2, True, level)
+    assert np.all(np.abs(out[3:] / np.sqrt(out_var[3:])) > decision.threshold_z)
+    # a healthy machine: nothing named, whatever the pass
+    healthy = btt.detect_cracks(state(level), state(level + np.array(
+        [-0.05, 0.04, 0.02, -0.03, 0.01]) * 1e-6))
+    assert healthy.cracked_blades == ()
+
+
 def test_inputs_are_validated_with_one_line_errors():
     with pytest.raises(ValueError, match=r'tip_radius_m=-1.0 .*allowed'):
         BttConfig(probe_angles_rad=PROBES, tip_radius_m=-1.0, blade_count=B)

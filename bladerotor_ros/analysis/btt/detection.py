@@ -302,8 +302,11 @@ COMMON_SCREEN_Z = 4.0
 
 
 def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
-                    level: np.ndarray | None = None):
+                    level: np.ndarray | None = None, exclude: np.ndarray | None = None):
     """Return each blade's change less the part common to the *other* blades, and its variance.
+
+    ``exclude`` (a mask) leaves those blades out of every other blade's common part (the
+    blades already found changed: :func:`_static_named`).
 
     Leave-one-out, so that a healthy blade's normalised change is standard normal whether or
     not another blade is cracked.  The common part: without ``level``, a constant (a
@@ -326,8 +329,11 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
         and np.all(np.isfinite(level[ok]))
     out, out_var = np.full(change.shape, np.nan), np.full(change.shape, np.nan)
     for b in np.flatnonzero(ok):
-        others = ok.copy()
+        others = ok.copy() if exclude is None else ok & ~exclude
         others[b] = False
+        if np.count_nonzero(others) < 2:
+            others = ok.copy()
+            others[b] = False
         y, v = change[others], var[others]
         x = level[others] if use_line else None
         if use_line and np.ptp(x) >= LINE_MIN_SPREAD * np.mean(np.abs(x)):
@@ -354,6 +360,30 @@ def _common_removed(change: np.ndarray, var: np.ndarray, common_mode: bool,
         out[b] = change[b] - point @ coef
         out_var[b] = var[b] + point @ cov @ point
     return out, out_var
+
+
+def _static_named(ds: np.ndarray, var_s: np.ndarray, common_mode: bool, level: np.ndarray,
+                  threshold: float):
+    """Return ``(named, ds, var_s)``: the static deflection's blades, their common part removed.
+
+    One blade at a time, the largest beyond ``threshold`` first, and the common part of the
+    others found again without the blades named so far: with 5 blades a cracked blade among
+    the 4 others can tilt the leave-one-out line (:func:`_common_removed`), most at the
+    blades of the smallest and largest deflections, which the line extrapolates to (the
+    transient suite's coast-down at depth 0.1, seed 2: blade 0 +0.55 um named at z = 7.1,
+    and so blades 3 and 4 at -0.83 and -1.09 um, z = 6.6 and 6.7, whose own change was
+    +0.06 um).  A healthy machine's first pass is the only one, so its false-alarm rate is
+    the single pass's.
+    """
+    named = np.zeros(ds.shape, dtype=bool)
+    while True:
+        change, var = _common_removed(ds, var_s, common_mode, level, exclude=named)
+        z = np.nan_to_num(np.abs(change) / np.sqrt(var), nan=-np.inf)
+        z[named] = -np.inf
+        if np.max(z, initial=-np.inf) <= threshold:
+            break
+        named[int(np.argmax(z))] = True
+    return named, change, var
 
 
 def frequency_words(change_rel: float, z: float, engine_order: int,
@@ -436,7 +466,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
         ds = current.static_deflection_m - baseline.static_deflection_m
         var_s = (current.static_deflection_se_m ** 2
                  + baseline.static_deflection_se_m ** 2 / baseline.runs)
-        ds, var_s = _common_removed(ds, var_s, common_mode, baseline.static_deflection_m)
+        by_s, ds, var_s = _static_named(ds, var_s, common_mode, baseline.static_deflection_m,
+                                        threshold)
         z_s = np.abs(ds) / np.sqrt(var_s)
     # the frequency: the blade that dropped most, if beyond the threshold (coupling through
     # the disk spreads a crack's change over the other blades' fitted frequencies)
@@ -444,7 +475,6 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
     size_f = np.nan_to_num(-z_f, nan=-np.inf)
     if np.max(size_f, initial=-np.inf) > threshold:
         by_f[int(np.argmax(size_f))] = True
-    by_s = np.nan_to_num(z_s, nan=-np.inf) > threshold
     by_d = (np.nan_to_num(z_d, nan=-np.inf) > threshold) & damping_alarm
     # the frequency's blade counts only where the static deflection names none (attributed)
     named_f = np.zeros(B, dtype=bool)
