@@ -423,7 +423,8 @@ def detect_cracks(baseline: BladeState, current: BladeState, *,
       the other blades (a load change scales them, :func:`_common_removed`): the same load
       deflects a softened blade more (two-sided, the load's sign is not assumed).  The
       static deflection is the blade's own (the rig at depth 0.3: +8.6 um on blade 0, the
-      others within 1 um), so every blade beyond the threshold is named;
+      others within 1 um), so every blade beyond the threshold is named, one at a time,
+      each named blade left out of the others' common part (:func:`_static_named`);
     * damping ratio at the crossing, ``z_d = (dzeta_b - common) / sigma_d`` (relative, like
       the frequency; one-sided, a rise): reported, part of the alarm only with
       ``damping_alarm``.
